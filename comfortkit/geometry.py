@@ -1,0 +1,148 @@
+"""Display geometry: disparity in px <-> %W <-> on-screen metres <-> parallax angle <-> depth.
+
+Conventions (../shared/docs/STEREO.md §1-2): disparity ``d = x_L - x_R`` in px at the per-eye,
+unsqueezed width ``N``; ``d > 0`` is in front of the screen. ``%W = 100 d / N``.
+On-screen separation ``p = d S / N`` (m, + = crossed, in front).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from comfortkit.errors import UserError
+
+DEFAULT_EYE_SEPARATION_M = 0.063
+"""Adult mean inter-pupillary distance (Dodgson 2004, 'Variation and extrema of human IPD')."""
+
+_SIXTEEN_BY_NINE_WIDTH_PER_DIAGONAL = 16.0 / math.hypot(16.0, 9.0)
+
+
+def screen_width_m_from_diagonal_in(diagonal_in: float, aspect_w: float = 16.0, aspect_h: float = 9.0) -> float:
+    """Width (m) of a screen with the given diagonal (inches) and aspect ratio.
+
+    >>> round(screen_width_m_from_diagonal_in(46.0), 3)
+    1.018
+    """
+    return diagonal_in * 0.0254 * aspect_w / math.hypot(aspect_w, aspect_h)
+
+
+@dataclass(frozen=True)
+class Display:
+    """A viewing set-up: screen width (m), viewing distance (m), eye separation (m)."""
+
+    name: str
+    screen_width_m: float
+    viewing_distance_m: float
+    eye_separation_m: float = DEFAULT_EYE_SEPARATION_M
+
+    def __post_init__(self) -> None:
+        for label, value, low, high in (
+            ("screen width", self.screen_width_m, 0.02, 100.0),
+            ("viewing distance", self.viewing_distance_m, 0.05, 200.0),
+            ("eye separation", self.eye_separation_m, 0.03, 0.09),
+        ):
+            if not (math.isfinite(value) and low <= value <= high):
+                raise UserError(
+                    f"The {label} of display '{self.name}' is {value:g} m, outside the sensible "
+                    f"range {low:g}-{high:g} m; check the units (metres)."
+                )
+
+    # ---- unit conversions -------------------------------------------------------------
+    def pct_to_m(self, disparity_pct):
+        """On-screen separation (m) of a disparity in %W."""
+        return np.asarray(disparity_pct, dtype=np.float64) / 100.0 * self.screen_width_m
+
+    def m_to_pct(self, separation_m):
+        """Disparity (%W) of an on-screen separation (m)."""
+        return np.asarray(separation_m, dtype=np.float64) / self.screen_width_m * 100.0
+
+    def parallax_angle_deg(self, disparity_pct):
+        """Parallax (disparity) angle ``η = θ - θ_s`` in degrees, + = in front (STEREO.md §2).
+
+        ``θ = 2 atan((e + p) / 2V)``, ``θ_s = 2 atan(e / 2V)``.
+        """
+        p = self.pct_to_m(disparity_pct)
+        e, v = self.eye_separation_m, self.viewing_distance_m
+        return np.degrees(2.0 * np.arctan((e + p) / (2.0 * v)) - 2.0 * math.atan(e / (2.0 * v)))
+
+    def pct_from_parallax_angle_deg(self, angle_deg):
+        """Inverse of :meth:`parallax_angle_deg`: the disparity (%W) seen at that angle."""
+        e, v = self.eye_separation_m, self.viewing_distance_m
+        theta = np.radians(np.asarray(angle_deg, dtype=np.float64)) + 2.0 * math.atan(e / (2.0 * v))
+        return self.m_to_pct(2.0 * v * np.tan(theta / 2.0) - e)
+
+    def perceived_distance_m(self, disparity_pct):
+        """Distance from the viewer (m) of a point: ``Z = V e / (e + p)``; inf at or past divergence."""
+        p = self.pct_to_m(disparity_pct)
+        e = self.eye_separation_m
+        with np.errstate(divide="ignore"):
+            return np.where(e + p > 0, self.viewing_distance_m * e / np.maximum(e + p, 1e-12), np.inf)
+
+    def pct_from_perceived_distance_m(self, distance_m):
+        """Disparity (%W) that puts a point at distance Z (m): ``p = e (V/Z - 1)``."""
+        z = np.asarray(distance_m, dtype=np.float64)
+        return self.m_to_pct(self.eye_separation_m * (self.viewing_distance_m / z - 1.0))
+
+    @property
+    def divergence_pct(self) -> float:
+        """Behind-screen disparity magnitude (%W) at which the eyes must diverge: ``p = -e``."""
+        return float(self.m_to_pct(self.eye_separation_m))
+
+    def describe(self) -> str:
+        return (
+            f"{self.name}: {self.screen_width_m:.3f} m wide at {self.viewing_distance_m:.2f} m, "
+            f"eyes {self.eye_separation_m * 1000:.0f} mm apart"
+        )
+
+
+def pct_to_px(disparity_pct, width_px: int):
+    """Disparity in px at ``width_px`` from %W."""
+    return np.asarray(disparity_pct, dtype=np.float64) * width_px / 100.0
+
+
+def px_to_pct(disparity_px, width_px: int):
+    """Disparity in %W from px at ``width_px``."""
+    return np.asarray(disparity_px, dtype=np.float64) * 100.0 / width_px
+
+
+def _preset(name: str, diagonal_in: float, viewing_distance_m: float) -> Display:
+    return Display(name, screen_width_m_from_diagonal_in(diagonal_in), viewing_distance_m)
+
+
+DISPLAY_PRESETS: dict[str, Display] = {
+    d.name: d
+    for d in (
+        Display("cinema", 12.0, 15.0),
+        _preset("tv-65", 65.0, 2.5),
+        _preset("tv-55", 55.0, 2.2),
+        _preset("monitor-27", 27.0, 0.7),
+        _preset("laptop-15", 15.6, 0.5),
+        _preset("phone-6", 6.1, 0.3),
+    )
+}
+"""Shipped displays: 16:9 screens at typical distances (about 3 screen heights for TVs)."""
+
+
+def display_from_options(
+    preset: str | None,
+    screen_width_m: float | None = None,
+    viewing_distance_m: float | None = None,
+    eye_separation_m: float | None = None,
+) -> Display:
+    """A preset, optionally with any of its numbers overridden; 'custom' when no preset is named."""
+    if preset is None:
+        if screen_width_m is None or viewing_distance_m is None:
+            raise UserError("Name a display preset (see `comfort displays`) or give both --screen-width-m and --viewing-distance-m.")
+        return Display("custom", screen_width_m, viewing_distance_m, eye_separation_m or DEFAULT_EYE_SEPARATION_M)
+    if preset not in DISPLAY_PRESETS:
+        raise UserError(f"Unknown display '{preset}'; choose one of: {', '.join(DISPLAY_PRESETS)}.")
+    base = DISPLAY_PRESETS[preset]
+    return Display(
+        base.name if screen_width_m is None and viewing_distance_m is None and eye_separation_m is None else f"{base.name} (custom)",
+        screen_width_m if screen_width_m is not None else base.screen_width_m,
+        viewing_distance_m if viewing_distance_m is not None else base.viewing_distance_m,
+        eye_separation_m if eye_separation_m is not None else base.eye_separation_m,
+    )

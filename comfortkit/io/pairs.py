@@ -1,0 +1,142 @@
+"""Stereo pairs with ground-truth disparity: loaders, resizing and the signed ZDP shift.
+
+Ground truth is float32 px at the pair's width, defined on the left view, NaN where unknown.
+Formats: Middlebury PNG/PGM (stored value / scale, 0 = unknown), PFM (float, inf = unknown),
+KITTI 16-bit PNG (value / 256, 0 = unknown).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from comfortkit.errors import UserError
+
+
+@dataclass(frozen=True)
+class StereoPair:
+    """A rectified pair: uint8 RGB views HxWx3 and signed ground truth (px, NaN unknown)."""
+
+    name: str
+    left: np.ndarray
+    right: np.ndarray
+    disparity_px: np.ndarray | None = None
+
+    @property
+    def width_px(self) -> int:
+        return int(self.left.shape[1])
+
+
+def read_rgb(path: str | Path) -> np.ndarray:
+    """An image file as uint8 RGB."""
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise UserError(f"Cannot read an image from '{path}'; check that it exists and is PNG, JPEG, PPM or PGM.")
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
+
+def read_pfm(path: str | Path) -> np.ndarray:
+    """A PFM file (Middlebury 2014, SceneFlow) as float32, rows top-down."""
+    with open(path, "rb") as f:
+        header = f.readline().strip()
+        if header not in (b"Pf", b"PF"):
+            raise UserError(f"'{path}' is not a PFM file (header {header[:8]!r}).")
+        width, height = (int(v) for v in f.readline().split())
+        scale = float(f.readline().strip())
+        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4")
+    channels = 3 if header == b"PF" else 1
+    if data.size != width * height * channels:
+        raise UserError(f"PFM file '{path}' is truncated.")
+    image = data.reshape(height, width, channels)[::-1, :, 0]
+    return image.astype(np.float32)
+
+
+def read_disparity(path: str | Path, scale: float | None = None) -> np.ndarray:
+    """Ground-truth disparity (px, NaN unknown) from PFM, or an integer image divided by ``scale``.
+
+    For integer images 0 means unknown (Middlebury 2001/2003, KITTI); KITTI is 16-bit with
+    scale 256. ``scale`` is required for integer images and ignored for PFM.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise UserError(f"Ground-truth file '{path}' does not exist.")
+    if path.suffix.lower() == ".pfm":
+        disparity = read_pfm(path)
+        return np.where(np.isfinite(disparity), disparity, np.nan).astype(np.float32)
+    stored = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if stored is None:
+        raise UserError(f"Cannot read ground truth from '{path}'.")
+    if stored.ndim == 3:
+        stored = stored[..., 0]
+    if scale is None or scale <= 0:
+        raise UserError(f"Give the scale of '{path}' (disparity px = stored value / scale, e.g. 4, 16 or 256).")
+    return np.where(stored > 0, stored.astype(np.float32) / scale, np.nan).astype(np.float32)
+
+
+def load_pair(left: str | Path, right: str | Path, disparity: str | Path | None = None,
+              scale: float | None = None, name: str | None = None) -> StereoPair:
+    """A pair from files; the views must be the same size as each other and the ground truth."""
+    left_rgb, right_rgb = read_rgb(left), read_rgb(right)
+    if left_rgb.shape != right_rgb.shape:
+        raise UserError(f"Left {left_rgb.shape[1]}x{left_rgb.shape[0]} and right {right_rgb.shape[1]}x{right_rgb.shape[0]} views differ in size.")
+    gt = None if disparity is None else read_disparity(disparity, scale)
+    if gt is not None and gt.shape != left_rgb.shape[:2]:
+        raise UserError(f"Ground truth '{disparity}' is {gt.shape[1]}x{gt.shape[0]}, the views {left_rgb.shape[1]}x{left_rgb.shape[0]}.")
+    return StereoPair(name or Path(left).parent.name, left_rgb, right_rgb, gt)
+
+
+SHARED_PAIRS = {"tsukuba": ("disp_left_x16.pgm", 16.0), "venus": ("disp_left_x8.pgm", 8.0), "teddy": ("disp_left_x4.png", 4.0)}
+"""The Middlebury pairs laid out as ../shared/data/pairs/NAME/{left,right}.png + ground truth."""
+
+
+def load_shared_pair(folder: str | Path) -> StereoPair:
+    """A pair in the shared data layout: left.png, right.png and the ground truth named in SHARED_PAIRS."""
+    folder = Path(folder)
+    gt_name, scale = SHARED_PAIRS[folder.name]
+    return load_pair(folder / "left.png", folder / "right.png", folder / gt_name, scale, folder.name)
+
+
+def motorcycle() -> StereoPair:
+    """Middlebury 2014 motorcycle (741x500) from scikit-image's bundled data; inf -> NaN."""
+    from skimage import data
+
+    left, right, gt = data.stereo_motorcycle()
+    return StereoPair("motorcycle", left, right, np.where(np.isfinite(gt), gt, np.nan).astype(np.float32))
+
+
+def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
+    """The pair scaled to ``width_px`` (aspect kept); disparities scale with the width.
+
+    Views: area averaging down, cubic up. Ground truth: nearest neighbour, so no value is
+    invented at depth edges.
+    """
+    height, width = pair.left.shape[:2]
+    if width == width_px:
+        return pair
+    factor = width_px / width
+    size = (width_px, max(1, int(round(height * factor))))
+    interp = cv2.INTER_AREA if factor < 1 else cv2.INTER_CUBIC
+    gt = None
+    if pair.disparity_px is not None:
+        gt = cv2.resize(pair.disparity_px, size, interpolation=cv2.INTER_NEAREST) * np.float32(factor)
+    return replace(pair, left=cv2.resize(pair.left, size, interpolation=interp),
+                   right=cv2.resize(pair.right, size, interpolation=interp), disparity_px=gt)
+
+
+def shift_image_x(image: np.ndarray, shift_px: float) -> np.ndarray:
+    """The image moved right by ``shift_px`` (sub-pixel, bilinear), edges replicated."""
+    matrix = np.float32([[1, 0, shift_px], [0, 1, 0]])
+    return cv2.warpAffine(image, matrix, (image.shape[1], image.shape[0]), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_REPLICATE)
+
+
+def shift_zdp(pair: StereoPair, delta_px: float) -> StereoPair:
+    """The seed paper's signed relabelling: move the right view right by Δ, so ``d' = d - Δ``.
+
+    ``x_R' = x_R + Δ`` gives ``d' = x_L - x_R' = d - Δ``; Δ > 0 pushes the scene behind the screen.
+    """
+    gt = None if pair.disparity_px is None else pair.disparity_px - np.float32(delta_px)
+    return replace(pair, right=shift_image_x(pair.right, delta_px), disparity_px=gt)

@@ -1,0 +1,11 @@
+"""Signed stereo matchers behind one protocol (base.Matcher), registered by name (registry)."""
+
+from comfortkit.matchers.registry import create, describe, names, register
+
+DEFAULT_MATCHER = "sgbm"
+"""Chosen by measurement with `comfort bench` (README, 'Matchers')."""
+
+# Built-in matchers register themselves on import; add new ones here.
+from comfortkit.matchers import sgbm  # noqa: E402,F401
+
+__all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register"]

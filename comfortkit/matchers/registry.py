@@ -1,0 +1,45 @@
+"""Matchers by name: ``@register("sgbm")`` on a class, ``create("sgbm")`` to build one."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from comfortkit.errors import UserError
+from comfortkit.matchers.base import Matcher
+
+_FACTORIES: dict[str, Callable[..., Matcher]] = {}
+_DESCRIPTIONS: dict[str, str] = {}
+
+
+def register(name: str, description: str):
+    """Class decorator that makes a matcher available as ``name``."""
+
+    def decorate(factory):
+        _FACTORIES[name] = factory
+        _DESCRIPTIONS[name] = description
+        factory.name = name
+        return factory
+
+    return decorate
+
+
+def names() -> list[str]:
+    _load_builtin_matchers()
+    return sorted(_FACTORIES)
+
+
+def describe(name: str) -> str:
+    _load_builtin_matchers()
+    return _DESCRIPTIONS[name]
+
+
+def create(name: str, **options) -> Matcher:
+    """Build the matcher registered as ``name`` with its options."""
+    _load_builtin_matchers()
+    if name not in _FACTORIES:
+        raise UserError(f"Unknown matcher '{name}'; choose one of: {', '.join(sorted(_FACTORIES))}.")
+    return _FACTORIES[name](**options)
+
+
+def _load_builtin_matchers() -> None:
+    import comfortkit.matchers  # noqa: F401  (its imports register the built-in matchers)
