@@ -140,3 +140,25 @@ def shift_zdp(pair: StereoPair, delta_px: float) -> StereoPair:
     """
     gt = None if pair.disparity_px is None else pair.disparity_px - np.float32(delta_px)
     return replace(pair, right=shift_image_x(pair.right, delta_px), disparity_px=gt)
+
+
+def visible_mask(disparity_px: np.ndarray, tolerance_px: float = 1.0) -> np.ndarray:
+    """Left pixels whose ground-truth match is seen by the right view (bool HxW).
+
+    A pixel is occluded when its match ``x - d`` falls outside the right view or when a pixel
+    nearer the viewer (larger d) lands on the same right-view column: the ground truth is
+    forward-warped to the right view keeping the largest disparity (a z-buffer), and a left
+    pixel is visible when its own disparity is within ``tolerance_px`` of that winner.
+    Unknown (NaN) pixels are not visible. For pairs shipped without a non-occlusion mask.
+    """
+    height, width = disparity_px.shape
+    known = np.isfinite(disparity_px)
+    d = np.where(known, disparity_px, -np.inf)
+    x_right = np.rint(np.arange(width)[None, :] - np.where(known, disparity_px, 0)).astype(np.int64)
+    inside = known & (x_right >= 0) & (x_right < width)
+    rows = np.broadcast_to(np.arange(height)[:, None], d.shape)
+    zbuffer = np.full((height, width), -np.inf)
+    np.maximum.at(zbuffer, (rows[inside], x_right[inside]), d[inside])
+    winner = np.full((height, width), np.inf)
+    winner[inside] = zbuffer[rows[inside], x_right[inside]]
+    return inside & (d >= winner - tolerance_px)

@@ -1,0 +1,275 @@
+"""Reading stereo video with PyAV: probe, layout detection, tolerant streaming decode, eye views.
+
+Frames are streamed (bounded memory), indexed from their timestamps so a gap in a broken
+stream shows as missing indices, and converted (scaled + RGB) by FFmpeg's swscale in one pass.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import av
+import cv2
+import numpy as np
+
+from comfortkit.errors import UserError
+from comfortkit.io.layout import LAYOUTS, Layout, layout_by_name, packing_from_aspect
+
+log = logging.getLogger(__name__)
+
+_STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
+"""AVStereo3D type and flag values (libavutil/stereo3d.h)."""
+
+_MKV_STEREO_MODES = {"left_right": ("sbs", False), "right_left": ("sbs", True),
+                     "top_bottom": ("tab", False), "bottom_top": ("tab", True)}
+
+SAME_VIEW_MIN_CORRELATION = 0.7
+"""Two halves whose best-aligned correlation is below this are not two views of one scene."""
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What the container says of its first video stream."""
+
+    path: Path
+    frame_width: int
+    frame_height: int
+    fps: float
+    frame_count: int
+    duration_s: float
+    codec: str
+    audio_streams: int
+
+    @property
+    def description(self) -> str:
+        return f"{self.frame_width}x{self.frame_height} {self.codec} at {self.fps:.3f} fps, {self.frame_count} frames ({self.duration_s:.1f} s)"
+
+
+@dataclass
+class DecodeLog:
+    """What went wrong while decoding: kept so the report can say which frames are missing."""
+
+    errors: list[str] = field(default_factory=list)
+    missing_frames: list[tuple[int, int]] = field(default_factory=list)
+    """(first, last) inclusive ranges of frame indices that never decoded."""
+
+
+@dataclass(frozen=True)
+class DecodedFrame:
+    """One coded frame (both eyes packed, or one eye's file), its index and presentation time (s)."""
+
+    index: int
+    time_s: float
+    frame: av.VideoFrame
+    right_frame: av.VideoFrame | None = None
+
+
+def probe(path: str | Path) -> VideoInfo:
+    """Container facts of a video file; a UserError for a missing file or one with no video."""
+    path = Path(path)
+    if not path.exists():
+        raise UserError(f"Input '{path}' does not exist.")
+    if not path.is_file():
+        raise UserError(f"Input '{path}' is not a file.")
+    try:
+        with av.open(str(path)) as container:
+            if not container.streams.video:
+                raise UserError(f"'{path}' holds no video stream.")
+            stream = container.streams.video[0]
+            fps = float(stream.average_rate or stream.guessed_rate or 0) or 25.0
+            duration_s = float(stream.duration * stream.time_base) if stream.duration else (
+                container.duration / av.time_base if container.duration else 0.0)
+            frames = stream.frames or int(round(duration_s * fps))
+            info = VideoInfo(path, stream.codec_context.width, stream.codec_context.height, fps, frames,
+                             duration_s, stream.codec_context.name, len(container.streams.audio))
+    except (av.error.FFmpegError, UnicodeDecodeError) as error:
+        raise UserError(f"'{path}' is not a video FFmpeg can read ({error.__class__.__name__}).") from None
+    if info.frame_width < 16 or info.frame_height < 16:
+        raise UserError(f"'{path}' is {info.frame_width}x{info.frame_height}: too small to hold a stereo pair.")
+    return info
+
+
+def decode_frames(path: Path, fps: float, log_: DecodeLog) -> Iterator[DecodedFrame]:
+    """Every decodable frame of the first video stream, in order, indexed by timestamp.
+
+    A packet that fails to decode is logged and skipped; an unreadable container tail ends the
+    stream with what was decoded. Frames whose indices never arrive are logged as missing.
+    """
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        stream.thread_type = "AUTO"
+        start_pts = stream.start_time or 0
+        time_base = float(stream.time_base)
+        expected = 0
+        packets = container.demux(stream)
+        while True:
+            try:
+                packet = next(packets)
+            except StopIteration:
+                break
+            except av.error.FFmpegError as error:
+                log_.errors.append(f"stream unreadable after frame {expected - 1}: {error}")
+                break
+            try:
+                frames = packet.decode()
+            except av.error.FFmpegError as error:
+                log_.errors.append(f"a packet near frame {expected} failed to decode: {error}")
+                continue
+            for frame in frames:
+                pts = frame.pts if frame.pts is not None else start_pts + expected / fps / time_base
+                index = int(round((pts - start_pts) * time_base * fps))
+                if index < expected:
+                    index = expected  # a duplicated or reordered timestamp: keep frames sequential
+                if index > expected:
+                    log_.missing_frames.append((expected, index - 1))
+                yield DecodedFrame(index, (pts - start_pts) * time_base, frame)
+                expected = index + 1
+
+
+def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None) -> np.ndarray:
+    """RGB uint8 of a coded frame, scaled by swscale (area filter) when a size is given."""
+    if width is None:
+        return frame.to_ndarray(format="rgb24")
+    return frame.reformat(width=width, height=height, format="rgb24", interpolation="AREA").to_ndarray()
+
+
+@dataclass(frozen=True)
+class StereoSource:
+    """A stereo video ready to read: the file(s), the packing, eye order and how it was decided."""
+
+    info: VideoInfo
+    layout: Layout
+    swap_eyes: bool
+    layout_reason: str
+    right_info: VideoInfo | None = None
+
+    @property
+    def eye_width_px(self) -> int:
+        """Per-eye unsqueezed width N: the width disparity is measured at."""
+        return self.layout.eye_size(self.info.frame_width, self.info.frame_height)[0]
+
+    @property
+    def eye_height_px(self) -> int:
+        return self.layout.eye_size(self.info.frame_width, self.info.frame_height)[1]
+
+    def frames(self, log_: DecodeLog) -> Iterator[DecodedFrame]:
+        """Decoded frames; in two-file mode each carries the right eye's frame of the same index."""
+        left = decode_frames(self.info.path, self.info.fps, log_)
+        if self.right_info is None:
+            yield from left
+            return
+        right = decode_frames(self.right_info.path, self.right_info.fps, log_)
+        pending: DecodedFrame | None = None
+        for frame in left:
+            while pending is None or pending.index < frame.index:
+                pending = next(right, None)
+                if pending is None:
+                    log_.errors.append(f"the right-eye file ends before frame {frame.index}")
+                    return
+            if pending.index == frame.index:
+                yield DecodedFrame(frame.index, frame.time_s, frame.frame, pending.frame)
+
+    def views_rgb(self, decoded: DecodedFrame, width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) RGB views, unsqueezed; scaled to ``width`` (per-eye aspect kept) if given.
+
+        Without ``width`` the views come at the per-eye unsqueezed size N x H.
+        """
+        eye_w, eye_h = self.eye_width_px, self.eye_height_px
+        out_w = width or eye_w
+        out_h = max(2, int(round(eye_h * out_w / eye_w)))
+        if decoded.right_frame is not None:
+            first = frame_to_rgb(decoded.frame, out_w, out_h)
+            second = frame_to_rgb(decoded.right_frame, out_w, out_h)
+        else:
+            packed = frame_to_rgb(decoded.frame, out_w * self.layout.columns, out_h * self.layout.rows)
+            first, second = self.layout.split(packed)
+        return (second, first) if self.swap_eyes else (first, second)
+
+
+def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None = None,
+                swap_eyes: bool = False) -> StereoSource:
+    """Probe the input and settle its layout: named, from container metadata, or detected.
+
+    Detection compares the two halves of a few early frames (side by side and stacked): a stereo
+    packing has two near-identical views; a mono video has neither and is refused.
+    """
+    info = probe(path)
+    if right is not None:
+        right_info = probe(right)
+        if (right_info.frame_width, right_info.frame_height) != (info.frame_width, info.frame_height):
+            raise UserError(f"The left ({info.frame_width}x{info.frame_height}) and right "
+                            f"({right_info.frame_width}x{right_info.frame_height}) files differ in size.")
+        return StereoSource(info, LAYOUTS["two-files"], swap_eyes, "two files", right_info)
+    if layout != "auto":
+        chosen = layout_by_name(layout)
+        if chosen.name == "two-files":
+            raise UserError("Layout two-files needs the right eye's file: pass --right FILE.")
+        return StereoSource(info, chosen, swap_eyes, "given")
+    from_metadata = _layout_from_metadata(info.path)
+    if from_metadata is not None:
+        side_by_side, inverted, origin = from_metadata
+        found = packing_from_aspect(side_by_side, info.frame_width, info.frame_height)
+        return StereoSource(info, found, swap_eyes != inverted, f"container metadata ({origin})")
+    side_by_side, score = _detect_packing(info)
+    found = packing_from_aspect(side_by_side, info.frame_width, info.frame_height)
+    return StereoSource(info, found, swap_eyes, f"detected (halves correlate {score:.2f})")
+
+
+def _layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
+    """(side_by_side, eyes_inverted, origin) from Matroska StereoMode or a frame's AVStereo3D side data."""
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        mode = stream.metadata.get("stereo_mode") or stream.metadata.get("STEREO_MODE")
+        if mode in _MKV_STEREO_MODES:
+            packing, inverted = _MKV_STEREO_MODES[mode]
+            return packing == "sbs", inverted, f"stereo_mode={mode}"
+        try:
+            frame = next(container.decode(stream))
+        except (StopIteration, av.error.FFmpegError):
+            return None
+        side_data = frame.side_data.get(av.sidedata.sidedata.Type.STEREO3D)
+        if side_data is None or side_data.buffer_size < 8:
+            return None
+        raw = np.frombuffer(bytes(side_data)[:8], dtype="<i4")
+        kind, flags = int(raw[0]), int(raw[1])
+        if kind not in (_STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM):
+            return None
+        return kind == _STEREO3D_SIDE_BY_SIDE, bool(flags & _STEREO3D_FLAG_INVERT), "Stereo3D side data"
+
+
+def _detect_packing(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) -> tuple[bool, float]:
+    """(side_by_side, score) from how alike the halves of early frames are; UserError if mono."""
+    step = max(1, int(info.fps))  # one frame a second over the first few seconds
+    scores_sbs, scores_tab = [], []
+    log_ = DecodeLog()
+    for decoded in decode_frames(info.path, info.fps, log_):
+        if decoded.index % step:
+            continue
+        gray = cv2.cvtColor(frame_to_rgb(decoded.frame, probe_width, max(2, probe_width * info.frame_height // info.frame_width)), cv2.COLOR_RGB2GRAY)
+        if gray.std() < 2.0:
+            continue  # a black or flat frame says nothing
+        h, w = gray.shape
+        scores_sbs.append(_halves_alike(gray[:, : w // 2], gray[:, w // 2 : 2 * (w // 2)]))
+        scores_tab.append(_halves_alike(gray[: h // 2], gray[h // 2 : 2 * (h // 2)]))
+        if len(scores_sbs) >= max_frames:
+            break
+    if not scores_sbs:
+        raise UserError(f"'{info.path}' shows no picture in its first seconds to detect the stereo layout from; pass --layout.")
+    sbs, tab = float(np.median(scores_sbs)), float(np.median(scores_tab))
+    best = max(sbs, tab)
+    if best < SAME_VIEW_MIN_CORRELATION:
+        raise UserError(f"'{info.path}' looks like mono video (its halves correlate at most {best:.2f}, "
+                        f"stereo views reach {SAME_VIEW_MIN_CORRELATION}); pass --layout if it is stereo.")
+    return sbs >= tab, best
+
+
+def _halves_alike(first: np.ndarray, second: np.ndarray, max_shift_fraction: float = 0.1) -> float:
+    """Best normalised correlation of two grayscale halves over horizontal shifts up to 10 % of width."""
+    a = first.astype(np.float32)
+    b = second.astype(np.float32)
+    max_shift = int(b.shape[1] * max_shift_fraction)
+    core = b[:, max_shift : b.shape[1] - max_shift]
+    return float(cv2.matchTemplate(a, core, cv2.TM_CCOEFF_NORMED).max())
