@@ -2,13 +2,16 @@
 
 Ground truth is float32 px at the pair's width, defined on the left view, NaN where unknown.
 Formats: Middlebury PNG/PGM (stored value / scale, 0 = unknown), PFM (float, inf = unknown),
-KITTI 16-bit PNG (value / 256, 0 = unknown).
+KITTI 16-bit PNG (value / 256, 0 = unknown); optional non-occlusion masks (Middlebury: 255 =
+non-occluded). Many pairs at once: a folder in the shared layout or a CSV manifest.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+
+import csv
 
 import cv2
 import numpy as np
@@ -18,12 +21,14 @@ from comfortkit.errors import UserError
 
 @dataclass(frozen=True)
 class StereoPair:
-    """A rectified pair: uint8 RGB views HxWx3 and signed ground truth (px, NaN unknown)."""
+    """A rectified pair: uint8 RGB views HxWx3, signed ground truth (px, NaN unknown) and,
+    when the dataset ships one, a non-occlusion mask (bool HxW, True = seen by both views)."""
 
     name: str
     left: np.ndarray
     right: np.ndarray
     disparity_px: np.ndarray | None = None
+    nonoccluded: np.ndarray | None = None
 
     @property
     def width_px(self) -> int:
@@ -76,16 +81,26 @@ def read_disparity(path: str | Path, scale: float | None = None) -> np.ndarray:
     return np.where(stored > 0, stored.astype(np.float32) / scale, np.nan).astype(np.float32)
 
 
+def read_mask(path: str | Path) -> np.ndarray:
+    """A non-occlusion mask image as bool: True where the value is 255 (Middlebury: 128 occluded, 0 unknown)."""
+    stored = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if stored is None:
+        raise UserError(f"Cannot read a mask from '{path}'; give an 8-bit PNG/PGM with 255 = non-occluded.")
+    return stored == 255
+
+
 def load_pair(left: str | Path, right: str | Path, disparity: str | Path | None = None,
-              scale: float | None = None, name: str | None = None) -> StereoPair:
-    """A pair from files; the views must be the same size as each other and the ground truth."""
+              scale: float | None = None, name: str | None = None, mask: str | Path | None = None) -> StereoPair:
+    """A pair from files; views, ground truth and mask must all be the same size."""
     left_rgb, right_rgb = read_rgb(left), read_rgb(right)
     if left_rgb.shape != right_rgb.shape:
         raise UserError(f"Left {left_rgb.shape[1]}x{left_rgb.shape[0]} and right {right_rgb.shape[1]}x{right_rgb.shape[0]} views differ in size.")
     gt = None if disparity is None else read_disparity(disparity, scale)
-    if gt is not None and gt.shape != left_rgb.shape[:2]:
-        raise UserError(f"Ground truth '{disparity}' is {gt.shape[1]}x{gt.shape[0]}, the views {left_rgb.shape[1]}x{left_rgb.shape[0]}.")
-    return StereoPair(name or Path(left).parent.name, left_rgb, right_rgb, gt)
+    nonoccluded = None if mask is None else read_mask(mask)
+    for label, array in ((disparity, gt), (mask, nonoccluded)):
+        if array is not None and array.shape != left_rgb.shape[:2]:
+            raise UserError(f"'{label}' is {array.shape[1]}x{array.shape[0]}, the views {left_rgb.shape[1]}x{left_rgb.shape[0]}.")
+    return StereoPair(name or Path(left).parent.name, left_rgb, right_rgb, gt, nonoccluded)
 
 
 SHARED_PAIRS = {"tsukuba": ("disp_left_x16.pgm", 16.0), "venus": ("disp_left_x8.pgm", 8.0), "teddy": ("disp_left_x4.png", 4.0)}
@@ -99,6 +114,31 @@ def load_shared_pair(folder: str | Path) -> StereoPair:
     return load_pair(folder / "left.png", folder / "right.png", folder / gt_name, scale, folder.name)
 
 
+def load_shared_pairs(folder: str | Path) -> list[StereoPair]:
+    """Every pair of the shared layout found in ``folder`` (subfolders named as in SHARED_PAIRS)."""
+    found = [load_shared_pair(Path(folder) / name) for name in SHARED_PAIRS if (Path(folder) / name / "left.png").exists()]
+    if not found:
+        raise UserError(f"'{folder}' holds none of the pair folders {', '.join(SHARED_PAIRS)}.")
+    return found
+
+
+MANIFEST_COLUMNS = ("name", "left", "right", "disparity", "scale", "mask")
+"""CSV manifest header; paths relative to the manifest; ``scale`` empty for PFM, ``mask`` optional."""
+
+
+def load_manifest(path: str | Path) -> list[StereoPair]:
+    """The pairs listed in a CSV manifest with the columns MANIFEST_COLUMNS."""
+    path = Path(path)
+    base = path.parent
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or not {"left", "right", "disparity"} <= set(rows[0]):
+        raise UserError(f"Manifest '{path}' needs a header with {', '.join(MANIFEST_COLUMNS)}.")
+    return [load_pair(base / row["left"], base / row["right"], base / row["disparity"],
+                      float(row["scale"]) if row.get("scale") else None, row.get("name") or None,
+                      base / row["mask"] if row.get("mask") else None) for row in rows]
+
+
 def motorcycle() -> StereoPair:
     """Middlebury 2014 motorcycle (741x500) from scikit-image's bundled data; inf -> NaN."""
     from skimage import data
@@ -110,8 +150,8 @@ def motorcycle() -> StereoPair:
 def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
     """The pair scaled to ``width_px`` (aspect kept); disparities scale with the width.
 
-    Views: area averaging down, cubic up. Ground truth: nearest neighbour, so no value is
-    invented at depth edges.
+    Views: area averaging down, cubic up. Ground truth and mask: nearest neighbour, so no
+    value is invented at depth edges.
     """
     height, width = pair.left.shape[:2]
     if width == width_px:
@@ -119,11 +159,13 @@ def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
     factor = width_px / width
     size = (width_px, max(1, int(round(height * factor))))
     interp = cv2.INTER_AREA if factor < 1 else cv2.INTER_CUBIC
-    gt = None
+    gt = mask = None
     if pair.disparity_px is not None:
         gt = cv2.resize(pair.disparity_px, size, interpolation=cv2.INTER_NEAREST) * np.float32(factor)
+    if pair.nonoccluded is not None:
+        mask = cv2.resize(pair.nonoccluded.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
     return replace(pair, left=cv2.resize(pair.left, size, interpolation=interp),
-                   right=cv2.resize(pair.right, size, interpolation=interp), disparity_px=gt)
+                   right=cv2.resize(pair.right, size, interpolation=interp), disparity_px=gt, nonoccluded=mask)
 
 
 def shift_image_x(image: np.ndarray, shift_px: float) -> np.ndarray:

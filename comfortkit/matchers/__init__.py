@@ -6,6 +6,6 @@ DEFAULT_MATCHER = "sgbm"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
 
 # Built-in matchers register themselves on import; add new ones here.
-from comfortkit.matchers import sgbm  # noqa: E402,F401
+from comfortkit.matchers import coarse_to_fine, dis, references, sgbm  # noqa: E402,F401
 
 __all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register"]
