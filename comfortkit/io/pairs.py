@@ -100,7 +100,7 @@ def load_pair(left: str | Path, right: str | Path, disparity: str | Path | None 
     for label, array in ((disparity, gt), (mask, nonoccluded)):
         if array is not None and array.shape != left_rgb.shape[:2]:
             raise UserError(f"'{label}' is {array.shape[1]}x{array.shape[0]}, the views {left_rgb.shape[1]}x{left_rgb.shape[0]}.")
-    return StereoPair(name or Path(left).parent.name, left_rgb, right_rgb, gt, nonoccluded)
+    return StereoPair(name or Path(left).resolve().parent.name, left_rgb, right_rgb, gt, nonoccluded)
 
 
 SHARED_PAIRS = {"tsukuba": ("disp_left_x16.pgm", 16.0), "venus": ("disp_left_x8.pgm", 8.0), "teddy": ("disp_left_x4.png", 4.0)}

@@ -1,0 +1,226 @@
+"""The ZDPShift protocol (seed paper "Disparity Has a Sign"; STEREO.md §4) on pairs with ground truth.
+
+Each pair is scaled to a fixed width (960 px by default, as in the paper; smaller pairs are
+upscaled), its right view is moved right by Δ so that ``d' = d - Δ``, every matcher runs on it
+over a fixed signed search range, and its dense output is scored against the relabelled truth.
+
+Scored pixels: ground truth known, non-occluded (the pair's mask, or one derived from the
+ground truth by ``visible_mask``), and matched inside the shifted right view. Every matcher
+returns dense ``px`` (its own hole filling); EPE is over all scored pixels, dense as on KITTI,
+so a matcher cannot improve by invalidating pixels; the share it marks invalid is reported
+(``invalid_pct``) with the EPE over its valid pixels only (``epe_valid_px``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+from comfortkit.disparity import SearchRange
+from comfortkit.errors import UserError
+from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
+from comfortkit.matchers import DEFAULT_MATCHER, create
+from comfortkit.synth import BEHIND_THRESHOLD_PX
+from comfortkit.writing import atomic_path, write_text_atomic
+
+REFERENCE_WIDTH_PX = 960
+"""Width at which the paper states Δ and the search range; both scale with ``width_px``."""
+DELTAS_PX = (-16, 0, 16, 24, 32)
+"""The paper's ZDP shifts at 960 px."""
+WIDE_DELTAS_PX = (-96, -64, -32, -16, 0, 16, 24, 32, 64, 96)
+"""Far beyond the paper's shifts, where range-limited matchers fail."""
+SEARCH_RANGE_PX = (-128.0, 384.0)
+"""The paper's inference bound at 960 px (§Recipe): wide enough for motorcycle at Δ = ±96."""
+
+
+@dataclass(frozen=True)
+class Result:
+    """One matcher on one pair at one ZDP shift; px at the bench width, shares in % of scored pixels."""
+
+    matcher: str
+    pair: str
+    delta_px: int
+    epe_px: float
+    bad1_pct: float
+    bad3_pct: float
+    behind_true_pct: float
+    behind_error_pct: float
+    """|predicted − true| share of pixels behind the screen (d < −0.5 px), percentage points."""
+    invalid_pct: float
+    epe_valid_px: float
+    scored_pct: float
+    seconds: float
+
+
+def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:
+    """ZDP shifts stated at 960 px, scaled to ``width_px`` and rounded to whole px (exact shifts)."""
+    return sorted({int(round(d * width_px / REFERENCE_WIDTH_PX)) for d in deltas_px})
+
+
+def scored_mask(gt_px: np.ndarray, nonoccluded: np.ndarray) -> np.ndarray:
+    """Pixels to score: known, non-occluded, and with their match ``x - d`` inside the right view."""
+    width = gt_px.shape[1]
+    known = np.isfinite(gt_px)
+    x_right = np.arange(width)[None, :] - np.where(known, gt_px, 0)
+    return known & nonoccluded & (x_right >= 0) & (x_right <= width - 1)
+
+
+def score(px: np.ndarray, valid: np.ndarray, gt_px: np.ndarray, scored: np.ndarray) -> dict[str, float]:
+    """Error metrics of dense ``px`` against ``gt_px`` over ``scored`` pixels (px; % of scored)."""
+    if not scored.any():
+        raise ValueError("no pixel to score")
+    error = np.abs(px[scored] - gt_px[scored])
+    behind_true = gt_px[scored] < BEHIND_THRESHOLD_PX
+    behind_predicted = px[scored] < BEHIND_THRESHOLD_PX
+    trusted = valid[scored]
+    return {
+        "epe_px": float(error.mean()),
+        "bad1_pct": float(100 * (error > 1).mean()),
+        "bad3_pct": float(100 * (error > 3).mean()),
+        "behind_true_pct": float(100 * behind_true.mean()),
+        "behind_error_pct": float(100 * abs(behind_predicted.mean() - behind_true.mean())),
+        "invalid_pct": float(100 * (1 - trusted.mean())),
+        "epe_valid_px": float(error[trusted].mean()) if trusted.any() else float("nan"),
+        "scored_pct": float(100 * scored.mean()),
+    }
+
+
+@dataclass(frozen=True)
+class BenchReport:
+    width_px: int
+    search_range_px: tuple[float, float]
+    deltas_px: list[int]
+    results: list[Result]
+    machine: str
+    default_matcher: str = DEFAULT_MATCHER
+
+    def matchers(self) -> list[str]:
+        return list(dict.fromkeys(r.matcher for r in self.results))
+
+    def pairs(self) -> list[str]:
+        return list(dict.fromkeys(r.pair for r in self.results))
+
+    def find(self, matcher: str, pair: str, delta_px: int) -> Result:
+        return next(r for r in self.results if (r.matcher, r.pair, r.delta_px) == (matcher, pair, delta_px))
+
+
+def machine_description() -> str:
+    """CPU, core count, OpenCV version and load average: timings mean nothing without them."""
+    import cv2
+
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    cpu = platform.processor() or platform.machine()
+    return f"{cpu}, {os.cpu_count()} cores, no GPU used, OpenCV {cv2.__version__}, Python {platform.python_version()}, load average {load}"
+
+
+def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int = REFERENCE_WIDTH_PX,
+              deltas_px: Iterable[float] = DELTAS_PX, repeats: int = 1,
+              progress: Callable[[str], None] | None = None) -> BenchReport:
+    """Every matcher on every pair at every Δ (stated at 960 px); ``seconds`` is the fastest of ``repeats`` calls."""
+    scale = width_px / REFERENCE_WIDTH_PX
+    search = SearchRange(SEARCH_RANGE_PX[0] * scale, SEARCH_RANGE_PX[1] * scale)
+    deltas = deltas_at_width(deltas_px, width_px)
+    matchers = {name: create(name) for name in matcher_names}
+    results = []
+    for pair in pairs:
+        if pair.disparity_px is None:
+            raise ValueError(f"pair '{pair.name}' has no ground truth")
+        sized = resize_pair(pair, width_px)
+        nonoccluded = sized.nonoccluded if sized.nonoccluded is not None else visible_mask(sized.disparity_px)
+        for delta in deltas:
+            shifted = shift_zdp(sized, delta)
+            scored = scored_mask(shifted.disparity_px, nonoccluded)
+            for name, matcher in matchers.items():
+                seconds = float("inf")
+                for _ in range(max(1, repeats)):
+                    start = time.perf_counter()
+                    disparity = matcher.match(shifted.left, shifted.right, search)
+                    seconds = min(seconds, time.perf_counter() - start)
+                metrics = score(disparity.px, disparity.valid, shifted.disparity_px, scored)
+                results.append(Result(name, pair.name, delta, seconds=seconds, **metrics))
+                if progress:
+                    progress(f"{name} on {pair.name} at Δ = {delta:+d} px: EPE {metrics['epe_px']:.2f} px")
+    return BenchReport(width_px, (search.min_px, search.max_px), deltas, results, machine_description())
+
+
+def markdown(report: BenchReport) -> str:
+    """EPE per Δ for every matcher and pair, with bad-3, behind-share error, invalid share and time."""
+    deltas = report.deltas_px
+    header = (["matcher", "pair"] + [f"EPE Δ={d:+d} (px)" for d in deltas]
+              + ["EPE spread (px)", "bad-1 (%)", "bad-3 (%)", "behind err (pp)", "invalid (%)", "s/pair"])
+    lines = [f"ZDPShift protocol at {report.width_px} px width, search range "
+             f"[{report.search_range_px[0]:g}, {report.search_range_px[1]:g}] px; errors over known, non-occluded "
+             f"pixels; bad-1/bad-3/behind err/invalid are means over Δ, s/pair the median over Δ. Machine: {report.machine}. "
+             f"Default matcher: `{report.default_matcher}`.", "",
+             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for matcher in report.matchers():
+        for pair in report.pairs():
+            rows = [report.find(matcher, pair, d) for d in deltas]
+            epe = [r.epe_px for r in rows]
+            cells = [matcher, pair] + [f"{e:.2f}" for e in epe] + [
+                f"{max(epe) - min(epe):.2f}",
+                f"{np.mean([r.bad1_pct for r in rows]):.1f}",
+                f"{np.mean([r.bad3_pct for r in rows]):.1f}",
+                f"{np.mean([r.behind_error_pct for r in rows]):.1f}",
+                f"{np.mean([r.invalid_pct for r in rows]):.1f}",
+                f"{np.median([r.seconds for r in rows]):.3f}",
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_epe(report: BenchReport, path: str | Path) -> None:
+    """EPE vs Δ, one panel per pair, one line per matcher, log scale (the paper's Figure 3)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pairs = report.pairs()
+    fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs), 3.4), squeeze=False, sharey=True)
+    for ax, pair in zip(axes[0], pairs):
+        for matcher in report.matchers():
+            epe = [report.find(matcher, pair, d).epe_px for d in report.deltas_px]
+            style = "--" if matcher in ("onesided", "reposition") else "-"
+            ax.plot(report.deltas_px, epe, style, marker="o", markersize=3, label=matcher)
+        ax.set_yscale("log")
+        ax.set_title(pair)
+        ax.set_xlabel(f"ZDP shift Δ (px at {report.width_px} px)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("EPE (px)")
+    axes[0][-1].legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, dpi=120, format="png")
+    plt.close(fig)
+
+
+def write_json(report: BenchReport, path: str | Path) -> None:
+    """The report as JSON: settings, machine, ``results`` (one object per matcher, pair, Δ; NaN as null), ``default_matcher``."""
+    payload = {"width_px": report.width_px, "search_range_px": list(report.search_range_px),
+               "deltas_px": report.deltas_px, "machine": report.machine,
+               "default_matcher": report.default_matcher,
+               "results": [{k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in asdict(r).items()}
+                           for r in report.results]}
+    write_text_atomic(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")
+
+
+BUILTIN_PAIRS = ("motorcycle", "tsukuba", "venus", "teddy")
+"""Pairs that need no files: scikit-image's motorcycle and the Middlebury pairs shipped in the package."""
+
+
+def builtin_pair(name: str) -> StereoPair:
+    """One of BUILTIN_PAIRS, with ground truth."""
+    from comfortkit.io.pairs import motorcycle
+    from comfortkit.synth import shipped_pair
+
+    if name not in BUILTIN_PAIRS:
+        raise UserError(f"Unknown built-in pair '{name}'; choose one of: {', '.join(BUILTIN_PAIRS)}.")
+    return motorcycle() if name == "motorcycle" else shipped_pair(name)

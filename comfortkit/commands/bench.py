@@ -1,0 +1,108 @@
+"""`comfort bench`: the signed-disparity benchmark (ZDPShift protocol) over registered matchers."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+from rich.markdown import Markdown
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from typing_extensions import Annotated
+
+from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, builtin_pair, deltas_at_width, markdown,
+                              plot_epe, run_bench, write_json)
+from comfortkit.errors import UserError
+from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
+from comfortkit.matchers import names
+
+SHARED_PAIRS_FOLDER = Path("../shared/data/pairs")
+
+
+def bench(
+    pair: Annotated[Optional[List[str]], typer.Option(
+        metavar="LEFT,RIGHT,GT", help="A pair with ground truth: three paths separated by commas (GT: PFM, or "
+        "PNG/PGM with --gt-scale). Repeatable.")] = None,
+    gt_scale: Annotated[Optional[List[float]], typer.Option(
+        help="Per --pair, in order: disparity px = stored value / S (Middlebury 2003 quarter 4, Tsukuba 16, "
+        "KITTI 256; 1 for PFM).")] = None,
+    mask: Annotated[Optional[List[Path]], typer.Option(
+        help="Per --pair, in order: non-occlusion mask (8-bit, 255 = scored). Without it occlusions are derived "
+        "from the ground truth.")] = None,
+    builtin: Annotated[Optional[List[str]], typer.Option(
+        help=f"Built-in pair: {', '.join(BUILTIN_PAIRS)}. Repeatable. Default motorcycle when no pair is given.")] = None,
+    shared_pairs: Annotated[bool, typer.Option(
+        help="Add tsukuba, venus and teddy from ../shared/data/pairs (or the copies shipped in the package).")] = False,
+    pairs: Annotated[Optional[Path], typer.Option(
+        help="A folder in the shared layout (tsukuba/, venus/, teddy/) or a CSV manifest "
+        "(name,left,right,disparity,scale,mask; paths relative to it).")] = None,
+    matcher: Annotated[Optional[List[str]], typer.Option(help="Matcher to compare. Repeatable; default all registered.")] = None,
+    width_px: Annotated[int, typer.Option(min=64, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
+    deltas_px: Annotated[str, typer.Option(
+        help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
+        "±96 px.")] = ",".join(str(d) for d in DELTAS_PX),
+    repeats: Annotated[int, typer.Option(min=1, help="Calls per measurement; the time reported is the fastest.")] = 1,
+    json_path: Annotated[Optional[Path], typer.Option("--json", help="Write every result as JSON here.")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder.")] = None,
+) -> None:
+    """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
+    console = Console(stderr=True)
+    try:
+        chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
+        deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else _numbers(deltas_px)
+        matchers = matcher or names()
+        for name in matchers:
+            if name not in names():
+                raise UserError(f"Unknown matcher '{name}'; choose one of: {', '.join(names())}.")
+        total = len(chosen_pairs) * len(deltas_at_width(deltas, width_px)) * len(matchers)
+        with Progress(TextColumn("{task.description}"), BarColumn(), TimeRemainingColumn(), console=console) as bar:
+            task = bar.add_task("benchmarking", total=total)
+            report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats,
+                               progress=lambda text: bar.update(task, advance=1, description=text))
+    except UserError as error:
+        console.print(f"[red]{error}[/red]")
+        raise typer.Exit(2)
+    table = markdown(report)
+    Console().print(Markdown(table))
+    if json_path:
+        write_json(report, json_path)
+    if out:
+        from comfortkit.writing import write_text_atomic
+
+        write_text_atomic(out / "bench.md", table)
+        plot_epe(report, out / "bench.png")
+
+
+def _numbers(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UserError(f"--deltas-px takes numbers separated by commas (e.g. -16,0,16,24,32) or 'wide', not '{text}'.")
+
+
+def _pairs(triples, scales, masks, builtins, shared, folder_or_manifest):
+    if scales and len(scales) != len(triples):
+        raise UserError(f"Give one --gt-scale per --pair ({len(triples)} pairs, {len(scales)} scales), or none for PFM.")
+    if masks and len(masks) != len(triples):
+        raise UserError(f"Give one --mask per --pair ({len(triples)} pairs, {len(masks)} masks), or none.")
+    chosen = []
+    for i, triple in enumerate(triples):
+        paths = [p.strip() for p in triple.split(",")]
+        if len(paths) != 3:
+            raise UserError(f"--pair takes LEFT,RIGHT,GT (three paths separated by commas), not '{triple}'.")
+        chosen.append(load_pair(*paths, scale=scales[i] if scales else None, mask=masks[i] if masks else None))
+    chosen += [builtin_pair(name) for name in builtins]
+    if shared:
+        chosen += load_shared_pairs(SHARED_PAIRS_FOLDER) if SHARED_PAIRS_FOLDER.is_dir() else [
+            builtin_pair(name) for name in ("tsukuba", "venus", "teddy")]
+    if folder_or_manifest:
+        chosen += load_shared_pairs(folder_or_manifest) if folder_or_manifest.is_dir() else load_manifest(folder_or_manifest)
+    chosen = chosen or [builtin_pair("motorcycle")]
+    seen: dict[str, int] = {}
+    for i, stereo_pair in enumerate(chosen):  # names key the report: make them unique
+        seen[stereo_pair.name] = seen.get(stereo_pair.name, 0) + 1
+        if seen[stereo_pair.name] > 1:
+            chosen[i] = replace(stereo_pair, name=f"{stereo_pair.name}-{seen[stereo_pair.name]}")
+    return chosen
