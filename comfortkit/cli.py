@@ -1,0 +1,47 @@
+"""The `comfort` command: a thin typer app that registers the subcommands and turns errors into one sentence."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import click
+import typer
+
+from comfortkit.commands.analyze import analyze
+from comfortkit.commands.listings import budgets, displays, matchers
+from comfortkit.console import console
+from comfortkit.errors import UserError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.")
+app.command("analyze")(analyze)
+app.command("displays")(displays)
+app.command("budgets")(budgets)
+app.command("matchers")(matchers)
+
+
+def main() -> None:
+    """Entry point: runs the app; bad input prints one sentence and exits with status 2."""
+    command = typer.main.get_command(app)
+    try:
+        command.main(prog_name="comfort", standalone_mode=False)
+    except UserError as error:
+        console.print(f"[bold red]error:[/] {error}", highlight=False)
+        sys.exit(2)
+    except click.exceptions.Exit as done:
+        sys.exit(done.exit_code)
+    except click.ClickException as error:
+        error.show()
+        sys.exit(error.exit_code)
+    except click.exceptions.Abort:
+        console.print("interrupted")
+        sys.exit(130)
+    except KeyboardInterrupt:
+        console.print("interrupted: outputs already complete were kept, nothing half-written was left behind")
+        sys.exit(130)
+    except Exception as error:  # a bug: still one sentence, the traceback on request
+        if os.environ.get("COMFORTKIT_DEBUG"):
+            raise
+        console.print(f"[bold red]internal error:[/] {type(error).__name__}: {error} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)", highlight=False)
+        sys.exit(1)

@@ -1,0 +1,87 @@
+"""Per-frame disparity statistics: robust percentiles, behind share, window violations, histogram.
+
+Display-independent (all in %W of the eye width), so a cached frame serves any display;
+angles and divergence are derived at scoring time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from comfortkit.disparity import Disparity
+
+PERCENTILES = (1, 5, 50, 95, 99)
+HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
+"""0.02 %W bins over ±50 %W: fine enough to pool shot percentiles to well under 0.1 %W."""
+BEHIND_THRESHOLD_PX = -0.5
+"""Behind the screen: d < -0.5 px at the matching width (ZDPShift protocol, STEREO.md §4)."""
+FRONT_THRESHOLD_PX = 0.5
+WINDOW_EDGE_BAND_PCT = 2.0
+"""Width of the frame-edge band, in %W, in which in-front content violates the stereo window."""
+MIN_VALID_SHARE = 0.02
+"""Below this share of valid pixels a frame's statistics are not computed (NaN)."""
+
+
+@dataclass(frozen=True)
+class FrameStats:
+    """Statistics of one analysed frame; disparities in %W of the per-eye width."""
+
+    frame: int
+    time_s: float
+    disp_p1_pct: float
+    disp_p5_pct: float
+    disp_p50_pct: float
+    disp_p95_pct: float
+    disp_p99_pct: float
+    behind_share: float
+    valid_share: float
+    window_left_share: float
+    window_right_share: float
+    histogram: np.ndarray
+
+    @classmethod
+    def scalar_fields(cls) -> list[str]:
+        return [f.name for f in fields(cls) if f.name != "histogram"]
+
+
+def frame_stats(frame: int, time_s: float, disparity: Disparity) -> FrameStats:
+    """Statistics of a matched frame over its valid pixels (p1/p99 are the robust extremes)."""
+    width = disparity.width_px
+    pct = disparity.px * np.float32(100.0 / width)
+    valid = disparity.valid & np.isfinite(pct)
+    values = pct[valid]
+    valid_share = float(valid.mean())
+    histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[0].astype(np.int32)
+    if valid_share < MIN_VALID_SHARE:
+        nan = float("nan")
+        return FrameStats(frame, time_s, nan, nan, nan, nan, nan, nan, valid_share, nan, nan, histogram)
+    p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
+    behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
+    band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
+    return FrameStats(frame, time_s, p1, p5, p50, p95, p99, behind, valid_share,
+                      _front_share(disparity, slice(0, band)), _front_share(disparity, slice(width - band, width)),
+                      histogram)
+
+
+def _front_share(disparity: Disparity, columns: slice) -> float:
+    """Share of the valid pixels in a column band that are in front of the screen."""
+    valid = disparity.valid[:, columns]
+    if not valid.any():
+        return 0.0
+    return float((disparity.px[:, columns][valid] > FRONT_THRESHOLD_PX).mean())
+
+
+def pooled_percentiles_pct(histograms: np.ndarray, percentiles=PERCENTILES) -> np.ndarray:
+    """Percentiles (%W) of all valid pixels of many frames, from their summed histograms.
+
+    Linear interpolation inside the 0.02 %W bin that holds each rank.
+    """
+    counts = np.asarray(histograms, dtype=np.int64).reshape(-1, len(HISTOGRAM_EDGES_PCT) - 1).sum(axis=0)
+    total = counts.sum()
+    if total == 0:
+        return np.full(len(percentiles), np.nan)
+    cumulative = np.concatenate([[0], np.cumsum(counts)])
+    ranks = np.asarray(percentiles, dtype=np.float64) / 100.0 * total
+    return np.interp(ranks, cumulative, HISTOGRAM_EDGES_PCT)

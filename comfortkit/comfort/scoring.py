@@ -1,0 +1,132 @@
+"""Per-shot scores: pooled percentiles, worst frame, depth jump at the cut, verdict and reasons.
+
+Verdicts: ``fail`` when the shot's pooled p1/p99 break the budget (or anything diverges),
+``warn`` for brief excursions of single frames, window violations and large depth jumps at
+the cut (ITU-R BT.2160-2 §4.2), ``ok`` otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from comfortkit.comfort.budget import BudgetLimits
+from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT, FrameStats, pooled_percentiles_pct
+from comfortkit.geometry import Display
+from comfortkit.shots import Shot
+
+TOLERANCE_PCT = 0.05
+"""Excess below this (%W) is measurement noise, not a violation."""
+WINDOW_VIOLATION_WARN_SHARE = 0.05
+"""A frame-edge band with more than 5 % of its pixels in front of the screen violates the window."""
+BRIEF_MAX_FRAME_SHARE = 0.25
+"""Excursions in at most a quarter of a shot's analysed frames count as brief."""
+VERDICTS = ("ok", "warn", "fail")
+"""Verdicts from best to worst."""
+DEFAULT_MAX_JUMP_PCT = 2.0
+"""Median-disparity change at a cut above which a shot is flagged (qualitative in BT.2160-2)."""
+
+
+@dataclass(frozen=True)
+class ShotScore:
+    """A shot's comfort: disparities in %W, angles in degrees, shares in 0..1."""
+
+    shot: int
+    start_frame: int
+    end_frame: int
+    start_s: float
+    end_s: float
+    analysed_frames: int
+    disp_p1_pct: float
+    disp_p5_pct: float
+    disp_p50_pct: float
+    disp_p95_pct: float
+    disp_p99_pct: float
+    angle_p1_deg: float
+    angle_p99_deg: float
+    behind_share: float
+    valid_share: float
+    divergent_share: float
+    jump_pct: float
+    worst_frame: int
+    verdict: str
+    reasons: tuple[str, ...]
+
+
+def score_shot(shot: Shot, frames: list[FrameStats], previous: list[FrameStats], limits: BudgetLimits,
+               display: Display, fps: float, max_jump_pct: float = DEFAULT_MAX_JUMP_PCT) -> ShotScore:
+    """Score one shot from its analysed frames (``previous``: the frames of the shot before, if any)."""
+    usable = [f for f in frames if math.isfinite(f.disp_p50_pct)]
+    start_s, end_s = shot.start_frame / fps, (shot.end_frame + 1) / fps
+    if not usable:
+        nan = float("nan")
+        return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), nan, nan, nan, nan, nan,
+                         nan, nan, nan, 0.0, nan, nan, shot.start_frame, "warn",
+                         ("no analysed frame with enough valid disparity: not scored",))
+    histograms = np.stack([f.histogram for f in usable])
+    p1, p5, p50, p95, p99 = (float(v) for v in pooled_percentiles_pct(histograms))
+    counts = histograms.sum(axis=1)
+    divergent = float(_share_below(histograms, -display.divergence_pct).sum() / max(1, counts.sum()))
+    previous_usable = [f for f in previous if math.isfinite(f.disp_p50_pct)]
+    jump = usable[0].disp_p50_pct - previous_usable[-1].disp_p50_pct if previous_usable else 0.0
+
+    reasons: list[str] = []
+    verdict = VERDICTS[0]
+
+    def flag(level: str, text: str) -> None:
+        nonlocal verdict
+        reasons.append(f"{level}: {text}")
+        verdict = max(verdict, level, key=VERDICTS.index)
+
+    if p1 < -display.divergence_pct:
+        flag("fail", f"divergence: behind {-p1:.2f} %W exceeds the eye separation ({display.divergence_pct:.2f} %W on {display.name})")
+    _check_side(flag, limits, "front", p99, [f.disp_p99_pct for f in usable], limits.front_max_pct, limits.brief_front_max_pct)
+    _check_side(flag, limits, "behind", -p1, [-f.disp_p1_pct for f in usable], limits.behind_max_pct, limits.brief_behind_max_pct)
+    if p99 - p1 > limits.total_max_pct + TOLERANCE_PCT:
+        flag("fail", f"{limits.rule}: total range {p99 - p1:.2f} %W > {limits.total_max_pct:.2f} %W (+{p99 - p1 - limits.total_max_pct:.2f})")
+    for side in ("left", "right"):
+        shares = [getattr(f, f"window_{side}_share") for f in usable]
+        if max(shares) > WINDOW_VIOLATION_WARN_SHARE:
+            flag("warn", f"window violation at the {side} edge: up to {100 * max(shares):.0f} % of the edge in front of the screen")
+    if previous_usable and abs(jump) > max_jump_pct:
+        flag("warn", f"depth jump at the cut: median moves {jump:+.2f} %W (limit {max_jump_pct:.2f} %W)")
+
+    worst = max(usable, key=lambda f: max(f.disp_p99_pct - limits.front_max_pct, -f.disp_p1_pct - limits.behind_max_pct))
+    return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), p1, p5, p50, p95, p99,
+                     float(display.parallax_angle_deg(p1)), float(display.parallax_angle_deg(p99)),
+                     float(np.mean([f.behind_share for f in usable])), float(np.mean([f.valid_share for f in frames])),
+                     divergent, float(jump), worst.frame, verdict, tuple(reasons))
+
+
+def worst_verdict(verdicts) -> str:
+    """The worst of some verdicts ('ok' for none)."""
+    return max(verdicts, key=VERDICTS.index, default=VERDICTS[0])
+
+
+def _check_side(flag, limits: BudgetLimits, side: str, pooled_pct: float, frame_pcts: list[float],
+                limit_pct: float, brief_limit_pct: float | None) -> None:
+    """Fail on a sustained excess; warn on brief excursions of a few frames.
+
+    Brief: at most BRIEF_MAX_FRAME_SHARE of the analysed frames exceed the limit, each within the
+    rule's brief-excursion limit (Sky) or, for rules without one, with the pooled value inside.
+    """
+    if not math.isfinite(limit_pct):
+        return
+    worst_pct = max(frame_pcts)
+    over_share = float(np.mean([v > limit_pct + TOLERANCE_PCT for v in frame_pcts]))
+    if over_share == 0 and pooled_pct <= limit_pct + TOLERANCE_PCT:
+        return
+    brief = over_share <= BRIEF_MAX_FRAME_SHARE and (
+        worst_pct <= brief_limit_pct + TOLERANCE_PCT if brief_limit_pct is not None else pooled_pct <= limit_pct + TOLERANCE_PCT)
+    if brief:
+        flag("warn", f"{limits.rule}: brief excursion, {100 * over_share:.0f} % of frames reach {side} {worst_pct:.2f} %W > {limit_pct:.2f} %W")
+    else:
+        flag("fail", f"{limits.rule}: {side} {pooled_pct:.2f} %W > {limit_pct:.2f} %W (+{pooled_pct - limit_pct:.2f})")
+
+
+def _share_below(histograms: np.ndarray, threshold_pct: float) -> np.ndarray:
+    """Per-frame pixel counts below ``threshold_pct`` (bin resolution)."""
+    cut = int(np.searchsorted(HISTOGRAM_EDGES_PCT, threshold_pct)) - 1
+    return histograms[:, : max(0, cut)].sum(axis=1)

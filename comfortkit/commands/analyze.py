@@ -1,0 +1,109 @@
+"""`comfort analyze`: signed disparity, per-shot comfort scores and reports for a stereo video."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.table import Table
+
+from comfortkit.commands.options import BudgetOption, DisplayOption, EyeSeparationOption, ScreenWidthOption, ViewingDistanceOption
+from comfortkit.comfort.scoring import VERDICTS, worst_verdict
+from comfortkit.console import console, progress_bar
+from comfortkit.errors import UserError
+from comfortkit.geometry import display_from_options
+from comfortkit.matchers import DEFAULT_MATCHER
+from comfortkit.pipeline import AnalysisSettings, analyze as run_analysis
+from comfortkit.report.plots import write_plots
+from comfortkit.report.tables import write_tables
+from comfortkit.synth import SAMPLE_SHOTS, generate_clip
+
+VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
+
+
+def ensure_writable_folder(folder: Path) -> None:
+    """Create ``folder`` if needed and prove a file can be written there, or say why not."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
+            pass
+    except OSError as error:
+        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with --out.") from None
+
+
+def analyze(
+    input: Optional[Path] = typer.Argument(None, help="Stereo video (left eye's file with --right).", show_default=False),
+    sample: bool = typer.Option(False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder [default: ./<input stem>.comfort]."),
+    right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
+    layout: str = typer.Option("auto", "--layout", help="auto, sbs, hsbs, tab or htab (auto: container metadata, else compare the halves)."),
+    swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
+    display: str = DisplayOption,
+    screen_width_m: Optional[float] = ScreenWidthOption,
+    viewing_distance_m: Optional[float] = ViewingDistanceOption,
+    eye_separation_m: Optional[float] = EyeSeparationOption,
+    budget: str = BudgetOption,
+    matcher: str = typer.Option(DEFAULT_MATCHER, "--matcher", help="Signed matcher (see `comfort matchers`)."),
+    analysis_fps: float = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched (every frame is still seen by the cut detector)."),
+    width: int = typer.Option(960, "--width", help="Matching width in px (each eye is scaled to it)."),
+    cuts: Optional[Path] = typer.Option(None, "--cuts", help="Cut list: one frame number (0-based, first frame of a shot) per line, instead of detection."),
+    cut_threshold: float = typer.Option(27.0, "--cut-threshold", help="PySceneDetect ContentDetector threshold."),
+    max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Per-frame cache [default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit]."),
+    fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
+) -> None:
+    """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
+
+    Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
+    for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
+    """
+    if fail_on not in ("never", "warn", "fail"):
+        raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
+    if sample == (input is not None):
+        raise UserError("Give one input video, or --sample for the built-in clip.")
+    target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
+    stem = "sample" if sample else input.stem
+    out_dir = out or Path(f"{stem}.comfort")
+    ensure_writable_folder(out_dir)
+    if sample:
+        console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
+        input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
+    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, layout=layout, right=right, swap_eyes=swap_eyes,
+                                analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
+                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
+    with progress_bar() as bar:
+        task = bar.add_task("analysing", total=None)
+        result = run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
+        source = result.source
+        console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
+                      f"eye {source.eye_width_px}x{source.eye_height_px} px")
+        plots = bar.add_task("writing report", total=len(result.shots) + 1)
+        written = write_tables(result, out_dir)
+        bar.advance(plots)
+        written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+    for error in result.decode_errors:
+        console.print(f"[yellow]warning:[/] {error}")
+    for first, last in result.missing_frames:
+        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
+    console.print(_shot_table(result))
+    for shot in result.shots:
+        for reason in shot.reasons:
+            console.print(f"  shot {shot.shot}: {reason}", highlight=False)
+    console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
+    worst = worst_verdict(s.verdict for s in result.shots)
+    if fail_on != "never" and VERDICTS.index(worst) >= VERDICTS.index(fail_on):
+        raise typer.Exit(3)
+
+
+def _shot_table(result) -> Table:
+    table = Table(title=f"{result.display.describe()} · budget {result.limits.rule}")
+    for column in ("shot", "frames", "p1 %W", "p50 %W", "p99 %W", "angle p1..p99 °", "behind", "verdict"):
+        table.add_column(column, no_wrap=True)
+    for s in result.shots:
+        table.add_row(str(s.shot), f"{s.start_frame}–{s.end_frame}", f"{s.disp_p1_pct:+.2f}", f"{s.disp_p50_pct:+.2f}",
+                      f"{s.disp_p99_pct:+.2f}", f"{s.angle_p1_deg:+.2f}..{s.angle_p99_deg:+.2f}", f"{100 * s.behind_share:.0f} %",
+                      f"[{VERDICT_STYLES[s.verdict]}]{s.verdict}[/]")
+    return table

@@ -1,0 +1,56 @@
+"""`comfort displays`, `comfort budgets`, `comfort matchers`: what can be chosen, with its numbers."""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from comfortkit.comfort import budget_limits, create_rule, rule_names
+from comfortkit.commands.options import DisplayOption, EyeSeparationOption, ScreenWidthOption, ViewingDistanceOption
+from comfortkit.geometry import DISPLAY_PRESETS, display_from_options
+from comfortkit.matchers import DEFAULT_MATCHER, describe, names
+
+stdout = Console()
+
+
+def displays() -> None:
+    """Display presets: screen width (m), viewing distance (m), eye separation (m), and what 1° and divergence are in %W."""
+    table = Table(title="Display presets (override any number with --screen-width-m, --viewing-distance-m, --eye-separation-m)")
+    for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
+        table.add_column(column, justify="right")
+    for d in DISPLAY_PRESETS.values():
+        table.add_row(d.name, f"{d.screen_width_m:.3f}", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}",
+                      f"{float(d.pct_from_parallax_angle_deg(1.0)):.2f}", f"{d.divergence_pct:.2f}")
+    stdout.print(table)
+
+
+def budgets(
+    display: str = DisplayOption,
+    screen_width_m: Optional[float] = ScreenWidthOption,
+    viewing_distance_m: Optional[float] = ViewingDistanceOption,
+    eye_separation_m: Optional[float] = EyeSeparationOption,
+) -> None:
+    """Comfort budgets and their limits in %W on a display (divergence applied to every rule)."""
+    target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
+    table = Table(title=f"Budgets on {target.describe()}")
+    for column in ("name", "front_max_pct", "behind_max_pct", "total_max_pct", "description"):
+        table.add_column(column, overflow="fold")
+    show = lambda v: "—" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
+    for name in rule_names():
+        limits = budget_limits(name, target)
+        table.add_row(name, show(limits.front_max_pct), show(limits.behind_max_pct), show(limits.total_max_pct), create_rule(name).description)
+    stdout.print(table)
+
+
+def matchers() -> None:
+    """Registered signed matchers (the default is marked)."""
+    table = Table(title="Matchers (accuracy and speed: README, 'Matchers')")
+    table.add_column("name")
+    table.add_column("description", overflow="fold")
+    for name in names():
+        table.add_row(name + (" (default)" if name == DEFAULT_MATCHER else ""), describe(name))
+    stdout.print(table)

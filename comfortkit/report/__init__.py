@@ -1,0 +1,1 @@
+"""Reports of an analysis: tables (CSV, JSON) and pictures (PNG)."""

@@ -1,0 +1,54 @@
+"""`analyze` against exact ground truth: cuts, per-frame p1/p99 and behind share on generated clips."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from comfortkit.pipeline import AnalysisSettings, analyze
+
+
+@pytest.fixture(scope="module")
+def analysis(ground_truth_clip, tmp_path_factory):
+    settings = AnalysisSettings(analysis_fps=8.0, cache_root=tmp_path_factory.mktemp("cache"))
+    return analyze(ground_truth_clip.path, settings)
+
+
+def test_cuts_are_found_within_one_frame(analysis, ground_truth_clip):
+    found = [shot.start_frame for shot in analysis.shots[1:]]
+    assert len(found) == len(ground_truth_clip.cut_frames)
+    for got, expected in zip(found, ground_truth_clip.cut_frames):
+        assert abs(got - expected) <= 1
+
+
+def _truth_and_measured(analysis, clip, column):
+    truth = {t.frame: getattr(t, column) for t in clip.truth}
+    measured = getattr(analysis.frames, column)
+    return np.array([truth[int(f)] for f in analysis.frames.frame]), measured
+
+
+@pytest.mark.parametrize("column", ["disp_p1_pct", "disp_p99_pct"])
+def test_robust_extremes_match_ground_truth_within_0_1_pct(analysis, ground_truth_clip, column):
+    truth, measured = _truth_and_measured(analysis, ground_truth_clip, column)
+    for shot in (1, 2, 3):
+        in_shot = analysis.frames.shot == shot
+        error = np.median(np.abs(measured[in_shot] - truth[in_shot]))
+        assert error <= 0.1, f"shot {shot}: median |{column} error| {error:.3f} %W"
+
+
+def test_behind_share_within_three_points(analysis, ground_truth_clip):
+    truth, measured = _truth_and_measured(analysis, ground_truth_clip, "behind_share")
+    assert np.median(np.abs(measured - truth)) <= 0.03
+
+
+def test_drift_within_a_shot_is_followed(analysis, ground_truth_clip):
+    """Shot 2 moves forward by 15 px (1.56 %W) over its frames: the measured median must too."""
+    truth, measured = _truth_and_measured(analysis, ground_truth_clip, "disp_p50_pct")
+    in_shot = analysis.frames.shot == 2
+    assert truth[in_shot][-1] - truth[in_shot][0] > 1.2
+    np.testing.assert_allclose(measured[in_shot], truth[in_shot], atol=0.15)
+
+
+def test_layout_detected_as_half_side_by_side(analysis):
+    assert analysis.source.layout.name == "hsbs"
+    assert analysis.source.eye_width_px == 960
