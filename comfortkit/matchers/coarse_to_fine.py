@@ -18,16 +18,18 @@ class CoarseToFineMatcher:
 
     1. Grey SGBM at 1/``coarse_factor`` size over the whole given range (``factor²`` fewer pixels,
        ``factor`` fewer hypotheses).
-    2. Colour SGBM at full size over the coarse p1..p99 of valid pixels, widened by at least
+    2. SGBM at full size over the coarse p1..p99 of valid pixels, widened by at least
        ``margin_px`` each side (px at full size; SGBM takes hypotheses by 16, the slack is split
        evenly), clipped to the given range.
     Because the fine range moves with the content, a ZDP shift changes neither the work nor
     the result (flat EPE over Δ), and any |Δ| inside the search range works.
     """
 
-    def __init__(self, coarse_factor: int = 4, margin_px: float = 4.0):
+    def __init__(self, coarse_factor: int = 4, margin_px: float = 4.0, block_size: int = 3, colour: bool = False):
         self.coarse_factor = coarse_factor
         self.margin_px = margin_px
+        self.block_size = block_size
+        self.colour = colour
 
     def scene_range(self, left: np.ndarray, right: np.ndarray, search: SearchRange) -> SearchRange:
         """The range the scene occupies (px at full size), estimated from the coarse pass."""
@@ -46,4 +48,4 @@ class CoarseToFineMatcher:
 
     def match(self, left: np.ndarray, right: np.ndarray, search: SearchRange) -> Disparity:
         scene = self.scene_range(left, right, search)
-        return signed_sgbm(left, right, scene.min_px, scene.max_px)
+        return signed_sgbm(left, right, scene.min_px, scene.max_px, self.block_size, self.colour)

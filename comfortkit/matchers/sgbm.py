@@ -13,7 +13,7 @@ from comfortkit.matchers.registry import register
 
 
 def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: float, block_size: int = 3,
-                colour: bool = True, uniqueness_pct: int = 10) -> Disparity:
+                colour: bool = False, uniqueness_pct: int = 5) -> Disparity:
     """StereoSGBM (3-way) over the signed hypotheses ``[min_px, max_px]`` (px, rounded outwards).
 
     SGBM leaves columns ``x < minD + numD`` and ``x >= W + minD`` unmatched; padding both edges
@@ -21,7 +21,9 @@ def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: floa
     Penalties P1 = 8·C·b², P2 = 32·C·b² (C channels, b block size: OpenCV's sample values).
     Validity: SGBM's uniqueness test and the range itself (numD is rounded up to 16); invalid pixels are filled from the background (the
     farther of the nearest valid values on their row, as KITTI's devkit does), so ``px`` is dense.
-    Tuned on motorcycle at 960 px (colour, b = 3, uniqueness 10 %: EPE 0.82 px vs 0.88 grey, b = 5).
+    Defaults chosen with `comfort bench` at 960 px (grey, b = 3, uniqueness 5 %): colour is 0.05 px
+    better on motorcycle but 1.0 px worse on venus and 0.4 px on teddy; b = 5 and P2 = 48·b²
+    trade motorcycle for tsukuba/teddy.
     """
     min_d = math.floor(min_px)
     num_d = max(16, int(math.ceil((math.ceil(max_px) - min_d + 1) / 16.0)) * 16)
@@ -40,11 +42,11 @@ def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: floa
     return Disparity(px=fill_from_background(np.clip(px, min_px, max_px), valid), valid=valid)
 
 
-@register("sgbm", "OpenCV StereoSGBM (3-way, colour) over the whole signed range given, edges padded")
+@register("sgbm", "OpenCV StereoSGBM (3-way) over the whole signed range given, edges padded")
 class SgbmMatcher:
     """Signed SGBM over the full search range: exact inside it, cost grows with its width."""
 
-    def __init__(self, block_size: int = 3, colour: bool = True):
+    def __init__(self, block_size: int = 3, colour: bool = False):
         self.block_size = block_size
         self.colour = colour
 
