@@ -2,7 +2,7 @@
 
 from comfortkit.matchers.registry import create, describe, names, register
 
-DEFAULT_MATCHER = "sgbm"
+DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
 
 # Built-in matchers register themselves on import; add new ones here.
