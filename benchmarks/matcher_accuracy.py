@@ -25,8 +25,7 @@ from comfortkit.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "pairs"
-COMMAND = ("comfort bench --builtin motorcycle --shared-pairs --deltas-px wide --repeats 3 "
-           "--json benchmarks/results/matchers.json --out benchmarks/results")
+COMMAND = "comfort bench --builtin motorcycle --shared-pairs --deltas-px wide --repeats 3 --json FILE --out DIR"
 TARGETS = {"epe_px": 0.9, "spread_px": 0.1, "seconds": 0.1}
 """Issue 4's targets for the default matcher on motorcycle at 960 px over the paper's Δ."""
 
@@ -54,7 +53,8 @@ def main(matchers: list[str]) -> None:
     took = time.perf_counter() - start
     text = "\n".join([
         "# Matcher accuracy and speed (ZDPShift protocol)", "",
-        f"Reproduce: `{COMMAND}` (or `python benchmarks/matcher_accuracy.py`); this run took {took:.0f} s.", "",
+        f"Reproduce: `python benchmarks/matcher_accuracy.py`, or the same table as `{COMMAND}`; "
+        f"this run took {took:.0f} s.", "",
         markdown(report), target_check(report, DEFAULT_MATCHER) if DEFAULT_MATCHER in matchers else ""])
     RESULTS.mkdir(parents=True, exist_ok=True)
     write_text_atomic(RESULTS / "matchers.md", text)

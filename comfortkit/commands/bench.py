@@ -8,12 +8,12 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
-from rich.markdown import Markdown
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
 from typing_extensions import Annotated
 
 from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, builtin_pair, deltas_at_width, markdown,
                               plot_epe, run_bench, write_json)
+from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
 from comfortkit.matchers import names
@@ -26,29 +26,28 @@ def bench(
         metavar="LEFT,RIGHT,GT", help="A pair with ground truth: three paths separated by commas (GT: PFM, or "
         "PNG/PGM with --gt-scale). Repeatable.")] = None,
     gt_scale: Annotated[Optional[List[float]], typer.Option(
-        help="Per --pair, in order: disparity px = stored value / S (Middlebury 2003 quarter 4, Tsukuba 16, "
+        metavar="S", help="Per --pair, in order: disparity px = stored value / S (Middlebury 2003 quarter 4, Tsukuba 16, "
         "KITTI 256; 1 for PFM).")] = None,
     mask: Annotated[Optional[List[Path]], typer.Option(
-        help="Per --pair, in order: non-occlusion mask (8-bit, 255 = scored). Without it occlusions are derived "
+        metavar="MASK", help="Per --pair, in order: non-occlusion mask (8-bit, 255 = scored). Without it occlusions are derived "
         "from the ground truth.")] = None,
     builtin: Annotated[Optional[List[str]], typer.Option(
-        help=f"Built-in pair: {', '.join(BUILTIN_PAIRS)}. Repeatable. Default motorcycle when no pair is given.")] = None,
+        metavar="NAME", help=f"Built-in pair: {', '.join(BUILTIN_PAIRS)}. Repeatable. Default motorcycle when no pair is given.")] = None,
     shared_pairs: Annotated[bool, typer.Option(
         help="Add tsukuba, venus and teddy from ../shared/data/pairs (or the copies shipped in the package).")] = False,
     pairs: Annotated[Optional[Path], typer.Option(
-        help="A folder in the shared layout (tsukuba/, venus/, teddy/) or a CSV manifest "
+        metavar="FOLDER|CSV", help="A folder in the shared layout (tsukuba/, venus/, teddy/) or a CSV manifest "
         "(name,left,right,disparity,scale,mask; paths relative to it).")] = None,
-    matcher: Annotated[Optional[List[str]], typer.Option(help="Matcher to compare. Repeatable; default all registered.")] = None,
+    matcher: Annotated[Optional[List[str]], typer.Option(metavar="NAME", help="Matcher to compare. Repeatable; default all registered.")] = None,
     width_px: Annotated[int, typer.Option(min=64, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
     deltas_px: Annotated[str, typer.Option(
-        help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
+        metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
         "±96 px.")] = ",".join(str(d) for d in DELTAS_PX),
     repeats: Annotated[int, typer.Option(min=1, help="Calls per measurement; the time reported is the fastest.")] = 1,
-    json_path: Annotated[Optional[Path], typer.Option("--json", help="Write every result as JSON here.")] = None,
-    out: Annotated[Optional[Path], typer.Option(help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder.")] = None,
+    json_path: Annotated[Optional[Path], typer.Option("--json", metavar="FILE", help="Write every result as JSON here.")] = None,
+    out: Annotated[Optional[Path], typer.Option(metavar="DIR", help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder.")] = None,
 ) -> None:
     """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
-    console = Console(stderr=True)
     try:
         chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
         deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else _numbers(deltas_px)
@@ -57,22 +56,35 @@ def bench(
             if name not in names():
                 raise UserError(f"Unknown matcher '{name}'; choose one of: {', '.join(names())}.")
         total = len(chosen_pairs) * len(deltas_at_width(deltas, width_px)) * len(matchers)
-        with Progress(TextColumn("{task.description}"), BarColumn(), TimeRemainingColumn(), console=console) as bar:
+        with progress_bar() as bar:
             task = bar.add_task("benchmarking", total=total)
             report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats,
                                progress=lambda text: bar.update(task, advance=1, description=text))
     except UserError as error:
-        console.print(f"[red]{error}[/red]")
+        console.print(f"[bold red]error:[/] {error}", highlight=False)
         raise typer.Exit(2)
-    table = markdown(report)
-    Console().print(Markdown(table))
+    Console().print(_summary(report))  # the result on stdout, progress and messages on stderr
     if json_path:
         write_json(report, json_path)
     if out:
         from comfortkit.writing import write_text_atomic
 
-        write_text_atomic(out / "bench.md", table)
+        write_text_atomic(out / "bench.md", markdown(report))
         plot_epe(report, out / "bench.png")
+
+
+def _summary(report) -> Table:
+    """EPE per Δ, bad-3 and time per matcher and pair, for the terminal (the full table goes to --out)."""
+    table = Table(title=f"EPE (px) at {report.width_px} px per ZDP shift Δ (px); default matcher: {report.default_matcher}")
+    for column in ["matcher", "pair"] + [f"{d:+d}" for d in report.deltas_px] + ["bad-3 %", "s/pair"]:
+        table.add_column(column, justify="left" if column in ("matcher", "pair") else "right")
+    for matcher in report.matchers():
+        for pair in report.pairs():
+            rows = [report.find(matcher, pair, d) for d in report.deltas_px]
+            table.add_row(matcher, pair, *[f"{r.epe_px:.2f}" for r in rows],
+                          f"{sum(r.bad3_pct for r in rows) / len(rows):.1f}",
+                          f"{sorted(r.seconds for r in rows)[len(rows) // 2]:.3f}")
+    return table
 
 
 def _numbers(text: str) -> list[float]:
