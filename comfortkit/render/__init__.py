@@ -1,0 +1,1 @@
+"""Re-rendering: horizontal image translation with floating windows (hit.py) and anaglyphs (anaglyph.py)."""

@@ -1,0 +1,71 @@
+"""Anaglyph parity with FFmpeg's stereo3d filter (an independent GPL binary from imageio-ffmpeg) on real frames."""
+
+import subprocess
+from pathlib import Path
+
+import av
+import numpy as np
+import pytest
+
+from comfortkit.errors import UserError
+from comfortkit.render.anaglyph import BINO_LINEAR_DUBOIS, FFMPEG_NAMES, FIXED_POINT_MATRICES, anaglyph
+
+CONGO = Path(__file__).resolve().parents[2] / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
+
+
+def ffmpeg_stereo3d(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
+    """FFmpeg's ``stereo3d=sbsl:<mode>`` on raw RGB24 in and out (no YUV conversion)."""
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    height, width = left.shape[:2]
+    packed = np.ascontiguousarray(np.concatenate([left, right], axis=1))
+    done = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+                           "-s", f"{2 * width}x{height}", "-i", "-", "-vf", f"stereo3d=sbsl:{mode}",
+                           "-f", "rawvideo", "-pix_fmt", "rgb24", "-"], input=packed.tobytes(), capture_output=True, check=True)
+    return np.frombuffer(done.stdout, np.uint8).reshape(height, width, 3)
+
+
+@pytest.fixture(scope="module")
+def real_views():
+    """(left, right) RGB views of two frames of real top-bottom stereo footage, plus one random pair."""
+    if not CONGO.exists():
+        pytest.skip("shared sample video not present")
+    views = []
+    with av.open(str(CONGO)) as container:
+        for index, frame in enumerate(container.decode(video=0)):
+            if index in (30, 150):
+                rgb = frame.to_ndarray(format="rgb24")
+                half = rgb.shape[0] // 2
+                views.append((rgb[:half], rgb[half : 2 * half]))
+            if index >= 150:
+                break
+    rng = np.random.default_rng(7)
+    views.append(tuple(rng.integers(0, 256, (64, 96, 3), dtype=np.uint8) for _ in range(2)))
+    return views
+
+
+@pytest.mark.parametrize("method", list(FIXED_POINT_MATRICES))
+def test_gamma_methods_match_ffmpeg_stereo3d(real_views, method):
+    for left, right in real_views:
+        ours = anaglyph(left, right, method).astype(int)
+        theirs = ffmpeg_stereo3d(left, right, FFMPEG_NAMES[method]).astype(int)
+        assert np.abs(ours - theirs).max() <= 1
+        assert (ours == theirs).mean() == 1.0  # in fact bit-exact
+
+
+def test_linear_light_dubois_follows_colour_science_and_differs_from_gamma_dubois(real_views):
+    import colour
+
+    left, right = real_views[0]
+    left, right = left[::8, ::8].copy(), right[::8, ::8].copy()
+    linear = np.concatenate([colour.models.eotf_sRGB(v / 255.0) for v in (left, right)], axis=2)
+    mixed = np.clip(linear @ BINO_LINEAR_DUBOIS.T.astype(np.float64), 0.0, 1.0)
+    expected = np.rint(colour.models.eotf_inverse_sRGB(mixed) * 255.0)
+    ours = anaglyph(left, right, "dubois-linear").astype(int)
+    assert np.abs(ours - expected).max() <= 1
+    assert np.abs(ours - anaglyph(left, right, "dubois").astype(int)).mean() > 2.0
+
+
+def test_unknown_method_is_a_user_error():
+    view = np.zeros((4, 4, 3), np.uint8)
+    with pytest.raises(UserError, match="anaglyph method"):
+        anaglyph(view, view, "red-green")
