@@ -13,6 +13,8 @@ from comfortkit.commands.listings import budgets, displays, matchers
 from comfortkit.console import console
 from comfortkit.errors import UserError
 
+INTERRUPTED = 130
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.")
 app.command("analyze")(analyze)
@@ -25,23 +27,22 @@ def main() -> None:
     """Entry point: runs the app; bad input prints one sentence and exits with status 2."""
     command = typer.main.get_command(app)
     try:
-        command.main(prog_name="comfort", standalone_mode=False)
+        status = command.main(prog_name="comfort", standalone_mode=False)
     except UserError as error:
         console.print(f"[bold red]error:[/] {error}", highlight=False)
         sys.exit(2)
-    except click.exceptions.Exit as done:
-        sys.exit(done.exit_code)
     except click.ClickException as error:
         error.show()
         sys.exit(error.exit_code)
-    except click.exceptions.Abort:
-        console.print("interrupted")
-        sys.exit(130)
-    except KeyboardInterrupt:
-        console.print("interrupted: outputs already complete were kept, nothing half-written was left behind")
-        sys.exit(130)
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        status = INTERRUPTED
     except Exception as error:  # a bug: still one sentence, the traceback on request
         if os.environ.get("COMFORTKIT_DEBUG"):
             raise
         console.print(f"[bold red]internal error:[/] {type(error).__name__}: {error} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)", highlight=False)
         sys.exit(1)
+    # Without standalone mode, typer returns the status of typer.Exit, and 130 for Ctrl-C.
+    if status == INTERRUPTED:
+        console.print("interrupted: finished outputs and cached frames were kept, nothing half-written was left behind")
+    if isinstance(status, int) and status:
+        sys.exit(status)

@@ -125,7 +125,7 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
     cut_frames: list[int] = []
     path = Path(path)
     with atomic_path(path) as temporary:
-        with av.open(str(temporary), "w", format="mp4") as container:
+        with av.open(str(temporary), "w") as container:
             stream_w = eye_width_px * packing.columns // (packing.columns if packing.squeezed else 1)
             stream_h = eye_height_px * packing.rows // (packing.rows if packing.squeezed else 1)
             stream = container.add_stream("libx264", rate=_rational_fps(fps))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from typing import Optional
 
 import typer
@@ -14,14 +15,15 @@ from comfortkit.commands.options import DisplayOption, EyeSeparationOption, Scre
 from comfortkit.geometry import DISPLAY_PRESETS, display_from_options
 from comfortkit.matchers import DEFAULT_MATCHER, describe, names
 
-stdout = Console()
+stdout = Console(width=None if sys.stdout.isatty() else 160)
+"""Listings are for reading and for pipes: a pipe gets wide lines, not wrapped cells."""
 
 
 def displays() -> None:
     """Display presets: screen width (m), viewing distance (m), eye separation (m), and what 1° and divergence are in %W."""
     table = Table(title="Display presets (override any number with --screen-width-m, --viewing-distance-m, --eye-separation-m)")
     for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
-        table.add_column(column, justify="right")
+        table.add_column(column, justify="right", no_wrap=True)
     for d in DISPLAY_PRESETS.values():
         table.add_row(d.name, f"{d.screen_width_m:.3f}", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}",
                       f"{float(d.pct_from_parallax_angle_deg(1.0)):.2f}", f"{d.divergence_pct:.2f}")
@@ -37,8 +39,9 @@ def budgets(
     """Comfort budgets and their limits in %W on a display (divergence applied to every rule)."""
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     table = Table(title=f"Budgets on {target.describe()}")
-    for column in ("name", "front_max_pct", "behind_max_pct", "total_max_pct", "description"):
-        table.add_column(column, overflow="fold")
+    for column in ("name", "front_max_pct", "behind_max_pct", "total_max_pct"):
+        table.add_column(column, no_wrap=True)
+    table.add_column("description", overflow="fold")
     show = lambda v: "—" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
     for name in rule_names():
         limits = budget_limits(name, target)
@@ -49,7 +52,7 @@ def budgets(
 def matchers() -> None:
     """Registered signed matchers (the default is marked)."""
     table = Table(title="Matchers (accuracy and speed: README, 'Matchers')")
-    table.add_column("name")
+    table.add_column("name", no_wrap=True)
     table.add_column("description", overflow="fold")
     for name in names():
         table.add_row(name + (" (default)" if name == DEFAULT_MATCHER else ""), describe(name))
