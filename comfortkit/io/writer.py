@@ -1,0 +1,116 @@
+"""Writing re-rendered video with PyAV: one encoded video stream plus the input's audio and subtitles, remuxed.
+
+The output keeps the input's video time base and every frame's timestamp, and copies the packets
+of the input's audio and subtitle streams unchanged (no re-encode), interleaved by time. The file
+appears only when complete (comfortkit.writing.atomic_path).
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Iterator
+
+import av
+import numpy as np
+
+from comfortkit.errors import UserError
+from comfortkit.writing import atomic_path
+
+INTERLEAVE_AHEAD_S = 0.5
+"""Audio/subtitle packets are muxed up to this far ahead of the last video frame written."""
+
+
+@dataclass(frozen=True)
+class EncodeSettings:
+    """Encoder, quality and speed: CRF (lower = better, x264 default 23) and x264/x265 preset names."""
+
+    codec: str = "libx264"
+    crf: int = 18
+    preset: str = "medium"
+
+    def __post_init__(self) -> None:
+        try:
+            av.codec.Codec(self.codec, "w")
+        except Exception:
+            raise UserError(f"Video encoder '{self.codec}' is not available in this FFmpeg build; try libx264.") from None
+        if not 0 <= self.crf <= 63:
+            raise UserError(f"CRF must be between 0 and 63, not {self.crf}.")
+
+
+class VideoWriter:
+    """Frames go in as RGB arrays with their input timestamps; other streams follow along."""
+
+    def __init__(self, container, video, carried: list, packets: Iterator, input_time_base: Fraction) -> None:
+        self._container, self._video, self._carried, self._packets = container, video, carried, packets
+        self._time_base = input_time_base
+        self._pending = None
+        self.frames_written = 0
+
+    def write(self, rgb: np.ndarray, pts: int | None) -> None:
+        """Encode one HxWx3 uint8 frame shown at ``pts`` (in the input video stream's time base)."""
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        frame.pts, frame.time_base = pts, self._time_base
+        for packet in self._video.encode(frame):
+            self._container.mux(packet)
+        self.frames_written += 1
+        if pts is not None:
+            self._mux_carried_until(float(pts * self._time_base) + INTERLEAVE_AHEAD_S)
+
+    def _mux_carried_until(self, time_s: float) -> None:
+        while True:
+            if self._pending is None:
+                self._pending = next(self._packets, None)
+                if self._pending is None:
+                    return
+            packet = self._pending
+            if packet.dts is not None and packet.time_base is not None and float(packet.dts * packet.time_base) > time_s:
+                return
+            self._pending = None
+            if packet.dts is None and packet.pts is None:
+                continue  # the demuxer's flush packet
+            packet.stream = self._carried[packet.stream.index]
+            self._container.mux(packet)
+
+    def _finish(self) -> None:
+        for packet in self._video.encode():
+            self._container.mux(packet)
+        self._mux_carried_until(float("inf"))
+
+
+@contextlib.contextmanager
+def video_writer(target: str | Path, template: str | Path, width: int, height: int, settings: EncodeSettings,
+                 carry_streams: bool = True) -> Iterator[VideoWriter]:
+    """A writer for ``target`` (mp4) with the frame rate and time base of ``template``'s first video
+    stream, carrying ``template``'s audio and subtitle streams when ``carry_streams``.
+
+    ``target`` must differ from ``template``: inputs are never overwritten.
+    """
+    target, template = Path(target), Path(template)
+    if target.resolve() == template.resolve():
+        raise UserError(f"The output '{target}' is the input file; choose another --out.")
+    if width % 2 or height % 2:
+        raise UserError(f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even.")
+    with av.open(str(template)) as source, atomic_path(target) as temporary:
+        source_video = source.streams.video[0]
+        rate = source_video.average_rate or source_video.guessed_rate or Fraction(25)
+        with av.open(str(temporary), "w", format="mp4") as container:
+            video = container.add_stream(settings.codec, rate=rate)
+            video.width, video.height, video.pix_fmt = width, height, "yuv420p"
+            video.time_base = source_video.time_base
+            video.codec_context.time_base = source_video.time_base
+            video.options = {"crf": str(settings.crf), "preset": settings.preset}
+            others = [s for s in source.streams if s.type in ("audio", "subtitle")] if carry_streams else []
+            carried = {}
+            for stream in others:
+                try:
+                    carried[stream.index] = container.add_stream_from_template(stream)
+                except (ValueError, av.error.FFmpegError) as error:
+                    raise UserError(f"The {stream.type} stream {stream.index} ({stream.codec_context.name}) cannot be "
+                                    f"carried into an mp4 file ({error}).") from None
+            packets = iter(source.demux(others)) if others else iter(())
+            writer = VideoWriter(container, video, carried, packets, source_video.time_base)
+            yield writer
+            writer._finish()

@@ -1,0 +1,221 @@
+"""Recipes: a display, a comfort budget, a placement goal, optimiser and render settings, in one TOML file.
+
+Shipped recipes live in ``recipes/*.toml`` (installed as the ``comfortkit.recipes`` package data,
+found beside the package in a checkout). Every key is checked against :data:`SCHEMA`: a wrong
+type, a value out of range or an unknown key is a UserError that names the key.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+from comfortkit.comfort import BudgetLimits, budget_limits, rule_names
+from comfortkit.errors import UserError
+from comfortkit.geometry import DISPLAY_PRESETS, Display, display_from_options
+from comfortkit.io.writer import EncodeSettings
+from comfortkit.render.anaglyph import METHODS
+from comfortkit.zdp import EDGE_MODES, GOALS, TrajectorySettings
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+PERCENTILE_COLUMNS = (1, 5, 50, 95, 99)
+"""Percentiles the analysis keeps per frame (disp_p<N>_pct): the ones a placement goal may use."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One recipe key: its type, default (None = optional), a check and what it means."""
+
+    kind: type | tuple[type, ...]
+    default: Any
+    help: str
+    check: Callable[[Any], bool] = lambda value: True
+    expect: str = ""
+
+
+def _positive(value) -> bool:
+    return math.isfinite(value) and value > 0
+
+
+def _non_negative(value) -> bool:
+    return math.isfinite(value) and value >= 0
+
+
+def _one_of(choices) -> Callable[[Any], bool]:
+    return lambda value: value in choices
+
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "": {
+        "description": Key(str, "", "One line saying what the recipe is for."),
+    },
+    "display": {
+        "preset": Key(str, "tv-65", "Display preset (see `comfort displays`).", _one_of(DISPLAY_PRESETS),
+                      f"one of {', '.join(DISPLAY_PRESETS)}"),
+        "screen_width_m": Key(float, None, "Screen width in metres (overrides the preset).", _positive, "a positive number"),
+        "viewing_distance_m": Key(float, None, "Viewing distance in metres (overrides the preset).", _positive, "a positive number"),
+        "eye_separation_m": Key(float, None, "Eye separation in metres (overrides the preset; default 0.063).", _positive,
+                                "a positive number"),
+    },
+    "budget": {
+        "rule": Key(str, "sky", "Comfort budget rule (see `comfort budgets`); divergence always applies.",
+                    lambda value: value in rule_names(), "a budget rule name"),
+        "front_max_pct": Key(float, None, "Tighter front limit in %W than the rule's (never looser).", _non_negative,
+                             "a number >= 0"),
+        "behind_max_pct": Key(float, None, "Tighter behind limit in %W than the rule's (never looser).", _non_negative,
+                              "a number >= 0"),
+        "margin_pct": Key(float, 0.1, "Keep frames this far (%W) inside the limits where their range leaves room.",
+                          _non_negative, "a number >= 0"),
+    },
+    "placement": {
+        "goal": Key(str, "fit", "fit: least shift that fits the budget; median: the median on the screen plane; "
+                    "percentile: that percentile on the screen plane; behind: nothing in front, least shift.",
+                    _one_of(GOALS), f"one of {', '.join(GOALS)}"),
+        "percentile": Key(int, 50, "Percentile put on the screen plane by goal = percentile.", _one_of(PERCENTILE_COLUMNS),
+                          f"one of {', '.join(map(str, PERCENTILE_COLUMNS))}"),
+    },
+    "trajectory": {
+        "max_speed_pct_per_s": Key(float, 1.0, "Fastest change of the shift within a shot, %W per second.", _positive,
+                                   "a positive number"),
+        "max_cut_jump_pct": Key(float, 1.0, "Largest change of the median disparity at a cut, %W (soft: the budget wins).",
+                                _non_negative, "a number >= 0"),
+        "ease_in_frames": Key(int, 0, "Frames over which the placement goal fades in after a cut.",
+                              lambda value: value >= 0, "an integer >= 0"),
+        "smooth_weights": Key(list, [10.0, 1.0, 100.0], "L1 weights of the 1st, 2nd and 3rd differences of the shift "
+                              "(Grundmann et al. 2011).",
+                              lambda value: len(value) == 3 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                                    and v >= 0 for v in value), "three numbers >= 0"),
+    },
+    "render": {
+        "edge": Key(str, "black", "black: leave the shifted-out bands black (a floating window); crop: zoom both eyes "
+                    "just past them (scales disparities by N/(N-c), accounted for).", _one_of(EDGE_MODES),
+                    f"one of {', '.join(EDGE_MODES)}"),
+        "floating_window": Key(bool, False, "Mask the edges of shots whose in-front content touches the frame edge."),
+        "anaglyph": Key(str, "dubois", "Anaglyph method of the .anaglyph.mp4 output.", _one_of(METHODS),
+                        f"one of {', '.join(METHODS)}"),
+        "codec": Key(str, "libx264", "Video encoder of both outputs."),
+        "crf": Key(int, 18, "Constant rate factor (lower = better quality, larger files).", lambda value: 0 <= value <= 63,
+                   "an integer from 0 to 63"),
+        "preset": Key(str, "medium", "Encoder speed preset (x264/x265 names: ultrafast ... veryslow)."),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """A validated recipe; ``values[section][key]`` holds every key, defaults filled in."""
+
+    name: str
+    source: str
+    values: dict[str, dict[str, Any]]
+
+    def __getitem__(self, dotted: str) -> Any:
+        section, _, key = dotted.rpartition(".")
+        return self.values[section][key]
+
+    @property
+    def display(self) -> Display:
+        return display_from_options(self["display.preset"], self["display.screen_width_m"],
+                                    self["display.viewing_distance_m"], self["display.eye_separation_m"])
+
+    @property
+    def limits(self) -> BudgetLimits:
+        """The rule's limits on the display (divergence included), tightened by the recipe's own."""
+        rule = budget_limits(self["budget.rule"], self.display)
+        front, behind = self["budget.front_max_pct"], self["budget.behind_max_pct"]
+        return rule.tightened_by(BudgetLimits(rule.rule, math.inf if front is None else front,
+                                              math.inf if behind is None else behind))
+
+    def trajectory_settings(self) -> TrajectorySettings:
+        limits = self.limits
+        return TrajectorySettings(limits.front_max_pct, limits.behind_max_pct, limits.total_max_pct,
+                                  margin_pct=self["budget.margin_pct"], goal=self["placement.goal"],
+                                  max_speed_pct_per_s=self["trajectory.max_speed_pct_per_s"],
+                                  max_cut_jump_pct=self["trajectory.max_cut_jump_pct"],
+                                  ease_in_frames=self["trajectory.ease_in_frames"],
+                                  smooth_weights=tuple(float(v) for v in self["trajectory.smooth_weights"]),
+                                  edge=self["render.edge"])
+
+    def encode_settings(self, codec: str | None = None, crf: int | None = None, preset: str | None = None) -> EncodeSettings:
+        """The recipe's encoder settings, each overridable (command-line flags)."""
+        return EncodeSettings(codec or self["render.codec"], self["render.crf"] if crf is None else crf,
+                              preset or self["render.preset"])
+
+
+def recipes_folder():
+    """Where the shipped recipes are: the installed ``comfortkit.recipes`` data, else ``recipes/`` of the checkout."""
+    try:
+        folder = resources.files("comfortkit.recipes")
+        if folder.is_dir():
+            return folder
+    except ModuleNotFoundError:
+        pass
+    return Path(__file__).resolve().parent.parent / "recipes"
+
+
+def shipped_recipe_names() -> list[str]:
+    return sorted(entry.name[: -len(".toml")] for entry in recipes_folder().iterdir() if entry.name.endswith(".toml"))
+
+
+def load_recipe(name_or_path: str | Path) -> Recipe:
+    """A shipped recipe by name (``tv-sky``) or a TOML file by path, validated."""
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists() or "/" in text:
+        if not path.is_file():
+            raise UserError(f"Recipe file '{path}' does not exist.")
+        return parse_recipe(path.read_text(encoding="utf-8"), path.stem, str(path))
+    entry = recipes_folder() / f"{text}.toml"
+    if not entry.is_file():
+        raise UserError(f"Unknown recipe '{text}'; choose one of: {', '.join(shipped_recipe_names())}, or give a .toml path.")
+    return parse_recipe(entry.read_text(encoding="utf-8"), text, f"shipped recipe {text}")
+
+
+def parse_recipe(text: str, name: str, source: str) -> Recipe:
+    """Validate TOML text against :data:`SCHEMA`."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise UserError(f"Recipe {source} is not valid TOML ({error}).") from None
+    values: dict[str, dict[str, Any]] = {section: {} for section in SCHEMA}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            if key not in SCHEMA or not key:
+                raise UserError(f"Recipe {source}: unknown section [{key}]; sections are "
+                                f"{', '.join(f'[{s}]' for s in SCHEMA if s)}.")
+            for inner, inner_value in value.items():
+                values[key][inner] = _checked(source, key, inner, inner_value)
+        else:
+            values[""][key] = _checked(source, "", key, value)
+    for section, keys in SCHEMA.items():
+        for key, spec in keys.items():
+            values[section].setdefault(key, spec.default)
+    recipe = Recipe(name, source, values)
+    recipe.trajectory_settings()  # the combination must make sense too (display, rule)
+    return recipe
+
+
+def _checked(source: str, section: str, key: str, value: Any) -> Any:
+    dotted = f"{section}.{key}" if section else key
+    spec = SCHEMA[section].get(key)
+    if spec is None:
+        raise UserError(f"Recipe {source}: unknown key '{dotted}'; keys of {f'[{section}]' if section else 'the top level'} "
+                        f"are {', '.join(SCHEMA[section])}.")
+    kinds = (int, float) if spec.kind is float else spec.kind
+    if isinstance(value, bool) != (spec.kind is bool) or not isinstance(value, kinds):
+        raise UserError(f"Recipe {source}: '{dotted}' must be {_kind_name(spec.kind)}, not {value!r}.")
+    if not spec.check(value):
+        raise UserError(f"Recipe {source}: '{dotted}' must be {spec.expect}, not {value!r}.")
+    return float(value) if spec.kind is float else value
+
+
+def _kind_name(kind) -> str:
+    return {str: "a string", float: "a number", int: "an integer", bool: "true or false", list: "a list"}[kind]

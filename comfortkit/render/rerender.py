@@ -1,0 +1,97 @@
+"""Re-rendering a stereo video with its ZDP trajectory: one decode, HIT per frame, packed and anaglyph outputs.
+
+Views are shifted at the size they are written at (a half-SBS output at its stored N/2 width,
+the anaglyph at the unsqueezed N x H), never shifted and then rescaled, so Δ stays exact.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from comfortkit.io.layout import Layout
+from comfortkit.io.video import DecodeLog, StereoSource
+from comfortkit.io.writer import EncodeSettings, video_writer
+from comfortkit.render.anaglyph import anaglyph
+from comfortkit.render.hit import shift_views
+
+
+@dataclass(frozen=True)
+class FramePlan:
+    """Per video frame (index = frame number): shift Δ and crop c (px at N), floating-window widths (px at N)."""
+
+    shift_px: np.ndarray
+    crop_px: np.ndarray
+    window_left_px: np.ndarray
+    window_right_px: np.ndarray
+
+    @classmethod
+    def unshifted(cls, frame_count: int) -> "FramePlan":
+        zeros = np.zeros(frame_count)
+        return cls(zeros, zeros, zeros, zeros)
+
+
+@dataclass
+class RenderResult:
+    frames: int = 0
+    outputs: list[Path] = field(default_factory=list)
+    decode_errors: list[str] = field(default_factory=list)
+
+
+def stored_eye_size(layout: Layout, eye_width_px: int, eye_height_px: int) -> tuple[int, int]:
+    """(width, height) of one eye as stored in ``layout``, for per-eye unsqueezed N x H."""
+    return (eye_width_px // layout.columns if layout.squeezed else eye_width_px,
+            eye_height_px // layout.rows if layout.squeezed else eye_height_px)
+
+
+def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]:
+    """(left, right) RGB views as coded in the file (squeezed views stay squeezed)."""
+    if decoded.right_frame is not None:
+        first, second = decoded.frame.to_ndarray(format="rgb24"), decoded.right_frame.to_ndarray(format="rgb24")
+    else:
+        first, second = source.layout.split(decoded.frame.to_ndarray(format="rgb24"))
+    return (second, first) if source.swap_eyes else (first, second)
+
+
+def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, packed_layout: Layout,
+             anaglyph_path: Path | None, anaglyph_method: str, encode: EncodeSettings,
+             on_frame: Callable[[int], None] | None = None) -> RenderResult:
+    """Write the shifted video as ``packed_layout`` and/or as an anaglyph (``FramePlan.unshifted``: re-encode only).
+
+    Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
+    """
+    n, h = source.eye_width_px, source.eye_height_px
+    eye_size = stored_eye_size(packed_layout, n, h)
+    packed_size = (eye_size[0] * packed_layout.columns, eye_size[1] * packed_layout.rows)
+    result = RenderResult()
+    log = DecodeLog()
+    last = len(plan.shift_px) - 1
+    with contextlib.ExitStack() as stack:
+        packed_out = anaglyph_out = None
+        if packed_path is not None:
+            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode))
+            result.outputs.append(packed_path)
+        if anaglyph_path is not None:
+            anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode))
+            result.outputs.append(anaglyph_path)
+        for decoded in source.frames(log):
+            i = min(decoded.index, last)
+            left, right = stored_views(source, decoded)
+            settings = dict(shift_px=float(plan.shift_px[i]), eye_width_px=n, eye_height_px=h, crop_px=float(plan.crop_px[i]),
+                            window_left_px=float(plan.window_left_px[i]), window_right_px=float(plan.window_right_px[i]))
+            wide = None
+            if anaglyph_out is not None:
+                wide = shift_views(left, right, output_size=(n, h), **settings)
+                anaglyph_out.write(anaglyph(*wide, anaglyph_method), decoded.frame.pts)
+            if packed_out is not None:
+                views = wide if wide is not None and eye_size == (n, h) else shift_views(left, right, output_size=eye_size, **settings)
+                packed_out.write(packed_layout.pack(*views), decoded.frame.pts)
+            result.frames += 1
+            if on_frame:
+                on_frame(result.frames)
+    result.decode_errors = log.errors
+    return result
