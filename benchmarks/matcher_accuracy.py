@@ -35,10 +35,13 @@ def target_check(report, matcher: str) -> str:
     rows = [report.find(matcher, "motorcycle", d) for d in DELTAS_PX]
     epe = [r.epe_px for r in rows]
     seconds = float(np.median([r.seconds for r in rows]))
+    cpu_seconds = float(np.median([r.cpu_seconds for r in rows]))
     checks = [("EPE at every Δ ∈ {-16..32}", f"≤ {TARGETS['epe_px']} px", f"{max(epe):.2f} px", max(epe) <= TARGETS["epe_px"]),
               ("flat: max − min over Δ", f"≤ {TARGETS['spread_px']} px", f"{max(epe) - min(epe):.3f} px",
                max(epe) - min(epe) <= TARGETS["spread_px"]),
-              ("time per pair (median over Δ)", f"≤ {TARGETS['seconds']} s", f"{seconds:.3f} s", seconds <= TARGETS["seconds"])]
+              ("wall time per pair (median over Δ)", f"≤ {TARGETS['seconds']} s", f"{seconds:.3f} s", seconds <= TARGETS["seconds"]),
+              ("CPU time per pair, all threads (≥ wall time on an idle machine)", f"≤ {TARGETS['seconds']} s",
+               f"{cpu_seconds:.3f} s", cpu_seconds <= TARGETS["seconds"])]
     lines = [f"Targets for `{matcher}` on motorcycle at 960 px (non-occluded pixels):", "",
              "| target | limit | measured | met |", "|---|---|---|---|"]
     lines += [f"| {name} | {limit} | {value} | {'yes' if ok else 'NO'} |" for name, limit, value, ok in checks]

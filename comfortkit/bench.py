@@ -57,6 +57,10 @@ class Result:
     epe_valid_px: float
     scored_pct: float
     seconds: float
+    """Wall time of ``match`` (fastest of the repeats)."""
+    cpu_seconds: float
+    """CPU time of ``match`` summed over its threads (fastest of the repeats): barely moved by other
+    processes on a busy machine, and on an idle one an upper bound of the wall time of a compute-bound call."""
 
 
 def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:
@@ -112,12 +116,21 @@ class BenchReport:
 
 
 def machine_description() -> str:
-    """CPU, core count, OpenCV version and load average: timings mean nothing without them."""
+    """CPU model, core count and OpenCV version: timings mean nothing without them."""
     import cv2
 
-    load = ", ".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
     cpu = platform.processor() or platform.machine()
-    return f"{cpu}, {os.cpu_count()} cores, no GPU used, OpenCV {cv2.__version__}, Python {platform.python_version()}, load average {load}"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, no GPU used, OpenCV {cv2.__version__}, Python {platform.python_version()}"
+
+
+def load_average() -> str:
+    """The 1/5/15-minute load average: other processes inflate wall times on a shared machine."""
+    return ", ".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
 
 
 def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int = REFERENCE_WIDTH_PX,
@@ -128,6 +141,7 @@ def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int =
     search = SearchRange(SEARCH_RANGE_PX[0] * scale, SEARCH_RANGE_PX[1] * scale)
     deltas = deltas_at_width(deltas_px, width_px)
     matchers = {name: create(name) for name in matcher_names}
+    load_at_start = load_average()
     results = []
     for pair in pairs:
         if pair.disparity_px is None:
@@ -138,26 +152,29 @@ def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int =
             shifted = shift_zdp(sized, delta)
             scored = scored_mask(shifted.disparity_px, nonoccluded)
             for name, matcher in matchers.items():
-                seconds = float("inf")
+                seconds = cpu_seconds = float("inf")
                 for _ in range(max(1, repeats)):
-                    start = time.perf_counter()
+                    start, start_cpu = time.perf_counter(), time.process_time()
                     disparity = matcher.match(shifted.left, shifted.right, search)
                     seconds = min(seconds, time.perf_counter() - start)
+                    cpu_seconds = min(cpu_seconds, time.process_time() - start_cpu)
                 metrics = score(disparity.px, disparity.valid, shifted.disparity_px, scored)
-                results.append(Result(name, pair.name, delta, seconds=seconds, **metrics))
+                results.append(Result(name, pair.name, delta, seconds=seconds, cpu_seconds=cpu_seconds, **metrics))
                 if progress:
                     progress(f"{name} on {pair.name} at Δ = {delta:+d} px: EPE {metrics['epe_px']:.2f} px")
-    return BenchReport(width_px, (search.min_px, search.max_px), deltas, results, machine_description())
+    machine = f"{machine_description()}; load average {load_at_start} at the start, {load_average()} at the end"
+    return BenchReport(width_px, (search.min_px, search.max_px), deltas, results, machine)
 
 
 def markdown(report: BenchReport) -> str:
     """EPE per Δ for every matcher and pair, with bad-3, behind-share error, invalid share and time."""
     deltas = report.deltas_px
     header = (["matcher", "pair"] + [f"EPE Δ={d:+d} (px)" for d in deltas]
-              + ["EPE spread (px)", "bad-1 (%)", "bad-3 (%)", "behind err (pp)", "invalid (%)", "s/pair"])
+              + ["EPE spread (px)", "bad-1 (%)", "bad-3 (%)", "behind err (pp)", "invalid (%)", "s/pair", "CPU s/pair"])
     lines = [f"ZDPShift protocol at {report.width_px} px width, search range "
              f"[{report.search_range_px[0]:g}, {report.search_range_px[1]:g}] px; errors over known, non-occluded "
-             f"pixels; bad-1/bad-3/behind err/invalid are means over Δ, s/pair the median over Δ. Machine: {report.machine}. "
+             f"pixels; bad-1/bad-3/behind err/invalid are means over Δ; s/pair (wall) and CPU s/pair (all threads) are "
+             f"medians over Δ of the fastest call. Machine: {report.machine}. "
              f"Default matcher: `{report.default_matcher}`.", "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for matcher in report.matchers():
@@ -171,6 +188,7 @@ def markdown(report: BenchReport) -> str:
                 f"{np.mean([r.behind_error_pct for r in rows]):.1f}",
                 f"{np.mean([r.invalid_pct for r in rows]):.1f}",
                 f"{np.median([r.seconds for r in rows]):.3f}",
+                f"{np.median([r.cpu_seconds for r in rows]):.3f}",
             ]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

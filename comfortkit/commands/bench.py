@@ -76,14 +76,15 @@ def bench(
 def _summary(report) -> Table:
     """EPE per Δ, bad-3 and time per matcher and pair, for the terminal (the full table goes to --out)."""
     table = Table(title=f"EPE (px) at {report.width_px} px per ZDP shift Δ (px); default matcher: {report.default_matcher}")
-    for column in ["matcher", "pair"] + [f"{d:+d}" for d in report.deltas_px] + ["bad-3 %", "s/pair"]:
+    for column in ["matcher", "pair"] + [f"{d:+d}" for d in report.deltas_px] + ["bad-3 %", "s/pair", "CPU s/pair"]:
         table.add_column(column, justify="left" if column in ("matcher", "pair") else "right")
     for matcher in report.matchers():
         for pair in report.pairs():
             rows = [report.find(matcher, pair, d) for d in report.deltas_px]
             table.add_row(matcher, pair, *[f"{r.epe_px:.2f}" for r in rows],
                           f"{sum(r.bad3_pct for r in rows) / len(rows):.1f}",
-                          f"{sorted(r.seconds for r in rows)[len(rows) // 2]:.3f}")
+                          f"{sorted(r.seconds for r in rows)[len(rows) // 2]:.3f}",
+                          f"{sorted(r.cpu_seconds for r in rows)[len(rows) // 2]:.3f}")
     return table
 
 
