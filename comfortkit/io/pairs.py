@@ -151,7 +151,8 @@ def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
     """The pair scaled to ``width_px`` (aspect kept); disparities scale with the width.
 
     Views: area averaging down, cubic up. Ground truth and mask: nearest neighbour, so no
-    value is invented at depth edges.
+    value is invented at depth edges, pixel-centre aligned like the views (OpenCV's plain
+    INTER_NEAREST samples floor(x / s), up to half a source pixel off the cubic-resized views).
     """
     height, width = pair.left.shape[:2]
     if width == width_px:
@@ -161,9 +162,9 @@ def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
     interp = cv2.INTER_AREA if factor < 1 else cv2.INTER_CUBIC
     gt = mask = None
     if pair.disparity_px is not None:
-        gt = cv2.resize(pair.disparity_px, size, interpolation=cv2.INTER_NEAREST) * np.float32(factor)
+        gt = cv2.resize(pair.disparity_px, size, interpolation=cv2.INTER_NEAREST_EXACT) * np.float32(factor)
     if pair.nonoccluded is not None:
-        mask = cv2.resize(pair.nonoccluded.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+        mask = cv2.resize(pair.nonoccluded.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST_EXACT) > 0
     return replace(pair, left=cv2.resize(pair.left, size, interpolation=interp),
                    right=cv2.resize(pair.right, size, interpolation=interp), disparity_px=gt, nonoccluded=mask)
 
