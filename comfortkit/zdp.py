@@ -169,20 +169,22 @@ def _solve(data: TrajectoryInput, settings: TrajectorySettings, scale: np.ndarra
     room = front + behind - (data.hi_px - data.lo_px)
     margin = np.clip(room / 2.0, 0.0, settings.margin_pct * pct / scale)  # a margin never makes a frame infeasible
     front, behind = front - margin, behind - margin
-    differences = _differences(data.frame, data.shot)
+    differences, spans = _differences(data.frame, data.shot)
+    per_sample = _frames_per_sample(data)  # goal and smoothness count per video frame, whatever the analysis rate
     eye = sparse.identity(n, format="csr")
     w_goal = settings.goal_weight
     # a cut jump outweighs moving a whole shot; a bound outweighs any jump and any smoothness
-    w_jump = 10.0 * (np.bincount(np.unique(data.shot, return_inverse=True)[1]).max() * w_goal + 8.0 * sum(settings.smooth_weights))
+    frames_per_shot = np.bincount(np.unique(data.shot, return_inverse=True)[1], weights=per_sample).max()
+    w_jump = 10.0 * (frames_per_shot * w_goal + 8.0 * sum(settings.smooth_weights))
     w_bound = 10.0 * w_jump
 
     blocks = _Blocks(n)
-    # an infeasible frame overflows in front rather than towards divergence: behind costs 1 % more
-    blocks.add_slack_rows(eye, -eye, data.lo_px + behind, 1.01 * w_bound)   # lo - Δ >= -behind - s
-    blocks.add_slack_rows(-eye, -eye, front - data.hi_px, w_bound)          # hi - Δ <= front + s
-    for weight, operator in zip(settings.smooth_weights, differences):
+    # an infeasible frame overflows in front rather than towards divergence: behind costs twice as much
+    blocks.add_slack_rows(eye, -eye, data.lo_px + behind, 2.0 * w_bound)   # lo - Δ >= -behind - s
+    blocks.add_slack_rows(-eye, -eye, front - data.hi_px, w_bound)         # hi - Δ <= front + s
+    for weight, operator, span in zip(settings.smooth_weights, differences, spans):
         if weight > 0 and operator.shape[0]:
-            blocks.add_abs(operator, np.zeros(operator.shape[0]), weight)
+            blocks.add_abs(operator, np.zeros(operator.shape[0]), weight * span)
     speed_px = settings.max_speed_pct_per_s * pct / data.fps  # px per video frame
     if math.isfinite(speed_px) and differences[0].shape[0]:
         limit = np.full(differences[0].shape[0], speed_px)
@@ -191,7 +193,7 @@ def _solve(data: TrajectoryInput, settings: TrajectorySettings, scale: np.ndarra
         target = np.zeros(n)
     else:
         target = data.target_px if settings.goal == "percentile" and data.target_px is not None else data.median_px
-    blocks.add_abs(eye, target, w_goal * _ease_in(data, settings.ease_in_frames))
+    blocks.add_abs(eye, target, w_goal * per_sample * _ease_in(data, settings.ease_in_frames))
     cuts = np.flatnonzero(data.shot[1:] != data.shot[:-1])
     if len(cuts) and math.isfinite(settings.max_cut_jump_pct):
         # median after the cut minus before: jump = offset + J Δ, held within ±limit (soft)
@@ -249,27 +251,42 @@ class _Blocks:
         return result.x[: self.n]
 
 
-def _differences(frame: np.ndarray, shot: np.ndarray) -> list[sparse.csr_matrix]:
-    """1st, 2nd and 3rd difference operators per frame of video time, each only within one shot.
+def _differences(frame: np.ndarray, shot: np.ndarray) -> tuple[list[sparse.csr_matrix], list[np.ndarray]]:
+    """1st, 2nd and 3rd difference operators per frame of video time, each only within one shot,
+    and for every row the frames it stands for (the shot's frames per analysed frame).
 
     On analysed frames ``gap`` apart, the k-th difference is the (k-1)-th's difference divided by
     the gap between their centres, so every order is in px/frame^k whatever the analysis rate.
     """
     n = len(frame)
     operators: list[list[sparse.csr_matrix]] = [[], [], []]
+    spans: list[list[np.ndarray]] = [[], [], []]
     for s in np.unique(shot):
         index = np.flatnonzero(shot == s)
         times = frame[index].astype(np.float64)
+        span = (times[-1] - times[0]) / (len(times) - 1) if len(times) > 1 else 1.0
+        place = sparse.csr_matrix((np.ones(len(index)), (np.arange(len(index)), index)), shape=(len(index), n))
         current = sparse.identity(len(index), format="csr")
         for order in range(3):
             if current.shape[0] < 2:
                 break
-            centres = (times[: len(times) - 1] + times[1:]) / 2.0
             current = sparse.diags(1.0 / np.diff(times)) @ (current[1:] - current[:-1])
-            times = centres
-            placed = sparse.csr_matrix(current) @ sparse.csr_matrix((np.ones(len(index)), (np.arange(len(index)), index)), shape=(len(index), n))
-            operators[order].append(placed)
-    return [sparse.vstack(o, format="csr") if o else sparse.csr_matrix((0, n)) for o in operators]
+            times = (times[:-1] + times[1:]) / 2.0
+            operators[order].append(sparse.csr_matrix(current) @ place)
+            spans[order].append(np.full(current.shape[0], span))
+    return ([sparse.vstack(o, format="csr") if o else sparse.csr_matrix((0, n)) for o in operators],
+            [np.concatenate(w) if w else np.zeros(0) for w in spans])
+
+
+def _frames_per_sample(data: TrajectoryInput) -> np.ndarray:
+    """For every analysed frame, how many video frames it stands for: its shot's frames per analysed frame."""
+    span = np.ones(len(data.frame))
+    for s in np.unique(data.shot):
+        inside = data.shot == s
+        frames = data.frame[inside]
+        if len(frames) > 1:
+            span[inside] = (frames[-1] - frames[0]) / (len(frames) - 1)
+    return span
 
 
 def _ease_in(data: TrajectoryInput, ease_in_frames: int) -> np.ndarray:

@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from comfortkit.errors import UserError
 from comfortkit.io.layout import Layout
 from comfortkit.io.video import DecodeLog, StereoSource
 from comfortkit.io.writer import EncodeSettings, video_writer
@@ -64,6 +65,10 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
 
     Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
     """
+    inputs = {source.info.path.resolve()} | ({source.right_info.path.resolve()} if source.right_info else set())
+    for path in (packed_path, anaglyph_path):
+        if path is not None and Path(path).resolve() in inputs:
+            raise UserError(f"The output '{path}' is an input file; choose another output folder.")
     n, h = source.eye_width_px, source.eye_height_px
     eye_size = stored_eye_size(packed_layout, n, h)
     packed_size = (eye_size[0] * packed_layout.columns, eye_size[1] * packed_layout.rows)

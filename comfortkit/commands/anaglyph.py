@@ -1,0 +1,48 @@
+"""`comfort anaglyph`: one frame of a stereo video as an anaglyph PNG (no shift)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import cv2
+import typer
+
+from comfortkit.console import console
+from comfortkit.errors import UserError
+from comfortkit.io.video import DecodeLog, open_stereo
+from comfortkit.render.anaglyph import METHODS, anaglyph as make_anaglyph
+from comfortkit.writing import atomic_path
+
+
+def anaglyph(
+    input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
+    frame: int = typer.Option(0, "--frame", help="Frame number (0-based)."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write [default: <stem>.frame<N>.<method>.png]."),
+    method: str = typer.Option("dubois", "--method", help=f"{', '.join(METHODS)} (dubois: FFmpeg stereo3d arcd, gamma space; dubois-linear: Bino, linear light)."),
+    layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
+    right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
+    swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
+) -> None:
+    """Write one frame as a red/cyan (or other) anaglyph at the per-eye unsqueezed size."""
+    if method not in METHODS:
+        raise UserError(f"Unknown anaglyph method '{method}'; choose one of: {', '.join(METHODS)}.")
+    if frame < 0:
+        raise UserError(f"--frame must be 0 or more, not {frame}.")
+    source = open_stereo(input, layout, right, swap_eyes)
+    target = output or Path(f"{input.stem}.frame{frame}.{method}.png")
+    if target.suffix.lower() != ".png":
+        raise UserError(f"The output '{target}' must be a .png file.")
+    if target.resolve() == source.info.path.resolve():
+        raise UserError(f"The output '{target}' is the input file; choose another -o.")
+    for decoded in source.frames(DecodeLog()):
+        if decoded.index == frame:
+            picture = make_anaglyph(*source.views_rgb(decoded), method)
+            with atomic_path(target) as temporary:
+                if not cv2.imwrite(str(temporary), cv2.cvtColor(picture, cv2.COLOR_RGB2BGR)):
+                    raise UserError(f"Could not write '{target}'.")
+            console.print(f"Wrote {target} ({picture.shape[1]}x{picture.shape[0]} px, {method})")
+            return
+        if decoded.index > frame:
+            break
+    raise UserError(f"Frame {frame} is not in '{input}' (it has about {source.info.frame_count} frames).")

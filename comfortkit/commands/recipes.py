@@ -1,0 +1,50 @@
+"""`comfort recipes`: list the shipped recipes, or show one with every key's value and meaning."""
+
+from __future__ import annotations
+
+import typer
+from rich.table import Table
+
+from comfortkit.console import console
+from comfortkit.recipe import SCHEMA, load_recipe, shipped_recipe_names
+
+recipes_app = typer.Typer(help="Reposition recipes: display, budget, placement goal, optimiser and render settings.",
+                          invoke_without_command=True, no_args_is_help=False)
+
+
+@recipes_app.callback()
+def recipes(context: typer.Context) -> None:
+    """List the shipped recipes (the default), or `show NAME` for one."""
+    if context.invoked_subcommand is None:
+        list_recipes()
+
+
+@recipes_app.command("list")
+def list_recipes() -> None:
+    """The shipped recipes with their display, budget and goal."""
+    table = Table(title="Recipes (comfort reposition --recipe NAME, or a path to your own .toml)")
+    for column in ("name", "display", "budget", "front / behind %W", "goal", "description"):
+        table.add_column(column, overflow="fold")
+    for name in shipped_recipe_names():
+        recipe = load_recipe(name)
+        limits = recipe.limits
+        goal = recipe["placement.goal"] + (f" p{recipe['placement.percentile']}" if recipe["placement.goal"] == "percentile" else "")
+        table.add_row(name, recipe["display.preset"], limits.rule, f"{limits.front_max_pct:.2f} / {limits.behind_max_pct:.2f}",
+                      goal, recipe["description"])
+    console.print(table)
+
+
+@recipes_app.command("show")
+def show(name: str = typer.Argument(..., help="Recipe name or path to a .toml file.")) -> None:
+    """Every key of one recipe: its value (defaults filled in) and what it means."""
+    recipe = load_recipe(name)
+    limits = recipe.limits
+    table = Table(title=f"{recipe.name} ({recipe.source}): {recipe['description']}")
+    for column in ("key", "value", "meaning"):
+        table.add_column(column, overflow="fold")
+    for section, keys in SCHEMA.items():
+        for key, spec in keys.items():
+            table.add_row(f"{section}.{key}" if section else key, repr(recipe.values[section][key]), spec.help)
+    console.print(table)
+    console.print(f"Display: {recipe.display.describe()}; limits ({limits.rule}, divergence included): front "
+                  f"{limits.front_max_pct:.3f} %W, behind {limits.behind_max_pct:.3f} %W, total {limits.total_max_pct:.3f} %W.")
