@@ -71,7 +71,10 @@ def test_schema_documents_every_key():
             assert spec.help and (spec.default is None or not isinstance(spec.default, float) or math.isfinite(spec.default))
 
 
-def test_recipes_command_lists_and_shows():
+def test_recipes_command_lists_and_shows(monkeypatch):
+    from comfortkit.console import console
+
+    monkeypatch.setattr(console, "width", 200)  # no wrapping of the table cells
     app = typer.Typer()
     app.add_typer(recipes_app, name="recipes")
     runner = CliRunner()
