@@ -9,6 +9,7 @@ import click
 import typer
 
 from comfortkit.commands.analyze import analyze
+from comfortkit.commands.bench import bench
 from comfortkit.commands.listings import budgets, displays, matchers
 from comfortkit.console import console
 from comfortkit.errors import UserError
@@ -18,6 +19,7 @@ INTERRUPTED = 130
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.")
 app.command("analyze")(analyze)
+app.command("bench")(bench)
 app.command("displays")(displays)
 app.command("budgets")(budgets)
 app.command("matchers")(matchers)

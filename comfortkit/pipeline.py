@@ -211,7 +211,7 @@ def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
     columns, rows = source.layout.columns, source.layout.rows
     width = CUT_DETECTOR_WIDTH_PX * columns
     height = max(2, int(round(info.frame_height * width / info.frame_width)) // rows * rows)
-    small = frame_to_rgb(decoded.frame, width, height)
+    small = frame_to_rgb(decoded.frame, width, height, interpolation="FAST_BILINEAR")  # every frame: cheap filter
     return small if decoded.right_frame is not None else source.layout.split(small)[0]
 
 

@@ -8,7 +8,7 @@ filled from the background), so that map *is* the truth of the clip, for any ZDP
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -114,11 +114,14 @@ def shipped_pair(name: str) -> StereoPair:
 
 
 def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 960, eye_height_px: int = 540,
-                  layout: str = "hsbs", fps: float = 24.0, crf: int = 16, pairs: dict[str, StereoPair] | None = None) -> GeneratedClip:
+                  layout: str = "hsbs", fps: float = 24.0, crf: int = 16, pairs: dict[str, StereoPair] | None = None,
+                  grain_sigma: float = 0.0) -> GeneratedClip:
     """Write an H.264 stereo clip of the given shots and return its exact ground truth.
 
     Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``. ``pairs`` maps
     names to pairs with ground truth; by default the shipped Middlebury pairs are used.
+    ``grain_sigma`` (8-bit levels) adds fresh Gaussian grain to every frame, as film grain makes
+    real footage costlier to code and decode.
     """
     packing = LAYOUTS[layout]
     truth: list[FrameTruth] = []
@@ -126,8 +129,8 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
     path = Path(path)
     with atomic_path(path) as temporary:
         with av.open(str(temporary), "w") as container:
-            stream_w = eye_width_px * packing.columns // (packing.columns if packing.squeezed else 1)
-            stream_h = eye_height_px * packing.rows // (packing.rows if packing.squeezed else 1)
+            stream_w = eye_width_px if packing.squeezed else eye_width_px * packing.columns
+            stream_h = eye_height_px if packing.squeezed else eye_height_px * packing.rows
             stream = container.add_stream("libx264", rate=_rational_fps(fps))
             stream.width, stream.height, stream.pix_fmt = stream_w, stream_h, "yuv420p"
             stream.options = {"crf": str(crf), "preset": "veryfast"}
@@ -138,13 +141,17 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
                 pair = (pairs or {}).get(spec.pair) or shipped_pair(spec.pair)
                 left, disparity = _fit_canvas(pair, eye_width_px, eye_height_px)
                 end_shift = spec.start_shift_px if spec.end_shift_px is None else spec.end_shift_px
+                rendered_shift, packed, shot_truth = None, None, None
                 for i in range(spec.frames):
                     shift = spec.start_shift_px + (end_shift - spec.start_shift_px) * (i / max(1, spec.frames - 1))
-                    shifted = disparity - np.float32(shift)
-                    right = render_right_view(left, shifted)
-                    truth.append(_frame_truth(frame_index, shot_number, shifted, eye_width_px))
-                    packed = _pack(left, right, packing, stream_w, stream_h)
-                    for packet in stream.encode(av.VideoFrame.from_ndarray(packed, format="rgb24")):
+                    if shift != rendered_shift:  # a still shot is rendered once
+                        shifted = disparity - np.float32(shift)
+                        packed = _pack(left, render_right_view(left, shifted), packing, stream_w, stream_h)
+                        shot_truth = _frame_truth(frame_index, shot_number, shifted, eye_width_px)
+                        rendered_shift = shift
+                    truth.append(replace(shot_truth, frame=frame_index))
+                    packed_frame = _with_grain(packed, grain_sigma) if grain_sigma > 0 else packed
+                    for packet in stream.encode(av.VideoFrame.from_ndarray(packed_frame, format="rgb24")):
                         container.mux(packet)
                     frame_index += 1
             for packet in stream.encode():
@@ -164,6 +171,13 @@ def _pack(left: np.ndarray, right: np.ndarray, packing, width: int, height: int)
         left = cv2.resize(left, eye_size, interpolation=cv2.INTER_AREA)
         right = cv2.resize(right, eye_size, interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(packing.pack(left, right))
+
+
+def _with_grain(image: np.ndarray, sigma: float) -> np.ndarray:
+    noise = np.empty(image.shape, dtype=np.int16)
+    channels = image.shape[2] if image.ndim == 3 else 1
+    cv2.randn(noise, (0.0,) * channels, (sigma,) * channels)
+    return np.clip(image.astype(np.int16) + noise, 0, 255).astype(np.uint8)
 
 
 def _frame_truth(frame: int, shot: int, disparity_px: np.ndarray, width: int) -> FrameTruth:

@@ -129,11 +129,12 @@ def decode_frames(path: Path, fps: float, log_: DecodeLog) -> Iterator[DecodedFr
                 expected = index + 1
 
 
-def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None) -> np.ndarray:
-    """RGB uint8 of a coded frame, scaled by swscale (area filter) when a size is given."""
+def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None,
+                 interpolation: str = "AREA") -> np.ndarray:
+    """RGB uint8 of a coded frame, scaled by swscale (area filter by default) when a size is given."""
     if width is None:
         return frame.to_ndarray(format="rgb24")
-    return frame.reformat(width=width, height=height, format="rgb24", interpolation="AREA").to_ndarray()
+    return frame.reformat(width=width, height=height, format="rgb24", interpolation=interpolation).to_ndarray()
 
 
 @dataclass(frozen=True)
