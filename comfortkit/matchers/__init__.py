@@ -7,5 +7,6 @@ DEFAULT_MATCHER = "c2f"
 
 # Built-in matchers register themselves on import; add new ones here.
 from comfortkit.matchers import coarse_to_fine, dis, references, sgbm  # noqa: E402,F401
+from comfortkit.matchers import raft  # noqa: E402,F401  (imports torch only when a raft matcher is built)
 
 __all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register"]

@@ -1,0 +1,80 @@
+"""`comfort train`: fine-tune or train RAFT-Stereo with the seed paper's signed recipe (needs the neural extra)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from typing_extensions import Annotated
+
+from comfortkit.errors import UserError
+
+MODEL_SIZES = ("small", "raft-stereo")
+
+
+def train(
+    data: Annotated[List[Path], typer.Argument(
+        help="Training data folders: pair folders (left/right or im0/im1 + disp*.pfm or disp*_x<scale>.png), "
+        "a SceneFlow root (frames_*pass/, disparity/) or a KITTI root (image_2/, image_3/, disp_occ_0/).")],
+    out: Annotated[Path, typer.Option(help="Run folder: checkpoint.pt (atomic, every --checkpoint-every steps) and loss.csv.")],
+    weights: Annotated[Optional[Path], typer.Option(
+        help="Start from these weights: an original raftstereo-*.pth or a `comfort train` checkpoint.")] = None,
+    model: Annotated[str, typer.Option(help=f"Network size without --weights: {', '.join(MODEL_SIZES)}.")] = "small",
+    resume: Annotated[bool, typer.Option(help="Continue the run saved in --out with its saved settings.")] = False,
+    steps: Annotated[int, typer.Option(min=1, help="Optimiser steps (paper: 30-40k).")] = 1000,
+    batch_size: Annotated[int, typer.Option(min=1)] = 4,
+    crop: Annotated[str, typer.Option(metavar="HxW", help="Training crop in px (paper: 320x480).")] = "320x480",
+    lr: Annotated[float, typer.Option(help="OneCycle peak learning rate of AdamW.")] = 2e-4,
+    iterations: Annotated[int, typer.Option(min=1, help="GRU iterations per training forward pass.")] = 16,
+    deltas_px: Annotated[str, typer.Option(
+        help="ZDP shifts Δ in px at 960 px width (scaled to each pair's width), comma-separated; d' = d - Δ.")] = "-16,0,16,24,32",
+    unshifted_fraction: Annotated[float, typer.Option(min=0.0, max=1.0, help="Share of every batch kept at Δ = 0.")] = 0.5,
+    freeze: Annotated[Optional[List[str]], typer.Option(
+        help="Parameter group to keep fixed: features (matching-feature encoder: the paper's frozen variant) "
+        "or context. Repeatable.")] = None,
+    checkpoint_every: Annotated[int, typer.Option(min=1, help="Steps between checkpoints.")] = 500,
+    device: Annotated[str, typer.Option(help="auto (cuda if present), cpu or cuda[:N]; FP16 autocast on cuda.")] = "auto",
+    seed: Annotated[int, typer.Option(help="Seeds the initial weights and every batch.")] = 0,
+) -> None:
+    """Train a signed RAFT-Stereo: crops whose right view moves by Δ, relabelled d' = d - Δ (AdamW + OneCycle)."""
+    from comfortkit.neural import require_torch
+
+    torch = require_torch()
+    from comfortkit.neural.checkpoint import load_model
+    from comfortkit.neural.config import ModelConfig
+    from comfortkit.neural.datasets import find_pairs
+    from comfortkit.neural.device import resolve_device
+    from comfortkit.neural.model import RaftStereo
+    from comfortkit.neural.train import CHECKPOINT_NAME, TrainSettings, train as run
+
+    torch.manual_seed(seed)
+    target = resolve_device(device)
+    if resume:
+        network, _ = load_model(out / CHECKPOINT_NAME, target)
+    elif weights is not None:
+        network, _ = load_model(weights, target)
+    elif model in MODEL_SIZES:
+        network = RaftStereo(ModelConfig.small() if model == "small" else ModelConfig()).to(target)
+    else:
+        raise UserError(f"Unknown model size '{model}'; choose {' or '.join(MODEL_SIZES)}.")
+    settings = TrainSettings(steps=steps, batch_size=batch_size, crop_hw_px=_crop(crop), deltas_px_at_960=_numbers(deltas_px),
+                             unshifted_fraction=unshifted_fraction, lr_peak=lr, iterations=iterations,
+                             freeze=tuple(freeze or ()), checkpoint_every=checkpoint_every, seed=seed)
+    path = run(network, find_pairs(data), settings, out, resume=resume)
+    typer.echo(f"checkpoint: {path}")
+
+
+def _crop(text: str) -> tuple[int, int]:
+    try:
+        height, width = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise UserError(f"Crop '{text}' is not HxW in px, e.g. 320x480.") from None
+    return height, width
+
+
+def _numbers(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise UserError(f"'{text}' is not a comma-separated list of numbers.") from None
