@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +81,3 @@ class AnalysisCache:
         path = self.folder / "decode.json"
         return json.loads(path.read_text()) if path.exists() else None
 
-
-def stats_as_dict(stats: FrameStats) -> dict:
-    return {k: v for k, v in asdict(stats).items() if k != "histogram"}

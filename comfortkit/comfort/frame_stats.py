@@ -85,3 +85,10 @@ def pooled_percentiles_pct(histograms: np.ndarray, percentiles=PERCENTILES) -> n
     cumulative = np.concatenate([[0], np.cumsum(counts)])
     ranks = np.asarray(percentiles, dtype=np.float64) / 100.0 * total
     return np.interp(ranks, cumulative, HISTOGRAM_EDGES_PCT)
+
+
+def share_below_pct(histograms: np.ndarray, threshold_pct: float) -> np.ndarray:
+    """Per frame, the share of valid pixels with disparity below ``threshold_pct`` (bin resolution)."""
+    histograms = np.atleast_2d(histograms)
+    cut = max(0, int(np.searchsorted(HISTOGRAM_EDGES_PCT, threshold_pct)) - 1)
+    return histograms[:, :cut].sum(axis=1) / np.maximum(1, histograms.sum(axis=1))

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from comfortkit.comfort.budget import BudgetLimits
-from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT, FrameStats, pooled_percentiles_pct
+from comfortkit.comfort.frame_stats import FrameStats, pooled_percentiles_pct, share_below_pct
 from comfortkit.geometry import Display
 from comfortkit.shots import Shot
 
@@ -68,7 +68,7 @@ def score_shot(shot: Shot, frames: list[FrameStats], previous: list[FrameStats],
     histograms = np.stack([f.histogram for f in usable])
     p1, p5, p50, p95, p99 = (float(v) for v in pooled_percentiles_pct(histograms))
     counts = histograms.sum(axis=1)
-    divergent = float(_share_below(histograms, -display.divergence_pct).sum() / max(1, counts.sum()))
+    divergent = float(np.average(share_below_pct(histograms, -display.divergence_pct), weights=np.maximum(1, counts)))
     previous_usable = [f for f in previous if math.isfinite(f.disp_p50_pct)]
     jump = usable[0].disp_p50_pct - previous_usable[-1].disp_p50_pct if previous_usable else 0.0
 
@@ -124,9 +124,3 @@ def _check_side(flag, limits: BudgetLimits, side: str, pooled_pct: float, frame_
         flag("warn", f"{limits.rule}: brief excursion, {100 * over_share:.0f} % of frames reach {side} {worst_pct:.2f} %W > {limit_pct:.2f} %W")
     else:
         flag("fail", f"{limits.rule}: {side} {pooled_pct:.2f} %W > {limit_pct:.2f} %W (+{pooled_pct - limit_pct:.2f})")
-
-
-def _share_below(histograms: np.ndarray, threshold_pct: float) -> np.ndarray:
-    """Per-frame pixel counts below ``threshold_pct`` (bin resolution)."""
-    cut = int(np.searchsorted(HISTOGRAM_EDGES_PCT, threshold_pct)) - 1
-    return histograms[:, : max(0, cut)].sum(axis=1)

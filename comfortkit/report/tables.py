@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from comfortkit import __version__
+from comfortkit.comfort.frame_stats import share_below_pct
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
 from comfortkit.pipeline import Analysis
 from comfortkit.writing import write_text_atomic
@@ -36,14 +37,15 @@ def frames_csv(analysis: Analysis) -> str:
     table = analysis.frames
     display = analysis.display
     header = ["frame", "time_s", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct", "disp_p99_pct",
-              "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent", "window_left_share", "window_right_share"]
+              "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share", "window_left_share", "window_right_share"]
     angle_p1 = display.parallax_angle_deg(table.disp_p1_pct)
     angle_p99 = display.parallax_angle_deg(table.disp_p99_pct)
+    divergent = share_below_pct(np.stack([s.histogram for s in analysis.frame_stats]), -display.divergence_pct) if len(table.frame) else []
     rows = []
     for i in range(len(table.frame)):
         rows.append([int(table.frame[i]), table.time_s[i], int(table.shot[i]), table.disp_p1_pct[i], table.disp_p5_pct[i],
                      table.disp_p50_pct[i], table.disp_p95_pct[i], table.disp_p99_pct[i], table.behind_share[i],
-                     table.valid_share[i], angle_p1[i], angle_p99[i], int(table.disp_p1_pct[i] < -display.divergence_pct),
+                     table.valid_share[i], angle_p1[i], angle_p99[i], divergent[i],
                      table.window_left_share[i], table.window_right_share[i]])
     return _csv(rows, header)
 
