@@ -11,6 +11,7 @@ import typer
 from comfortkit.commands.analyze import analyze
 from comfortkit.commands.bench import bench
 from comfortkit.commands.listings import budgets, displays, matchers
+from comfortkit.commands.train import train
 from comfortkit.console import console
 from comfortkit.errors import UserError
 
@@ -23,6 +24,7 @@ app.command("bench")(bench)
 app.command("displays")(displays)
 app.command("budgets")(budgets)
 app.command("matchers")(matchers)
+app.command("train")(train)
 
 
 def main() -> None:
