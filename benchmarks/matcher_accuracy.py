@@ -4,7 +4,7 @@ Motorcycle (scikit-image) and the three shared Middlebury pairs at 960 px, Δ fr
 (the paper's -16 .. +32 included), each call timed as the fastest of 3. Writes
 benchmarks/results/matchers.{md,json,png}. Run from the repository root:
 
-    python benchmarks/matcher_accuracy.py            # all registered matchers
+    python benchmarks/matcher_accuracy.py            # every registered matcher that needs no option
     python benchmarks/matcher_accuracy.py c2f dis    # some of them
 
 The same table for any pairs comes from `comfort bench` (see the command in the output).
@@ -18,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from comfortkit.bench import DELTAS_PX, WIDE_DELTAS_PX, builtin_pair, markdown, plot_epe, run_bench, write_json
+from comfortkit.bench import (DELTAS_PX, WIDE_DELTAS_PX, buildable_matchers, builtin_pair, markdown, plot_epe, run_bench,
+                              write_json)
 from comfortkit.io.pairs import load_shared_pairs
-from comfortkit.matchers import DEFAULT_MATCHER, names
+from comfortkit.matchers import DEFAULT_MATCHER
 from comfortkit.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -67,4 +68,4 @@ def main(matchers: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or names())
+    main(sys.argv[1:] or buildable_matchers()[0])

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from comfortkit.bench import SEARCH_RANGE_PX, builtin_pair, load_average, machine_description
+from comfortkit.bench import SEARCH_RANGE_PX, buildable_matchers, builtin_pair, load_average, machine_description
 from comfortkit.disparity import SearchRange
 from comfortkit.io.pairs import resize_pair
-from comfortkit.matchers import DEFAULT_MATCHER, create, names
+from comfortkit.matchers import DEFAULT_MATCHER, create
 from comfortkit.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -47,7 +47,7 @@ def main() -> None:
     idle = wait_for_idle(args.wait_s)
     load_at_start = load_average()
     lines = ["| matcher | fastest s/frame | median s/frame | CPU s/frame (fastest, all threads) |", "|---|---|---|---|"]
-    for name in args.matchers or names():
+    for name in args.matchers or buildable_matchers()[0]:
         matcher = create(name)
         matcher.match(pair.left, pair.right, search)  # warm-up: allocations, OpenCV thread pool
         wall, cpu = [], []

@@ -26,7 +26,7 @@ import numpy as np
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
-from comfortkit.matchers import DEFAULT_MATCHER, create
+from comfortkit.matchers import DEFAULT_MATCHER, create, names
 from comfortkit.synth import BEHIND_THRESHOLD_PX
 from comfortkit.writing import atomic_path, write_text_atomic
 
@@ -133,14 +133,42 @@ def load_average() -> str:
     return ", ".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
 
 
+def build_matcher(name: str, options: dict[str, dict] | None = None):
+    """``create(name)`` with that matcher's entry of ``options``; an unknown option is a UserError."""
+    keywords = (options or {}).get(name, {})
+    try:
+        return create(name, **keywords)
+    except TypeError as error:
+        raise UserError(f"Matcher '{name}' does not take the options {', '.join(keywords)} ({error}).") from error
+
+
+def buildable_matchers(options: dict[str, dict] | None = None) -> tuple[list[str], dict[str, str]]:
+    """Registered matchers that build with ``options`` (name -> keyword arguments), and why the others do not.
+
+    A matcher that needs something only the user can give (e.g. raft's weights) is left out of
+    "all", with its reason, rather than failing the whole run.
+    """
+    built, skipped = [], {}
+    for name in names():
+        try:
+            build_matcher(name, options)
+            built.append(name)
+        except UserError as error:
+            skipped[name] = str(error)
+    return built, skipped
+
+
 def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int = REFERENCE_WIDTH_PX,
-              deltas_px: Iterable[float] = DELTAS_PX, repeats: int = 1,
+              deltas_px: Iterable[float] = DELTAS_PX, repeats: int = 1, options: dict[str, dict] | None = None,
               progress: Callable[[str], None] | None = None) -> BenchReport:
-    """Every matcher on every pair at every Δ (stated at 960 px); ``seconds`` is the fastest of ``repeats`` calls."""
+    """Every matcher on every pair at every Δ (stated at 960 px); ``seconds`` is the fastest of ``repeats`` calls.
+
+    ``options`` maps a matcher name to its keyword arguments (e.g. ``{"raft": {"weights": "x.pth"}}``).
+    """
     scale = width_px / REFERENCE_WIDTH_PX
     search = SearchRange(SEARCH_RANGE_PX[0] * scale, SEARCH_RANGE_PX[1] * scale)
     deltas = deltas_at_width(deltas_px, width_px)
-    matchers = {name: create(name) for name in matcher_names}
+    matchers = {name: build_matcher(name, options) for name in matcher_names}
     load_at_start = load_average()
     results = []
     for pair in pairs:

@@ -11,7 +11,8 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from comfortkit.bench import builtin_pair, deltas_at_width, markdown, plot_epe, run_bench, score, scored_mask, write_json
+from comfortkit.bench import (buildable_matchers, builtin_pair, deltas_at_width, markdown, plot_epe, run_bench, score,
+                              scored_mask, write_json)
 from comfortkit.commands.bench import bench
 from comfortkit.matchers import DEFAULT_MATCHER
 
@@ -104,3 +105,19 @@ def test_cli_rejects_bad_input_in_one_sentence(arguments, message):
     result = CliRunner().invoke(_app(), ["bench", *arguments])
     assert result.exit_code == 2
     assert message in result.output
+
+
+def test_all_matchers_by_default_skips_those_needing_user_options():
+    built, skipped = buildable_matchers()
+    assert {"c2f", "dis", "sgbm", "onesided", "reposition"} <= set(built)
+    assert "raft" in skipped and "weights" in skipped["raft"]
+
+
+def test_cli_passes_matcher_options_and_rejects_malformed_ones():
+    result = CliRunner().invoke(_app(), ["bench", "--builtin", "venus", "--matcher", "c2f", "--width-px", "160",
+                                         "--deltas-px", "0", "--option", "c2f.margin_px=8"])
+    assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(_app(), ["bench", "--builtin", "venus", "--matcher", "c2f", "--option", "c2f.nope=1"])
+    assert result.exit_code == 2 and "does not take the options nope" in result.output
+    result = CliRunner().invoke(_app(), ["bench", "--option", "margin"])
+    assert result.exit_code == 2 and "NAME.KEY=VALUE" in result.output

@@ -11,8 +11,8 @@ from rich.console import Console
 from rich.table import Table
 from typing_extensions import Annotated
 
-from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, builtin_pair, deltas_at_width, markdown,
-                              plot_epe, run_bench, write_json)
+from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, buildable_matchers, builtin_pair,
+                              deltas_at_width, markdown, plot_epe, run_bench, write_json)
 from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
@@ -38,7 +38,10 @@ def bench(
     pairs: Annotated[Optional[Path], typer.Option(
         metavar="FOLDER|CSV", help="A folder in the shared layout (tsukuba/, venus/, teddy/) or a CSV manifest "
         "(name,left,right,disparity,scale,mask; paths relative to it).")] = None,
-    matcher: Annotated[Optional[List[str]], typer.Option(metavar="NAME", help="Matcher to compare. Repeatable; default all registered.")] = None,
+    matcher: Annotated[Optional[List[str]], typer.Option(
+        metavar="NAME", help="Matcher to compare. Repeatable; default every registered matcher that needs no option.")] = None,
+    option: Annotated[Optional[List[str]], typer.Option(
+        metavar="NAME.KEY=VALUE", help="A matcher option, e.g. raft.weights=raftstereo-middlebury.pth. Repeatable.")] = None,
     width_px: Annotated[int, typer.Option(min=64, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
     deltas_px: Annotated[str, typer.Option(
         metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
@@ -51,14 +54,20 @@ def bench(
     try:
         chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
         deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else _numbers(deltas_px)
-        matchers = matcher or names()
-        for name in matchers:
-            if name not in names():
-                raise UserError(f"Unknown matcher '{name}'; choose one of: {', '.join(names())}.")
+        options = _options(option or [])
+        if matcher:
+            matchers = matcher
+            for name in matchers:
+                if name not in names():
+                    raise UserError(f"Unknown matcher '{name}'; choose one of: {', '.join(names())}.")
+        else:
+            matchers, skipped = buildable_matchers(options)
+            for name, reason in skipped.items():
+                console.print(f"skipping {name}: {reason}", highlight=False)
         total = len(chosen_pairs) * len(deltas_at_width(deltas, width_px)) * len(matchers)
         with progress_bar() as bar:
             task = bar.add_task("benchmarking", total=total)
-            report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats,
+            report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats, options,
                                progress=lambda text: bar.update(task, advance=1, description=text))
     except UserError as error:
         console.print(f"[bold red]error:[/] {error}", highlight=False)
@@ -86,6 +95,24 @@ def _summary(report) -> Table:
                           f"{sorted(r.seconds for r in rows)[len(rows) // 2]:.3f}",
                           f"{sorted(r.cpu_seconds for r in rows)[len(rows) // 2]:.3f}")
     return table
+
+
+def _options(items: list[str]) -> dict[str, dict]:
+    """``NAME.KEY=VALUE`` strings as {name: {key: value}}; numbers become int or float."""
+    options: dict[str, dict] = {}
+    for item in items:
+        target, _, value = item.partition("=")
+        name, _, key = target.partition(".")
+        if not (name and key and value):
+            raise UserError(f"--option takes NAME.KEY=VALUE (e.g. raft.weights=model.pth), not '{item}'.")
+        for kind in (int, float):
+            try:
+                value = kind(value)
+                break
+            except ValueError:
+                pass
+        options.setdefault(name, {})[key] = value
+    return options
 
 
 def _numbers(text: str) -> list[float]:
