@@ -26,7 +26,7 @@ from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_to_rgb, open_stereo
-from comfortkit.matchers import DEFAULT_MATCHER, create
+from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
 
 PREVIEW_WIDTH_PX = 240
@@ -42,6 +42,7 @@ class AnalysisSettings:
     display: Display = field(default_factory=lambda: DISPLAY_PRESETS["tv-65"])
     budget: str = "sky"
     matcher: str = DEFAULT_MATCHER
+    matcher_weights: Path | None = None
     layout: str = "auto"
     right: Path | None = None
     swap_eyes: bool = False
@@ -123,6 +124,16 @@ def search_range_pct(limits: BudgetLimits, display: Display) -> tuple[float, flo
     return -clamp(behind), clamp(front)
 
 
+def _create_matcher(settings: AnalysisSettings):
+    if settings.matcher_weights is None:
+        return create(settings.matcher)
+    if settings.matcher in names() and not accepts(settings.matcher, "weights"):
+        raise UserError(f"Matcher '{settings.matcher}' takes no weights; --weights is for the neural matchers (raft, raft-reposition).")
+    if not Path(settings.matcher_weights).is_file():
+        raise UserError(f"Weights file '{settings.matcher_weights}' does not exist.")
+    return create(settings.matcher, weights=str(settings.matcher_weights))
+
+
 def analysed_frame(index: int, video_fps: float, analysis_fps: float) -> bool:
     """Whether frame ``index`` is matched: the first frame of each 1/analysis_fps interval."""
     if analysis_fps >= video_fps:
@@ -138,11 +149,12 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     lo_pct, hi_pct = search_range_pct(limits, display)
     width = settings.matching_width_px
     search = SearchRange(lo_pct * width / 100.0, hi_pct * width / 100.0)
-    matcher = create(settings.matcher)
+    matcher = _create_matcher(settings)
     key = {
         "input": file_identity(source.info.path),
         "right": file_identity(source.right_info.path) if source.right_info else None,
         "layout": source.layout.name, "swap_eyes": source.swap_eyes, "matcher": settings.matcher,
+        "weights": file_identity(Path(settings.matcher_weights)) if settings.matcher_weights else None,
         "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
         "cut_threshold": settings.cut_threshold,
     }

@@ -180,3 +180,12 @@ def test_listings(cache_dir):
     assert "1.439" in displays.stdout  # 65" 16:9 is 1.439 m wide
     budgets = comfort("budgets", "--display", "tv-65", cache=cache_dir)
     assert budgets.returncode == 0 and "zone-of-comfort" in budgets.stdout and "3.03" in budgets.stdout
+
+
+def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_shot_clip, tmp_path, cache_dir):
+    weights = tmp_path / "w.pt"
+    weights.write_bytes(b"x")
+    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "c2f",
+                                 "--weights", str(weights), cache=cache_dir), "takes no weights")
+    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "raft",
+                                 "--weights", str(tmp_path / "missing.pt"), cache=cache_dir), "does not exist")

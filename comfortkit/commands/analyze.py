@@ -47,6 +47,7 @@ def analyze(
     eye_separation_m: Optional[float] = EyeSeparationOption,
     budget: str = BudgetOption,
     matcher: str = typer.Option(DEFAULT_MATCHER, "--matcher", help="Signed matcher (see `comfort matchers`)."),
+    weights: Optional[Path] = typer.Option(None, "--weights", help="Weights for a neural matcher (raft, raft-reposition): a RAFT-Stereo .pth or a `comfort train` checkpoint."),
     analysis_fps: float = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched (every frame is still seen by the cut detector)."),
     width: int = typer.Option(960, "--width", help="Matching width in px (each eye is scaled to it)."),
     cuts: Optional[Path] = typer.Option(None, "--cuts", help="Cut list: one frame number (0-based, first frame of a shot) per line, instead of detection."),
@@ -71,7 +72,7 @@ def analyze(
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
-    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, layout=layout, right=right, swap_eyes=swap_eyes,
+    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
                                 analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir)
     with progress_bar() as bar:

@@ -1,6 +1,6 @@
 """Signed stereo matchers behind one protocol (base.Matcher), registered by name (registry)."""
 
-from comfortkit.matchers.registry import create, describe, names, register
+from comfortkit.matchers.registry import accepts, create, describe, names, register
 
 DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
@@ -9,4 +9,4 @@ DEFAULT_MATCHER = "c2f"
 from comfortkit.matchers import coarse_to_fine, dis, references, sgbm  # noqa: E402,F401
 from comfortkit.matchers import raft  # noqa: E402,F401  (imports torch only when a raft matcher is built)
 
-__all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register"]
+__all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register", "accepts"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from typing import Callable
 
 from comfortkit.errors import UserError
@@ -31,6 +32,13 @@ def names() -> list[str]:
 def describe(name: str) -> str:
     _load_builtin_matchers()
     return _DESCRIPTIONS[name]
+
+
+def accepts(name: str, option: str) -> bool:
+    """Whether the matcher registered as ``name`` takes the keyword option ``option``."""
+    _load_builtin_matchers()
+    parameters = inspect.signature(_FACTORIES[name]).parameters
+    return option in parameters or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
 
 
 def create(name: str, **options) -> Matcher:
