@@ -47,26 +47,29 @@ def _save(figure, path: Path) -> Path:
 def depth_script(analysis: Analysis, path: Path) -> Path:
     """p1-p99 band over time (red in front, blue behind), p50, budget lines, cuts, shot verdicts."""
     table = analysis.frames
-    t = table.time_s
-    figure, ax = plt.subplots(figsize=(12, 4.5), layout="constrained")
-    zeros = np.zeros_like(t)
-    ax.fill_between(t, np.maximum(table.disp_p1_pct, 0), np.maximum(table.disp_p99_pct, 0), color=FRONT_COLOUR, alpha=0.35,
-                    step="post", label="p1–p99 in front")
-    ax.fill_between(t, np.minimum(table.disp_p1_pct, 0), np.minimum(table.disp_p99_pct, zeros), color=BEHIND_COLOUR, alpha=0.35,
-                    step="post", label="p1–p99 behind")
-    ax.step(t, table.disp_p50_pct, where="post", color="black", linewidth=1, label="median (p50)")
-    _budget_lines(ax, analysis)
     fps = analysis.source.info.fps
+    end_s = analysis.frame_count / fps
+    # Each analysed value holds until the next one; the last one holds to the end of the video.
+    t = np.append(table.time_s, end_s)
+    hold = lambda column: np.append(column, column[-1:])  # noqa: E731
+    p1, p50, p99 = hold(table.disp_p1_pct), hold(table.disp_p50_pct), hold(table.disp_p99_pct)
+    figure, ax = plt.subplots(figsize=(12, 4.5), layout="constrained")
+    ax.fill_between(t, np.maximum(p1, 0), np.maximum(p99, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front")
+    ax.fill_between(t, np.minimum(p1, 0), np.minimum(p99, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind")
+    ax.step(t, p50, where="post", color="black", linewidth=1, label="median (p50)")
+    for n, (first, last) in enumerate(analysis.missing_frames):
+        ax.axvspan(first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable")
+    _budget_lines(ax, analysis)
     top = ax.get_ylim()[1]
     for shot in analysis.shots:
         if shot.shot > 1:
             ax.axvline(shot.start_frame / fps, color="gray", linewidth=0.8)
         ax.axvspan(shot.start_s, shot.end_s, ymin=0.97, ymax=1.0, color=VERDICT_COLOURS[shot.verdict])
-        ax.text((shot.start_s + shot.end_s) / 2, top, f"{shot.shot}", ha="center", va="bottom", fontsize=8)
-    ax.set_xlim(0, analysis.frame_count / fps)
+        ax.text((shot.start_s + shot.end_s) / 2, top, f"shot {shot.shot}", ha="center", va="top", fontsize=7)
+    ax.set_xlim(0, end_s)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
-    ax.set_title(f"Depth script: {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}")
+    ax.set_title(f"Depth script (strip: shot verdict ok/warn/fail): {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}")
     ax.legend(loc="lower left", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
     return _save(figure, path)
