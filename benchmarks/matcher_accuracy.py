@@ -1,7 +1,8 @@
 """Accuracy and speed of every registered matcher under the ZDPShift protocol (STEREO.md §4).
 
 Motorcycle (scikit-image) and the three shared Middlebury pairs at 960 px, Δ from -96 to +96 px
-(the paper's -16 .. +32 included), each call timed as the fastest of 3. Writes
+(the paper's -16 .. +32 included), each call timed as the fastest of 3, plus temporal EPE on
+12-frame clips rendered from each pair. Writes
 benchmarks/results/matchers.{md,json,png}. Run from the repository root:
 
     python benchmarks/matcher_accuracy.py            # every registered matcher that needs no option
@@ -26,7 +27,9 @@ from comfortkit.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "pairs"
-COMMAND = "comfort bench --builtin motorcycle --shared-pairs --deltas-px wide --repeats 3 --json FILE --out DIR"
+CLIP_FRAMES = 12
+COMMAND = ("comfort bench --builtin motorcycle --shared-pairs --deltas-px wide --repeats 3 --clip-frames 12 "
+           "--json FILE --out DIR")
 TARGETS = {"epe_px": 0.9, "spread_px": 0.1, "seconds": 0.1}
 """Issue 4's targets for the default matcher on motorcycle at 960 px over the paper's Δ."""
 
@@ -53,7 +56,7 @@ def main(matchers: list[str]) -> None:
     pairs = [builtin_pair("motorcycle")] + (load_shared_pairs(SHARED) if SHARED.is_dir() else
                                            [builtin_pair(n) for n in ("tsukuba", "venus", "teddy")])
     start = time.perf_counter()
-    report = run_bench(pairs, matchers, 960, WIDE_DELTAS_PX, repeats=3, progress=print)
+    report = run_bench(pairs, matchers, 960, WIDE_DELTAS_PX, repeats=3, clip_frames=CLIP_FRAMES, progress=print)
     took = time.perf_counter() - start
     text = "\n".join([
         "# Matcher accuracy and speed (ZDPShift protocol)", "",

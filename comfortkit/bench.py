@@ -17,7 +17,7 @@ import json
 import os
 import platform
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -63,6 +63,19 @@ class Result:
     processes on a busy machine, and on an idle one an upper bound of the wall time of a compute-bound call."""
 
 
+@dataclass(frozen=True)
+class TemporalResult:
+    """One matcher on a clip generated from one pair while the ZDP drifts (px at the bench width)."""
+
+    matcher: str
+    pair: str
+    frames: int
+    tepe_px: float
+    """Mean |(d_t - d_{t-1}) - (d*_t - d*_{t-1})| over consecutive frames: flicker the truth does not have."""
+    epe_px: float
+    """Mean EPE over the clip's frames."""
+
+
 def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:
     """ZDP shifts stated at 960 px, scaled to ``width_px`` and rounded to whole px (exact shifts)."""
     return sorted({int(round(d * width_px / REFERENCE_WIDTH_PX)) for d in deltas_px})
@@ -103,6 +116,7 @@ class BenchReport:
     deltas_px: list[int]
     results: list[Result]
     machine: str
+    temporal: list[TemporalResult] = field(default_factory=list)
     default_matcher: str = DEFAULT_MATCHER
 
     def matchers(self) -> list[str]:
@@ -113,6 +127,35 @@ class BenchReport:
 
     def find(self, matcher: str, pair: str, delta_px: int) -> Result:
         return next(r for r in self.results if (r.matcher, r.pair, r.delta_px) == (matcher, pair, delta_px))
+
+
+CLIP_SHIFTS_PX = (-16.0, 32.0)
+"""ZDP drift of a generated clip, first to last frame, px at 960: across the screen plane, in sub-pixel steps."""
+
+
+def generated_clip(pair: StereoPair, frames: int, width_px: int) -> list[StereoPair]:
+    """A clip with exact signed truth: the right view re-rendered from the left view and its
+    (background-filled) ground truth while Δ moves linearly over CLIP_SHIFTS_PX (scaled to ``width_px``)."""
+    from comfortkit.synth import fill_unknown_from_background, render_right_view
+
+    sized = resize_pair(pair, width_px)
+    dense = fill_unknown_from_background(sized.disparity_px)
+    shifts = np.linspace(*CLIP_SHIFTS_PX, frames) * width_px / REFERENCE_WIDTH_PX
+    clip = []
+    for shift in shifts:
+        truth = dense - np.float32(shift)
+        clip.append(StereoPair(sized.name, sized.left, render_right_view(sized.left, truth), truth))
+    return clip
+
+
+def temporal_epe(predictions: list[np.ndarray], truths: list[np.ndarray], scored: list[np.ndarray]) -> float:
+    """TEPE (px): mean over consecutive frames of |Δ predicted - Δ true| on pixels scored in both."""
+    errors = []
+    for t in range(1, len(predictions)):
+        both = scored[t] & scored[t - 1]
+        change = (predictions[t] - predictions[t - 1]) - (truths[t] - truths[t - 1])
+        errors.append(np.abs(change[both]).mean())
+    return float(np.mean(errors))
 
 
 def machine_description() -> str:
@@ -160,10 +203,11 @@ def buildable_matchers(options: dict[str, dict] | None = None) -> tuple[list[str
 
 def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int = REFERENCE_WIDTH_PX,
               deltas_px: Iterable[float] = DELTAS_PX, repeats: int = 1, options: dict[str, dict] | None = None,
-              progress: Callable[[str], None] | None = None) -> BenchReport:
+              clip_frames: int = 0, progress: Callable[[str], None] | None = None) -> BenchReport:
     """Every matcher on every pair at every Δ (stated at 960 px); ``seconds`` is the fastest of ``repeats`` calls.
 
     ``options`` maps a matcher name to its keyword arguments (e.g. ``{"raft": {"weights": "x.pth"}}``).
+    ``clip_frames`` > 1 adds the temporal EPE on a clip of that many frames generated from each pair.
     """
     scale = width_px / REFERENCE_WIDTH_PX
     search = SearchRange(SEARCH_RANGE_PX[0] * scale, SEARCH_RANGE_PX[1] * scale)
@@ -190,8 +234,19 @@ def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int =
                 results.append(Result(name, pair.name, delta, seconds=seconds, cpu_seconds=cpu_seconds, **metrics))
                 if progress:
                     progress(f"{name} on {pair.name} at Δ = {delta:+d} px: EPE {metrics['epe_px']:.2f} px")
+    temporal = []
+    for pair in pairs if clip_frames > 1 else []:
+        clip = generated_clip(pair, clip_frames, width_px)
+        scored = [scored_mask(frame.disparity_px, visible_mask(frame.disparity_px)) for frame in clip]
+        for name, matcher in matchers.items():
+            predictions = [matcher.match(frame.left, frame.right, search).px for frame in clip]
+            truths = [frame.disparity_px for frame in clip]
+            epe = np.mean([np.abs(p - t)[m].mean() for p, t, m in zip(predictions, truths, scored)])
+            temporal.append(TemporalResult(name, pair.name, clip_frames, temporal_epe(predictions, truths, scored), float(epe)))
+            if progress:
+                progress(f"{name} on a {clip_frames}-frame clip from {pair.name}: TEPE {temporal[-1].tepe_px:.2f} px")
     machine = f"{machine_description()}; load average {load_at_start} at the start, {load_average()} at the end"
-    return BenchReport(width_px, (search.min_px, search.max_px), deltas, results, machine)
+    return BenchReport(width_px, (search.min_px, search.max_px), deltas, results, machine, temporal)
 
 
 def markdown(report: BenchReport) -> str:
@@ -219,6 +274,12 @@ def markdown(report: BenchReport) -> str:
                 f"{np.median([r.cpu_seconds for r in rows]):.3f}",
             ]
             lines.append("| " + " | ".join(cells) + " |")
+    if report.temporal:
+        frames = report.temporal[0].frames
+        lines += ["", f"Temporal EPE on {frames}-frame clips rendered from each pair's left view and ground truth, "
+                  f"Δ drifting from {CLIP_SHIFTS_PX[0]:+g} to {CLIP_SHIFTS_PX[1]:+g} px (at 960 px) in sub-pixel steps:", "",
+                  "| matcher | pair | TEPE (px) | EPE (px) |", "|---|---|---|---|"]
+        lines += [f"| {t.matcher} | {t.pair} | {t.tepe_px:.3f} | {t.epe_px:.2f} |" for t in report.temporal]
     return "\n".join(lines) + "\n"
 
 
@@ -253,6 +314,7 @@ def write_json(report: BenchReport, path: str | Path) -> None:
     payload = {"width_px": report.width_px, "search_range_px": list(report.search_range_px),
                "deltas_px": report.deltas_px, "machine": report.machine,
                "default_matcher": report.default_matcher,
+               "temporal": [asdict(t) for t in report.temporal],
                "results": [{k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in asdict(r).items()}
                            for r in report.results]}
     write_text_atomic(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")

@@ -11,8 +11,8 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from comfortkit.bench import (buildable_matchers, builtin_pair, deltas_at_width, markdown, plot_epe, run_bench, score,
-                              scored_mask, write_json)
+from comfortkit.bench import (buildable_matchers, builtin_pair, deltas_at_width, generated_clip, markdown, plot_epe,
+                              run_bench, score, scored_mask, temporal_epe, write_json)
 from comfortkit.commands.bench import bench
 from comfortkit.matchers import DEFAULT_MATCHER
 
@@ -43,6 +43,22 @@ def test_scored_mask_drops_unknown_occluded_and_out_of_frame_pixels():
     np.testing.assert_array_equal(scored_mask(gt, nonoccluded)[0], [False, False, True, False, False, False])
 
 
+def test_temporal_epe_counts_only_change_the_truth_does_not_have():
+    truths = [np.zeros((1, 3), np.float32), np.full((1, 3), -2.0, np.float32), np.full((1, 3), -4.0, np.float32)]
+    offset = [np.float32(0.5), np.float32(0.5), np.float32(1.0)]  # a constant bias is not flicker, a jump is
+    predictions = [t + o for t, o in zip(truths, offset)]
+    scored = [np.ones((1, 3), bool)] * 3
+    assert temporal_epe(predictions, truths, scored) == pytest.approx((0.0 + 0.5) / 2)
+
+
+def test_generated_clip_is_exact_and_drifts_across_the_screen():
+    clip = generated_clip(builtin_pair("venus"), 4, 320)
+    assert len(clip) == 4
+    first, last = clip[0].disparity_px, clip[-1].disparity_px
+    np.testing.assert_allclose(first - last, (32 + 16) / 3, rtol=1e-5)  # Δ from -16 to +32 px at 960
+    assert (last < 0).mean() > 0.5 and (first > 0).all()
+
+
 def test_deltas_scale_with_width_and_stay_whole_pixels():
     assert deltas_at_width((-16, 0, 16, 24, 32), 960) == [-16, 0, 16, 24, 32]
     assert deltas_at_width((-16, 0, 16, 24, 32), 480) == [-8, 0, 8, 12, 16]
@@ -51,7 +67,7 @@ def test_deltas_scale_with_width_and_stay_whole_pixels():
 
 @pytest.fixture(scope="module")
 def small_report():
-    return run_bench([builtin_pair("venus")], ["c2f", "onesided"], width_px=320)
+    return run_bench([builtin_pair("venus")], ["c2f", "onesided"], width_px=320, clip_frames=4)
 
 
 def test_bench_shows_signed_flat_and_one_sided_collapsing(small_report):
@@ -59,6 +75,8 @@ def test_bench_shows_signed_flat_and_one_sided_collapsing(small_report):
     assert max(epe["c2f"]) - min(epe["c2f"]) < 0.05 and max(epe["c2f"]) < 0.35
     assert epe["onesided"][-1] > 10 * epe["onesided"][1]  # Δ = +11 (+32 at 960) vs Δ = 0
     assert all(r.seconds > 0 for r in small_report.results)
+    tepe = {t.matcher: t.tepe_px for t in small_report.temporal}
+    assert tepe["c2f"] < 0.3 < tepe["onesided"]  # the one-sided reference jumps as the scene crosses the screen
 
 
 def test_outputs_table_plot_and_json(small_report, tmp_path):
@@ -73,6 +91,7 @@ def test_outputs_table_plot_and_json(small_report, tmp_path):
     first = payload["results"][0]
     assert {"matcher", "pair", "delta_px", "epe_px", "bad3_pct", "seconds"} <= set(first)
     assert len(payload["results"]) == 2 * 5
+    assert "TEPE (px)" in table and {t["matcher"] for t in payload["temporal"]} == {"c2f", "onesided"}
     assert not list(tmp_path.glob(".*part*"))  # no temporary file left behind
 
 

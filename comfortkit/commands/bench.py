@@ -46,6 +46,9 @@ def bench(
     deltas_px: Annotated[str, typer.Option(
         metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
         "±96 px.")] = ",".join(str(d) for d in DELTAS_PX),
+    clip_frames: Annotated[int, typer.Option(
+        min=0, help="Also measure temporal EPE on clips of this many frames rendered from each pair (Δ drifting "
+        "-16 to +32 px at 960 px); 0 skips it.")] = 0,
     repeats: Annotated[int, typer.Option(min=1, help="Calls per measurement; the time reported is the fastest.")] = 1,
     json_path: Annotated[Optional[Path], typer.Option("--json", metavar="FILE", help="Write every result as JSON here.")] = None,
     out: Annotated[Optional[Path], typer.Option(metavar="DIR", help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder.")] = None,
@@ -64,10 +67,10 @@ def bench(
             matchers, skipped = buildable_matchers(options)
             for name, reason in skipped.items():
                 console.print(f"skipping {name}: {reason}", highlight=False)
-        total = len(chosen_pairs) * len(deltas_at_width(deltas, width_px)) * len(matchers)
+        total = len(chosen_pairs) * (len(deltas_at_width(deltas, width_px)) + (clip_frames > 1)) * len(matchers)
         with progress_bar() as bar:
             task = bar.add_task("benchmarking", total=total)
-            report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats, options,
+            report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats, options, clip_frames,
                                progress=lambda text: bar.update(task, advance=1, description=text))
     except UserError as error:
         console.print(f"[bold red]error:[/] {error}", highlight=False)
