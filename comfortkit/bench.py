@@ -27,7 +27,7 @@ from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
 from comfortkit.matchers import DEFAULT_MATCHER, create, names
-from comfortkit.synth import BEHIND_THRESHOLD_PX
+from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX
 from comfortkit.writing import atomic_path, write_text_atomic
 
 REFERENCE_WIDTH_PX = 960

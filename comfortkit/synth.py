@@ -16,12 +16,11 @@ import av
 import cv2
 import numpy as np
 
+from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX, FRONT_THRESHOLD_PX, WINDOW_EDGE_BAND_PCT
 from comfortkit.io.layout import LAYOUTS
 from comfortkit.io.pairs import StereoPair, load_shared_pair
 from comfortkit.writing import atomic_path
 
-BEHIND_THRESHOLD_PX = -0.5
-"""A pixel is behind the screen when d < -0.5 px (STEREO.md §4, ZDPShift protocol)."""
 
 
 def fill_unknown_from_background(disparity_px: np.ndarray) -> np.ndarray:
@@ -83,6 +82,8 @@ class FrameTruth:
     disp_p50_pct: float
     disp_p99_pct: float
     behind_share: float
+    window_left_share: float
+    window_right_share: float
 
 
 @dataclass(frozen=True)
@@ -182,7 +183,10 @@ def _with_grain(image: np.ndarray, sigma: float) -> np.ndarray:
 
 def _frame_truth(frame: int, shot: int, disparity_px: np.ndarray, width: int) -> FrameTruth:
     p1, p50, p99 = np.percentile(disparity_px, [1, 50, 99]) * 100.0 / width
-    return FrameTruth(frame, shot, float(p1), float(p50), float(p99), float((disparity_px < BEHIND_THRESHOLD_PX).mean()))
+    band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
+    return FrameTruth(frame, shot, float(p1), float(p50), float(p99), float((disparity_px < BEHIND_THRESHOLD_PX).mean()),
+                      float((disparity_px[:, :band] > FRONT_THRESHOLD_PX).mean()),
+                      float((disparity_px[:, -band:] > FRONT_THRESHOLD_PX).mean()))
 
 
 SAMPLE_SHOTS = [

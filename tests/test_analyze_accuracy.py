@@ -52,3 +52,13 @@ def test_drift_within_a_shot_is_followed(analysis, ground_truth_clip):
 def test_layout_detected_as_half_side_by_side(analysis):
     assert analysis.source.layout.name == "hsbs"
     assert analysis.source.eye_width_px == 960
+
+
+def test_window_violations_are_flagged_where_the_truth_has_them(analysis, ground_truth_clip):
+    """A shot is flagged at an edge exactly when more than 5 % of that edge band is truly in front."""
+    for shot in analysis.shots:
+        truth = [t for t in ground_truth_clip.truth if t.shot == shot.shot]
+        for side in ("left", "right"):
+            truly = max(getattr(t, f"window_{side}_share") for t in truth) > 0.05
+            flagged = any(f"window violation at the {side}" in r for r in shot.reasons)
+            assert flagged == truly, f"shot {shot.shot} {side} edge"
