@@ -1,7 +1,7 @@
 """Recipes: a display, a comfort budget, a placement goal, optimiser and render settings, in one TOML file.
 
-Shipped recipes live in ``recipes/*.toml`` (installed as the ``comfortkit.recipes`` package data,
-found beside the package in a checkout). Every key is checked against :data:`SCHEMA`: a wrong
+Shipped recipes live in ``recipes/*.toml`` (installed as ``comfortkit/recipes`` package data, found
+beside the package in a checkout). Every key is checked against :data:`SCHEMA`: a wrong
 type, a value out of range or an unknown key is a UserError that names the key.
 """
 
@@ -151,14 +151,9 @@ class Recipe:
 
 
 def recipes_folder():
-    """Where the shipped recipes are: the installed ``comfortkit.recipes`` data, else ``recipes/`` of the checkout."""
-    try:
-        folder = resources.files("comfortkit.recipes")
-        if folder.is_dir():
-            return folder
-    except ModuleNotFoundError:
-        pass
-    return Path(__file__).resolve().parent.parent / "recipes"
+    """The shipped recipes: ``comfortkit/recipes`` package data in a wheel, else ``recipes/`` of the checkout."""
+    packaged = resources.files("comfortkit") / "recipes"
+    return packaged if packaged.is_dir() else Path(__file__).resolve().parent.parent / "recipes"
 
 
 def shipped_recipe_names() -> list[str]:

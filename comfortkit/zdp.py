@@ -111,11 +111,6 @@ class Trajectory:
     excess_px: np.ndarray
     violation_px: np.ndarray
 
-    @property
-    def scale(self) -> np.ndarray:
-        """Disparity scale per video frame from crop-and-rescale: ``N / (N - c)`` (1 with black edges)."""
-        return self.eye_width_px / (self.eye_width_px - self.crop_px)
-
 
 def disparity_scale(crop_px, eye_width_px: int):
     """Factor crop-and-rescale applies to every disparity: ``N / (N - c)`` (STEREO.md §6)."""
@@ -139,12 +134,12 @@ def plan_trajectory(data: TrajectoryInput, settings: TrajectorySettings) -> Traj
         if settings.edge != "crop":
             break
         crops = {s: float(np.abs(shift[data.shot == s]).max()) for s in shot_scale}
-        settled = all(abs(n_px / (n_px - crops[s]) - shot_scale[s]) < 1e-6 for s in shot_scale)
-        shot_scale = {s: n_px / (n_px - crops[s]) for s in shot_scale}
+        settled = all(abs(disparity_scale(crops[s], n_px) - shot_scale[s]) < 1e-6 for s in shot_scale)
+        shot_scale = {s: float(disparity_scale(crops[s], n_px)) for s in shot_scale}
         if settled:
             break
-    crop_by_shot = {s: (n_px - n_px / shot_scale[s]) if settings.edge == "crop" else 0.0 for s in shot_scale}
-    scale = np.array([shot_scale[int(s)] if settings.edge == "crop" else 1.0 for s in data.shot])
+    crop_by_shot = {s: n_px - n_px / shot_scale[s] for s in shot_scale}  # 0 with black edges
+    scale = disparity_scale(np.array([crop_by_shot[int(s)] for s in data.shot]), n_px)
 
     frame_shot = _frame_shots(data)
     all_shift = _interpolate(data, shift, frame_shot)

@@ -87,7 +87,8 @@ def fixed_point_anaglyph(left: np.ndarray, right: np.ndarray, matrix: np.ndarray
                 for view, part, offset in ((left, left_part, left_offset), (right, right_part, bias - left_offset))]
     result = _floor_levels(partials, bias, 1)
     differs = cv2.compare(_floor_levels(partials, bias, -2), result, cv2.CMP_NE)
-    differs[..., (matrix % (1 << _PARTIAL_SHIFT_BITS) == 0).all(axis=1)] = 0  # rows of whole units are exact
+    for channel in np.flatnonzero((matrix % (1 << _PARTIAL_SHIFT_BITS) == 0).all(axis=1)):
+        differs[:, :, channel] = 0  # rows of whole units are exact
     found = cv2.findNonZero(differs.reshape(differs.shape[0], -1))  # (x, y) of values, much faster than numpy
     if found is not None:
         found = found.reshape(-1, 2).astype(np.int64)

@@ -1,7 +1,8 @@
 """Horizontal image translation (HIT): move the left view by -Δ/2 and the right by +Δ/2 (STEREO.md §1, §6).
 
 Shifts are px at the per-eye unsqueezed width N (``d_new = d_old - Δ``); views may be stored at
-any size (a half-SBS view is N/2 wide) and are written at any size; sub-pixel shifts are exact to a few hundredths of a pixel (Lanczos-4). Edges:
+any size (a half-SBS view is N/2 wide) and are written at any size; sub-pixel shifts are exact to
+a few hundredths of a pixel (Lanczos-3). Edges:
 
 - black (default): the |Δ|/2 px left empty on opposite edges of the two views stay black: a
   floating window that moves with the content;
@@ -44,7 +45,7 @@ def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_
     ``output_size`` is (width, height) of each output view (default: the input view's size);
     ``window_left_px``/``window_right_px``: black bands (px at N) on the left eye's left edge and
     the right eye's right edge. Without a crop the views are resized (if asked) and translated by
-    a separable Lanczos-4 filter; with one, a single cubic affine warp does it all.
+    a 7-tap Lanczos-3 filter; with one, a single cubic affine warp does it all.
     """
     size = output_size or (left.shape[1], left.shape[0])
     out = []
@@ -66,13 +67,13 @@ def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_
     return out[0], out[1]
 
 
-LANCZOS_LOBES = 4
+LANCZOS_LOBES = 3
 
 
 def translate(view: np.ndarray, shift_px: float) -> np.ndarray:
-    """``view`` moved right by ``shift_px`` (sub-pixel: Lanczos-4, normalised), black where nothing comes in.
+    """``view`` moved right by ``shift_px`` (sub-pixel: Lanczos-3, normalised), black where nothing comes in.
 
-    ``out(x) = view(x - shift_px)``: the integer part is a copy, the fraction a 9-tap filter.
+    ``out(x) = view(x - shift_px)``: the integer part is a copy, the fraction a 7-tap filter.
     """
     whole = int(np.floor(shift_px))
     fraction = shift_px - whole
