@@ -17,6 +17,7 @@ from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
 from comfortkit.matchers import names
+from comfortkit.writing import write_text_atomic
 
 SHARED_PAIRS_FOLDER = Path("../shared/data/pairs")
 
@@ -79,8 +80,6 @@ def bench(
     if json_path:
         write_json(report, json_path)
     if out:
-        from comfortkit.writing import write_text_atomic
-
         write_text_atomic(out / "bench.md", markdown(report))
         plot_epe(report, out / "bench.png")
 
