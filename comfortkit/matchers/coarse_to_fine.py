@@ -60,7 +60,8 @@ class CoarseToFineMatcher:
             low, high = np.percentile(coarse.px[inner], percentiles)
         low, high = low * scale, high * scale
         count = 16 * math.ceil((high - low + 2 * self.margin_px) / 16)
-        start = max(search.min_px, math.floor((low + high - count) / 2))
+        start = math.floor((low + high - count) / 2)
+        start = max(search.min_px, min(start, math.floor(search.max_px) - count + 1))  # slide inside the range
         end = min(search.max_px, start + count - 1)
         return SearchRange(start, end) if start < end else search
 

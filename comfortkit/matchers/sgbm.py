@@ -19,8 +19,9 @@ def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: floa
     SGBM leaves columns ``x < minD + numD`` and ``x >= W + minD`` unmatched; padding both edges
     by those widths (replicate) before matching and cropping after removes that loss.
     Penalties P1 = 8·C·b², P2 = 32·C·b² (C channels, b block size: OpenCV's sample values).
-    Validity: SGBM's uniqueness test and the range itself (numD is rounded up to 16); invalid pixels are filled from the background (the
-    farther of the nearest valid values on their row, as KITTI's devkit does), so ``px`` is dense.
+    Validity: SGBM's uniqueness test and the range itself (numD is rounded up to 16). Invalid
+    pixels are filled from the background (the farther of the nearest valid values on their
+    row, as KITTI's devkit does), so ``px`` is dense.
     Defaults chosen with `comfort bench` at 960 px (grey, b = 3, uniqueness 5 %): colour is 0.05 px
     better on motorcycle but 1.0 px worse on venus and 0.4 px on teddy; b = 5 and P2 = 48·b²
     trade motorcycle for tsukuba/teddy.
