@@ -122,7 +122,8 @@ def depth_script_before_after(plan: Trajectory, limits: BudgetLimits, title: str
         ax.grid(alpha=0.3)
         ax.legend(loc="lower left", fontsize=7, ncol=6)
     frames = np.arange(len(plan.shift_px))
-    axes[2].plot(frames / plan.fps, plan.shift_px * pct, color="darkgreen", linewidth=1.2, label="ZDP shift Δ (+ = pushed behind)")
+    axes[2].plot(frames / plan.fps, plan.shift_px * pct, color="darkgreen", linewidth=1.2, drawstyle="steps-post",
+                 label="ZDP shift Δ (+ = pushed behind)")
     axes[2].axhline(0.0, color="black", linewidth=0.8)
     axes[2].set_ylabel("Δ (%W)")
     axes[2].legend(loc="lower left", fontsize=7)
