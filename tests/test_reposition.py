@@ -207,3 +207,25 @@ def test_bad_input_is_a_user_error(tmp_path):
     assert isinstance(result.exception, UserError)
     result = CliRunner().invoke(cli(), ["reposition", str(tmp_path / "none.mp4"), "--recipe", "nope"])
     assert isinstance(result.exception, UserError) and "nope" in str(result.exception)
+
+
+def test_subtitles_are_carried_unchanged(clip, tmp_path):
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    import subprocess
+
+    generated, _ = clip
+    subtitles = tmp_path / "film.srt"
+    subtitles.write_text("1\n00:00:00,200 --> 00:00:01,000\nHello\n\n2\n00:00:01,500 --> 00:00:02,500\nWorld\n")
+    film = tmp_path / "subtitled.mp4"
+    subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(generated.path), "-i", str(subtitles),
+                    "-map", "0", "-map", "1", "-c:v", "copy", "-c:s", "mov_text", str(film)], check=True)
+
+    def cues(path):
+        with av.open(str(path)) as container:
+            return [(p.pts, bytes(p)) for p in container.demux(container.streams.subtitles[0]) if p.dts is not None]
+
+    source = open_stereo(film)
+    rerender(source, FramePlan.unshifted(len(SHOTS) * 24), tmp_path / "out.mp4", source.layout, None, "dubois",
+             EncodeSettings(preset="ultrafast"))
+    assert any(b"World" in payload for _, payload in cues(film))
+    assert cues(tmp_path / "out.mp4") == cues(film)
