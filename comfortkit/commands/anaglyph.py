@@ -18,7 +18,7 @@ from comfortkit.writing import atomic_path
 def anaglyph(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
     frame: int = typer.Option(0, "--frame", help="Frame number (0-based)."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write [default: <stem>.frame<N>.<method>.png]."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write (default: <stem>.frame<N>.<method>.png)."),
     method: str = typer.Option("dubois", "--method", help=f"{', '.join(METHODS)} (dubois: FFmpeg stereo3d arcd, gamma space; dubois-linear: Bino, linear light)."),
     layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
     right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),

@@ -27,21 +27,21 @@ STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red
 def reposition(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
     recipe: str = typer.Option("tv-sky", "--recipe", "-r", help="Recipe name (see `comfort recipes`) or path to a .toml file."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder [default: ./<input stem>.reposition]."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.reposition)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Write only the trajectory (zdp.csv) and the report, no video."),
     layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
-    out_layout: Optional[str] = typer.Option(None, "--out-layout", help="Packing of <stem>.sbs.mp4: sbs, hsbs, tab or htab [default: the input's; sbs for two files]."),
+    out_layout: Optional[str] = typer.Option(None, "--out-layout", help="Packing of <stem>.sbs.mp4: sbs, hsbs, tab or htab (default: the input's; sbs for two files)."),
     right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
     swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
-    codec: Optional[str] = typer.Option(None, "--codec", help="Video encoder [default: the recipe's, libx264]."),
-    crf: Optional[int] = typer.Option(None, "--crf", help="Constant rate factor, lower = better [default: the recipe's, 18]."),
-    preset: Optional[str] = typer.Option(None, "--preset", help="Encoder preset, e.g. veryfast, medium [default: the recipe's]."),
-    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help="Anaglyph method [default: the recipe's, dubois]; 'none' skips the anaglyph."),
+    codec: Optional[str] = typer.Option(None, "--codec", help="Video encoder (default: the recipe's, libx264)."),
+    crf: Optional[int] = typer.Option(None, "--crf", help="Constant rate factor, lower = better (default: the recipe's, 18)."),
+    preset: Optional[str] = typer.Option(None, "--preset", help="Encoder preset, e.g. veryfast, medium (default: the recipe's)."),
+    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help="Anaglyph method (default: the recipe's, dubois); 'none' skips the anaglyph."),
     matcher: str = typer.Option(DEFAULT_MATCHER, "--matcher", help="Signed matcher for the analysis (see `comfort matchers`)."),
     analysis_fps: float = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched; the shift is interpolated between them."),
     width: int = typer.Option(960, "--width", help="Matching width in px."),
     cuts: Optional[Path] = typer.Option(None, "--cuts", help="Cut list (one 0-based first frame of a shot per line) instead of detection."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Analysis cache, shared with `comfort analyze` [default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit]."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Analysis cache, shared with `comfort analyze` (default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit)."),
 ) -> None:
     """Re-position the zero-disparity plane shot by shot so that every frame fits the recipe's comfort budget.
 
