@@ -84,12 +84,14 @@ def translate(view: np.ndarray, shift_px: float) -> np.ndarray:
         view = cv2.filter2D(view, -1, (kernel / kernel.sum()).astype(np.float32)[None, :], anchor=(LANCZOS_LOBES, 0),
                             borderType=cv2.BORDER_CONSTANT)
     width = view.shape[1]
-    out = np.zeros_like(view)
     if abs(whole) >= width:
-        return out
+        return np.zeros_like(view)
+    out = np.empty_like(view)
     if whole >= 0:
+        out[:, :whole] = 0
         out[:, whole:] = view[:, : width - whole]
     else:
+        out[:, width + whole :] = 0
         out[:, : width + whole] = view[:, -whole:]
     return out
 
