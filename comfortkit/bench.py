@@ -256,7 +256,8 @@ def markdown(report: BenchReport) -> str:
               + ["EPE spread (px)", "bad-1 (%)", "bad-3 (%)", "behind err (pp)", "invalid (%)", "s/pair", "CPU s/pair"])
     lines = [f"ZDPShift protocol at {report.width_px} px width, search range "
              f"[{report.search_range_px[0]:g}, {report.search_range_px[1]:g}] px; errors over known, non-occluded "
-             f"pixels; bad-1/bad-3/behind err/invalid are means over Δ; s/pair (wall) and CPU s/pair (all threads) are "
+             f"pixels, dense (a pixel a matcher marks invalid counts with the matcher's own fill; 'invalid' is their "
+             f"share); bad-1/bad-3/behind err/invalid are means over Δ; s/pair (wall) and CPU s/pair (all threads) are "
              f"medians over Δ of the fastest call. Machine: {report.machine}. "
              f"Default matcher: `{report.default_matcher}`.", "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
