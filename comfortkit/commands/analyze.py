@@ -37,7 +37,7 @@ def ensure_writable_folder(folder: Path) -> None:
 def analyze(
     input: Optional[Path] = typer.Argument(None, help="Stereo video (left eye's file with --right).", show_default=False),
     sample: bool = typer.Option(False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder [default: ./<input stem>.comfort]."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.comfort)."),
     right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
     layout: str = typer.Option("auto", "--layout", help="auto, sbs, hsbs, tab or htab (auto: container metadata, else compare the halves)."),
     swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
@@ -53,7 +53,7 @@ def analyze(
     cuts: Optional[Path] = typer.Option(None, "--cuts", help="Cut list: one frame number (0-based, first frame of a shot) per line, instead of detection."),
     cut_threshold: float = typer.Option(27.0, "--cut-threshold", help="PySceneDetect ContentDetector threshold."),
     max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Per-frame cache [default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit]."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Per-frame cache (default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit)."),
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
