@@ -8,9 +8,12 @@ import sys
 import click
 import typer
 
+from comfortkit.commands.anaglyph import anaglyph
 from comfortkit.commands.analyze import analyze
 from comfortkit.commands.bench import bench
 from comfortkit.commands.listings import budgets, displays, matchers
+from comfortkit.commands.recipes import recipes_app
+from comfortkit.commands.reposition import reposition
 from comfortkit.commands.train import train
 from comfortkit.console import console
 from comfortkit.errors import UserError
@@ -20,6 +23,9 @@ INTERRUPTED = 130
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.")
 app.command("analyze")(analyze)
+app.command("reposition")(reposition)
+app.add_typer(recipes_app, name="recipes")
+app.command("anaglyph")(anaglyph)
 app.command("bench")(bench)
 app.command("displays")(displays)
 app.command("budgets")(budgets)
