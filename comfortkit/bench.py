@@ -27,6 +27,7 @@ from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
 from comfortkit.matchers import DEFAULT_MATCHER, create, names
+from comfortkit.matchers.registry import accepts
 from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX
 from comfortkit.writing import atomic_path, write_text_atomic
 
@@ -177,12 +178,12 @@ def load_average() -> str:
 
 
 def build_matcher(name: str, options: dict[str, dict] | None = None):
-    """``create(name)`` with that matcher's entry of ``options``; an unknown option is a UserError."""
+    """``create(name)`` with that matcher's entry of ``options``; an option it does not take is a UserError."""
     keywords = (options or {}).get(name, {})
-    try:
-        return create(name, **keywords)
-    except TypeError as error:
-        raise UserError(f"Matcher '{name}' does not take the options {', '.join(keywords)} ({error}).") from error
+    unknown = [key for key in keywords if name in names() and not accepts(name, key)]
+    if unknown:
+        raise UserError(f"Matcher '{name}' does not take the options {', '.join(unknown)}.")
+    return create(name, **keywords)
 
 
 def buildable_matchers(options: dict[str, dict] | None = None) -> tuple[list[str], dict[str, str]]:
