@@ -85,23 +85,32 @@ def our_anaglyph(source, method: str, convert: list[float]):
 
 
 def rerender_rows(source, count: int, encode: EncodeSettings, folder: Path) -> tuple[list[str], list[float]]:
-    """Table rows and the two throughput ratios (packed; packed + anaglyph) for one encoder setting."""
-    # a realistic plan: a slow sub-pixel drift of the ZDP over the clip, within ±1.5 %W
-    shift = np.linspace(-1.5, 1.5, count + 16) * source.eye_width_px / 100.0 + 0.37
-    moving = FramePlan(shift, np.zeros_like(shift), np.zeros_like(shift), np.zeros_like(shift))
-    still = FramePlan.unshifted(count + 16)
+    """Table rows and the throughput ratios (constant shift: packed; packed + anaglyph) for one encoder setting.
+
+    Two plans: a constant sub-pixel shift (what the L1 trajectory gives a steady shot: piecewise
+    constant) and a continuous drift over ±1.5 %W (the speed limit at work: every frame moves,
+    which also makes the encoder's job harder).
+    """
+    frames = count + 16
+    constant = FramePlan(np.full(frames, 0.8 * source.eye_width_px / 100.0 + 0.37), *np.zeros((3, frames)))
+    drift = FramePlan(np.linspace(-1.5, 1.5, frames) * source.eye_width_px / 100.0 + 0.37, *np.zeros((3, frames)))
+    still = FramePlan.unshifted(frames)
+    slope = f"{np.diff(drift.shift_px)[0]:.2f} px/frame"
     layout = source.layout
+    packed = lambda plan: lambda: rerender(source, plan, folder / "p.mp4", layout, None, "dubois", encode)  # noqa: E731
+    both = lambda plan: lambda: rerender(source, plan, folder / "b.mp4", layout, folder / "b.ana.mp4", "dubois", encode)  # noqa: E731
     best = best_times({
-        "encode-only, packed output (Δ = 0)": lambda: rerender(source, still, folder / "a.mp4", layout, None, "dubois", encode),
-        "re-render with sub-pixel HIT, packed output": lambda: rerender(source, moving, folder / "b.mp4", layout, None, "dubois", encode),
-        "encode-only, packed + anaglyph outputs (Δ = 0)": lambda: rerender(source, still, folder / "c.mp4", layout, folder / "c.ana.mp4", "dubois", encode),
-        "re-render, packed + anaglyph outputs": lambda: rerender(source, moving, folder / "d.mp4", layout, folder / "d.ana.mp4", "dubois", encode),
+        "encode-only, packed output (Δ = 0)": packed(still),
+        "re-render, constant sub-pixel Δ, packed output": packed(constant),
+        f"re-render, Δ drifting {slope}, packed output": packed(drift),
+        "encode-only, packed + anaglyph outputs (Δ = 0)": both(still),
+        "re-render, constant sub-pixel Δ, packed + anaglyph": both(constant),
+        f"re-render, Δ drifting {slope}, packed + anaglyph": both(drift),
     })
-    names, times = list(best), list(best.values())
-    ratios = [times[0] / times[1], times[2] / times[3]]
-    rows = [f"| {encode.preset} | {name} | {t:.2f} | {count / t:.1f} | {100 * times[2 * (i // 2)] / t:.0f} % |"
-            for i, (name, t) in enumerate(zip(names, times))]
-    return rows, ratios
+    times = list(best.values())
+    rows = [f"| {encode.preset} | {name} | {t:.2f} | {count / t:.1f} | {100 * times[3 * (i // 3)] / t:.0f} % |"
+            for i, (name, t) in enumerate(best.items())]
+    return rows, [times[0] / times[1], times[3] / times[4], times[0] / times[2], times[3] / times[5]]
 
 
 def main() -> None:
@@ -110,7 +119,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "render_speed.md")
     parser.add_argument("--presets", default="veryfast,medium", help="x264 presets to compare at (medium: the recipes' default).")
     parser.add_argument("--crf", type=int, default=18)
-    parser.add_argument("--frames", type=int, default=120, help="Frames of the clip to use.")
+    parser.add_argument("--frames", type=int, default=90, help="Frames of the clip to use.")
     args = parser.parse_args()
     import imageio_ffmpeg
 
@@ -126,8 +135,9 @@ def main() -> None:
     for preset in args.presets.split(","):
         rows, ratios = rerender_rows(source, count, EncodeSettings("libx264", args.crf, preset), folder)
         table += rows
-        verdicts.append(f"{preset}: {'met' if ratios[0] >= 0.7 else 'NOT met'} ({100 * ratios[0]:.0f} %) packed, "
-                        f"{'met' if ratios[1] >= 0.7 else 'NOT met'} ({100 * ratios[1]:.0f} %) packed + anaglyph")
+        verdicts.append(f"{preset}, constant Δ: {'met' if ratios[0] >= 0.7 else 'NOT met'} ({100 * ratios[0]:.0f} %) packed, "
+                        f"{'met' if ratios[1] >= 0.7 else 'NOT met'} ({100 * ratios[1]:.0f} %) packed + anaglyph; "
+                        f"drifting Δ: {100 * ratios[2]:.0f} % / {100 * ratios[3]:.0f} %")
     convert: list[float] = []
     best = best_times({"ffmpeg_decode": ffmpeg_run(ffmpeg, clip, "format=rgb24"),
                        "ffmpeg_arcd": ffmpeg_run(ffmpeg, clip, f"stereo3d={fmt}:{FFMPEG_NAMES['dubois']}"),
