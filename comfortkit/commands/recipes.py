@@ -23,8 +23,9 @@ def recipes(context: typer.Context) -> None:
 def list_recipes() -> None:
     """The shipped recipes with their display, budget and goal."""
     table = Table(title="Recipes (comfort reposition --recipe NAME, or a path to your own .toml)")
-    for column in ("name", "display", "budget", "front / behind %W", "goal", "description"):
-        table.add_column(column, overflow="fold")
+    for column in ("name", "display", "budget", "front / behind %W", "goal"):
+        table.add_column(column, no_wrap=True)
+    table.add_column("description", overflow="fold")
     for name in shipped_recipe_names():
         recipe = load_recipe(name)
         limits = recipe.limits
