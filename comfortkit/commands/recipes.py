@@ -25,14 +25,15 @@ def list_recipes() -> None:
     table = Table(title="Recipes (comfort reposition --recipe NAME, or a path to your own .toml)")
     for column in ("name", "display", "budget", "front / behind %W", "goal"):
         table.add_column(column, no_wrap=True)
-    table.add_column("description", overflow="fold")
+    descriptions = []
     for name in shipped_recipe_names():
         recipe = load_recipe(name)
         limits = recipe.limits
         goal = recipe["placement.goal"] + (f" p{recipe['placement.percentile']}" if recipe["placement.goal"] == "percentile" else "")
-        table.add_row(name, recipe["display.preset"], limits.rule, f"{limits.front_max_pct:.2f} / {limits.behind_max_pct:.2f}",
-                      goal, recipe["description"])
+        table.add_row(name, recipe["display.preset"], limits.rule, f"{limits.front_max_pct:.2f} / {limits.behind_max_pct:.2f}", goal)
+        descriptions.append(f"[bold]{name}[/]: {recipe['description']}")
     console.print(table)
+    console.print("\n".join(descriptions))
 
 
 @recipes_app.command("show")
