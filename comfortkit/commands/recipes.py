@@ -42,10 +42,13 @@ def show(name: str = typer.Argument(..., help="Recipe name or path to a .toml fi
     recipe = load_recipe(name)
     limits = recipe.limits
     table = Table(title=f"{recipe.name} ({recipe.source}): {recipe['description']}")
-    for column in ("key", "value", "meaning"):
-        table.add_column(column, overflow="fold")
+    table.add_column("key", no_wrap=True)
+    table.add_column("value", no_wrap=True)
+    table.add_column("meaning", overflow="fold")
     for section, keys in SCHEMA.items():
         for key, spec in keys.items():
+            if not section:
+                continue  # the description is the title
             table.add_row(f"{section}.{key}" if section else key, repr(recipe.values[section][key]), spec.help)
     console.print(table)
     console.print(f"Display: {recipe.display.describe()}; limits ({limits.rule}, divergence included): front "
