@@ -229,3 +229,29 @@ def test_subtitles_are_carried_unchanged(clip, tmp_path):
              EncodeSettings(preset="ultrafast"))
     assert any(b"World" in payload for _, payload in cues(film))
     assert cues(tmp_path / "out.mp4") == cues(film)
+
+
+def test_crop_and_rescale_output_is_inside_the_budget_too(clip, repositioned, tmp_path):
+    _, film = clip
+    _, cache = repositioned
+    recipe = tmp_path / "crop.toml"
+    recipe.write_text('[budget]\nrule = "sky"\n[render]\nedge = "crop"\nanaglyph = "gray"\n')
+    out = tmp_path / "out"
+    result = CliRunner().invoke(cli(), ["reposition", str(film), "--recipe", str(recipe), "--out", str(out),
+                                        "--cache-dir", str(cache), "--anaglyph", "none", *ANALYSIS])
+    assert result.exit_code == 0, result.output + repr(result.exception)
+    assert not (out / "film.anaglyph.mp4").exists()
+    planned = read_csv(out / "zdp.csv")
+    settings = AnalysisSettings(display=DISPLAY_PRESETS["tv-65"], budget="sky", matching_width_px=EYE_W, analysis_fps=6.0,
+                                cache_root=cache)
+    after = analyze(out / "film.sbs.mp4", settings)
+    for i, frame in enumerate(after.frames.frame):
+        row = planned[int(frame)]
+        if int(row["shot"]) == 1:  # static and feasible: cropped by its |Δ|, disparities scaled by N/(N-|Δ|)
+            assert after.frames.disp_p99_pct[i] <= 1.0 + TOLERANCE_PCT
+            assert after.frames.disp_p99_pct[i] == pytest.approx(float(row["disp_p99_pct_after"]), abs=TOLERANCE_PCT)
+    shot_one = [r for r in planned if r["shot"] == "1" and r["disp_p99_pct_before"]]
+    before, shift = float(shot_one[0]["disp_p99_pct_before"]), float(shot_one[0]["zdp_shift_pct"])
+    crop = float(read_csv(out / "report" / "zdp_shots.csv")[0]["crop_px"])
+    assert crop == pytest.approx(abs(shift) * EYE_W / 100.0, abs=1e-3)
+    assert float(shot_one[0]["disp_p99_pct_after"]) == pytest.approx((before - shift) * EYE_W / (EYE_W - crop), abs=1e-3)
