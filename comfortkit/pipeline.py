@@ -25,7 +25,7 @@ from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_sh
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display
-from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_to_rgb, open_stereo
+from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
 
@@ -218,12 +218,8 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
 
 
 def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
-    """The left eye's stored view, shrunk for the cut detector."""
-    info = source.info
-    columns, rows = source.layout.columns, source.layout.rows
-    width = CUT_DETECTOR_WIDTH_PX * columns
-    height = max(2, int(round(info.frame_height * width / info.frame_width)) // rows * rows)
-    small = frame_to_rgb(decoded.frame, width, height, interpolation="FAST_BILINEAR")  # every frame: cheap filter
+    """The left eye's stored view, small and BGR, for the cut detector."""
+    small = frame_thumbnail_bgr(decoded.frame, CUT_DETECTOR_WIDTH_PX * source.layout.columns)
     return small if decoded.right_frame is not None else source.layout.split(small)[0]
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 from scenedetect import ContentDetector
 from scenedetect.common import FrameTimecode
@@ -13,7 +12,7 @@ from scenedetect.common import FrameTimecode
 from comfortkit.errors import UserError
 
 CUT_DETECTOR_WIDTH_PX = 320
-"""Frames are shrunk to this width before cut detection: cuts are global changes, and it is cheap."""
+"""Frames are shrunk to about this width per eye before cut detection: cuts are global changes."""
 
 
 @dataclass(frozen=True)
@@ -36,9 +35,8 @@ class CutDetector:
         self._detector = ContentDetector(threshold=threshold, min_scene_len=min_shot_frames)
         self.cut_frames: list[int] = []
 
-    def feed(self, index: int, rgb: np.ndarray) -> None:
-        """One frame (RGB, any size: it is shrunk to CUT_DETECTOR_WIDTH_PX), in index order."""
-        bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+    def feed(self, index: int, bgr: np.ndarray) -> None:
+        """One frame (BGR, small: about CUT_DETECTOR_WIDTH_PX wide), in index order."""
         cuts = self._detector.process_frame(FrameTimecode(index, fps=self.fps), bgr)
         self.cut_frames.extend(int(c.frame_num) for c in cuts if int(c.frame_num) > 0)
 

@@ -137,6 +137,27 @@ def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | N
     return frame.reformat(width=width, height=height, format="rgb24", interpolation=interpolation).to_ndarray()
 
 
+def frame_thumbnail_bgr(frame: av.VideoFrame, max_width: int) -> np.ndarray:
+    """A small BGR picture of a whole coded frame, about ``max_width`` px wide, for cut detection.
+
+    8-bit 4:2:0 frames are subsampled plane by plane (no scaler: a fraction of a millisecond at
+    1080p); other formats go through swscale.
+    """
+    if frame.format.name in ("yuv420p", "yuvj420p"):
+        step = max(1, round(frame.width / max_width / 2))  # chroma step; luma takes twice it
+        luma = _plane(frame, 0)[:: 2 * step, :: 2 * step]
+        u, v = _plane(frame, 1)[::step, ::step], _plane(frame, 2)[::step, ::step]
+        h, w = min(luma.shape[0], u.shape[0]), min(luma.shape[1], u.shape[1])
+        return cv2.cvtColor(np.dstack([luma[:h, :w], u[:h, :w], v[:h, :w]]), cv2.COLOR_YUV2BGR)
+    height = max(2, round(frame.height * max_width / frame.width))
+    return cv2.cvtColor(frame_to_rgb(frame, max_width, height, interpolation="FAST_BILINEAR"), cv2.COLOR_RGB2BGR)
+
+
+def _plane(frame: av.VideoFrame, index: int) -> np.ndarray:
+    plane = frame.planes[index]
+    return np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
+
+
 @dataclass(frozen=True)
 class StereoSource:
     """A stereo video ready to read: the file(s), the packing, eye order and how it was decided."""
