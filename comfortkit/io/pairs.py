@@ -134,9 +134,15 @@ def load_manifest(path: str | Path) -> list[StereoPair]:
         rows = list(csv.DictReader(f))
     if not rows or not {"left", "right", "disparity"} <= set(rows[0]):
         raise UserError(f"Manifest '{path}' needs a header with {', '.join(MANIFEST_COLUMNS)}.")
-    return [load_pair(base / row["left"], base / row["right"], base / row["disparity"],
-                      float(row["scale"]) if row.get("scale") else None, row.get("name") or None,
-                      base / row["mask"] if row.get("mask") else None) for row in rows]
+    pairs = []
+    for line, row in enumerate(rows, start=2):
+        try:
+            scale = float(row["scale"]) if row.get("scale") else None
+        except ValueError:
+            raise UserError(f"Manifest '{path}' line {line}: scale '{row['scale']}' is not a number.") from None
+        pairs.append(load_pair(base / row["left"], base / row["right"], base / row["disparity"], scale,
+                               row.get("name") or None, base / row["mask"] if row.get("mask") else None))
+    return pairs
 
 
 def motorcycle() -> StereoPair:

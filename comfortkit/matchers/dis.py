@@ -20,7 +20,7 @@ class DisMatcher:
     ``consistency_px`` (forward-backward check), the vertical flow is below ``consistency_px``
     (a rectified pair has none), and ``d`` lies in the given search range (the only use of it).
     ``px`` keeps the flow everywhere (clipped to the range): DIS is dense, and its unchecked
-    values are closer than a background fill (motorcycle, 960 px: EPE 1.8 vs 1.9 px).
+    values are closer than a background fill (motorcycle, 960 px: EPE 1.73 vs 1.91 px).
     """
 
     def __init__(self, preset: str = "medium", consistency_px: float = 1.0):
