@@ -111,3 +111,11 @@ def test_mask_of_another_size_is_a_user_error(tmp_path):
     cv2.imwrite(str(tmp_path / "mask.png"), np.full((10, 10), 255, np.uint8))
     with pytest.raises(UserError, match="10x10"):
         load_pair(venus / "left.png", venus / "right.png", venus / "disp_left_x8.pgm", 8, mask=tmp_path / "mask.png")
+
+
+def test_manifest_with_a_non_numeric_scale_is_a_user_error(tmp_path):
+    venus = SHIPPED / "venus"
+    (tmp_path / "pairs.csv").write_text(
+        f"name,left,right,disparity,scale\nv,{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'},eight\n")
+    with pytest.raises(UserError, match="line 2"):
+        load_manifest(tmp_path / "pairs.csv")
