@@ -10,13 +10,14 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from comfortkit.commands.options import BudgetOption, DisplayOption, EyeSeparationOption, ScreenWidthOption, ViewingDistanceOption
+from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
+                                         DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
+                                         ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
 from comfortkit.comfort.scoring import VERDICTS, worst_verdict
 from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.geometry import display_from_options
-from comfortkit.matchers import DEFAULT_MATCHER
-from comfortkit.pipeline import AnalysisSettings, analyze as run_analysis
+from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
 from comfortkit.report.plots import write_plots
 from comfortkit.report.tables import write_tables
 from comfortkit.synth import SAMPLE_SHOTS, generate_clip
@@ -34,26 +35,32 @@ def ensure_writable_folder(folder: Path) -> None:
         raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with --out.") from None
 
 
+def analyze_with_progress(input: Path, settings: AnalysisSettings, bar) -> Analysis:
+    """``pipeline.analyze`` with a task on the rich progress ``bar``."""
+    task = bar.add_task("analysing", total=None)
+    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
+
+
 def analyze(
     input: Optional[Path] = typer.Argument(None, help="Stereo video (left eye's file with --right).", show_default=False),
     sample: bool = typer.Option(False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.comfort)."),
-    right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
-    layout: str = typer.Option("auto", "--layout", help="auto, sbs, hsbs, tab or htab (auto: container metadata, else compare the halves)."),
-    swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
+    right: Optional[Path] = RightOption,
+    layout: str = LayoutOption,
+    swap_eyes: bool = SwapEyesOption,
     display: str = DisplayOption,
     screen_width_m: Optional[float] = ScreenWidthOption,
     viewing_distance_m: Optional[float] = ViewingDistanceOption,
     eye_separation_m: Optional[float] = EyeSeparationOption,
     budget: str = BudgetOption,
-    matcher: str = typer.Option(DEFAULT_MATCHER, "--matcher", help="Signed matcher (see `comfort matchers`)."),
-    weights: Optional[Path] = typer.Option(None, "--weights", help="Weights for a neural matcher (raft, raft-reposition): a RAFT-Stereo .pth or a `comfort train` checkpoint."),
-    analysis_fps: float = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched (every frame is still seen by the cut detector)."),
-    width: int = typer.Option(960, "--width", help="Matching width in px (each eye is scaled to it)."),
-    cuts: Optional[Path] = typer.Option(None, "--cuts", help="Cut list: one frame number (0-based, first frame of a shot) per line, instead of detection."),
-    cut_threshold: float = typer.Option(27.0, "--cut-threshold", help="PySceneDetect ContentDetector threshold."),
+    matcher: str = MatcherOption,
+    weights: Optional[Path] = WeightsOption,
+    analysis_fps: float = AnalysisFpsOption,
+    width: int = WidthOption,
+    cuts: Optional[Path] = CutsOption,
+    cut_threshold: float = CutThresholdOption,
     max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Per-frame cache (default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit)."),
+    cache_dir: Optional[Path] = CacheDirOption,
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
@@ -76,8 +83,7 @@ def analyze(
                                 analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir)
     with progress_bar() as bar:
-        task = bar.add_task("analysing", total=None)
-        result = run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
+        result = analyze_with_progress(input, settings, bar)
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")

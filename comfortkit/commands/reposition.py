@@ -9,12 +9,13 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from comfortkit.commands.analyze import ensure_writable_folder
+from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder
+from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
+                                         MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, layout_by_name
-from comfortkit.matchers import DEFAULT_MATCHER
-from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.pipeline import AnalysisSettings
 from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import METHODS
 from comfortkit.render.plan import render_plan
@@ -29,19 +30,21 @@ def reposition(
     recipe: str = typer.Option("tv-sky", "--recipe", "-r", help="Recipe name (see `comfort recipes`) or path to a .toml file."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.reposition)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Write only the trajectory (zdp.csv) and the report, no video."),
-    layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
+    layout: str = LayoutOption,
     out_layout: Optional[str] = typer.Option(None, "--out-layout", help="Packing of <stem>.sbs.mp4: sbs, hsbs, tab or htab (default: the input's; sbs for two files)."),
-    right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
-    swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
+    right: Optional[Path] = RightOption,
+    swap_eyes: bool = SwapEyesOption,
     codec: Optional[str] = typer.Option(None, "--codec", help="Video encoder (default: the recipe's, libx264)."),
     crf: Optional[int] = typer.Option(None, "--crf", help="Constant rate factor, lower = better (default: the recipe's, 18)."),
     preset: Optional[str] = typer.Option(None, "--preset", help="Encoder preset, e.g. veryfast, medium (default: the recipe's)."),
     anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help="Anaglyph method (default: the recipe's, dubois); 'none' skips the anaglyph."),
-    matcher: str = typer.Option(DEFAULT_MATCHER, "--matcher", help="Signed matcher for the analysis (see `comfort matchers`)."),
-    analysis_fps: float = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched; the shift is interpolated between them."),
-    width: int = typer.Option(960, "--width", help="Matching width in px."),
-    cuts: Optional[Path] = typer.Option(None, "--cuts", help="Cut list (one 0-based first frame of a shot per line) instead of detection."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Analysis cache, shared with `comfort analyze` (default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit)."),
+    matcher: str = MatcherOption,
+    weights: Optional[Path] = WeightsOption,
+    analysis_fps: float = AnalysisFpsOption,
+    width: int = WidthOption,
+    cuts: Optional[Path] = CutsOption,
+    cut_threshold: float = CutThresholdOption,
+    cache_dir: Optional[Path] = CacheDirOption,
 ) -> None:
     """Re-position the zero-disparity plane shot by shot so that every frame fits the recipe's comfort budget.
 
@@ -59,12 +62,11 @@ def reposition(
         raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
     out_dir = out or Path(f"{input.stem}.reposition")
     ensure_writable_folder(out_dir)
-    settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, layout=layout,
-                                right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps, matching_width_px=width,
-                                cuts_file=cuts, cache_root=cache_dir)
+    settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
+                                layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
+                                matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir)
     with progress_bar() as bar:
-        task = bar.add_task("analysing", total=None)
-        analysis = analyze(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
+        analysis = analyze_with_progress(input, settings, bar)
     source = analysis.source
     packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.name == "two-files" else source.layout)
     plan, frame_plan, _ = render_plan(analysis, chosen)
