@@ -23,12 +23,12 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
-from comfortkit.matchers import DEFAULT_MATCHER, create, names
-from comfortkit.matchers.registry import accepts
-from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX
+from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
+from comfortkit.matchers.fill import fill_from_background
 from comfortkit.writing import atomic_path, write_text_atomic
 
 REFERENCE_WIDTH_PX = 960
@@ -137,10 +137,10 @@ CLIP_SHIFTS_PX = (-16.0, 32.0)
 def generated_clip(pair: StereoPair, frames: int, width_px: int) -> list[StereoPair]:
     """A clip with exact signed truth: the right view re-rendered from the left view and its
     (background-filled) ground truth while Δ moves linearly over CLIP_SHIFTS_PX (scaled to ``width_px``)."""
-    from comfortkit.synth import fill_unknown_from_background, render_right_view
+    from comfortkit.synth import render_right_view
 
     sized = resize_pair(pair, width_px)
-    dense = fill_unknown_from_background(sized.disparity_px)
+    dense = fill_from_background(sized.disparity_px, np.isfinite(sized.disparity_px))
     shifts = np.linspace(*CLIP_SHIFTS_PX, frames) * width_px / REFERENCE_WIDTH_PX
     clip = []
     for shift in shifts:

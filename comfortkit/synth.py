@@ -1,7 +1,7 @@
 """Stereo clips with exact signed ground truth, rendered from a real left view and its disparity.
 
 The right view is re-rendered from the left image and a dense disparity map (unknown pixels
-filled from the background), so that map *is* the truth of the clip, for any ZDP shift Δ:
+filled from the background, matchers/fill.py), so that map *is* the truth of the clip, for any ZDP shift Δ:
 ``d' = d - Δ``. Used by ``comfort analyze --sample``, the tests and the benchmarks.
 """
 
@@ -19,29 +19,9 @@ import numpy as np
 from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX, FRONT_THRESHOLD_PX, WINDOW_EDGE_BAND_PCT
 from comfortkit.io.layout import LAYOUTS
 from comfortkit.io.pairs import StereoPair, load_shared_pair
+from comfortkit.matchers.fill import fill_from_background
 from comfortkit.writing import atomic_path
 
-
-
-def fill_unknown_from_background(disparity_px: np.ndarray) -> np.ndarray:
-    """Unknown (NaN) pixels take the farther (smaller) of the nearest known values on their row."""
-    filled = disparity_px.astype(np.float32).copy()
-    known = np.isfinite(filled)
-    if known.all():
-        return filled
-    if not known.any():
-        raise ValueError("a ground-truth map with no known pixel cannot be filled")
-    columns = np.arange(filled.shape[1])
-    last_left = np.maximum.accumulate(np.where(known, columns, -1), axis=1)
-    next_right = np.minimum.accumulate(np.where(known, columns, filled.shape[1])[:, ::-1], axis=1)[:, ::-1]
-    rows = np.arange(filled.shape[0])[:, None]
-    from_left = np.where(last_left >= 0, filled[rows, np.clip(last_left, 0, None)], np.inf)
-    from_right = np.where(next_right < filled.shape[1], filled[rows, np.clip(next_right, None, filled.shape[1] - 1)], np.inf)
-    background = np.minimum(from_left, from_right)
-    filled[~known] = background[~known]
-    still = ~np.isfinite(filled)  # rows with no known pixel at all
-    filled[still] = np.nanmin(disparity_px)
-    return filled
 
 
 def render_right_view(left: np.ndarray, disparity_px: np.ndarray) -> np.ndarray:
@@ -56,7 +36,7 @@ def render_right_view(left: np.ndarray, disparity_px: np.ndarray) -> np.ndarray:
     rows = np.broadcast_to(np.arange(height)[:, None], (height, width))
     right_disparity = np.full((height, width), -np.inf, dtype=np.float32)
     np.maximum.at(right_disparity, (rows[inside], target[inside]), disparity_px[inside])
-    right_disparity = fill_unknown_from_background(np.where(np.isfinite(right_disparity), right_disparity, np.nan))
+    right_disparity = fill_from_background(right_disparity, np.isfinite(right_disparity))
     map_x = (np.arange(width, dtype=np.float32)[None, :] + right_disparity).astype(np.float32)
     map_y = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None], (height, width)).astype(np.float32)
     return cv2.remap(left, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
@@ -102,7 +82,7 @@ def _fit_canvas(pair: StereoPair, width: int, height: int) -> tuple[np.ndarray, 
     scale = max(width / pair.left.shape[1], height / pair.left.shape[0])
     size = (int(math.ceil(pair.left.shape[1] * scale)), int(math.ceil(pair.left.shape[0] * scale)))
     left = cv2.resize(pair.left, size, interpolation=cv2.INTER_CUBIC)
-    disparity = cv2.resize(fill_unknown_from_background(pair.disparity_px), size, interpolation=cv2.INTER_NEAREST) * np.float32(scale)
+    disparity = cv2.resize(fill_from_background(pair.disparity_px, np.isfinite(pair.disparity_px)), size, interpolation=cv2.INTER_NEAREST) * np.float32(scale)
     x0, y0 = (size[0] - width) // 2, (size[1] - height) // 2
     return left[y0 : y0 + height, x0 : x0 + width], disparity[y0 : y0 + height, x0 : x0 + width]
 
