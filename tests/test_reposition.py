@@ -24,7 +24,7 @@ from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.rerender import FramePlan, rerender
-from comfortkit.render.zdp_report import ZDP_COLUMNS
+from comfortkit.report.reposition import ZDP_COLUMNS
 from comfortkit.synth import ShotSpec, generate_clip
 
 EYE_W, EYE_H, FPS = 480, 270, 24.0

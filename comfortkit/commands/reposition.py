@@ -20,7 +20,7 @@ from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import METHODS
 from comfortkit.render.plan import render_plan
 from comfortkit.render.rerender import rerender
-from comfortkit.render.zdp_report import shot_rows, write_zdp_outputs
+from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
 
