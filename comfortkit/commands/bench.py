@@ -13,6 +13,7 @@ from typing_extensions import Annotated
 
 from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, buildable_matchers, builtin_pair,
                               deltas_at_width, markdown, plot_epe, run_bench, write_json)
+from comfortkit.commands.options import parse_numbers
 from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
@@ -57,7 +58,7 @@ def bench(
     """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
     try:
         chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
-        deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else _numbers(deltas_px)
+        deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32 or 'wide'")
         options = _options(option or [])
         if matcher:
             matchers = matcher
@@ -115,13 +116,6 @@ def _options(items: list[str]) -> dict[str, dict]:
                 pass
         options.setdefault(name, {})[key] = value
     return options
-
-
-def _numbers(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise UserError(f"--deltas-px takes numbers separated by commas (e.g. -16,0,16,24,32) or 'wide', not '{text}'.")
 
 
 def _pairs(triples, scales, masks, builtins, shared, folder_or_manifest):

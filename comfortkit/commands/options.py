@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import typer
 
+from comfortkit.errors import UserError
 from comfortkit.matchers import DEFAULT_MATCHER
+
+
+def parse_numbers(text: str, option: str, example: str) -> list[float]:
+    """Comma-separated numbers of an option, or a UserError naming the option and an example."""
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UserError(f"{option} takes numbers separated by commas (e.g. {example}), not '{text}'.") from None
+
 
 DisplayOption = typer.Option("tv-65", "--display", help="Display preset (see `comfort displays`).")
 ScreenWidthOption = typer.Option(None, "--screen-width-m", help="Screen width in metres (overrides the preset).")

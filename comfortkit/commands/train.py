@@ -8,6 +8,7 @@ from typing import List, Optional
 import typer
 from typing_extensions import Annotated
 
+from comfortkit.commands.options import parse_numbers
 from comfortkit.errors import UserError
 
 MODEL_SIZES = ("small", "raft-stereo")
@@ -58,7 +59,7 @@ def train(
         network = RaftStereo(ModelConfig.small() if model == "small" else ModelConfig()).to(target)
     else:
         raise UserError(f"Unknown model size '{model}'; choose {' or '.join(MODEL_SIZES)}.")
-    settings = TrainSettings(steps=steps, batch_size=batch_size, crop_hw_px=_crop(crop), deltas_px_at_960=_numbers(deltas_px),
+    settings = TrainSettings(steps=steps, batch_size=batch_size, crop_hw_px=_crop(crop), deltas_px_at_960=tuple(parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32")),
                              unshifted_fraction=unshifted_fraction, lr_peak=lr, iterations=iterations,
                              freeze=tuple(freeze or ()), checkpoint_every=checkpoint_every, seed=seed)
     path = run(network, find_pairs(data), settings, out, resume=resume)
@@ -73,8 +74,3 @@ def _crop(text: str) -> tuple[int, int]:
     return height, width
 
 
-def _numbers(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise UserError(f"'{text}' is not a comma-separated list of numbers.") from None
