@@ -24,6 +24,16 @@ FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
 
 
+def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
+    """The p1–p99 band (red part in front, blue part behind) and the median, as steps: each
+    analysed value holds until the next one, the last one to ``end_s``."""
+    t = np.append(time_s, end_s)
+    p1, p50, p99 = (np.append(v, v[-1:]) for v in (np.asarray(p1_pct), np.asarray(p50_pct), np.asarray(p99_pct)))
+    ax.fill_between(t, np.maximum(p1, 0), np.maximum(p99, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front")
+    ax.fill_between(t, np.minimum(p1, 0), np.minimum(p99, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind")
+    ax.step(t, p50, where="post", color="black", linewidth=1, label="median (p50)")
+
+
 def _budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
     """Budget limits and divergence as lines at their %W values."""
     limits = analysis.limits
@@ -49,14 +59,8 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     table = analysis.frames
     fps = analysis.source.info.fps
     end_s = analysis.frame_count / fps
-    # Each analysed value holds until the next one; the last one holds to the end of the video.
-    t = np.append(table.time_s, end_s)
-    hold = lambda column: np.append(column, column[-1:])  # noqa: E731
-    p1, p50, p99 = hold(table.disp_p1_pct), hold(table.disp_p50_pct), hold(table.disp_p99_pct)
     figure, ax = plt.subplots(figsize=(12, 4.5), layout="constrained")
-    ax.fill_between(t, np.maximum(p1, 0), np.maximum(p99, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front")
-    ax.fill_between(t, np.minimum(p1, 0), np.minimum(p99, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind")
-    ax.step(t, p50, where="post", color="black", linewidth=1, label="median (p50)")
+    draw_depth_band(ax, table.time_s, table.disp_p1_pct, table.disp_p50_pct, table.disp_p99_pct, end_s)
     for n, (first, last) in enumerate(analysis.missing_frames):
         ax.axvspan(first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable")
     _budget_lines(ax, analysis)

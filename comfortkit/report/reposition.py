@@ -8,9 +8,6 @@ wider than the budget: no shift can fit it).
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 from pathlib import Path
 
 import matplotlib
@@ -20,6 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from comfortkit.comfort import BudgetLimits  # noqa: E402
+from comfortkit.report.plots import BEHIND_COLOUR, FRONT_COLOUR, draw_depth_band  # noqa: E402
+from comfortkit.report.tables import csv_text  # noqa: E402
 from comfortkit.writing import atomic_path, write_text_atomic  # noqa: E402
 from comfortkit.zdp import Trajectory  # noqa: E402
 
@@ -30,21 +29,6 @@ SHOT_COLUMNS = ["shot", "start_frame", "end_frame", "shift_min_px", "shift_max_p
                 "disp_p99_pct_before", "disp_p1_pct_after", "disp_p99_pct_after", "excess_max_pct", "status_before",
                 "status_after"]
 INSIDE_TOLERANCE_PCT = 1e-3
-FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
-
-
-def _text(value) -> str:
-    if isinstance(value, (float, np.floating)):
-        return "" if not math.isfinite(value) else f"{value:.4f}"
-    return str(value)
-
-
-def _csv(header: list[str], rows) -> str:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows([[_text(v) for v in row] for row in rows])
-    return buffer.getvalue()
 
 
 def outside_pct(lo_pct: np.ndarray, hi_pct: np.ndarray, limits: BudgetLimits) -> np.ndarray:
@@ -63,7 +47,7 @@ def zdp_csv(plan: Trajectory) -> str:
             plan.lo_before_px[i] * pct, plan.hi_before_px[i] * pct, plan.lo_after_px[i] * pct, plan.hi_after_px[i] * pct,
             int(plan.feasible[i])]
         rows.append([frame, frame / plan.fps, int(shot), plan.shift_px[frame], plan.shift_px[frame] * pct, *measured])
-    return _csv(ZDP_COLUMNS, rows)
+    return csv_text(ZDP_COLUMNS, rows)
 
 
 def shot_rows(plan: Trajectory, limits: BudgetLimits) -> list[dict]:
@@ -109,9 +93,7 @@ def depth_script_before_after(plan: Trajectory, limits: BudgetLimits, title: str
     for ax, lo, hi, median, label in ((axes[0], plan.lo_before_px, plan.hi_before_px, plan.median_before_px, "before"),
                                       (axes[1], plan.lo_after_px, plan.hi_after_px, plan.median_after_px, "after")):
         lo, hi, median = lo * pct, hi * pct, median * pct
-        ax.fill_between(t, np.maximum(lo, 0), np.maximum(hi, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front")
-        ax.fill_between(t, np.minimum(lo, 0), np.minimum(hi, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind")
-        ax.step(t, median, where="post", color="black", linewidth=1, label="median")
+        draw_depth_band(ax, t, lo, median, hi, len(plan.shift_px) / plan.fps)
         ax.axhline(0.0, color="black", linewidth=0.8)
         ax.axhline(limits.front_max_pct, color=FRONT_COLOUR, linestyle="--", linewidth=1, label=f"front {limits.front_max_pct:.2f} %W")
         ax.axhline(-limits.behind_max_pct, color=BEHIND_COLOUR, linestyle="--", linewidth=1, label=f"behind {limits.behind_max_pct:.2f} %W")
@@ -145,6 +127,6 @@ def write_zdp_outputs(plan: Trajectory, limits: BudgetLimits, title: str, out_di
     report = out_dir / "report"
     written = [out_dir / "zdp.csv", report / "zdp_shots.csv", report / "zdp_depth_script.png"]
     write_text_atomic(written[0], zdp_csv(plan))
-    write_text_atomic(written[1], _csv(SHOT_COLUMNS, [list(r.values()) for r in shot_rows(plan, limits)]))
+    write_text_atomic(written[1], csv_text(SHOT_COLUMNS, [list(r.values()) for r in shot_rows(plan, limits)]))
     depth_script_before_after(plan, limits, title, written[2])
     return written

@@ -24,7 +24,8 @@ def _number(value) -> str:
     return str(value)
 
 
-def _csv(rows: list[list], header: list[str]) -> str:
+def csv_text(header: list[str], rows) -> str:
+    """CSV with a header row; floats to 4 decimals, non-finite values as empty cells."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
@@ -47,7 +48,7 @@ def frames_csv(analysis: Analysis) -> str:
                      table.disp_p50_pct[i], table.disp_p95_pct[i], table.disp_p99_pct[i], table.behind_share[i],
                      table.valid_share[i], angle_p1[i], angle_p99[i], divergent[i],
                      table.window_left_share[i], table.window_right_share[i]])
-    return _csv(rows, header)
+    return csv_text(header, rows)
 
 
 SHOT_COLUMNS = [f.name for f in fields(ShotScore)]
@@ -56,7 +57,7 @@ SHOT_COLUMNS = [f.name for f in fields(ShotScore)]
 def shots_csv(shots: list[ShotScore]) -> str:
     """One row per shot; ``reasons`` joined with '; '."""
     rows = [[getattr(s, c) if c != "reasons" else "; ".join(s.reasons) for c in SHOT_COLUMNS] for s in shots]
-    return _csv(rows, SHOT_COLUMNS)
+    return csv_text(SHOT_COLUMNS, rows)
 
 
 def summary(analysis: Analysis) -> dict:
