@@ -6,7 +6,6 @@ import math
 import sys
 from typing import Optional
 
-import typer
 from rich.console import Console
 from rich.table import Table
 
