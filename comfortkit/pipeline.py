@@ -8,6 +8,7 @@ cached per frame (cache.py), so a re-run or ``reposition`` reuses them.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
@@ -151,6 +152,7 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     search = SearchRange(lo_pct * width / 100.0, hi_pct * width / 100.0)
     matcher = _create_matcher(settings)
     key = {
+        "comfortkit": __version__,  # a new release may match differently
         "input": file_identity(source.info.path),
         "right": file_identity(source.right_info.path) if source.right_info else None,
         "layout": source.layout.name, "swap_eyes": source.swap_eyes, "matcher": settings.matcher,
@@ -237,7 +239,8 @@ def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: S
 
 def _score_shots(shots: list[Shot], stats: list[FrameStats], limits: BudgetLimits, display: Display, fps: float,
                  max_jump_pct: float) -> list[ShotScore]:
-    frames_of = {shot.shot: [s for s in stats if shot.start_frame <= s.frame <= shot.end_frame] for shot in shots}
+    frames = [s.frame for s in stats]  # sorted
+    frames_of = {shot.shot: stats[bisect_left(frames, shot.start_frame) : bisect_right(frames, shot.end_frame)] for shot in shots}
     scores = []
     for shot in shots:
         previous = frames_of.get(shot.shot - 1, [])
