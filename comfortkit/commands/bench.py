@@ -44,7 +44,7 @@ def bench(
         metavar="NAME", help="Matcher to compare. Repeatable; default every registered matcher that needs no option.")] = None,
     option: Annotated[Optional[List[str]], typer.Option(
         metavar="NAME.KEY=VALUE", help="A matcher option, e.g. raft.weights=raftstereo-middlebury.pth. Repeatable.")] = None,
-    width_px: Annotated[int, typer.Option(min=64, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
+    width_px: Annotated[int, typer.Option("--width-px", "--width", min=64, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
     deltas_px: Annotated[str, typer.Option(
         metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
         "±96 px.")] = ",".join(str(d) for d in DELTAS_PX),
