@@ -1,11 +1,16 @@
-"""Shared terminal output: one stderr console for progress and messages, and the progress bar style."""
+"""Shared terminal output: stderr for progress and messages, stdout for listings, and the progress bar style."""
 
 from __future__ import annotations
+
+import sys
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 console = Console(stderr=True)
+"""Progress, warnings and errors."""
+listing = Console(width=None if sys.stdout.isatty() else 160)
+"""What a user asked to see (catalogues, recipes) goes to stdout; a pipe gets wide lines, not wrapped cells."""
 
 
 def progress_bar() -> Progress:

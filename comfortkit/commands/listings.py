@@ -3,19 +3,16 @@
 from __future__ import annotations
 
 import math
-import sys
 from typing import Optional
 
-from rich.console import Console
 from rich.table import Table
 
 from comfortkit.comfort import budget_limits, create_rule, rule_names
 from comfortkit.commands.options import DisplayOption, EyeSeparationOption, ScreenWidthOption, ViewingDistanceOption
+from comfortkit.console import listing
 from comfortkit.geometry import DISPLAY_PRESETS, display_from_options
 from comfortkit.matchers import DEFAULT_MATCHER, describe, names
 
-stdout = Console(width=None if sys.stdout.isatty() else 160)
-"""Listings are for reading and for pipes: a pipe gets wide lines, not wrapped cells."""
 
 
 def displays() -> None:
@@ -26,7 +23,7 @@ def displays() -> None:
     for d in DISPLAY_PRESETS.values():
         table.add_row(d.name, f"{d.screen_width_m:.3f}", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}",
                       f"{float(d.pct_from_parallax_angle_deg(1.0)):.2f}", f"{d.divergence_pct:.2f}")
-    stdout.print(table)
+    listing.print(table)
 
 
 def budgets(
@@ -45,7 +42,7 @@ def budgets(
     for name in rule_names():
         limits = budget_limits(name, target)
         table.add_row(name, show(limits.front_max_pct), show(limits.behind_max_pct), show(limits.total_max_pct), create_rule(name).description)
-    stdout.print(table)
+    listing.print(table)
 
 
 def matchers() -> None:
@@ -55,4 +52,4 @@ def matchers() -> None:
     table.add_column("description", overflow="fold")
     for name in names():
         table.add_row(name + (" (default)" if name == DEFAULT_MATCHER else ""), describe(name))
-    stdout.print(table)
+    listing.print(table)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 from rich.table import Table
 
-from comfortkit.console import console
+from comfortkit.console import listing
 from comfortkit.recipe import SCHEMA, load_recipe, shipped_recipe_names
 
 recipes_app = typer.Typer(help="Reposition recipes: display, budget, placement goal, optimiser and render settings.",
@@ -32,8 +32,8 @@ def list_recipes() -> None:
         goal = recipe["placement.goal"] + (f" p{recipe['placement.percentile']}" if recipe["placement.goal"] == "percentile" else "")
         table.add_row(name, recipe["display.preset"], limits.rule, f"{limits.front_max_pct:.2f} / {limits.behind_max_pct:.2f}", goal)
         descriptions.append(f"[bold]{name}[/]: {recipe['description']}")
-    console.print(table)
-    console.print("\n".join(descriptions))
+    listing.print(table)
+    listing.print("\n".join(descriptions))
 
 
 @recipes_app.command("show")
@@ -50,6 +50,6 @@ def show(name: str = typer.Argument(..., help="Recipe name or path to a .toml fi
             if not section:
                 continue  # the description is the title
             table.add_row(f"{section}.{key}" if section else key, repr(recipe.values[section][key]), spec.help)
-    console.print(table)
-    console.print(f"Display: {recipe.display.describe()}; limits ({limits.rule}, divergence included): front "
+    listing.print(table)
+    listing.print(f"Display: {recipe.display.describe()}; limits ({limits.rule}, divergence included): front "
                   f"{limits.front_max_pct:.3f} %W, behind {limits.behind_max_pct:.3f} %W, total {limits.total_max_pct:.3f} %W.")
