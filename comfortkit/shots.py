@@ -11,8 +11,9 @@ from scenedetect.common import FrameTimecode
 
 from comfortkit.errors import UserError
 
-CUT_DETECTOR_WIDTH_PX = 320
-"""Frames are shrunk to about this width per eye before cut detection: cuts are global changes."""
+CUT_DETECTOR_WIDTH_PX = 160
+"""Frames are shrunk to about this width per eye before cut detection: cuts are global changes
+(PySceneDetect itself downscales a 1920-px frame to 274 px by default)."""
 
 
 @dataclass(frozen=True)
