@@ -17,7 +17,7 @@ import numpy as np
 from comfortkit.comfort.frame_stats import FrameStats
 from comfortkit.writing import atomic_path, write_text_atomic
 
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
 
 
 def default_cache_root() -> Path:

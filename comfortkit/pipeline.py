@@ -77,6 +77,7 @@ class FrameTable:
     valid_share: np.ndarray
     window_left_share: np.ndarray
     window_right_share: np.ndarray
+    range_edge_share: np.ndarray
 
     @classmethod
     def build(cls, stats: list[FrameStats], shots: list[Shot]) -> "FrameTable":
@@ -229,7 +230,7 @@ def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: S
                  cache: AnalysisCache) -> FrameStats:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
-    stats = frame_stats(decoded.index, decoded.time_s, disparity)
+    stats = frame_stats(decoded.index, decoded.time_s, disparity, search)
     preview_size = (PREVIEW_WIDTH_PX, max(2, int(round(left.shape[0] * PREVIEW_WIDTH_PX / left.shape[1]))))
     pct = np.where(disparity.valid, disparity.px * (100.0 / disparity.width_px), np.nan).astype(np.float32)
     cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.synth import ShotSpec, generate_clip
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +63,19 @@ def test_window_violations_are_flagged_where_the_truth_has_them(analysis, ground
             truly = max(getattr(t, f"window_{side}_share") for t in truth) > 0.05
             flagged = any(f"window violation at the {side}" in r for r in shot.reasons)
             assert flagged == truly, f"shot {shot.shot} {side} edge"
+
+
+def test_no_shot_of_the_ground_truth_clip_reaches_the_search_range(analysis):
+    assert not any("search range" in r for shot in analysis.shots for r in shot.reasons)
+    assert analysis.frames.range_edge_share.max() < 0.01
+
+
+def test_content_beyond_the_search_range_is_reported(tmp_path):
+    """Teddy at Δ = 0 reaches p99 ≈ 9.6 %W in front: past the 8 %W that the sky budget's range covers."""
+    clip = generate_clip(tmp_path / "deep.mp4", [ShotSpec("teddy", 6, 0.0)], eye_width_px=640, eye_height_px=360)
+    assert max(t.disp_p99_pct for t in clip.truth) > 9.0
+    result = analyze(clip.path, AnalysisSettings(analysis_fps=24.0, cache_root=tmp_path / "cache"))
+    assert result.search_range_px.max_px == pytest.approx(0.08 * 960)  # 8 %W at the 960-px matching width
+    assert result.frames.disp_p99_pct.max() < 8.05, "the matcher cannot see past its range..."
+    assert result.frames.range_edge_share.max() > 0.01, "...so the pile-up at its edge is measured"
+    assert any("search range" in r for r in result.shots[0].reasons)

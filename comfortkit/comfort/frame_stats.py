@@ -10,7 +10,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from comfortkit.disparity import Disparity
+from comfortkit.disparity import Disparity, SearchRange
 
 PERCENTILES = (1, 5, 50, 95, 99)
 HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
@@ -20,6 +20,8 @@ BEHIND_THRESHOLD_PX = -0.5
 FRONT_THRESHOLD_PX = 0.5
 WINDOW_EDGE_BAND_PCT = 2.0
 """Width of the frame-edge band, in %W, in which in-front content violates the stereo window."""
+RANGE_EDGE_PX = 1.0
+"""Pixels this close (px at the matching width) to an end of the search range count as at its edge."""
 MIN_VALID_SHARE = 0.02
 """Below this share of valid pixels a frame's statistics are not computed (NaN)."""
 
@@ -39,6 +41,7 @@ class FrameStats:
     valid_share: float
     window_left_share: float
     window_right_share: float
+    range_edge_share: float
     histogram: np.ndarray
 
     @classmethod
@@ -46,8 +49,12 @@ class FrameStats:
         return [f.name for f in fields(cls) if f.name != "histogram"]
 
 
-def frame_stats(frame: int, time_s: float, disparity: Disparity) -> FrameStats:
-    """Statistics of a matched frame over its valid pixels (p1/p99 are the robust extremes)."""
+def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchRange | None = None) -> FrameStats:
+    """Statistics of a matched frame over its valid pixels (p1/p99 are the robust extremes).
+
+    ``range_edge_share``: valid pixels within RANGE_EDGE_PX of either end of the matcher's
+    ``search`` range, where content beyond the range piles up (0 without a range).
+    """
     width = disparity.width_px
     pct = disparity.px * np.float32(100.0 / width)
     valid = disparity.valid & np.isfinite(pct)
@@ -56,13 +63,17 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity) -> FrameStats:
     histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[0].astype(np.int32)
     if valid_share < MIN_VALID_SHARE:
         nan = float("nan")
-        return FrameStats(frame, time_s, nan, nan, nan, nan, nan, nan, valid_share, nan, nan, histogram)
+        return FrameStats(frame, time_s, nan, nan, nan, nan, nan, nan, valid_share, nan, nan, nan, histogram)
     p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
     behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
+    at_edge = 0.0
+    if search is not None:
+        px = disparity.px[valid]
+        at_edge = float(((px <= search.min_px + RANGE_EDGE_PX) | (px >= search.max_px - RANGE_EDGE_PX)).mean())
     return FrameStats(frame, time_s, p1, p5, p50, p95, p99, behind, valid_share,
                       _front_share(disparity, slice(0, band)), _front_share(disparity, slice(width - band, width)),
-                      histogram)
+                      at_edge, histogram)
 
 
 def _front_share(disparity: Disparity, columns: slice) -> float:

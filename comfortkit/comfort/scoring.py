@@ -25,6 +25,8 @@ BRIEF_MAX_FRAME_SHARE = 0.25
 """Excursions in at most a quarter of a shot's analysed frames count as brief."""
 VERDICTS = ("ok", "warn", "fail")
 """Verdicts from best to worst."""
+RANGE_EDGE_WARN_SHARE = 0.01
+"""More than 1 % of a frame's valid pixels at the search range's edge: the range probably cut content off."""
 DEFAULT_MAX_JUMP_PCT = 2.0
 """Median-disparity change at a cut above which a shot is flagged (qualitative in BT.2160-2)."""
 
@@ -90,6 +92,10 @@ def score_shot(shot: Shot, frames: list[FrameStats], previous: list[FrameStats],
         shares = [getattr(f, f"window_{side}_share") for f in usable]
         if max(shares) > WINDOW_VIOLATION_WARN_SHARE:
             flag("warn", f"window violation at the {side} edge: up to {100 * max(shares):.0f} % of the edge in front of the screen")
+    at_edge = max(f.range_edge_share for f in usable)
+    if at_edge > RANGE_EDGE_WARN_SHARE:
+        flag("warn", f"content reaches the edge of the matcher's search range in up to {100 * at_edge:.0f} % of the pixels: "
+                     "it may lie further out, and the extremes are then under-reported")
     if previous_usable and abs(jump) > max_jump_pct:
         flag("warn", f"depth jump at the cut: median moves {jump:+.2f} %W (limit {max_jump_pct:.2f} %W)")
 

@@ -38,7 +38,7 @@ def frames_csv(analysis: Analysis) -> str:
     table = analysis.frames
     display = analysis.display
     header = ["frame", "time_s", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct", "disp_p99_pct",
-              "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share", "window_left_share", "window_right_share"]
+              "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share", "window_left_share", "window_right_share", "range_edge_share"]
     angle_p1 = display.parallax_angle_deg(table.disp_p1_pct)
     angle_p99 = display.parallax_angle_deg(table.disp_p99_pct)
     divergent = share_below_pct(np.stack([s.histogram for s in analysis.frame_stats]), -display.divergence_pct) if len(table.frame) else []
@@ -47,7 +47,7 @@ def frames_csv(analysis: Analysis) -> str:
         rows.append([int(table.frame[i]), table.time_s[i], int(table.shot[i]), table.disp_p1_pct[i], table.disp_p5_pct[i],
                      table.disp_p50_pct[i], table.disp_p95_pct[i], table.disp_p99_pct[i], table.behind_share[i],
                      table.valid_share[i], angle_p1[i], angle_p99[i], divergent[i],
-                     table.window_left_share[i], table.window_right_share[i]])
+                     table.window_left_share[i], table.window_right_share[i], table.range_edge_share[i]])
     return csv_text(header, rows)
 
 
