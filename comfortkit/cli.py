@@ -7,6 +7,7 @@ import sys
 
 import click
 import typer
+from rich.markup import escape
 
 from comfortkit.commands.anaglyph import anaglyph
 from comfortkit.commands.analyze import analyze
@@ -39,7 +40,7 @@ def main() -> None:
     try:
         status = command.main(prog_name="comfort", standalone_mode=False)
     except UserError as error:
-        console.print(f"[bold red]error:[/] {error}", highlight=False)
+        console.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False)
         sys.exit(2)
     except click.ClickException as error:
         error.show()
@@ -49,7 +50,7 @@ def main() -> None:
     except Exception as error:  # a bug: still one sentence, the traceback on request
         if os.environ.get("COMFORTKIT_DEBUG"):
             raise
-        console.print(f"[bold red]internal error:[/] {type(error).__name__}: {error} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)", highlight=False)
+        console.print(f"[bold red]internal error:[/] {type(error).__name__}: {escape(str(error))} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)", highlight=False)
         sys.exit(1)
     # Without standalone mode, typer returns the status of typer.Exit, and 130 for Ctrl-C.
     if status == INTERRUPTED:

@@ -189,3 +189,11 @@ def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_sh
                                  "--weights", str(weights), cache=cache_dir), "takes no weights")
     _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "raft",
                                  "--weights", str(tmp_path / "missing.pt"), cache=cache_dir), "does not exist")
+
+
+def test_error_sentences_keep_their_brackets(two_shot_clip, tmp_path, cache_dir):
+    """Rich markup must not eat '[display]' out of a message."""
+    recipe = tmp_path / "bad.toml"
+    recipe.write_text('description = "x"\n[display]\npreset = "tv-65"\nbogus = 1\n')
+    _assert_one_sentence(comfort("reposition", str(two_shot_clip.path), "--recipe", str(recipe), "-o", str(tmp_path / "o"),
+                                 cache=cache_dir), "keys of [display] are")

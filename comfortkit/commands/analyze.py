@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
@@ -92,13 +93,13 @@ def analyze(
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
     for error in result.decode_errors:
-        console.print(f"[yellow]warning:[/] {error}")
+        console.print(f"[yellow]warning:[/] {escape(error)}")
     for first, last in result.missing_frames:
         console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
     console.print(_shot_table(result))
     for shot in result.shots:
         for reason in shot.reasons:
-            console.print(f"  shot {shot.shot}: {reason}", highlight=False)
+            console.print(f"  shot {shot.shot}: {escape(reason)}", highlight=False)
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
     worst = worst_verdict(s.verdict for s in result.shots)
     if fail_on != "never" and VERDICTS.index(worst) >= VERDICTS.index(fail_on):

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder
@@ -82,7 +83,7 @@ def reposition(
                               on_frame=lambda done: bar.update(task, completed=done))
         written += result.outputs
         for error in result.decode_errors:
-            console.print(f"[yellow]warning:[/] {error}")
+            console.print(f"[yellow]warning:[/] {escape(error)}")
     console.print(_shot_table(shot_rows(plan, limits), title))
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
 
