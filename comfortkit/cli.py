@@ -16,7 +16,7 @@ from comfortkit.commands.listings import budgets, displays, matchers
 from comfortkit.commands.recipes import recipes_app
 from comfortkit.commands.reposition import reposition
 from comfortkit.commands.train import train
-from comfortkit.console import console
+from comfortkit.console import console, print_error
 from comfortkit.errors import UserError
 
 INTERRUPTED = 130
@@ -40,7 +40,7 @@ def main() -> None:
     try:
         status = command.main(prog_name="comfort", standalone_mode=False)
     except UserError as error:
-        console.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False)
+        print_error(str(error))
         sys.exit(2)
     except click.ClickException as error:
         error.show()

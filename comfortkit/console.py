@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 console = Console(stderr=True)
@@ -17,3 +18,8 @@ def progress_bar() -> Progress:
     """A bar with count, elapsed time and ETA, drawn on stderr."""
     return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("•"),
                     TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=console)
+
+
+def print_error(message: str) -> None:
+    """One error sentence on stderr, its text shown as is (no rich markup)."""
+    console.print(f"[bold red]error:[/] {escape(message)}", highlight=False)

@@ -14,7 +14,7 @@ from typing_extensions import Annotated
 from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, buildable_matchers, builtin_pair,
                               deltas_at_width, markdown, plot_epe, run_bench, write_json)
 from comfortkit.commands.options import parse_numbers
-from comfortkit.console import console, progress_bar
+from comfortkit.console import console, print_error, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
 from comfortkit.matchers import names
@@ -75,7 +75,7 @@ def bench(
             report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats, options, clip_frames,
                                progress=lambda text: bar.update(task, advance=1, description=text))
     except UserError as error:
-        console.print(f"[bold red]error:[/] {error}", highlight=False)
+        print_error(str(error))
         raise typer.Exit(2)
     Console().print(_summary(report))  # the result on stdout, progress and messages on stderr
     if json_path:
