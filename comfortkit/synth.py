@@ -110,8 +110,7 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
     path = Path(path)
     with atomic_path(path) as temporary:
         with av.open(str(temporary), "w") as container:
-            stream_w = eye_width_px if packing.squeezed else eye_width_px * packing.columns
-            stream_h = eye_height_px if packing.squeezed else eye_height_px * packing.rows
+            stream_w, stream_h = packing.frame_size(eye_width_px, eye_height_px)
             stream = container.add_stream("libx264", rate=_rational_fps(fps))
             stream.width, stream.height, stream.pix_fmt = stream_w, stream_h, "yuv420p"
             stream.options = {"crf": str(crf), "preset": "veryfast"}
@@ -147,7 +146,7 @@ def _rational_fps(fps: float):
 
 
 def _pack(left: np.ndarray, right: np.ndarray, packing, width: int, height: int) -> np.ndarray:
-    eye_size = (width // packing.columns, height // packing.rows)
+    eye_size = packing.stored_eye_size(width, height)
     if (left.shape[1], left.shape[0]) != eye_size:
         left = cv2.resize(left, eye_size, interpolation=cv2.INTER_AREA)
         right = cv2.resize(right, eye_size, interpolation=cv2.INTER_AREA)

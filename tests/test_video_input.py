@@ -107,3 +107,13 @@ def test_swap_eyes_exchanges_the_views(tmp_path):
     l2, r2 = swapped.views_rgb(first)
     np.testing.assert_array_equal(l1, r2)
     np.testing.assert_array_equal(r1, l2)
+
+
+@pytest.mark.parametrize("name", ["sbs", "hsbs", "tab", "htab"])
+def test_frame_size_inverts_eye_size(name):
+    from comfortkit.io.layout import LAYOUTS
+
+    layout = LAYOUTS[name]
+    frame = layout.frame_size(960, 540)
+    assert layout.eye_size(*frame) == (960, 540)
+    assert frame == {"sbs": (1920, 540), "hsbs": (960, 540), "tab": (960, 1080), "htab": (960, 540)}[name]

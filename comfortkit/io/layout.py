@@ -34,6 +34,12 @@ class Layout:
             width, height = width * self.columns, height * self.rows
         return width, height
 
+    def frame_size(self, eye_width: int, eye_height: int) -> tuple[int, int]:
+        """(width, height) of the packed frame holding two eyes of this unsqueezed size (inverse of eye_size)."""
+        if self.squeezed:
+            return eye_width, eye_height
+        return eye_width * self.columns, eye_height * self.rows
+
     def split(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(first, second) views of an HxWxC frame as stored (not unsqueezed)."""
         height, width = frame.shape[:2]

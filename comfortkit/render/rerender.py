@@ -43,12 +43,6 @@ class RenderResult:
     decode_errors: list[str] = field(default_factory=list)
 
 
-def stored_eye_size(layout: Layout, eye_width_px: int, eye_height_px: int) -> tuple[int, int]:
-    """(width, height) of one eye as stored in ``layout``, for per-eye unsqueezed N x H."""
-    return (eye_width_px // layout.columns if layout.squeezed else eye_width_px,
-            eye_height_px // layout.rows if layout.squeezed else eye_height_px)
-
-
 def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]:
     """(left, right) RGB views as coded in the file (squeezed views stay squeezed)."""
     if decoded.right_frame is not None:
@@ -70,8 +64,8 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         if path is not None and Path(path).resolve() in inputs:
             raise UserError(f"The output '{path}' is an input file; choose another output folder.")
     n, h = source.eye_width_px, source.eye_height_px
-    eye_size = stored_eye_size(packed_layout, n, h)
-    packed_size = (eye_size[0] * packed_layout.columns, eye_size[1] * packed_layout.rows)
+    packed_size = packed_layout.frame_size(n, h)
+    eye_size = packed_layout.stored_eye_size(*packed_size)
     result = RenderResult()
     log = DecodeLog()
     last = len(plan.shift_px) - 1
