@@ -7,14 +7,18 @@ run resumes and ``reposition``/``report`` reuse ``analyze``. Each file is writte
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import tempfile
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
 from comfortkit.comfort.frame_stats import FrameStats
+from comfortkit.errors import UserError
 from comfortkit.writing import atomic_path, write_text_atomic
 
 CACHE_FORMAT = 2
@@ -33,16 +37,38 @@ def file_identity(path: Path) -> dict:
     return {"path": str(path.resolve()), "size": stat.st_size, "mtime_ns": stat.st_mtime_ns}
 
 
+def prepare_cache_root(root: Path | None) -> Path:
+    """Create the cache folder (``root`` or the default) and prove a file can be written there, or say why not."""
+    root = Path(root) if root is not None else default_cache_root()
+    with _writing_cache(root):
+        root.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=root, prefix=".write-test-"):
+            pass
+    return root
+
+
+@contextlib.contextmanager
+def _writing_cache(root: Path) -> Iterator[None]:
+    """An OSError while writing the cache (read-only, full, forbidden, a file in the way) as one sentence."""
+    try:
+        yield
+    except OSError as error:
+        raise UserError(f"Cannot write the analysis cache in '{root}' ({error.strerror or error}); "
+                        f"choose another folder with --cache-dir (or $COMFORTKIT_CACHE_DIR).") from None
+
+
 class AnalysisCache:
     """The cache folder of one (input, settings) key."""
 
     def __init__(self, root: Path, key: dict):
         text = json.dumps({"format": CACHE_FORMAT, **key}, sort_keys=True, default=str)
-        self.folder = Path(root) / hashlib.sha256(text.encode()).hexdigest()[:20]
-        self.folder.mkdir(parents=True, exist_ok=True)
-        key_file = self.folder / "key.json"
-        if not key_file.exists():
-            write_text_atomic(key_file, text)
+        self.root = Path(root)
+        self.folder = self.root / hashlib.sha256(text.encode()).hexdigest()[:20]
+        with _writing_cache(self.root):
+            self.folder.mkdir(parents=True, exist_ok=True)
+            key_file = self.folder / "key.json"
+            if not key_file.exists():
+                write_text_atomic(key_file, text)
 
     def _frame_path(self, index: int) -> Path:
         return self.folder / f"frame_{index:07d}.npz"
@@ -50,7 +76,7 @@ class AnalysisCache:
     def store_frame(self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray) -> None:
         """Keep a frame's statistics, a small left view and its coarse disparity (%W, NaN invalid)."""
         scalars = {name: getattr(stats, name) for name in FrameStats.scalar_fields()}
-        with atomic_path(self._frame_path(stats.frame)) as temporary:
+        with _writing_cache(self.root), atomic_path(self._frame_path(stats.frame)) as temporary:
             with open(temporary, "wb") as f:
                 np.savez(f, scalars=json.dumps(scalars), histogram=stats.histogram,
                          thumbnail=thumbnail_rgb, disparity_pct=disparity_pct.astype(np.float16))
@@ -75,7 +101,8 @@ class AnalysisCache:
 
     def store_decode(self, record: dict) -> None:
         """The outcome of a whole decode pass: frame count, cut frames, decode errors, missing frames."""
-        write_text_atomic(self.folder / "decode.json", json.dumps(record))
+        with _writing_cache(self.root):
+            write_text_atomic(self.folder / "decode.json", json.dumps(record))
 
     def load_decode(self) -> dict | None:
         path = self.folder / "decode.json"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import sys
 
-import click
 import typer
 from rich.markup import escape
 
@@ -17,7 +16,7 @@ from comfortkit.commands.recipes import recipes_app
 from comfortkit.commands.reposition import reposition
 from comfortkit.commands.train import train
 from comfortkit.console import console, print_error
-from comfortkit.errors import UserError
+from comfortkit.errors import UserError, environment_error
 
 INTERRUPTED = 130
 
@@ -42,13 +41,19 @@ def main() -> None:
     except UserError as error:
         print_error(str(error))
         sys.exit(2)
-    except click.ClickException as error:
-        error.show()
+    except typer.TyperException as error:  # typer's own click: usage mistakes (exit 2) with the usage line
+        if hasattr(error, "show"):
+            error.show()
+        else:
+            print_error(error.format_message())
         sys.exit(error.exit_code)
-    except (click.exceptions.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt):
         status = INTERRUPTED
-    except Exception as error:  # a bug: still one sentence, the traceback on request
-        if os.environ.get("COMFORTKIT_DEBUG"):
+    except Exception as error:
+        if isinstance(error, OSError) and (sentence := environment_error(error)) is not None:
+            print_error(str(sentence))  # a full disk or a read-only folder is the environment, not a bug
+            sys.exit(2)
+        if os.environ.get("COMFORTKIT_DEBUG"):  # a bug: still one sentence, the traceback on request
             raise
         console.print(f"[bold red]internal error:[/] {type(error).__name__}: {escape(str(error))} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)", highlight=False)
         sys.exit(1)

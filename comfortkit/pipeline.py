@@ -28,7 +28,7 @@ from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
-from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
+from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, shots_from_cuts
 
 PREVIEW_WIDTH_PX = 240
 """Width of the thumbnail and coarse disparity map kept per analysed frame for the report."""
@@ -49,16 +49,25 @@ class AnalysisSettings:
     swap_eyes: bool = False
     analysis_fps: float = 2.0
     matching_width_px: int = 960
-    cuts_file: Path | None = None
+    cut_frames: tuple[int, ...] | None = None
+    """Cuts from a cut list (``shots.read_cut_list``, read before any decoding), else detected."""
     cut_threshold: float = 27.0
     max_jump_pct: float = DEFAULT_MAX_JUMP_PCT
     cache_root: Path | None = None
 
     def __post_init__(self) -> None:
+        """Every setting is checked here, before a file is opened or a frame decoded."""
         if not (self.analysis_fps > 0 and math.isfinite(self.analysis_fps)):
             raise UserError(f"--analysis-fps must be a positive number of frames per second, not {self.analysis_fps}.")
         if not 64 <= self.matching_width_px <= 7680:
             raise UserError(f"--width must be between 64 and 7680 px, not {self.matching_width_px}.")
+        if not (math.isfinite(self.cut_threshold) and self.cut_threshold > 0):
+            raise UserError(f"--cut-threshold must be a positive number (PySceneDetect's scale, default 27), not {self.cut_threshold}.")
+        if not (math.isfinite(self.max_jump_pct) and self.max_jump_pct >= 0):
+            raise UserError(f"--max-jump-pct must be a number of %W >= 0, not {self.max_jump_pct}.")
+        budget_limits(self.budget, self.display)  # an unknown budget is a UserError
+        if self.matcher not in names():
+            raise UserError(f"Unknown matcher '{self.matcher}'; choose one of: {', '.join(names())}.")
 
 
 @dataclass(frozen=True)
@@ -107,6 +116,8 @@ class Analysis:
     decode_errors: list[str]
     missing_frames: list[tuple[int, int]]
     cache: AnalysisCache
+    warnings: list[str] = field(default_factory=list)
+    """Problems with the settings found once the video was read (e.g. cuts beyond its last frame)."""
 
     @property
     def display(self) -> Display:
@@ -178,15 +189,17 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     if decode is None:
         decode = _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
         cache.store_decode(decode)
-    cut_frames = read_cut_list(settings.cuts_file) if settings.cuts_file else decode["cut_frames"]
+    cut_frames = list(settings.cut_frames) if settings.cut_frames is not None else decode["cut_frames"]
     frame_count = decode["frame_count"]
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")
+    beyond = [c for c in cut_frames if c >= frame_count]
+    warnings = [f"the cut list's cuts at frames {', '.join(map(str, beyond))} lie beyond the last frame ({frame_count - 1}) and were ignored"] if beyond else []
     shots = shots_from_cuts(cut_frames, frame_count)
     ordered = [stats[i] for i in sorted(stats)]
     scores = _score_shots(shots, ordered, limits, display, fps, settings.max_jump_pct)
     return Analysis(source, settings, limits, search, frame_count, FrameTable.build(ordered, shots), ordered, scores,
-                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache)
+                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache, warnings)
 
 
 def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher, search: SearchRange,

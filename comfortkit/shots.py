@@ -42,22 +42,33 @@ class CutDetector:
         self.cut_frames.extend(int(c.frame_num) for c in cuts if int(c.frame_num) > 0)
 
 
-def read_cut_list(path: str | Path) -> list[int]:
-    """Cut frames (first frame of each new shot, 0-based) from a file with one number per line.
+MAX_FRAME_DIGITS = 12
+"""A frame number longer than this (a million hours at 240 fps) is a typo, not a frame."""
 
-    Blank lines and lines starting with '#' are ignored.
+
+def read_cut_list(path: str | Path) -> list[int]:
+    """Cut frames (first frame of each new shot, 0-based, sorted, no duplicates) from a cut-list file.
+
+    Plain text: one frame number (ASCII digits) per line; blank lines and lines starting with '#'
+    are ignored. Anything else, or a file that is not UTF-8 text, is a UserError naming the line.
     """
     path = Path(path)
     if not path.is_file():
         raise UserError(f"Cut list '{path}' does not exist.")
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except OSError as error:
+        raise UserError(f"Cannot read cut list '{path}' ({error.strerror or error}).") from None
+    except UnicodeDecodeError:
+        raise UserError(f"Cut list '{path}' is not UTF-8 text; give one frame number per line.") from None
     cuts = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
-        text = line.strip()
-        if not text or text.startswith("#"):
+    for number, line in enumerate(text.splitlines(), start=1):
+        entry = line.strip()
+        if not entry or entry.startswith("#"):
             continue
-        if not text.isdigit():
-            raise UserError(f"Line {number} of cut list '{path}' is '{text}', not a frame number.")
-        cuts.append(int(text))
+        if not (entry.isascii() and entry.isdigit() and len(entry) <= MAX_FRAME_DIGITS):
+            raise UserError(f"Line {number} of cut list '{path}' is {entry[:40]!r}, not a frame number (0-based, digits 0-9).")
+        cuts.append(int(entry))
     return sorted(set(c for c in cuts if c > 0))
 
 

@@ -15,13 +15,12 @@ from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheD
                                          DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
                                          ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
 from comfortkit.comfort.scoring import VERDICTS, worst_verdict
-from comfortkit.console import console, progress_bar
+from comfortkit.cache import prepare_cache_root
+from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.geometry import display_from_options
 from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
-from comfortkit.report.plots import write_plots
-from comfortkit.report.tables import write_tables
-from comfortkit.synth import SAMPLE_SHOTS, generate_clip
+from comfortkit.shots import read_cut_list
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
@@ -34,6 +33,11 @@ def ensure_writable_folder(folder: Path) -> None:
             pass
     except OSError as error:
         raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with --out.") from None
+
+
+def read_cuts(path: Optional[Path]) -> Optional[tuple[int, ...]]:
+    """The --cuts file's cut frames, read before anything is decoded; None without --cuts."""
+    return None if path is None else tuple(read_cut_list(path))
 
 
 def analyze_with_progress(input: Path, settings: AnalysisSettings, bar) -> Analysis:
@@ -69,20 +73,25 @@ def analyze(
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
     for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
     """
+    from comfortkit.report.plots import write_plots  # matplotlib and friends: loaded only when the command runs
+    from comfortkit.report.tables import write_tables
+    from comfortkit.synth import SAMPLE_SHOTS, generate_clip
+
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
     if sample == (input is not None):
         raise UserError("Give one input video, or --sample for the built-in clip.")
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
+    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
+                                analysis_fps=analysis_fps, matching_width_px=width, cut_frames=read_cuts(cuts), cut_threshold=cut_threshold,
+                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
+    prepare_cache_root(settings.cache_root)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
     ensure_writable_folder(out_dir)
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
-    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
-                                analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
-                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar)
         source = result.source
@@ -92,14 +101,14 @@ def analyze(
         written = write_tables(result, out_dir)
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
-    for error in result.decode_errors:
+    for error in result.decode_errors + result.warnings:
         console.print(f"[yellow]warning:[/] {escape(error)}")
     for first, last in result.missing_frames:
         console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
-    console.print(_shot_table(result))
+    listing.print(_shot_table(result))
     for shot in result.shots:
         for reason in shot.reasons:
-            console.print(f"  shot {shot.shot}: {escape(reason)}", highlight=False)
+            listing.print(f"  shot {shot.shot}: {escape(reason)}", highlight=False)
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
     worst = worst_verdict(s.verdict for s in result.shots)
     if fail_on != "never" and VERDICTS.index(worst) >= VERDICTS.index(fail_on):

@@ -10,18 +10,16 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder
+from comfortkit.cache import prepare_cache_root
+from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder, read_cuts
 from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
-from comfortkit.console import console, progress_bar
+from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, layout_by_name
 from comfortkit.pipeline import AnalysisSettings
 from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import METHODS
-from comfortkit.render.plan import render_plan
-from comfortkit.render.rerender import rerender
-from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
 
@@ -54,6 +52,10 @@ def reposition(
     report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 with the input's audio and subtitles.
     """
+    from comfortkit.render.plan import render_plan  # scipy, matplotlib: loaded only when the command runs
+    from comfortkit.render.rerender import rerender
+    from comfortkit.report.reposition import shot_rows, write_zdp_outputs
+
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
     method = anaglyph_method or chosen["render.anaglyph"]
@@ -61,13 +63,16 @@ def reposition(
         raise UserError(f"Unknown anaglyph method '{method}'; choose none or one of: {', '.join(METHODS)}.")
     if out_layout is not None and layout_by_name(out_layout).name == "two-files":
         raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
-    out_dir = out or Path(f"{input.stem}.reposition")
-    ensure_writable_folder(out_dir)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
-                                matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir)
+                                matching_width_px=width, cut_frames=read_cuts(cuts), cut_threshold=cut_threshold, cache_root=cache_dir)
+    prepare_cache_root(settings.cache_root)
+    out_dir = out or Path(f"{input.stem}.reposition")
+    ensure_writable_folder(out_dir)
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar)
+    for warning in analysis.warnings:
+        console.print(f"[yellow]warning:[/] {escape(warning)}")
     source = analysis.source
     packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.name == "two-files" else source.layout)
     plan, frame_plan, _ = render_plan(analysis, chosen)
@@ -84,7 +89,7 @@ def reposition(
         written += result.outputs
         for error in result.decode_errors:
             console.print(f"[yellow]warning:[/] {escape(error)}")
-    console.print(_shot_table(shot_rows(plan, limits), title))
+    listing.print(_shot_table(shot_rows(plan, limits), title))
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
 
 
