@@ -14,6 +14,7 @@ so a matcher cannot improve by invalidating pixels; the share it marks invalid i
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import time
@@ -75,6 +76,15 @@ class TemporalResult:
     """Mean |(d_t - d_{t-1}) - (d*_t - d*_{t-1})| over consecutive frames: flicker the truth does not have."""
     epe_px: float
     """Mean EPE over the clip's frames."""
+
+
+def check_deltas(deltas_px: Iterable[float]) -> None:
+    """Each Δ (px at 960 px) finite and within the search range, where its shifted scene can still be matched."""
+    low, high = -SEARCH_RANGE_PX[1], -SEARCH_RANGE_PX[0]  # d' = d - Δ must stay inside the search range
+    for delta in deltas_px:
+        if not (math.isfinite(delta) and low <= delta <= high):
+            raise UserError(f"--deltas-px: each Δ must be a number from {low:+.0f} to {high:+.0f} px at 960 px width "
+                            f"(the benchmark's search range), not {delta}.")
 
 
 def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:

@@ -167,11 +167,20 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     if path.suffix == ".toml" or path.exists() or "/" in text:
         if not path.is_file():
             raise UserError(f"Recipe file '{path}' does not exist.")
-        return parse_recipe(path.read_text(encoding="utf-8"), path.stem, str(path))
+        return parse_recipe(_read_text(path), path.stem, str(path))
     entry = recipes_folder() / f"{text}.toml"
     if not entry.is_file():
         raise UserError(f"Unknown recipe '{text}'; choose one of: {', '.join(shipped_recipe_names())}, or give a .toml path.")
     return parse_recipe(entry.read_text(encoding="utf-8"), text, f"shipped recipe {text}")
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise UserError(f"Recipe {path} is not UTF-8 text (byte {error.start}); save it as UTF-8 TOML.") from None
+    except OSError as error:
+        raise UserError(f"Cannot read recipe {path} ({error.strerror or error}).") from None
 
 
 def parse_recipe(text: str, name: str, source: str) -> Recipe:
@@ -194,6 +203,12 @@ def parse_recipe(text: str, name: str, source: str) -> Recipe:
         for key, spec in keys.items():
             values[section].setdefault(key, spec.default)
     recipe = Recipe(name, source, values)
+    rule = budget_limits(recipe["budget.rule"], recipe.display)
+    for key, limit in (("front_max_pct", rule.front_max_pct), ("behind_max_pct", rule.behind_max_pct)):
+        value = values["budget"][key]
+        if value is not None and value > limit:
+            raise UserError(f"Recipe {source}: 'budget.{key}' = {value} %W is looser than the {rule.rule} rule's {limit:.3f} %W "
+                            f"on this display; a recipe may only tighten its rule.")
     recipe.trajectory_settings()  # the combination must make sense too (display, rule)
     return recipe
 

@@ -5,26 +5,28 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-import cv2
 import typer
 
 from comfortkit.console import console
 from comfortkit.errors import UserError
-from comfortkit.io.video import DecodeLog, open_stereo
-from comfortkit.render.anaglyph import METHODS, anaglyph as make_anaglyph
-from comfortkit.writing import atomic_path
 
 
 def anaglyph(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
     frame: int = typer.Option(0, "--frame", help="Frame number (0-based)."),
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write (default: <stem>.frame<N>.<method>.png)."),
-    method: str = typer.Option("dubois", "--method", help=f"{', '.join(METHODS)} (dubois: FFmpeg stereo3d arcd, gamma space; dubois-linear: Bino, linear light)."),
+    method: str = typer.Option("dubois", "--method", help="dubois (FFmpeg stereo3d arcd, gamma space), dubois-linear (Bino, linear light), half-color, gray, green-magenta or yellow-blue."),
     layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
     right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
     swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
 ) -> None:
     """Write one frame as a red/cyan (or other) anaglyph at the per-eye unsqueezed size."""
+    import cv2  # with the decoder and the anaglyph matrices: loaded only when the command runs
+
+    from comfortkit.io.video import DecodeLog, open_stereo
+    from comfortkit.render.anaglyph import METHODS, anaglyph as make_anaglyph
+    from comfortkit.writing import atomic_path
+
     if method not in METHODS:
         raise UserError(f"Unknown anaglyph method '{method}'; choose one of: {', '.join(METHODS)}.")
     if frame < 0:

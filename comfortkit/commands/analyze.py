@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.markup import escape
@@ -14,34 +14,36 @@ from rich.table import Table
 from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
                                          DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
                                          ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
-from comfortkit.comfort.scoring import VERDICTS, worst_verdict
-from comfortkit.cache import prepare_cache_root
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
-from comfortkit.geometry import display_from_options
-from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
-from comfortkit.shots import read_cut_list
+
+if TYPE_CHECKING:
+    from comfortkit.pipeline import Analysis, AnalysisSettings
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
 
-def ensure_writable_folder(folder: Path) -> None:
-    """Create ``folder`` if needed and prove a file can be written there, or say why not."""
+def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
+    """Create ``folder`` if needed and prove a file can be written there, or say why not (naming ``option``)."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
             pass
     except OSError as error:
-        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with --out.") from None
+        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
 
 
 def read_cuts(path: Optional[Path]) -> Optional[tuple[int, ...]]:
     """The --cuts file's cut frames, read before anything is decoded; None without --cuts."""
+    from comfortkit.shots import read_cut_list
+
     return None if path is None else tuple(read_cut_list(path))
 
 
 def analyze_with_progress(input: Path, settings: AnalysisSettings, bar) -> Analysis:
     """``pipeline.analyze`` with a task on the rich progress ``bar``."""
+    from comfortkit.pipeline import analyze as run_analysis
+
     task = bar.add_task("analysing", total=None)
     return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
 
@@ -73,7 +75,11 @@ def analyze(
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
     for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
     """
-    from comfortkit.report.plots import write_plots  # matplotlib and friends: loaded only when the command runs
+    from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV, matplotlib: loaded only when the command runs
+    from comfortkit.comfort.scoring import VERDICTS, worst_verdict
+    from comfortkit.geometry import display_from_options
+    from comfortkit.pipeline import AnalysisSettings
+    from comfortkit.report.plots import write_plots
     from comfortkit.report.tables import write_tables
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 

@@ -7,18 +7,12 @@ from pathlib import Path
 from typing import List, Optional
 
 import typer
-from rich.console import Console
 from rich.table import Table
 from typing_extensions import Annotated
 
-from comfortkit.bench import (BUILTIN_PAIRS, DELTAS_PX, WIDE_DELTAS_PX, buildable_matchers, builtin_pair,
-                              deltas_at_width, markdown, plot_epe, run_bench, write_json)
 from comfortkit.commands.options import parse_numbers
-from comfortkit.console import console, print_error, progress_bar
+from comfortkit.console import console, listing, print_error, progress_bar
 from comfortkit.errors import UserError
-from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
-from comfortkit.matchers import names
-from comfortkit.writing import write_text_atomic
 
 SHARED_PAIRS_FOLDER = Path("../shared/data/pairs")
 
@@ -34,7 +28,7 @@ def bench(
         metavar="MASK", help="Per --pair, in order: non-occlusion mask (8-bit, 255 = scored). Without it occlusions are derived "
         "from the ground truth.")] = None,
     builtin: Annotated[Optional[List[str]], typer.Option(
-        metavar="NAME", help=f"Built-in pair: {', '.join(BUILTIN_PAIRS)}. Repeatable. Default motorcycle when no pair is given.")] = None,
+        metavar="NAME", help="Built-in pair: motorcycle, tsukuba, venus or teddy. Repeatable. Default motorcycle when no pair is given.")] = None,
     shared_pairs: Annotated[bool, typer.Option(
         help="Add tsukuba, venus and teddy from ../shared/data/pairs (or the copies shipped in the package).")] = False,
     pairs: Annotated[Optional[Path], typer.Option(
@@ -44,10 +38,10 @@ def bench(
         metavar="NAME", help="Matcher to compare. Repeatable; default every registered matcher that needs no option.")] = None,
     option: Annotated[Optional[List[str]], typer.Option(
         metavar="NAME.KEY=VALUE", help="A matcher option, e.g. raft.weights=raftstereo-middlebury.pth. Repeatable.")] = None,
-    width_px: Annotated[int, typer.Option("--width-px", "--width", min=64, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
+    width_px: Annotated[int, typer.Option("--width-px", "--width", min=64, max=7680, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
     deltas_px: Annotated[str, typer.Option(
         metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
-        "±96 px.")] = ",".join(str(d) for d in DELTAS_PX),
+        "±96 px.")] = "-16,0,16,24,32",  # bench.DELTAS_PX, as a literal so that --help imports no numpy
     clip_frames: Annotated[int, typer.Option(
         min=0, help="Also measure temporal EPE on clips of this many frames rendered from each pair (Δ drifting "
         "-16 to +32 px at 960 px); 0 skips it.")] = 0,
@@ -56,10 +50,23 @@ def bench(
     out: Annotated[Optional[Path], typer.Option(metavar="DIR", help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder.")] = None,
 ) -> None:
     """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
+    from comfortkit.bench import (WIDE_DELTAS_PX, buildable_matchers, check_deltas, deltas_at_width, markdown,  # numpy, OpenCV:
+                                  plot_epe, run_bench, write_json)  # loaded only when the command runs
+    from comfortkit.commands.analyze import ensure_writable_folder
+    from comfortkit.matchers import names
+    from comfortkit.writing import write_text_atomic
+
     try:
-        chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
         deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32 or 'wide'")
+        check_deltas(deltas)
         options = _options(option or [])
+        if json_path is not None:
+            if json_path.is_dir():
+                raise UserError(f"--json '{json_path}' is a folder; give a file name, e.g. {json_path / 'bench.json'}.")
+            ensure_writable_folder(json_path.parent, "--json")
+        if out is not None:
+            ensure_writable_folder(out, "--out")
+        chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
         if matcher:
             matchers = matcher
             for name in matchers:
@@ -77,7 +84,7 @@ def bench(
     except UserError as error:
         print_error(str(error))
         raise typer.Exit(2)
-    Console().print(_summary(report))  # the result on stdout, progress and messages on stderr
+    listing.print(_summary(report))  # the result on stdout, progress and messages on stderr
     if json_path:
         write_json(report, json_path)
     if out:
@@ -119,6 +126,9 @@ def _options(items: list[str]) -> dict[str, dict]:
 
 
 def _pairs(triples, scales, masks, builtins, shared, folder_or_manifest):
+    from comfortkit.bench import builtin_pair
+    from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
+
     if scales and len(scales) != len(triples):
         raise UserError(f"Give one --gt-scale per --pair ({len(triples)} pairs, {len(scales)} scales), or none for PFM.")
     if masks and len(masks) != len(triples):

@@ -7,16 +7,15 @@ from typing import Optional
 
 from rich.table import Table
 
-from comfortkit.comfort import budget_limits, create_rule, rule_names
 from comfortkit.commands.options import DisplayOption, EyeSeparationOption, ScreenWidthOption, ViewingDistanceOption
 from comfortkit.console import listing
-from comfortkit.geometry import DISPLAY_PRESETS, display_from_options
-from comfortkit.matchers import DEFAULT_MATCHER, describe, names
 
 
 
 def displays() -> None:
     """Display presets: screen width (m), viewing distance (m), eye separation (m), and what 1° and divergence are in %W."""
+    from comfortkit.geometry import DISPLAY_PRESETS
+
     table = Table(title="Display presets (override any number with --screen-width-m, --viewing-distance-m, --eye-separation-m)")
     for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
         table.add_column(column, justify="right", no_wrap=True)
@@ -33,6 +32,9 @@ def budgets(
     eye_separation_m: Optional[float] = EyeSeparationOption,
 ) -> None:
     """Comfort budgets and their limits in %W on a display (divergence applied to every rule)."""
+    from comfortkit.comfort import budget_limits, create_rule, rule_names
+    from comfortkit.geometry import display_from_options
+
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     table = Table(title=f"Budgets on {target.describe()}")
     for column in ("name", "front_max_pct", "behind_max_pct", "total_max_pct"):
@@ -47,6 +49,8 @@ def budgets(
 
 def matchers() -> None:
     """Registered signed matchers (the default is marked)."""
+    from comfortkit.matchers import DEFAULT_MATCHER, describe, names
+
     table = Table(title="Matchers (accuracy and speed: README, 'Matchers')")
     table.add_column("name", no_wrap=True)
     table.add_column("description", overflow="fold")

@@ -6,7 +6,6 @@ import typer
 from rich.table import Table
 
 from comfortkit.console import listing
-from comfortkit.recipe import SCHEMA, load_recipe, shipped_recipe_names
 
 recipes_app = typer.Typer(help="Reposition recipes: display, budget, placement goal, optimiser and render settings.",
                           invoke_without_command=True, no_args_is_help=False)
@@ -22,6 +21,8 @@ def recipes(context: typer.Context) -> None:
 @recipes_app.command("list")
 def list_recipes() -> None:
     """The shipped recipes with their display, budget and goal."""
+    from comfortkit.recipe import load_recipe, shipped_recipe_names  # scipy (the optimiser's settings): only when run
+
     table = Table(title="Recipes (comfort reposition --recipe NAME, or a path to your own .toml)")
     for column in ("name", "display", "budget", "front / behind %W", "goal"):
         table.add_column(column, no_wrap=True)
@@ -39,6 +40,8 @@ def list_recipes() -> None:
 @recipes_app.command("show")
 def show(name: str = typer.Argument(..., help="Recipe name or path to a .toml file.")) -> None:
     """Every key of one recipe: its value (defaults filled in) and what it means."""
+    from comfortkit.recipe import SCHEMA, load_recipe
+
     recipe = load_recipe(name)
     limits = recipe.limits
     table = Table(title=f"{recipe.name} ({recipe.source}): {recipe['description']}")

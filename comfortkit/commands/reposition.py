@@ -10,16 +10,11 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from comfortkit.cache import prepare_cache_root
 from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder, read_cuts
 from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
-from comfortkit.io.layout import LAYOUTS, layout_by_name
-from comfortkit.pipeline import AnalysisSettings
-from comfortkit.recipe import load_recipe
-from comfortkit.render.anaglyph import METHODS
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
 
@@ -52,7 +47,12 @@ def reposition(
     report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 with the input's audio and subtitles.
     """
-    from comfortkit.render.plan import render_plan  # scipy, matplotlib: loaded only when the command runs
+    from comfortkit.cache import prepare_cache_root  # numpy, scipy, OpenCV, PyAV: loaded only when the command runs
+    from comfortkit.io.layout import LAYOUTS, layout_by_name
+    from comfortkit.pipeline import AnalysisSettings
+    from comfortkit.recipe import load_recipe
+    from comfortkit.render.anaglyph import METHODS
+    from comfortkit.render.plan import render_plan
     from comfortkit.render.rerender import rerender
     from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import List, Optional
 
@@ -39,6 +40,18 @@ def train(
     seed: Annotated[int, typer.Option(help="Seeds the initial weights and every batch.")] = 0,
 ) -> None:
     """Train a signed RAFT-Stereo: crops whose right view moves by Δ, relabelled d' = d - Δ (AdamW + OneCycle)."""
+    from comfortkit.commands.analyze import ensure_writable_folder
+
+    if not (math.isfinite(lr) and lr > 0):
+        raise UserError(f"--lr must be a positive learning rate, e.g. 2e-4, not {lr}.")
+    crop_hw_px = _crop(crop)
+    deltas = tuple(parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32"))
+    if not deltas or not all(math.isfinite(d) for d in deltas):
+        raise UserError(f"--deltas-px takes finite numbers separated by commas (e.g. -16,0,16,24,32), not '{deltas_px}'.")
+    if weights is None and not resume and model not in MODEL_SIZES:
+        raise UserError(f"Unknown model size '{model}'; choose {' or '.join(MODEL_SIZES)}.")
+    ensure_writable_folder(out, "--out")
+
     from comfortkit.neural import require_torch
 
     torch = require_torch()
@@ -55,11 +68,12 @@ def train(
         network, _ = load_model(out / CHECKPOINT_NAME, target)
     elif weights is not None:
         network, _ = load_model(weights, target)
-    elif model in MODEL_SIZES:
-        network = RaftStereo(ModelConfig.small() if model == "small" else ModelConfig()).to(target)
     else:
-        raise UserError(f"Unknown model size '{model}'; choose {' or '.join(MODEL_SIZES)}.")
-    settings = TrainSettings(steps=steps, batch_size=batch_size, crop_hw_px=_crop(crop), deltas_px_at_960=tuple(parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32")),
+        network = RaftStereo(ModelConfig.small() if model == "small" else ModelConfig()).to(target)
+    divisor = network.config.size_divisor
+    if any(side % divisor for side in crop_hw_px):
+        raise UserError(f"--crop {crop}: both sides must be multiples of {divisor} px for this network (e.g. 320x480).")
+    settings = TrainSettings(steps=steps, batch_size=batch_size, crop_hw_px=crop_hw_px, deltas_px_at_960=deltas,
                              unshifted_fraction=unshifted_fraction, lr_peak=lr, iterations=iterations,
                              freeze=tuple(freeze or ()), checkpoint_every=checkpoint_every, seed=seed)
     path = run(network, find_pairs(data), settings, out, resume=resume)
@@ -67,10 +81,13 @@ def train(
 
 
 def _crop(text: str) -> tuple[int, int]:
+    """``HxW`` in px, both sides positive."""
     try:
         height, width = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise UserError(f"Crop '{text}' is not HxW in px, e.g. 320x480.") from None
+        raise UserError(f"--crop '{text}' is not HxW in px, e.g. 320x480.") from None
+    if height <= 0 or width <= 0:
+        raise UserError(f"--crop {text}: both sides must be positive px, e.g. 320x480.")
     return height, width
 
 

@@ -8,10 +8,10 @@ non-occluded). Many pairs at once: a folder in the shared layout or a CSV manife
 
 from __future__ import annotations
 
+import csv
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-
-import csv
 
 import cv2
 import numpy as np
@@ -49,12 +49,19 @@ def read_pfm(path: str | Path) -> np.ndarray:
         header = f.readline().strip()
         if header not in (b"Pf", b"PF"):
             raise UserError(f"'{path}' is not a PFM file (header {header[:8]!r}).")
-        width, height = (int(v) for v in f.readline().split())
-        scale = float(f.readline().strip())
-        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4")
+        try:
+            width, height = (int(v) for v in f.readline().split())
+            scale = float(f.readline().strip())
+        except ValueError:
+            raise UserError(f"PFM file '{path}' has a broken header (want 'Pf', then 'WIDTH HEIGHT', then the scale).") from None
+        payload = f.read()
     channels = 3 if header == b"PF" else 1
-    if data.size != width * height * channels:
-        raise UserError(f"PFM file '{path}' is truncated.")
+    if width <= 0 or height <= 0 or not math.isfinite(scale) or scale == 0:
+        raise UserError(f"PFM file '{path}' has a broken header ({width}x{height}, scale {scale}).")
+    if len(payload) != 4 * width * height * channels:
+        raise UserError(f"PFM file '{path}' holds {len(payload)} bytes of data, not the {4 * width * height * channels} its "
+                        f"{width}x{height} header promises (truncated or not a PFM).")
+    data = np.frombuffer(payload, dtype="<f4" if scale < 0 else ">f4")
     image = data.reshape(height, width, channels)[::-1, :, 0]
     return image.astype(np.float32)
 
@@ -75,8 +82,10 @@ def read_disparity(path: str | Path, scale: float | None = None) -> np.ndarray:
     if stored is None:
         raise UserError(f"Cannot read ground truth from '{path}'.")
     if stored.ndim == 3:
+        if not (stored == stored[..., :1]).all():
+            raise UserError(f"Ground truth '{path}' is a colour image, not a disparity map (one channel of stored disparities).")
         stored = stored[..., 0]
-    if scale is None or scale <= 0:
+    if scale is None or not (math.isfinite(scale) and scale > 0):
         raise UserError(f"Give the scale of '{path}' (disparity px = stored value / scale, e.g. 4, 16 or 256).")
     return np.where(stored > 0, stored.astype(np.float32) / scale, np.nan).astype(np.float32)
 
@@ -86,6 +95,8 @@ def read_mask(path: str | Path) -> np.ndarray:
     stored = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if stored is None:
         raise UserError(f"Cannot read a mask from '{path}'; give an 8-bit PNG/PGM with 255 = non-occluded.")
+    if not (stored == 255).any():
+        raise UserError(f"Mask '{path}' marks no pixel as scored (255 = non-occluded); every error would be over nothing.")
     return stored == 255
 
 

@@ -1,12 +1,12 @@
-"""Signed stereo matchers behind one protocol (base.Matcher), registered by name (registry)."""
+"""Signed stereo matchers behind one protocol (base.Matcher), registered by name (registry).
+
+The built-in matchers are imported (and so registered) by ``registry`` when a name is first looked
+up, so importing this package stays cheap for ``comfort --help``.
+"""
 
 from comfortkit.matchers.registry import accepts, create, describe, names, register
 
 DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
-
-# Built-in matchers register themselves on import; add new ones here.
-from comfortkit.matchers import coarse_to_fine, dis, references, sgbm  # noqa: E402,F401
-from comfortkit.matchers import raft  # noqa: E402,F401  (imports torch only when a raft matcher is built)
 
 __all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register", "accepts"]

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import inspect
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from comfortkit.errors import UserError
-from comfortkit.matchers.base import Matcher
+
+if TYPE_CHECKING:
+    from comfortkit.matchers.base import Matcher
 
 _FACTORIES: dict[str, Callable[..., Matcher]] = {}
 _DESCRIPTIONS: dict[str, str] = {}
@@ -50,4 +52,5 @@ def create(name: str, **options) -> Matcher:
 
 
 def _load_builtin_matchers() -> None:
-    import comfortkit.matchers  # noqa: F401  (its imports register the built-in matchers)
+    """Built-in matchers register themselves on import; add new ones here (raft imports torch only when built)."""
+    from comfortkit.matchers import coarse_to_fine, dis, raft, references, sgbm  # noqa: F401
