@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
+import warnings
 
 import typer
 from rich.markup import escape
@@ -33,8 +35,20 @@ app.command("matchers")(matchers)
 app.command("train")(train)
 
 
+def quiet_libraries() -> None:
+    """Keep library chatter off stderr, which carries our progress, warnings and errors only.
+
+    OpenCV's "[ WARN:0@…]" lines (read before cv2 is imported), matplotlib's log ("building the font
+    cache") and its Python warnings; x265's banner is switched off where the encoder is opened (io/writer.py).
+    """
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    logging.getLogger("matplotlib").setLevel(logging.ERROR)
+    warnings.filterwarnings("ignore", module=r"matplotlib(\.|$)")
+
+
 def main() -> None:
     """Entry point: runs the app; bad input prints one sentence and exits with status 2."""
+    quiet_libraries()
     command = typer.main.get_command(app)
     try:
         status = command.main(prog_name="comfort", standalone_mode=False)

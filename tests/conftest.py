@@ -9,7 +9,15 @@ import pytest
 from comfortkit.synth import ShotSpec, generate_clip
 
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-CONGO_TB = SHARED_DATA / "video" / "gvr_congo_TB360.mp4"
+"""The shared test data: ../shared/data beside the clone (read-only)."""
+
+
+def shared_data(*parts: str) -> Path:
+    """A path under SHARED_DATA; the calling test is skipped, always with this one reason, when it is missing."""
+    path = SHARED_DATA.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"needs the shared test data ../shared/data beside the clone ({path} is missing)")
+    return path
 
 GROUND_TRUTH_SHOTS = [
     ShotSpec("tsukuba", 30, 22.0, 22.0),   # mostly behind, a little in front
@@ -22,6 +30,19 @@ GROUND_TRUTH_SHOTS = [
 @pytest.fixture(scope="session")
 def ground_truth_clip(tmp_path_factory):
     return generate_clip(tmp_path_factory.mktemp("clips") / "truth_hsbs.mp4", GROUND_TRUTH_SHOTS, eye_width_px=960, eye_height_px=540)
+
+
+@pytest.fixture(scope="session")
+def tiny_clip(tmp_path_factory):
+    """A 24-frame 320x180-per-eye half-SBS clip (two shots, cut at frame 12): quick to analyse."""
+    return generate_clip(tmp_path_factory.mktemp("tiny") / "tiny_hsbs.mp4",
+                         [ShotSpec("tsukuba", 12, 10.0), ShotSpec("venus", 12, 20.0)], eye_width_px=320, eye_height_px=180)
+
+
+@pytest.fixture(scope="session")
+def congo_tb() -> Path:
+    """Real top-bottom 360 stereo footage with Stereo3D metadata (1920x1080 stored, 300 frames)."""
+    return shared_data("video", "gvr_congo_TB360.mp4")
 
 
 @pytest.fixture()

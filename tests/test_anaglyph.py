@@ -1,7 +1,6 @@
 """Anaglyph parity with FFmpeg's stereo3d filter (an independent GPL binary from imageio-ffmpeg) on real frames."""
 
 import subprocess
-from pathlib import Path
 
 import av
 import numpy as np
@@ -10,7 +9,6 @@ import pytest
 from comfortkit.errors import UserError
 from comfortkit.render.anaglyph import BINO_LINEAR_DUBOIS, FFMPEG_NAMES, FIXED_POINT_MATRICES, anaglyph
 
-CONGO = Path(__file__).resolve().parents[2] / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
 
 
 def ffmpeg_stereo3d(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
@@ -25,12 +23,10 @@ def ffmpeg_stereo3d(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarra
 
 
 @pytest.fixture(scope="module")
-def real_views():
+def real_views(congo_tb):
     """(left, right) RGB views of two frames of real top-bottom stereo footage, plus one random pair."""
-    if not CONGO.exists():
-        pytest.skip("shared sample video not present")
     views = []
-    with av.open(str(CONGO)) as container:
+    with av.open(str(congo_tb)) as container:
         for index, frame in enumerate(container.decode(video=0)):
             if index in (30, 150):
                 rgb = frame.to_ndarray(format="rgb24")

@@ -15,7 +15,6 @@ import pytest
 
 from comfortkit.synth import ShotSpec, generate_clip
 
-from conftest import CONGO_TB
 
 FRAME_COLUMNS = ["frame", "time_s", "shot", "disp_p1_pct", "disp_p50_pct", "disp_p99_pct", "behind_share", "valid_share",
                  "angle_p1_deg", "angle_p99_deg"]
@@ -87,9 +86,9 @@ def test_a_cut_list_replaces_detection(two_shot_clip, tmp_path, cache_dir):
     assert [(int(s["start_frame"]), int(s["end_frame"])) for s in rows(out / "shots.csv")] == [(0, 11), (12, 29), (30, 47)]
 
 
-def test_the_real_top_bottom_clip_is_analysed(tmp_path, cache_dir):
+def test_the_real_top_bottom_clip_is_analysed(tmp_path, cache_dir, congo_tb):
     out = tmp_path / "congo"
-    result = comfort("analyze", str(CONGO_TB), "-o", str(out), "--analysis-fps", "0.5", "--display", "phone-6", cache=cache_dir)
+    result = comfort("analyze", str(congo_tb), "-o", str(out), "--analysis-fps", "0.5", "--display", "phone-6", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["layout"]["name"] in ("tab", "htab")

@@ -33,9 +33,10 @@ def test_recipe_by_path_and_defaults(tmp_path):
     recipe = load_recipe(path)
     assert recipe.name == "mine" and recipe.limits.front_max_pct == pytest.approx(0.8)
     assert recipe["render.codec"] == "libx264" and recipe["trajectory.smooth_weights"] == [10.0, 1.0, 100.0]
-    # a looser limit than the rule's never loosens it
-    loose = parse_recipe('[budget]\nrule = "sky"\nfront_max_pct = 5.0\n', "loose", "test")
-    assert loose.limits.front_max_pct == 1.0
+    # a looser limit than the rule's is refused, naming the key (README: never looser)
+    for key in ("front_max_pct", "behind_max_pct"):
+        with pytest.raises(UserError, match=f"budget.{key}.*looser than the sky rule"):
+            parse_recipe(f'[budget]\nrule = "sky"\n{key} = 5.0\n', "loose", "test")
 
 
 @pytest.mark.parametrize("text, key", [

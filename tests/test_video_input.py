@@ -12,7 +12,6 @@ from comfortkit.errors import UserError
 from comfortkit.io.video import DecodeLog, open_stereo
 from comfortkit.synth import ShotSpec, generate_clip, shipped_pair
 
-from conftest import CONGO_TB
 
 SHORT = [ShotSpec("venus", 8, 10.0)]
 
@@ -26,17 +25,17 @@ def test_packing_is_detected_with_full_or_half_size(tmp_path, layout, eye):
     assert source.layout_reason.startswith("detected")
 
 
-def test_real_top_bottom_360_clip_is_read_from_its_stereo3d_metadata():
-    source = open_stereo(CONGO_TB)
+def test_real_top_bottom_360_clip_is_read_from_its_stereo3d_metadata(congo_tb):
+    source = open_stereo(congo_tb)
     assert source.layout.rows == 2 and source.layout.columns == 1
     assert "metadata" in source.layout_reason
     assert source.eye_width_px == 1920
 
 
-def test_real_top_bottom_clip_is_also_detected_from_its_pixels():
+def test_real_top_bottom_clip_is_also_detected_from_its_pixels(congo_tb):
     from comfortkit.io.video import _detect_packing, probe
 
-    side_by_side, score = _detect_packing(probe(CONGO_TB))
+    side_by_side, score = _detect_packing(probe(congo_tb))
     assert not side_by_side and score > 0.9
 
 

@@ -9,6 +9,7 @@ non-occluded). Many pairs at once: a folder in the shared layout or a CSV manife
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -35,9 +36,17 @@ class StereoPair:
         return int(self.left.shape[1])
 
 
+def _imread(path: str | Path, flags: int) -> np.ndarray | None:
+    """``cv2.imread``, None for anything it cannot decode (it raises on some malformed headers instead)."""
+    try:
+        return cv2.imread(str(path), flags)
+    except cv2.error:
+        return None
+
+
 def read_rgb(path: str | Path) -> np.ndarray:
     """An image file as uint8 RGB."""
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    image = _imread(path, cv2.IMREAD_COLOR)
     if image is None:
         raise UserError(f"Cannot read an image from '{path}'; check that it exists and is PNG, JPEG, PPM or PGM.")
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
@@ -78,7 +87,7 @@ def read_disparity(path: str | Path, scale: float | None = None) -> np.ndarray:
     if path.suffix.lower() == ".pfm":
         disparity = read_pfm(path)
         return np.where(np.isfinite(disparity), disparity, np.nan).astype(np.float32)
-    stored = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    stored = _imread(path, cv2.IMREAD_UNCHANGED)
     if stored is None:
         raise UserError(f"Cannot read ground truth from '{path}'.")
     if stored.ndim == 3:
@@ -92,7 +101,7 @@ def read_disparity(path: str | Path, scale: float | None = None) -> np.ndarray:
 
 def read_mask(path: str | Path) -> np.ndarray:
     """A non-occlusion mask image as bool: True where the value is 255 (Middlebury: 128 occluded, 0 unknown)."""
-    stored = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    stored = _imread(path, cv2.IMREAD_GRAYSCALE)
     if stored is None:
         raise UserError(f"Cannot read a mask from '{path}'; give an 8-bit PNG/PGM with 255 = non-occluded.")
     if not (stored == 255).any():
@@ -141,12 +150,19 @@ def load_manifest(path: str | Path) -> list[StereoPair]:
     """The pairs listed in a CSV manifest with the columns MANIFEST_COLUMNS."""
     path = Path(path)
     base = path.parent
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+        rows = list(csv.DictReader(io.StringIO(text, newline="")))
+    except OSError as error:
+        raise UserError(f"Cannot read manifest '{path}' ({error.strerror or error}).") from None
+    except (UnicodeDecodeError, csv.Error) as error:
+        raise UserError(f"Manifest '{path}' is not a UTF-8 CSV file ({error}).") from None
     if not rows or not {"left", "right", "disparity"} <= set(rows[0]):
         raise UserError(f"Manifest '{path}' needs a header with {', '.join(MANIFEST_COLUMNS)}.")
     pairs = []
     for line, row in enumerate(rows, start=2):
+        if None in row or None in row.values():
+            raise UserError(f"Manifest '{path}' line {line} does not have one value per header column.")
         try:
             scale = float(row["scale"]) if row.get("scale") else None
         except ValueError:

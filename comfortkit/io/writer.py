@@ -102,6 +102,8 @@ def video_writer(target: str | Path, template: str | Path, width: int, height: i
             video.time_base = source_video.time_base
             video.codec_context.time_base = source_video.time_base
             video.options = {"crf": str(settings.crf), "preset": settings.preset}
+            if settings.codec == "libx265":
+                video.options["x265-params"] = "log-level=error"  # x265 prints its banner and settings to stderr
             others = [s for s in source.streams if s.type in ("audio", "subtitle")] if carry_streams else []
             carried = {}
             for stream in others:

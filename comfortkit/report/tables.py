@@ -84,6 +84,7 @@ def summary(analysis: Analysis) -> dict:
         "analysed_frames": len(analysis.frame_stats),
         "decode_errors": analysis.decode_errors,
         "missing_frames": [list(r) for r in analysis.missing_frames],
+        "warnings": analysis.warnings,
         "verdict": worst_verdict(verdicts),
         "counts": {v: verdicts.count(v) for v in VERDICTS},
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
