@@ -6,6 +6,7 @@ line and the problem), never "internal error", and write nothing. Most fail befo
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -14,6 +15,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Iterator
 
 import cv2
 import numpy as np
@@ -149,35 +151,40 @@ def test_reposition_refuses_a_bad_recipe_before_anything_is_written(tiny_clip, t
 
 # --- unwritable places: a read-only folder, a full disk -------------------------------------------------------
 
-def _mount_tmpfs(folder: Path, options: str) -> None:
+@contextlib.contextmanager
+def tmpfs(folder: Path, options: str) -> Iterator[Path]:
+    """A tmpfs mounted on ``folder`` for the block (skips without root or mount), always unmounted after."""
     folder.mkdir(parents=True, exist_ok=True)
     if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
                                            capture_output=True).returncode != 0:
         pytest.skip("needs root and `mount -t tmpfs` for a read-only or full file system")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=True)
 
 
 @pytest.fixture()
 def read_only_folder(tmp_path):
     """A folder on a read-only tmpfs (root ignores permission bits, so chmod would prove nothing)."""
-    folder = tmp_path / "read-only"
-    _mount_tmpfs(folder, "ro,size=1m")
-    yield folder
-    subprocess.run(["umount", str(folder)], check=True)
+    with tmpfs(tmp_path / "read-only", "ro,size=1m") as folder:
+        yield folder
+
+
+def fill(folder: Path, leave_kib: int = 0) -> None:
+    """Fill the 256 KiB tmpfs at ``folder`` up to ``leave_kib`` KiB from its end."""
+    with open(folder / "filler", "wb", buffering=0) as f:
+        try:
+            f.write(b"\0" * (256 - leave_kib) * 1024)
+        except OSError:
+            pass  # full: as wanted
 
 
 @pytest.fixture()
-def full_folder(tmp_path):
-    """A folder on a 256 KiB tmpfs that is already full."""
-    folder = tmp_path / "full"
-    _mount_tmpfs(folder, "size=256k")
-    with open(folder / "filler", "wb", buffering=0) as f:
-        try:
-            while True:
-                f.write(b"\0" * 4096)
-        except OSError:
-            pass
-    yield folder
-    subprocess.run(["umount", str(folder)], check=True)
+def small_disk(tmp_path):
+    """A folder on a 256 KiB tmpfs."""
+    with tmpfs(tmp_path / "small", "size=256k") as folder:
+        yield folder
 
 
 def test_a_read_only_cache_dir_is_named(read_only_folder, tiny_clip, tmp_path):
@@ -187,30 +194,27 @@ def test_a_read_only_cache_dir_is_named(read_only_folder, tiny_clip, tmp_path):
     assert not out.exists()
 
 
-def test_a_full_cache_dir_is_named(full_folder, tiny_clip, tmp_path):
+def test_a_full_cache_dir_is_named(small_disk, tiny_clip, tmp_path):
+    fill(small_disk)
     out = tmp_path / "out"
-    result = comfort("analyze", str(tiny_clip.path), "--cache-dir", str(full_folder), "-o", str(out), cache=tmp_path / "c")
+    result = comfort("analyze", str(tiny_clip.path), "--cache-dir", str(small_disk), "-o", str(out), cache=tmp_path / "c")
     assert_one_sentence(result, "--cache-dir", "No space left on device")
     assert files_under(out) == []
-    assert not list(full_folder.rglob("*.part*"))
+    assert not list(small_disk.rglob("*.part*"))
 
 
-def test_a_full_disk_while_analysing_is_one_sentence(full_folder, tiny_clip, tmp_path):
-    (full_folder / "filler").unlink()
-    with open(full_folder / "filler", "wb") as f:
-        f.write(b"\0" * (256 - 24) * 1024)  # 24 KiB left: the tables fit, the report pictures do not
-    result = comfort("analyze", str(tiny_clip.path), "-o", str(full_folder / "out"), cache=tmp_path / "cache")
+def test_a_full_disk_while_analysing_is_one_sentence(small_disk, tiny_clip, tmp_path):
+    fill(small_disk, leave_kib=24)  # the tables fit, the report pictures do not
+    result = comfort("analyze", str(tiny_clip.path), "-o", str(small_disk / "out"), cache=tmp_path / "cache")
     assert_one_sentence(result, "disk is full")
-    assert not [p for p in files_under(full_folder) if ".part" in p.name]  # nothing half-written
+    assert not [p for p in files_under(small_disk) if ".part" in p.name]  # nothing half-written
 
 
-def test_a_full_disk_while_repositioning_is_one_sentence(full_folder, tiny_clip, tmp_path):
-    (full_folder / "filler").unlink()
-    with open(full_folder / "filler", "wb") as f:
-        f.write(b"\0" * (256 - 64) * 1024)
-    result = comfort("reposition", str(tiny_clip.path), "-o", str(full_folder / "out"), "--preset", "ultrafast", cache=tmp_path / "cache")
+def test_a_full_disk_while_repositioning_is_one_sentence(small_disk, tiny_clip, tmp_path):
+    fill(small_disk, leave_kib=64)  # the trajectory and its report fit, the videos do not
+    result = comfort("reposition", str(tiny_clip.path), "-o", str(small_disk / "out"), "--preset", "ultrafast", cache=tmp_path / "cache")
     assert_one_sentence(result, "disk is full")
-    assert not [p for p in files_under(full_folder) if ".part" in p.name]
+    assert not [p for p in files_under(small_disk) if ".part" in p.name]
 
 
 def test_a_read_only_output_folder_is_one_sentence(read_only_folder, tiny_clip, tmp_path):
