@@ -25,6 +25,8 @@ VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
 def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
     """Create ``folder`` if needed and prove a file can be written there, or say why not (naming ``option``)."""
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"The output folder '{folder}' is a file; choose another with {option}.")
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):

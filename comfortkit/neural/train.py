@@ -153,5 +153,7 @@ def _keep_log_until(log_path: Path, step: int) -> None:
 def _progress(enabled: bool):
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from comfortkit.console import console  # progress on stderr; stdout carries the checkpoint's path
+
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                    disable=not enabled, transient=False)
+                    disable=not enabled, transient=False, console=console)
