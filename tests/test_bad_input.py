@@ -77,9 +77,11 @@ def test_bare_comfort_shows_the_help_and_exits_2(tmp_path):
     assert "internal error" not in shown
 
 
-def test_help_is_on_stdout_and_exits_0(tmp_path):
-    result = comfort("--help", cache=tmp_path / "cache")
-    assert result.returncode == 0 and "Usage: comfort" in result.stdout and result.stderr == ""
+@pytest.mark.parametrize("args, shown", [(("--help",), "Usage: comfort"), (("displays",), "tv-65"), (("budgets",), "one-degree"),
+                                         (("recipes",), "tv-sky"), (("matchers",), "c2f")])
+def test_help_and_listings_are_results_on_stdout_with_a_quiet_stderr(args, shown, tmp_path):
+    result = comfort(*args, cache=tmp_path / "cache")
+    assert result.returncode == 0 and shown in result.stdout and result.stderr == ""
 
 
 # --- analyze and reposition: every option, the cut list and the recipe before any decoding -----------------
