@@ -29,7 +29,7 @@ import numpy as np
 from comfortkit.io.pairs import motorcycle
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.report.plots import write_plots
-from comfortkit.report.tables import write_tables
+from comfortkit.report.tables import write_summary, write_tables
 from comfortkit.synth import ShotSpec, generate_clip
 
 HERE = Path(__file__).resolve().parent
@@ -82,6 +82,7 @@ def main() -> None:
         start = time.perf_counter()
         write_tables(result, out)
         write_plots(result, out / "report")
+        write_summary(result, out)
         report_s = time.perf_counter() - start
     finally:
         shutil.rmtree(cache, ignore_errors=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 import click
@@ -20,6 +21,8 @@ from comfortkit.console import console, print_error
 from comfortkit.errors import UserError
 
 INTERRUPTED = 130
+TERMINATED = 128 + signal.SIGTERM
+"""Exit status after SIGTERM, handled as Ctrl-C is (outputs cleaned up the same way)."""
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.")
@@ -37,6 +40,13 @@ app.command("train")(train)
 def main() -> None:
     """Entry point: runs the app; bad input prints one sentence and exits with status 2."""
     command = typer.main.get_command(app)
+    terminated = []
+
+    def on_sigterm(signum, frame):
+        terminated.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_sigterm)
     try:
         status = command.main(prog_name="comfort", standalone_mode=False)
     except UserError as error:
@@ -55,5 +65,6 @@ def main() -> None:
     # Without standalone mode, typer returns the status of typer.Exit, and 130 for Ctrl-C.
     if status == INTERRUPTED:
         console.print("interrupted: finished outputs and cached frames were kept, nothing half-written was left behind")
+        status = TERMINATED if terminated else status
     if isinstance(status, int) and status:
         sys.exit(status)

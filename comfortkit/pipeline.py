@@ -101,6 +101,8 @@ class Analysis:
     limits: BudgetLimits
     search_range_px: SearchRange
     frame_count: int
+    frame_times_s: np.ndarray
+    """Presentation time (s) of every frame index, NaN where a frame was lost."""
     frames: FrameTable
     frame_stats: list[FrameStats]
     shots: list[ShotScore]
@@ -143,9 +145,13 @@ def analysed_frame(index: int, video_fps: float, analysis_fps: float) -> bool:
     return index == 0 or int(index * analysis_fps / video_fps) != int((index - 1) * analysis_fps / video_fps)
 
 
-def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callable[[int, int], None] | None = None) -> Analysis:
-    """Analyse a stereo video. ``on_frame(done, total)`` is called as frames are decoded."""
-    source = open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
+def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callable[[int, int], None] | None = None,
+            source: StereoSource | None = None) -> Analysis:
+    """Analyse a stereo video (``source``: the input already opened with the settings' layout).
+
+    ``on_frame(done, total)`` is called as frames are decoded.
+    """
+    source = source or open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
     display = settings.display
     limits = budget_limits(settings.budget, display)
     lo_pct, hi_pct = search_range_pct(limits, display)
@@ -163,6 +169,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     }
     cache = AnalysisCache(settings.cache_root or default_cache_root(), key)
     decode = cache.load_decode()
+    if decode is not None and "frame_times_s" not in decode:
+        decode = None  # a record from before frame times were kept
     fps = source.info.fps
     stats: dict[int, FrameStats] = {}
     if decode is not None:
@@ -185,7 +193,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     shots = shots_from_cuts(cut_frames, frame_count)
     ordered = [stats[i] for i in sorted(stats)]
     scores = _score_shots(shots, ordered, limits, display, fps, settings.max_jump_pct)
-    return Analysis(source, settings, limits, search, frame_count, FrameTable.build(ordered, shots), ordered, scores,
+    times = np.array([math.nan if t is None else t for t in decode["frame_times_s"]], dtype=np.float64)
+    return Analysis(source, settings, limits, search, frame_count, times, FrameTable.build(ordered, shots), ordered, scores,
                     decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache)
 
 
@@ -196,7 +205,7 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
     cuts = CutDetector(fps, settings.cut_threshold)
     log = DecodeLog()
     pending: deque[Future] = deque()
-    last_index = -1
+    times_s: list[float | None] = []
     total = source.info.frame_count
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
         for decoded in source.frames(log):
@@ -210,13 +219,13 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
             while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
                 result = pending.popleft().result()
                 stats[result.frame] = result
-            last_index = decoded.index
+            times_s += [None] * (decoded.index - len(times_s)) + [round(decoded.time_s, 6)]
             if on_frame:
                 on_frame(decoded.index + 1, max(total, decoded.index + 1))
         for future in pending:
             result = future.result()
             stats[result.frame] = result
-    return {"frame_count": last_index + 1, "cut_frames": cuts.cut_frames, "errors": log.errors,
+    return {"frame_count": len(times_s), "frame_times_s": times_s, "cut_frames": cuts.cut_frames, "errors": log.errors,
             "missing_frames": log.missing_frames, "comfortkit": __version__}
 
 

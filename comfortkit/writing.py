@@ -1,8 +1,13 @@
-"""Atomic output: write to a temporary file beside the target, rename only when complete."""
+"""Atomic output: write to a temporary file beside the target, rename only when complete.
+
+Temporaries are named ``.<stem>.<pid>-<random>.part<suffix>``; those of a process that no longer
+runs (killed with SIGKILL, say) are removed by the next write of the same target.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import tempfile
 from pathlib import Path
@@ -22,7 +27,8 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     """
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".part{target.suffix}", dir=target.parent)
+    remove_stale_temporaries(target)
+    handle, name = tempfile.mkstemp(prefix=f".{target.stem}.{os.getpid()}-", suffix=f".part{target.suffix}", dir=target.parent)
     os.close(handle)
     temporary = Path(name)
     try:
@@ -32,6 +38,32 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     except BaseException:
         temporary.unlink(missing_ok=True)
         raise
+
+
+def remove_stale_temporaries(target: str | Path) -> list[Path]:
+    """Remove the temporaries of ``target`` left by processes that no longer run; returns them.
+
+    Only names of our own pattern, ``.<stem>.<pid>-*.part<suffix>`` with a dead pid, are touched.
+    """
+    target = Path(target)
+    pattern = f".{glob.escape(target.stem)}.*.part{glob.escape(target.suffix)}"
+    removed = []
+    for candidate in target.parent.glob(pattern):
+        pid = candidate.name[len(target.stem) + 2 :].split("-", 1)[0]
+        if pid.isdigit() and not _running(int(pid)):
+            candidate.unlink(missing_ok=True)
+            removed.append(candidate)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's process
+    return True
 
 
 def write_text_atomic(target: str | Path, text: str) -> None:

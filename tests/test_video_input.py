@@ -34,10 +34,10 @@ def test_real_top_bottom_360_clip_is_read_from_its_stereo3d_metadata():
 
 
 def test_real_top_bottom_clip_is_also_detected_from_its_pixels():
-    from comfortkit.io.video import _detect_packing, probe
+    from comfortkit.io.video import _halves_scores, probe
 
-    side_by_side, score = _detect_packing(probe(CONGO_TB))
-    assert not side_by_side and score > 0.9
+    side_by_side, top_bottom = _halves_scores(probe(CONGO_TB))
+    assert top_bottom > 0.9 > side_by_side
 
 
 def _write_mono(path: Path, frames: int = 8) -> Path:

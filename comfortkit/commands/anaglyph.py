@@ -23,6 +23,7 @@ def anaglyph(
     layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
     right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
     swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing output file."),
 ) -> None:
     """Write one frame as a red/cyan (or other) anaglyph at the per-eye unsqueezed size."""
     if method not in METHODS:
@@ -35,6 +36,8 @@ def anaglyph(
         raise UserError(f"The output '{target}' must be a .png file.")
     if target.resolve() == source.info.path.resolve():
         raise UserError(f"The output '{target}' is the input file; choose another -o.")
+    if target.exists() and not overwrite:
+        raise UserError(f"The output '{target}' exists; pass --overwrite to replace it.")
     for decoded in source.frames(DecodeLog()):
         if decoded.index == frame:
             picture = make_anaglyph(*source.views_rgb(decoded), method)

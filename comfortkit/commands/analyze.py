@@ -18,9 +18,10 @@ from comfortkit.comfort.scoring import VERDICTS, worst_verdict
 from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.geometry import display_from_options
+from comfortkit.io.video import StereoSource, open_stereo
 from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
 from comfortkit.report.plots import write_plots
-from comfortkit.report.tables import write_tables
+from comfortkit.report.tables import write_summary, write_tables
 from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
@@ -36,10 +37,18 @@ def ensure_writable_folder(folder: Path) -> None:
         raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with --out.") from None
 
 
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar) -> Analysis:
-    """``pipeline.analyze`` with a task on the rich progress ``bar``."""
+def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None) -> Analysis:
+    """``pipeline.analyze`` (of the opened ``source`` if given) with a task on the rich progress ``bar``."""
     task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
+    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
+
+
+def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]]) -> None:
+    """Decode errors and the frame ranges that never decoded, as warnings."""
+    for error in errors:
+        console.print(f"[yellow]warning:[/] {escape(error)}")
+    for first, last in missing_frames:
+        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
 
 
 def analyze(
@@ -76,6 +85,7 @@ def analyze(
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
+    source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     ensure_writable_folder(out_dir)
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
@@ -84,7 +94,7 @@ def analyze(
                                 analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir)
     with progress_bar() as bar:
-        result = analyze_with_progress(input, settings, bar)
+        result = analyze_with_progress(input, settings, bar, source)
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")
@@ -92,10 +102,8 @@ def analyze(
         written = write_tables(result, out_dir)
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
-    for error in result.decode_errors:
-        console.print(f"[yellow]warning:[/] {escape(error)}")
-    for first, last in result.missing_frames:
-        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
+        written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
+    warn_decode_problems(result.decode_errors, result.missing_frames)
     console.print(_shot_table(result))
     for shot in result.shots:
         for reason in shot.reasons:

@@ -7,20 +7,21 @@ from pathlib import Path
 from typing import Optional
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
-from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder
+from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder, warn_decode_problems
 from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, layout_by_name
+from comfortkit.io.video import open_stereo
+from comfortkit.io.writer import OutputSettings, check_output, default_container, dropped_subtitles
 from comfortkit.pipeline import AnalysisSettings
 from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import METHODS
 from comfortkit.render.plan import render_plan
-from comfortkit.render.rerender import rerender
+from comfortkit.render.rerender import output_sizes, rerender
 from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
@@ -46,13 +47,15 @@ def reposition(
     cuts: Optional[Path] = CutsOption,
     cut_threshold: float = CutThresholdOption,
     cache_dir: Optional[Path] = CacheDirOption,
+    container: Optional[str] = typer.Option(None, "--container", help="Container of the videos: mp4 or mkv (default: mkv for a Matroska input, whose subtitles and audio mp4 may not hold; else mp4)."),
+    no_subtitles: bool = typer.Option(False, "--no-subtitles", help="Leave the input's subtitle streams out (with a warning)."),
 ) -> None:
     """Re-position the zero-disparity plane shot by shot so that every frame fits the recipe's comfort budget.
 
     The shift Δ (px at the per-eye width; d_new = d_old − Δ, Δ > 0 pushes the scene behind the screen)
     is smooth within shots, speed-limited and held to a depth jump at cuts. Writes zdp.csv,
     report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
-    <stem>.anaglyph.mp4 with the input's audio and subtitles.
+    <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
@@ -62,28 +65,35 @@ def reposition(
     if out_layout is not None and layout_by_name(out_layout).name == "two-files":
         raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
     out_dir = out or Path(f"{input.stem}.reposition")
+    source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
+    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.name == "two-files" else source.layout)
+    output = OutputSettings(container or default_container(input), subtitles=not no_subtitles)
+    if not dry_run:
+        packed_size, anaglyph_size = output_sizes(source, packed)
+        check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
     ensure_writable_folder(out_dir)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
                                 matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir)
     with progress_bar() as bar:
-        analysis = analyze_with_progress(input, settings, bar)
-    source = analysis.source
-    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.name == "two-files" else source.layout)
+        analysis = analyze_with_progress(input, settings, bar, source)
+    warn_decode_problems(analysis.decode_errors, analysis.missing_frames)
     plan, frame_plan, _ = render_plan(analysis, chosen)
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
-    written = write_zdp_outputs(plan, limits, title, out_dir)
+    written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s)
     if not dry_run:
-        stem = input.stem
+        stem, suffix = input.stem, f".{output.container}"
+        if dropped := dropped_subtitles(input, output):
+            console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
-            result = rerender(source, frame_plan, out_dir / f"{stem}.sbs.mp4", packed,
-                              None if method == "none" else out_dir / f"{stem}.anaglyph.mp4", method, encode,
+            result = rerender(source, frame_plan, out_dir / f"{stem}.sbs{suffix}", packed,
+                              None if method == "none" else out_dir / f"{stem}.anaglyph{suffix}", method, encode, output,
                               on_frame=lambda done: bar.update(task, completed=done))
         written += result.outputs
-        for error in result.decode_errors:
-            console.print(f"[yellow]warning:[/] {escape(error)}")
+        if (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):
+            warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
     console.print(_shot_table(shot_rows(plan, limits), title))
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
 

@@ -1,7 +1,8 @@
 """Reading stereo video with PyAV: probe, layout detection, tolerant streaming decode, eye views.
 
-Frames are streamed (bounded memory), indexed from their timestamps so a gap in a broken
-stream shows as missing indices, and converted (scaled + RGB) by FFmpeg's swscale in one pass.
+Frames are streamed (bounded memory), numbered as the file holds them and timed by their
+timestamps (variable frame rate stays variable); frames lost in a broken or truncated stream
+are numbered and logged as missing. Frames are converted (scaled + RGB) by FFmpeg's swscale in one pass.
 """
 
 from __future__ import annotations
@@ -28,6 +29,11 @@ _MKV_STEREO_MODES = {"left_right": ("sbs", False), "right_left": ("sbs", True),
 
 SAME_VIEW_MIN_CORRELATION = 0.7
 """Two halves whose best-aligned correlation is below this are not two views of one scene."""
+MIN_EYE_VIEW_PX = (128, 72)
+"""Smallest stored view of one eye (width, height) analysed. Below 128 px one pixel of disparity is
+more than 0.78 %W, most of Sky's 1 %W front budget (the matchers are good to about 1 px), and the
+default matcher's quarter-size range search would see under 32 px: views scaled up to the
+matching width would measure the scaler, not the scene."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +48,8 @@ class VideoInfo:
     duration_s: float
     codec: str
     audio_streams: int
+    frames_from_container: bool = False
+    """Whether ``frame_count`` is the container's own count (else it is duration x average rate)."""
 
     @property
     def description(self) -> str:
@@ -84,7 +92,7 @@ def probe(path: str | Path) -> VideoInfo:
                 container.duration / av.time_base if container.duration else 0.0)
             frames = stream.frames or int(round(duration_s * fps))
             info = VideoInfo(path, stream.codec_context.width, stream.codec_context.height, fps, frames,
-                             duration_s, stream.codec_context.name, len(container.streams.audio))
+                             duration_s, stream.codec_context.name, len(container.streams.audio), stream.frames > 0)
     except (av.error.FFmpegError, UnicodeDecodeError) as error:
         raise UserError(f"'{path}' is not a video FFmpeg can read ({error.__class__.__name__}).") from None
     if info.frame_width < 16 or info.frame_height < 16:
@@ -92,18 +100,35 @@ def probe(path: str | Path) -> VideoInfo:
     return info
 
 
-def decode_frames(path: Path, fps: float, log_: DecodeLog) -> Iterator[DecodedFrame]:
-    """Every decodable frame of the first video stream, in order, indexed by timestamp.
+ON_GRID_TOLERANCE = 0.1
+"""A timestamp step within this fraction of a whole number of nominal frame periods keeps a stream constant-rate."""
+TIMESTAMP_GAP_FACTOR = 4.0
+"""In a variable-rate stream, a step of this many median steps or more is a gap of lost frames.
 
-    A packet that fails to decode is logged and skipped; an unreadable container tail ends the
-    stream with what was decoded. Frames whose indices never arrive are logged as missing.
+Variable frame rate moves the step around its median (a phone's 1/30 s dropping to 1/15 s); a
+stream that lost packets jumps by many steps at once.
+"""
+
+
+def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
+    """Every decodable frame of the first video stream, in file order, timed by its timestamp.
+
+    Frames are numbered as the file holds them (variable frame rate stays variable: no frame
+    grid is imposed). Frames known lost get numbers too, so later frames keep theirs: a packet
+    that fails to decode; a timestamp step of two or more frame periods while every step is a
+    whole number of periods of the average rate (constant rate), else one of
+    TIMESTAMP_GAP_FACTOR median steps or more (variable rate); and, at
+    the end, frames the container promised (its frame count, else its duration) that never came.
+    All are logged; an unreadable container tail ends the stream with what was decoded.
     """
-    with av.open(str(path)) as container:
+    with av.open(str(info.path)) as container:
         stream = container.streams.video[0]
         stream.thread_type = "AUTO"
         start_pts = stream.start_time or 0
         time_base = float(stream.time_base)
-        expected = 0
+        index, previous_s, lost_packets, on_grid = 0, None, 0, True
+        period_s = 1.0 / info.fps
+        steps: list[float] = []
         packets = container.demux(stream)
         while True:
             try:
@@ -111,22 +136,52 @@ def decode_frames(path: Path, fps: float, log_: DecodeLog) -> Iterator[DecodedFr
             except StopIteration:
                 break
             except av.error.FFmpegError as error:
-                log_.errors.append(f"stream unreadable after frame {expected - 1}: {error}")
+                log_.errors.append(f"stream unreadable after frame {index - 1}: {error}")
                 break
             try:
                 frames = packet.decode()
             except av.error.FFmpegError as error:
-                log_.errors.append(f"a packet near frame {expected} failed to decode: {error}")
+                log_.errors.append(f"a packet near frame {index} failed to decode: {error}")
+                lost_packets += packet.size > 0
                 continue
             for frame in frames:
-                pts = frame.pts if frame.pts is not None else start_pts + expected / fps / time_base
-                index = int(round((pts - start_pts) * time_base * fps))
-                if index < expected:
-                    index = expected  # a duplicated or reordered timestamp: keep frames sequential
-                if index > expected:
-                    log_.missing_frames.append((expected, index - 1))
-                yield DecodedFrame(index, (pts - start_pts) * time_base, frame)
-                expected = index + 1
+                step_s = float(np.median(steps)) if steps else 1.0 / info.fps
+                time_s = (frame.pts - start_pts) * time_base if frame.pts is not None else (
+                    0.0 if previous_s is None else previous_s + step_s)
+                lost = lost_packets
+                if previous_s is not None and time_s > previous_s:
+                    periods = (time_s - previous_s) / period_s
+                    on_grid = on_grid and round(periods) >= 1 and abs(periods - round(periods)) <= ON_GRID_TOLERANCE
+                    if on_grid:
+                        lost = max(lost, int(round(periods)) - 1)
+                    elif time_s - previous_s >= TIMESTAMP_GAP_FACTOR * step_s:
+                        lost = max(lost, int(round((time_s - previous_s) / step_s)) - 1)
+                    else:
+                        steps.append(time_s - previous_s)
+                        del steps[:-64]  # the recent steps: the rate may change along the file
+                if lost:
+                    log_.missing_frames.append((index, index + lost - 1))
+                    index += lost
+                lost_packets = 0
+                yield DecodedFrame(index, time_s, frame)
+                index, previous_s = index + 1, time_s
+        step_s = float(np.median(steps)) if steps else 1.0 / info.fps
+        _log_missing_tail(info, index, None if previous_s is None else previous_s + step_s, step_s, log_)
+
+
+def _log_missing_tail(info: VideoInfo, decoded_frames: int, end_s: float | None, step_s: float, log_: DecodeLog) -> None:
+    """Log the frames the container promised past the last decoded one (a truncated file)."""
+    if info.frames_from_container:
+        promised = info.frame_count
+        why = f"its container promises {promised} frames"
+    else:
+        shortfall_s = info.duration_s - (end_s or 0.0)
+        promised = decoded_frames + (int(round(shortfall_s / step_s)) if shortfall_s > 1.5 * step_s else 0)
+        why = f"its container promises {info.duration_s:.2f} s"
+    if promised > decoded_frames:
+        log_.errors.append(f"the video ends after {decoded_frames} frames ({end_s or 0.0:.2f} s) but {why}: "
+                           f"the file is probably truncated")
+        log_.missing_frames.append((decoded_frames, promised - 1))
 
 
 def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None,
@@ -167,6 +222,8 @@ class StereoSource:
     swap_eyes: bool
     layout_reason: str
     right_info: VideoInfo | None = None
+    layout_warning: str | None = None
+    """Set when the container's stereo metadata and the pictures disagree."""
 
     @property
     def eye_width_px(self) -> int:
@@ -179,11 +236,11 @@ class StereoSource:
 
     def frames(self, log_: DecodeLog) -> Iterator[DecodedFrame]:
         """Decoded frames; in two-file mode each carries the right eye's frame of the same index."""
-        left = decode_frames(self.info.path, self.info.fps, log_)
+        left = decode_frames(self.info, log_)
         if self.right_info is None:
             yield from left
             return
-        right = decode_frames(self.right_info.path, self.right_info.fps, log_)
+        right = decode_frames(self.right_info, log_)
         pending: DecodedFrame | None = None
         for frame in left:
             while pending is None or pending.index < frame.index:
@@ -216,9 +273,21 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
     """Probe the input and settle its layout: named, from container metadata, or detected.
 
     Detection compares the two halves of a few early frames (side by side and stacked): a stereo
-    packing has two near-identical views; a mono video has neither and is refused.
+    packing has two near-identical views; a mono video has neither and is refused. Container
+    metadata is checked against the same comparison, and a strong disagreement is a warning.
+    Rotated video and eye views below MIN_EYE_VIEW_PX are refused.
     """
-    info = probe(path)
+    source = _settle_layout(probe(path), layout, right, swap_eyes)
+    _refuse_rotation(source.info)
+    eye_w, eye_h = source.layout.stored_eye_size(source.info.frame_width, source.info.frame_height)
+    if eye_w < MIN_EYE_VIEW_PX[0] or eye_h < MIN_EYE_VIEW_PX[1]:
+        raise UserError(f"'{source.info.path}' holds {eye_w}x{eye_h} px per eye ({source.layout.name}), below the "
+                        f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum where one pixel of disparity is still "
+                        f"under 0.8 %W of the width.")
+    return source
+
+
+def _settle_layout(info: VideoInfo, layout: str, right: str | Path | None, swap_eyes: bool) -> StereoSource:
     if right is not None:
         right_info = probe(right)
         if (right_info.frame_width, right_info.frame_height) != (info.frame_width, info.frame_height):
@@ -230,14 +299,55 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
         if chosen.name == "two-files":
             raise UserError("Layout two-files needs the right eye's file: pass --right FILE.")
         return StereoSource(info, chosen, swap_eyes, "given")
+    if info.frame_width < MIN_EYE_VIEW_PX[0] or info.frame_height < MIN_EYE_VIEW_PX[1]:
+        raise UserError(f"'{info.path}' is {info.frame_width}x{info.frame_height} px, smaller than one eye's "
+                        f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum.")
     from_metadata = _layout_from_metadata(info.path)
     if from_metadata is not None:
         side_by_side, inverted, origin = from_metadata
         found = packing_from_aspect(side_by_side, info.frame_width, info.frame_height)
-        return StereoSource(info, found, swap_eyes != inverted, f"container metadata ({origin})")
-    side_by_side, score = _detect_packing(info)
-    found = packing_from_aspect(side_by_side, info.frame_width, info.frame_height)
-    return StereoSource(info, found, swap_eyes, f"detected (halves correlate {score:.2f})")
+        reason, warning = f"container metadata ({origin})", _metadata_contradiction(info, side_by_side)
+        return StereoSource(info, found, swap_eyes != inverted, reason + (f"; {warning}" if warning else ""),
+                            layout_warning=warning)
+    scores = _halves_scores(info)
+    if scores is None:
+        raise UserError(f"'{info.path}' shows no picture in its first seconds to detect the stereo layout from; pass --layout.")
+    sbs, tab = scores
+    best = max(sbs, tab)
+    if best < SAME_VIEW_MIN_CORRELATION:
+        raise UserError(f"'{info.path}' looks like mono video (its halves correlate at most {best:.2f}, "
+                        f"stereo views reach {SAME_VIEW_MIN_CORRELATION}); pass --layout if it is stereo.")
+    found = packing_from_aspect(sbs >= tab, info.frame_width, info.frame_height)
+    return StereoSource(info, found, swap_eyes, f"detected (halves correlate {best:.2f})")
+
+
+def _metadata_contradiction(info: VideoInfo, side_by_side: bool) -> str | None:
+    """A sentence when the pictures contradict the metadata's packing (its halves unlike, the other's alike)."""
+    scores = _halves_scores(info, max_frames=3)
+    if scores is None:
+        return None
+    claimed, other = scores if side_by_side else scores[::-1]
+    if claimed >= SAME_VIEW_MIN_CORRELATION or other < SAME_VIEW_MIN_CORRELATION:
+        return None
+    names = ("side by side", "top-bottom") if side_by_side else ("top-bottom", "side by side")
+    suggestion = packing_from_aspect(not side_by_side, info.frame_width, info.frame_height).name
+    return (f"but the pictures disagree: halves {names[0]} correlate {claimed:.2f}, {names[1]} {other:.2f}; "
+            f"pass --layout {suggestion} if the metadata is wrong")
+
+
+def _refuse_rotation(info: VideoInfo) -> None:
+    """A UserError for video meant to be shown rotated (display matrix or ``rotate`` tag)."""
+    with av.open(str(info.path)) as container:
+        stream = container.streams.video[0]
+        tagged = stream.metadata.get("rotate", "0")
+        try:
+            rotation = next(container.decode(stream)).rotation
+        except (StopIteration, av.error.FFmpegError):
+            rotation = 0
+    degrees = int(round(float(rotation or 0) or float(tagged if tagged.lstrip("-").isdigit() else 0))) % 360
+    if degrees:
+        raise UserError(f"'{info.path}' is meant to be shown rotated by {degrees}°, which turns its stereo packing "
+                        f"and disparity direction; apply the rotation first (e.g. ffmpeg -i IN -c:a copy OUT) and analyse that.")
 
 
 def _layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
@@ -262,12 +372,12 @@ def _layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
         return kind == _STEREO3D_SIDE_BY_SIDE, bool(flags & _STEREO3D_FLAG_INVERT), "Stereo3D side data"
 
 
-def _detect_packing(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) -> tuple[bool, float]:
-    """(side_by_side, score) from how alike the halves of early frames are; UserError if mono."""
+def _halves_scores(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) -> tuple[float, float] | None:
+    """(side by side, top-bottom): median likeness of the halves of early frames; None if all are flat."""
     step = max(1, int(info.fps))  # one frame a second over the first few seconds
     scores_sbs, scores_tab = [], []
     log_ = DecodeLog()
-    for decoded in decode_frames(info.path, info.fps, log_):
+    for decoded in decode_frames(info, log_):
         if decoded.index % step:
             continue
         gray = cv2.cvtColor(frame_to_rgb(decoded.frame, probe_width, max(2, probe_width * info.frame_height // info.frame_width)), cv2.COLOR_RGB2GRAY)
@@ -279,13 +389,8 @@ def _detect_packing(info: VideoInfo, max_frames: int = 6, probe_width: int = 256
         if len(scores_sbs) >= max_frames:
             break
     if not scores_sbs:
-        raise UserError(f"'{info.path}' shows no picture in its first seconds to detect the stereo layout from; pass --layout.")
-    sbs, tab = float(np.median(scores_sbs)), float(np.median(scores_tab))
-    best = max(sbs, tab)
-    if best < SAME_VIEW_MIN_CORRELATION:
-        raise UserError(f"'{info.path}' looks like mono video (its halves correlate at most {best:.2f}, "
-                        f"stereo views reach {SAME_VIEW_MIN_CORRELATION}); pass --layout if it is stereo.")
-    return sbs >= tab, best
+        return None
+    return float(np.median(scores_sbs)), float(np.median(scores_tab))
 
 
 def _halves_alike(first: np.ndarray, second: np.ndarray, max_shift_fraction: float = 0.1) -> float:

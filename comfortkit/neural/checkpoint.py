@@ -2,19 +2,19 @@
 
 A comfortkit checkpoint is a dict ``{"format": FORMAT, "config": ModelConfig.to_dict(),
 "model": state_dict, "optimizer": ..., "scheduler": ..., "step": int, "settings": dict}``
-written with ``torch.save`` to a temporary file and moved into place (``os.replace``), so an
-interrupted write never leaves a truncated checkpoint.
+written with ``torch.save`` through ``comfortkit.writing.atomic_path``, so an interrupted write
+(Ctrl-C included) leaves neither a truncated checkpoint nor its temporary file.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from comfortkit.errors import UserError
 from comfortkit.neural import raft_stereo_weights, require_torch
 from comfortkit.neural.config import ModelConfig
 from comfortkit.neural.model import RaftStereo
+from comfortkit.writing import atomic_path
 
 torch = require_torch()
 
@@ -34,9 +34,8 @@ def save_checkpoint(path: str | Path, model: RaftStereo, optimizer=None, schedul
         "step": int(step),
         "settings": settings or {},
     }
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    torch.save(payload, temporary)
-    os.replace(temporary, path)
+    with atomic_path(path) as temporary:
+        torch.save(payload, temporary)
     return path
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from comfortkit.errors import UserError
 from comfortkit.io.layout import Layout
 from comfortkit.io.video import DecodeLog, StereoSource
-from comfortkit.io.writer import EncodeSettings, video_writer
+from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.hit import shift_views
 
@@ -41,6 +41,7 @@ class RenderResult:
     frames: int = 0
     outputs: list[Path] = field(default_factory=list)
     decode_errors: list[str] = field(default_factory=list)
+    missing_frames: list[tuple[int, int]] = field(default_factory=list)
 
 
 def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]:
@@ -52,9 +53,15 @@ def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]
     return (second, first) if source.swap_eyes else (first, second)
 
 
+def output_sizes(source: StereoSource, packed_layout: Layout) -> tuple[tuple[int, int], tuple[int, int]]:
+    """(packed frame size, anaglyph frame size) in px: the packing of the per-eye N x H, and N x H."""
+    n, h = source.eye_width_px, source.eye_height_px
+    return packed_layout.frame_size(n, h), (n, h)
+
+
 def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, packed_layout: Layout,
              anaglyph_path: Path | None, anaglyph_method: str, encode: EncodeSettings,
-             on_frame: Callable[[int], None] | None = None) -> RenderResult:
+             output: OutputSettings = OutputSettings(), on_frame: Callable[[int], None] | None = None) -> RenderResult:
     """Write the shifted video as ``packed_layout`` and/or as an anaglyph (``FramePlan.unshifted``: re-encode only).
 
     Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
@@ -64,7 +71,7 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         if path is not None and Path(path).resolve() in inputs:
             raise UserError(f"The output '{path}' is an input file; choose another output folder.")
     n, h = source.eye_width_px, source.eye_height_px
-    packed_size = packed_layout.frame_size(n, h)
+    packed_size = output_sizes(source, packed_layout)[0]
     eye_size = packed_layout.stored_eye_size(*packed_size)
     result = RenderResult()
     log = DecodeLog()
@@ -72,10 +79,10 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
     with contextlib.ExitStack() as stack:
         packed_out = anaglyph_out = None
         if packed_path is not None:
-            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode))
+            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output))
             result.outputs.append(packed_path)
         if anaglyph_path is not None:
-            anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode))
+            anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode, output))
             result.outputs.append(anaglyph_path)
         for decoded in source.frames(log):
             i = min(decoded.index, last)
@@ -93,4 +100,5 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
             if on_frame:
                 on_frame(result.frames)
     result.decode_errors = log.errors
+    result.missing_frames = log.missing_frames
     return result

@@ -139,9 +139,12 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
 
 
 def write_plots(analysis: Analysis, report_dir: Path, on_shot=None) -> list[Path]:
+    """depth_script.png and one shot_NNN.png per shot; shot sheets of an earlier run beyond them are removed."""
     paths = [depth_script(analysis, report_dir / "depth_script.png")]
     for shot in analysis.shots:
         paths.append(shot_sheet(analysis, shot, report_dir / f"shot_{shot.shot:03d}.png"))
         if on_shot:
             on_shot()
+    for stale in set(report_dir.glob("shot_[0-9][0-9][0-9].png")) - set(paths):
+        stale.unlink(missing_ok=True)
     return paths

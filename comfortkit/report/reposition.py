@@ -36,8 +36,9 @@ def outside_pct(lo_pct: np.ndarray, hi_pct: np.ndarray, limits: BudgetLimits) ->
     return np.maximum(0.0, hi_pct - limits.front_max_pct) + np.maximum(0.0, -limits.behind_max_pct - lo_pct)
 
 
-def zdp_csv(plan: Trajectory) -> str:
-    """One row per video frame; the before/after percentiles and ``feasible`` only on analysed frames."""
+def zdp_csv(plan: Trajectory, frame_times_s: np.ndarray) -> str:
+    """One row per video frame, timed by its timestamp (empty for a lost frame); the before/after
+    percentiles and ``feasible`` only on analysed frames."""
     pct = 100.0 / plan.eye_width_px
     analysed = {int(f): i for i, f in enumerate(plan.sample_frame)}
     rows = []
@@ -46,7 +47,7 @@ def zdp_csv(plan: Trajectory) -> str:
         measured = ["", "", "", "", ""] if i is None else [
             plan.lo_before_px[i] * pct, plan.hi_before_px[i] * pct, plan.lo_after_px[i] * pct, plan.hi_after_px[i] * pct,
             int(plan.feasible[i])]
-        rows.append([frame, frame / plan.fps, int(shot), plan.shift_px[frame], plan.shift_px[frame] * pct, *measured])
+        rows.append([frame, frame_times_s[frame], int(shot), plan.shift_px[frame], plan.shift_px[frame] * pct, *measured])
     return csv_text(ZDP_COLUMNS, rows)
 
 
@@ -122,11 +123,11 @@ def depth_script_before_after(plan: Trajectory, limits: BudgetLimits, title: str
     return path
 
 
-def write_zdp_outputs(plan: Trajectory, limits: BudgetLimits, title: str, out_dir: Path) -> list[Path]:
+def write_zdp_outputs(plan: Trajectory, limits: BudgetLimits, title: str, out_dir: Path, frame_times_s: np.ndarray) -> list[Path]:
     """zdp.csv in ``out_dir``, the per-shot table and the before/after picture in ``out_dir/report``."""
     report = out_dir / "report"
     written = [out_dir / "zdp.csv", report / "zdp_shots.csv", report / "zdp_depth_script.png"]
-    write_text_atomic(written[0], zdp_csv(plan))
+    write_text_atomic(written[0], zdp_csv(plan, frame_times_s))
     write_text_atomic(written[1], csv_text(SHOT_COLUMNS, [list(r.values()) for r in shot_rows(plan, limits)]))
     depth_script_before_after(plan, limits, title, written[2])
     return written

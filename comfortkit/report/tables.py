@@ -93,11 +93,18 @@ def summary(analysis: Analysis) -> dict:
 
 
 def write_tables(analysis: Analysis, out_dir: Path) -> list[Path]:
-    paths = [out_dir / "frames.csv", out_dir / "shots.csv", out_dir / "summary.json"]
+    """frames.csv and shots.csv."""
+    paths = [out_dir / "frames.csv", out_dir / "shots.csv"]
     write_text_atomic(paths[0], frames_csv(analysis))
     write_text_atomic(paths[1], shots_csv(analysis.shots))
-    write_text_atomic(paths[2], json.dumps(summary(analysis), indent=2, default=_json_default) + "\n")
     return paths
+
+
+def write_summary(analysis: Analysis, out_dir: Path) -> Path:
+    """summary.json; written after every other output, so its presence marks a finished run."""
+    path = out_dir / "summary.json"
+    write_text_atomic(path, json.dumps(summary(analysis), indent=2, default=_json_default) + "\n")
+    return path
 
 
 def _json_default(value):
