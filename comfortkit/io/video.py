@@ -347,7 +347,7 @@ def _refuse_rotation(info: VideoInfo) -> None:
     degrees = int(round(float(rotation or 0) or float(tagged if tagged.lstrip("-").isdigit() else 0))) % 360
     if degrees:
         raise UserError(f"'{info.path}' is meant to be shown rotated by {degrees}°, which turns its stereo packing "
-                        f"and disparity direction; apply the rotation first (e.g. ffmpeg -i IN -c:a copy OUT) and analyse that.")
+                        f"and disparity direction; apply the rotation first (ffmpeg -i IN -c:a copy OUT does) and analyse that.")
 
 
 def _layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:

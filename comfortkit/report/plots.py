@@ -18,7 +18,7 @@ from matplotlib.colors import TwoSlopeNorm  # noqa: E402
 from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT  # noqa: E402
 from comfortkit.comfort.scoring import ShotScore  # noqa: E402
 from comfortkit.pipeline import Analysis  # noqa: E402
-from comfortkit.writing import atomic_path  # noqa: E402
+from comfortkit.writing import atomic_path, remove_stale_temporaries  # noqa: E402
 
 FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
@@ -147,4 +147,5 @@ def write_plots(analysis: Analysis, report_dir: Path, on_shot=None) -> list[Path
             on_shot()
     for stale in set(report_dir.glob("shot_[0-9][0-9][0-9].png")) - set(paths):
         stale.unlink(missing_ok=True)
+        remove_stale_temporaries(stale)
     return paths
