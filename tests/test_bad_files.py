@@ -136,7 +136,7 @@ def test_variable_frame_rate_keeps_its_frames_and_timestamps(clip, tmp_path, cac
     assert decoded_times(plan / f"vfr.sbs.{suffix}") == pytest.approx(times, abs=2e-3)
 
 
-def test_truncated_render_input_and_vfr_dry_run_agree(clip, tmp_path, cache_dir):
+def test_variable_frame_rate_dry_run_keeps_the_timestamps(clip, tmp_path, cache_dir):
     film = tmp_path / "vfr.mp4"
     times = vfr_copy(clip.path, film, "mp4")
     result = comfort("reposition", film, "-o", tmp_path / "plan", "--dry-run", *FAST, cache=cache_dir)

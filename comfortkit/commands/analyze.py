@@ -43,6 +43,13 @@ def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: 
     return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
 
 
+def warn_about_input(analysis: Analysis) -> None:
+    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames."""
+    if analysis.source.layout_warning:
+        console.print(f"[yellow]warning:[/] the container's stereo layout: {escape(analysis.source.layout_warning)}")
+    warn_decode_problems(analysis.decode_errors, analysis.missing_frames)
+
+
 def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]]) -> None:
     """Decode errors and the frame ranges that never decoded, as warnings."""
     for error in errors:
@@ -103,7 +110,7 @@ def analyze(
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
         written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
-    warn_decode_problems(result.decode_errors, result.missing_frames)
+    warn_about_input(result)
     console.print(_shot_table(result))
     for shot in result.shots:
         for reason in shot.reasons:

@@ -9,7 +9,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder, warn_decode_problems
+from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder, warn_about_input, warn_decode_problems
 from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, progress_bar
@@ -77,7 +77,7 @@ def reposition(
                                 matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir)
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar, source)
-    warn_decode_problems(analysis.decode_errors, analysis.missing_frames)
+    warn_about_input(analysis)
     plan, frame_plan, _ = render_plan(analysis, chosen)
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
