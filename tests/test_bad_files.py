@@ -272,3 +272,12 @@ def test_a_second_analysis_removes_the_first_ones_stale_files(clip, tmp_path, ca
     assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == ["shot_001.png"]
     assert not any(p.exists() for p in ours), "temporaries of a dead run of ours are removed"
     assert all(p.exists() for p in others), "nothing else is touched"
+
+
+def test_a_render_removes_the_videos_of_an_earlier_run_it_does_not_replace(subtitled_mkv, tmp_path, cache_dir):
+    out = tmp_path / "o"
+    render = ["-o", out, *FAST, "--preset", "ultrafast", "--no-subtitles"]
+    assert comfort("reposition", subtitled_mkv, *render, "--container", "mp4", cache=cache_dir).returncode == 0
+    assert {p.name for p in out.glob("film.*.mp4")} == {"film.sbs.mp4", "film.anaglyph.mp4"}
+    assert comfort("reposition", subtitled_mkv, *render, "--anaglyph", "none", cache=cache_dir).returncode == 0
+    assert sorted(p.name for p in out.glob("film.*.m*")) == ["film.sbs.mkv"]

@@ -16,7 +16,7 @@ from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, layout_by_name
 from comfortkit.io.video import open_stereo
-from comfortkit.io.writer import OutputSettings, check_output, default_container, dropped_subtitles
+from comfortkit.io.writer import CONTAINERS, OutputSettings, check_output, default_container, dropped_subtitles
 from comfortkit.pipeline import AnalysisSettings
 from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import METHODS
@@ -92,6 +92,9 @@ def reposition(
                               None if method == "none" else out_dir / f"{stem}.anaglyph{suffix}", method, encode, output,
                               on_frame=lambda done: bar.update(task, completed=done))
         written += result.outputs
+        for kind in ("sbs", "anaglyph"):  # videos of an earlier run this one replaced (other container, no anaglyph)
+            for stale in {out_dir / f"{stem}.{kind}.{ext}" for ext in CONTAINERS} - set(result.outputs):
+                stale.unlink(missing_ok=True)
         if (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):
             warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
     console.print(_shot_table(shot_rows(plan, limits), title))

@@ -84,22 +84,27 @@ def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: E
     """
     with av.open(str(template)) as source:
         for width, height in sizes:
-            with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container]) as container:
-                _add_streams(container, source, width, height, settings, output)
-                try:
-                    container.start_encoding()
-                except (ValueError, av.error.FFmpegError) as error:
-                    raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} yuv420p video into "
-                                    f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
-                                    f"({_reason(error)}); try --codec libx264 --preset medium.") from None
+            for carry in (False, True):  # the encoder alone first, so a failure is blamed on the right part
+                with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container]) as container:
+                    _add_streams(container, source, width, height, settings, output, carry)
+                    try:
+                        container.start_encoding()
+                    except (ValueError, av.error.FFmpegError) as error:
+                        if carry:
+                            raise UserError(f"The input's audio or subtitle streams cannot go into an {output.container} "
+                                            f"file ({_reason(error)}); write Matroska with --container mkv.") from None
+                        raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} yuv420p video into "
+                                        f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
+                                        f"({_reason(error)}); try --codec libx264 --preset medium.") from None
 
 
 def _reason(error: Exception) -> str:
     return getattr(error, "strerror", None) or str(error).split(";")[0]
 
 
-def _add_streams(container, source, width: int, height: int, settings: EncodeSettings, output: OutputSettings):
-    """The encoded video stream (``source``'s rate and time base) and the carried audio/subtitle streams."""
+def _add_streams(container, source, width: int, height: int, settings: EncodeSettings, output: OutputSettings,
+                 carry: bool = True):
+    """The encoded video stream (``source``'s rate and time base) and, if ``carry``, the carried audio/subtitle streams."""
     if width % 2 or height % 2:
         raise UserError(f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even.")
     source_video = source.streams.video[0]
@@ -109,7 +114,7 @@ def _add_streams(container, source, width: int, height: int, settings: EncodeSet
     video.time_base = source_video.time_base
     video.codec_context.time_base = source_video.time_base
     video.options = {"crf": str(settings.crf), "preset": settings.preset}
-    kinds = ("audio", "subtitle") if output.subtitles else ("audio",)
+    kinds = () if not carry else ("audio", "subtitle") if output.subtitles else ("audio",)
     carried = {}
     for stream in (s for s in source.streams if s.type in kinds):
         try:
