@@ -93,13 +93,13 @@ def analyze(
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
+    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
+                                analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
+                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
     ensure_writable_folder(out_dir)
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
-    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
-                                analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
-                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar, source)
         source = result.source

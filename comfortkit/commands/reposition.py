@@ -71,10 +71,10 @@ def reposition(
     if not dry_run:
         packed_size, anaglyph_size = output_sizes(source, packed)
         check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
-    ensure_writable_folder(out_dir)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
                                 matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir)
+    ensure_writable_folder(out_dir)
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar, source)
     warn_about_input(analysis)
