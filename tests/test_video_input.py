@@ -33,10 +33,10 @@ def test_real_top_bottom_360_clip_is_read_from_its_stereo3d_metadata(congo_tb):
 
 
 def test_real_top_bottom_clip_is_also_detected_from_its_pixels(congo_tb):
-    from comfortkit.io.video import _detect_packing, probe
+    from comfortkit.io.video import _halves_scores, probe
 
-    side_by_side, score = _detect_packing(probe(congo_tb))
-    assert not side_by_side and score > 0.9
+    side_by_side, top_bottom = _halves_scores(probe(congo_tb))
+    assert top_bottom > 0.9 > side_by_side
 
 
 def _write_mono(path: Path, frames: int = 8) -> Path:

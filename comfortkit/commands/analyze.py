@@ -18,6 +18,7 @@ from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 
 if TYPE_CHECKING:
+    from comfortkit.io.video import StereoSource
     from comfortkit.pipeline import Analysis, AnalysisSettings
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
@@ -42,12 +43,27 @@ def read_cuts(path: Optional[Path]) -> Optional[tuple[int, ...]]:
     return None if path is None else tuple(read_cut_list(path))
 
 
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar) -> Analysis:
-    """``pipeline.analyze`` with a task on the rich progress ``bar``."""
+def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None) -> Analysis:
+    """``pipeline.analyze`` (of the opened ``source`` if given) with a task on the rich progress ``bar``."""
     from comfortkit.pipeline import analyze as run_analysis
 
     task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total))
+    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
+
+
+def warn_about_input(analysis: Analysis) -> None:
+    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames, cut-list problems."""
+    if analysis.source.layout_warning:
+        console.print(f"[yellow]warning:[/] the container's stereo layout: {escape(analysis.source.layout_warning)}")
+    warn_decode_problems(analysis.decode_errors + analysis.warnings, analysis.missing_frames)
+
+
+def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]]) -> None:
+    """Decode errors and the frame ranges that never decoded, as warnings."""
+    for error in errors:
+        console.print(f"[yellow]warning:[/] {escape(error)}")
+    for first, last in missing_frames:
+        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
 
 
 def analyze(
@@ -80,9 +96,10 @@ def analyze(
     from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV, matplotlib: loaded only when the command runs
     from comfortkit.comfort.scoring import VERDICTS, worst_verdict
     from comfortkit.geometry import display_from_options
+    from comfortkit.io.video import open_stereo
     from comfortkit.pipeline import AnalysisSettings
     from comfortkit.report.plots import write_plots
-    from comfortkit.report.tables import write_tables
+    from comfortkit.report.tables import write_summary, write_tables
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
     if fail_on not in ("never", "warn", "fail"):
@@ -96,12 +113,13 @@ def analyze(
     prepare_cache_root(settings.cache_root)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
+    source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     ensure_writable_folder(out_dir)
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
     with progress_bar() as bar:
-        result = analyze_with_progress(input, settings, bar)
+        result = analyze_with_progress(input, settings, bar, source)
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")
@@ -109,10 +127,8 @@ def analyze(
         written = write_tables(result, out_dir)
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
-    for error in result.decode_errors + result.warnings:
-        console.print(f"[yellow]warning:[/] {escape(error)}")
-    for first, last in result.missing_frames:
-        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
+        written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
+    warn_about_input(result)
     listing.print(_shot_table(result))
     for shot in result.shots:
         for reason in shot.reasons:
