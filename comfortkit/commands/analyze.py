@@ -46,7 +46,7 @@ def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: 
 def warn_about_input(analysis: Analysis) -> None:
     """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames."""
     if analysis.source.layout_warning:
-        console.print(f"[yellow]warning:[/] the container's stereo layout: {escape(analysis.source.layout_warning)}")
+        console.print(f"[yellow]warning:[/] {escape(analysis.source.layout_warning)}")
     warn_decode_problems(analysis.decode_errors, analysis.missing_frames)
 
 

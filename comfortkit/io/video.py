@@ -306,7 +306,7 @@ def _settle_layout(info: VideoInfo, layout: str, right: str | Path | None, swap_
     if from_metadata is not None:
         side_by_side, inverted, origin = from_metadata
         found = packing_from_aspect(side_by_side, info.frame_width, info.frame_height)
-        reason, warning = f"container metadata ({origin})", _metadata_contradiction(info, side_by_side)
+        reason, warning = f"container metadata ({origin})", _metadata_contradiction(info, side_by_side, origin)
         return StereoSource(info, found, swap_eyes != inverted, reason + (f"; {warning}" if warning else ""),
                             layout_warning=warning)
     scores = _halves_scores(info)
@@ -321,7 +321,7 @@ def _settle_layout(info: VideoInfo, layout: str, right: str | Path | None, swap_
     return StereoSource(info, found, swap_eyes, f"detected (halves correlate {best:.2f})")
 
 
-def _metadata_contradiction(info: VideoInfo, side_by_side: bool) -> str | None:
+def _metadata_contradiction(info: VideoInfo, side_by_side: bool, origin: str) -> str | None:
     """A sentence when the pictures contradict the metadata's packing (its halves unlike, the other's alike)."""
     scores = _halves_scores(info, max_frames=3)
     if scores is None:
@@ -331,8 +331,8 @@ def _metadata_contradiction(info: VideoInfo, side_by_side: bool) -> str | None:
         return None
     names = ("side by side", "top-bottom") if side_by_side else ("top-bottom", "side by side")
     suggestion = packing_from_aspect(not side_by_side, info.frame_width, info.frame_height).name
-    return (f"but the pictures disagree: halves {names[0]} correlate {claimed:.2f}, {names[1]} {other:.2f}; "
-            f"pass --layout {suggestion} if the metadata is wrong")
+    return (f"the container's {origin} says {names[0]}, but the pictures disagree: halves {names[0]} correlate "
+            f"{claimed:.2f}, {names[1]} {other:.2f}; pass --layout {suggestion} if the metadata is wrong")
 
 
 def _refuse_rotation(info: VideoInfo) -> None:
