@@ -77,13 +77,10 @@ def analyze(
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
     for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
     """
-    from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV, matplotlib: loaded only when the command runs
+    from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.comfort.scoring import VERDICTS, worst_verdict
     from comfortkit.geometry import display_from_options
     from comfortkit.pipeline import AnalysisSettings
-    from comfortkit.report.plots import write_plots
-    from comfortkit.report.tables import write_tables
-    from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
@@ -97,6 +94,10 @@ def analyze(
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
     ensure_writable_folder(out_dir)
+    from comfortkit.report.plots import write_plots  # matplotlib: once every setting has been checked
+    from comfortkit.report.tables import write_tables
+    from comfortkit.synth import SAMPLE_SHOTS, generate_clip
+
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path

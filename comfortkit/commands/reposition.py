@@ -52,9 +52,6 @@ def reposition(
     from comfortkit.pipeline import AnalysisSettings
     from comfortkit.recipe import load_recipe
     from comfortkit.render.anaglyph import METHODS
-    from comfortkit.render.plan import render_plan
-    from comfortkit.render.rerender import rerender
-    from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
@@ -69,6 +66,10 @@ def reposition(
     prepare_cache_root(settings.cache_root)
     out_dir = out or Path(f"{input.stem}.reposition")
     ensure_writable_folder(out_dir)
+    from comfortkit.render.plan import render_plan  # matplotlib and the renderer: once every setting has been checked
+    from comfortkit.render.rerender import rerender
+    from comfortkit.report.reposition import shot_rows, write_zdp_outputs
+
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar)
     for warning in analysis.warnings:
