@@ -55,9 +55,7 @@ def reposition(
     from comfortkit.pipeline import AnalysisSettings
     from comfortkit.recipe import load_recipe
     from comfortkit.render.anaglyph import METHODS
-    from comfortkit.render.plan import render_plan
     from comfortkit.render.rerender import output_sizes, rerender
-    from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
@@ -78,6 +76,9 @@ def reposition(
                                 matching_width_px=width, cut_frames=read_cuts(cuts), cut_threshold=cut_threshold, cache_root=cache_dir)
     prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_dir)
+    from comfortkit.render.plan import render_plan  # matplotlib and the renderer: once every setting has been checked
+    from comfortkit.report.reposition import shot_rows, write_zdp_outputs
+
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar, source)
     warn_about_input(analysis)
