@@ -52,6 +52,17 @@ def test_gamma_methods_match_ffmpeg_stereo3d(real_views, method):
         assert (ours == theirs).mean() == 1.0  # in fact bit-exact
 
 
+@pytest.mark.parametrize("method", list(FIXED_POINT_MATRICES))
+def test_gamma_methods_equal_the_integer_formula_at_the_extremes(method):
+    # every corner of the 6-D value cube (where the float32 partial sums are largest), plus random values
+    corners = ((np.arange(64)[:, None] >> np.arange(6)) & 1) * 255
+    values = np.concatenate([corners, np.random.default_rng(3).integers(0, 256, (4096 - 64, 6))]).astype(np.uint8)
+    left, right = values[:, :3].reshape(64, 64, 3), values[:, 3:].reshape(64, 64, 3)
+    matrix = FIXED_POINT_MATRICES[method]
+    expected = np.clip((values.astype(np.int64) @ matrix.T) >> 16, 0, 255).reshape(64, 64, 3)
+    assert np.array_equal(anaglyph(left, right, method), expected)
+
+
 def test_linear_light_dubois_follows_colour_science_and_differs_from_gamma_dubois(real_views):
     import colour
 

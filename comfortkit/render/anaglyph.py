@@ -54,9 +54,8 @@ BINO_LINEAR_DUBOIS = np.array([[0.437, 0.449, 0.164, -0.011, -0.032, -0.007],
 
 METHODS = (*FIXED_POINT_MATRICES, "dubois-linear")
 
-_PARTIAL_SHIFT_BITS = 9
-"""Each eye's partial sum is formed in units of 2^9/2^16 = 1/128 of an output level (fits uint16)."""
-_LEVEL_UNITS = 1 << (16 - _PARTIAL_SHIFT_BITS)
+STRIP_ROWS = 16
+"""Rows converted at a time, so that one strip's float32 scratch stays in the CPU cache."""
 
 
 def anaglyph(left: np.ndarray, right: np.ndarray, method: str = "dubois") -> np.ndarray:
@@ -71,39 +70,35 @@ def anaglyph(left: np.ndarray, right: np.ndarray, method: str = "dubois") -> np.
 
 
 def fixed_point_anaglyph(left: np.ndarray, right: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    """``clip((matrix · [left, right]) >> 16)`` exactly, as FFmpeg's ``ana_convert``.
+    """``clip((matrix · [left, right]) >> 16, 0, 255)`` exactly, as FFmpeg's ``ana_convert``, in float32 SIMD.
 
-    Fast path: each eye's 3x3 part runs through OpenCV's SIMD ``transform`` on uint16, giving
-    its partial sum in 1/128 of an output level (plus an offset that keeps it >= 0) to within
-    ±1/2 unit; where that uncertainty could change the floor (about 2 % of values) the exact
-    integer sum is computed instead.
+    Exact by construction (every row has Σ|c| < 2^17): with v' = v - 128, each eye's
+    ``X = Σ (c/512) v'`` and their sum ``A = X_L + X_R + Σc/4 - 16384`` (the constant rides in the
+    right eye's transform) stay on the 2^-9 grid below 2^15 in magnitude: 24 significant bits, so
+    float32 rounds nothing. ``A/128 = S/65536 - 128``; ``round(A/128 - 1/2 + 2^-17)`` saturated to
+    int8 is the floor minus 128 (exact: below 128 in magnitude the sum needs 24 bits), and an XOR
+    with 0x80 gives the uint8 level. Strips of STRIP_ROWS rows keep the float32 scratch in cache.
     """
-    scale = 1.0 / (1 << _PARTIAL_SHIFT_BITS)
-    left_part, right_part = matrix[:, :3], matrix[:, 3:]
-    negative = lambda part: np.ceil(-np.minimum(part, 0).sum(axis=1) * 255 * scale) + 1  # noqa: E731
-    left_offset = negative(left_part)
-    bias = float((left_offset + negative(right_part)).max())  # the same for every channel
-    partials = [cv2.transform(view.astype(np.uint16), np.c_[part * scale, offset])
-                for view, part, offset in ((left, left_part, left_offset), (right, right_part, bias - left_offset))]
-    result = _floor_levels(partials, bias, 1)
-    differs = cv2.compare(_floor_levels(partials, bias, -2), result, cv2.CMP_NE)
-    for channel in np.flatnonzero((matrix % (1 << _PARTIAL_SHIFT_BITS) == 0).all(axis=1)):
-        differs[:, :, channel] = 0  # rows of whole units are exact
-    found = cv2.findNonZero(differs.reshape(differs.shape[0], -1))  # (x, y) of values, much faster than numpy
-    if found is not None:
-        found = found.reshape(-1, 2).astype(np.int64)
-        unsure = found[:, 1] * differs.shape[1] * 3 + found[:, 0]
-        pixel, channel = np.divmod(unsure, 3)
-        values = np.concatenate([left.reshape(-1, 3)[pixel], right.reshape(-1, 3)[pixel]], axis=1).astype(np.int64)
-        exact = np.einsum("ij,ij->i", values, matrix[channel]) >> 16
-        result.reshape(-1)[unsure] = np.clip(exact, 0, 255)
+    coefficients = matrix.astype(np.float64)
+    left_part = (coefficients[:, :3] / 512.0).astype(np.float32)
+    right_part = np.c_[coefficients[:, 3:] / 512.0, coefficients.sum(axis=1) / 4.0 - 16384.0].astype(np.float32)
+    height, width = left.shape[:2]
+    rows = min(STRIP_ROWS, height)
+    centred_left, centred_right, total = (np.empty((rows, width, 3), np.float32) for _ in range(3))
+    signed = np.empty((rows, width, 3), np.int8)
+    result = np.empty(left.shape, np.uint8)
+    centre = (128.0, 128.0, 128.0, 0.0)
+    for top in range(0, height, rows):
+        n = min(rows, height - top)
+        a, b, x, o = centred_left[:n], centred_right[:n], total[:n], signed[:n]
+        cv2.subtract(left[top : top + n], centre, dst=a, dtype=cv2.CV_32F)
+        cv2.subtract(right[top : top + n], centre, dst=b, dtype=cv2.CV_32F)
+        cv2.transform(a, left_part, dst=x)
+        cv2.transform(b, right_part, dst=a)
+        cv2.add(x, a, dst=x)
+        cv2.addWeighted(x, 1.0 / 128.0, x, 0.0, 2.0**-17 - 0.5, dst=o, dtype=cv2.CV_8S)
+        cv2.bitwise_xor(o.view(np.uint8), (128, 128, 128, 0), dst=result[top : top + n])
     return result
-
-
-def _floor_levels(partials: list[np.ndarray], bias: float, delta: int) -> np.ndarray:
-    """``floor((left + right - bias + delta) / 128)`` saturated to uint8, for integer-valued partials."""
-    beta = (delta - bias - (_LEVEL_UNITS - 1) / 2.0) / _LEVEL_UNITS  # never a rounding tie
-    return cv2.addWeighted(partials[0], 1.0 / _LEVEL_UNITS, partials[1], 1.0 / _LEVEL_UNITS, beta, dtype=cv2.CV_8U)
 
 
 @lru_cache(maxsize=1)
