@@ -7,6 +7,7 @@ import pytest
 from comfortkit.disparity import SearchRange
 from comfortkit.matchers import create
 from comfortkit.render.hit import floating_window_px, shift_views
+from comfortkit.render.rerender import wide_views
 from comfortkit.synth import _fit_canvas, render_right_view, shipped_pair
 
 N, H = 480, 270
@@ -60,6 +61,19 @@ def test_black_edges_are_the_empty_half_shift_bands():
     new_left, new_right = shift_views(left, right, 20.0, N, H)
     assert new_left[:, -9:].max() == 0 and new_left[:, :-11].min(axis=1).mean() > 0  # left moved left by 10
     assert new_right[:, :9].max() == 0 and new_right[:, 11:].min(axis=1).mean() > 0
+
+
+def test_half_top_bottom_anaglyph_views_reuse_the_packed_shift():
+    # a half-TAB view is squeezed vertically only: shifting it, then unsqueezing, is the shift at N x H
+    left, right = (cv2.resize(v, (N, H // 2), interpolation=cv2.INTER_AREA) for v in textured_pair(3.0))
+    settings = dict(shift_px=7.3, eye_width_px=N, eye_height_px=H, crop_px=0.0, window_left_px=8.0, window_right_px=0.0)
+    packed = shift_views(left, right, output_size=(N, H // 2), **settings)
+    reused = wide_views(left, right, packed, (N, H // 2), settings)
+    direct = shift_views(left, right, output_size=(N, H), **settings)
+    for ours, theirs in zip(reused, direct):
+        difference = np.abs(ours.astype(int) - theirs.astype(int))
+        assert ours.shape == (H, N, 3) and difference.max() <= 2 and difference.mean() < 0.5  # uint8 rounding in between
+    assert reused[0][:, :8].max() == 0 and measured_shift_px(*reused) == pytest.approx(3.0 - 7.3, abs=0.06)
 
 
 def test_crop_and_rescale_scales_disparity_and_fills_the_frame():

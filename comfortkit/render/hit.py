@@ -39,55 +39,72 @@ def hit_affine(translation_px: float, crop_px: float, eye_width_px: int, eye_hei
 
 def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_px: int, eye_height_px: int,
                 crop_px: float = 0.0, output_size: tuple[int, int] | None = None,
-                window_left_px: float = 0.0, window_right_px: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                window_left_px: float = 0.0, window_right_px: float = 0.0,
+                out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Both views after HIT by Δ = ``shift_px`` (px at N), optional crop and floating window.
 
     ``output_size`` is (width, height) of each output view (default: the input view's size);
     ``window_left_px``/``window_right_px``: black bands (px at N) on the left eye's left edge and
-    the right eye's right edge. Without a crop the views are resized (if asked) and translated by
-    a 7-tap Lanczos-3 filter; with one, a single cubic affine warp does it all.
+    the right eye's right edge; ``out``: two arrays of that size to write into (e.g. the halves of
+    a packed frame, from Layout.split). Without a crop the views are resized (if asked) and
+    translated by a 6-tap Lanczos-3 filter; with one, a single cubic affine warp does it all.
     """
     size = output_size or (left.shape[1], left.shape[0])
-    out = []
-    for view, translation in ((left, -shift_px / 2.0), (right, shift_px / 2.0)):
+    targets = out or (None, None)
+    shifted = []
+    for view, translation, target in ((left, -shift_px / 2.0, targets[0]), (right, shift_px / 2.0, targets[1])):
         if crop_px:
             matrix = hit_affine(translation, crop_px, eye_width_px, eye_height_px, (view.shape[1], view.shape[0]), size)
-            out.append(cv2.warpAffine(view, matrix, size, flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP,
-                                      borderMode=cv2.BORDER_CONSTANT, borderValue=0))
+            warped = cv2.warpAffine(view, matrix, size, flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP,
+                                    borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            if target is not None:
+                np.copyto(target, warped)
+            shifted.append(warped if target is None else target)
             continue
         if (view.shape[1], view.shape[0]) != size:
             shrinking = size[0] < view.shape[1]
             view = cv2.resize(view, size, interpolation=cv2.INTER_AREA if shrinking else cv2.INTER_CUBIC)
-        out.append(translate(view, translation * size[0] / eye_width_px))
+        shifted.append(translate(view, translation * size[0] / eye_width_px, target))
     columns = size[0] / eye_width_px
     if window_left_px > 0:
-        out[0][:, : int(round(window_left_px * columns))] = 0
+        shifted[0][:, : int(round(window_left_px * columns))] = 0
     if window_right_px > 0:
-        out[1][:, size[0] - int(round(window_right_px * columns)) :] = 0
-    return out[0], out[1]
+        shifted[1][:, size[0] - int(round(window_right_px * columns)) :] = 0
+    return shifted[0], shifted[1]
 
 
 LANCZOS_LOBES = 3
 
 
-def translate(view: np.ndarray, shift_px: float) -> np.ndarray:
+def lanczos_taps(fraction: float) -> np.ndarray:
+    """The 6 normalised Lanczos-3 weights of ``out(x) = Σ_m view(x + m) w_m``, m = -3..2, for a shift right by ``fraction`` (0..1)."""
+    u = -np.arange(-LANCZOS_LOBES, LANCZOS_LOBES) - fraction  # the tap m = +3 sits at |u| > 3: zero
+    weights = np.sinc(u) * np.sinc(u / LANCZOS_LOBES)
+    return weights / weights.sum()
+
+
+def translate(view: np.ndarray, shift_px: float, out: np.ndarray | None = None) -> np.ndarray:
     """``view`` moved right by ``shift_px`` (sub-pixel: Lanczos-3, normalised), black where nothing comes in.
 
-    ``out(x) = view(x - shift_px)``: the integer part is a copy, the fraction a 7-tap filter.
+    ``out(x) = view(x - shift_px)``: the fraction is a 6-tap horizontal filter, run on the rows as
+    one interleaved channel (taps spaced by the channel count: OpenCV's fastest path), the integer
+    part a copy into ``out`` (a new array if None; it may be a strided view).
     """
     whole = int(np.floor(shift_px))
     fraction = shift_px - whole
+    if out is None:
+        out = np.empty_like(view)
     if fraction > 1e-6:
-        # out(x) = Σ_m view(x + m) L(-m - fraction): a correlation kernel over m = -a..a
-        u = -np.arange(-LANCZOS_LOBES, LANCZOS_LOBES + 1) - fraction
-        kernel = np.sinc(u) * np.sinc(u / LANCZOS_LOBES) * (np.abs(u) < LANCZOS_LOBES)
-        view = cv2.filter2D(view, -1, (kernel / kernel.sum()).astype(np.float32)[None, :], anchor=(LANCZOS_LOBES, 0),
-                            borderType=cv2.BORDER_CONSTANT)
+        channels = view.shape[2] if view.ndim == 3 else 1
+        kernel = np.zeros((1, channels * 2 * LANCZOS_LOBES - channels + 1), np.float32)
+        kernel[0, ::channels] = lanczos_taps(fraction)
+        rows = np.ascontiguousarray(view).reshape(view.shape[0], -1)
+        view = cv2.filter2D(rows, -1, kernel, anchor=(channels * LANCZOS_LOBES, 0),
+                            borderType=cv2.BORDER_CONSTANT).reshape(view.shape)
     width = view.shape[1]
     if abs(whole) >= width:
-        return np.zeros_like(view)
-    out = np.empty_like(view)
-    if whole >= 0:
+        out[...] = 0
+    elif whole >= 0:
         out[:, :whole] = 0
         out[:, whole:] = view[:, : width - whole]
     else:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import cv2
 import numpy as np
 
 from comfortkit.errors import UserError
@@ -52,6 +53,22 @@ def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]
     return (second, first) if source.swap_eyes else (first, second)
 
 
+def wide_views(left: np.ndarray, right: np.ndarray, packed: tuple[np.ndarray, np.ndarray] | None,
+               packed_eye_size: tuple[int, int], settings: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The shifted views at the unsqueezed N x H (for the anaglyph).
+
+    The packed views are reused when they are at N x H (full packing) and, without a crop, when
+    they are only squeezed vertically (half top-bottom): the horizontal shift and a vertical
+    resize commute, so one shift per frame serves both outputs.
+    """
+    n, h = settings["eye_width_px"], settings["eye_height_px"]
+    if packed is not None and packed_eye_size == (n, h):
+        return packed
+    if packed is None or packed_eye_size[0] != n or settings["crop_px"]:
+        return shift_views(left, right, output_size=(n, h), **settings)
+    return tuple(cv2.resize(view, (n, h), interpolation=cv2.INTER_CUBIC) for view in packed)
+
+
 def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, packed_layout: Layout,
              anaglyph_path: Path | None, anaglyph_method: str, encode: EncodeSettings,
              on_frame: Callable[[int], None] | None = None) -> RenderResult:
@@ -77,18 +94,19 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         if anaglyph_path is not None:
             anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode))
             result.outputs.append(anaglyph_path)
+        packed_frame = np.empty((packed_size[1], packed_size[0], 3), np.uint8) if packed_out else None
+        halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
         for decoded in source.frames(log):
             i = min(decoded.index, last)
             left, right = stored_views(source, decoded)
             settings = dict(shift_px=float(plan.shift_px[i]), eye_width_px=n, eye_height_px=h, crop_px=float(plan.crop_px[i]),
                             window_left_px=float(plan.window_left_px[i]), window_right_px=float(plan.window_right_px[i]))
-            wide = None
-            if anaglyph_out is not None:
-                wide = shift_views(left, right, output_size=(n, h), **settings)
-                anaglyph_out.write(anaglyph(*wide, anaglyph_method), decoded.frame.pts)
             if packed_out is not None:
-                views = wide if wide is not None and eye_size == (n, h) else shift_views(left, right, output_size=eye_size, **settings)
-                packed_out.write(packed_layout.pack(*views), decoded.frame.pts)
+                shift_views(left, right, output_size=eye_size, out=halves, **settings)
+                packed_out.write(packed_frame, decoded.frame.pts)
+            if anaglyph_out is not None:
+                anaglyph_out.write(anaglyph(*wide_views(left, right, halves, eye_size, settings),
+                                            anaglyph_method), decoded.frame.pts)
             result.frames += 1
             if on_frame:
                 on_frame(result.frames)
