@@ -65,7 +65,7 @@ def test_black_edges_are_the_empty_half_shift_bands():
 
 def test_half_top_bottom_anaglyph_views_reuse_the_packed_shift():
     # a half-TAB view is squeezed vertically only: shifting it, then unsqueezing, is the shift at N x H
-    left, right = (cv2.resize(v, (N, H // 2), interpolation=cv2.INTER_AREA) for v in textured_pair(3.0))
+    left, right = textured_pair(3.0, height=H // 2)
     settings = dict(shift_px=7.3, eye_width_px=N, eye_height_px=H, crop_px=0.0, window_left_px=8.0, window_right_px=0.0)
     packed = shift_views(left, right, output_size=(N, H // 2), **settings)
     reused = wide_views(left, right, packed, (N, H // 2), settings)
@@ -73,7 +73,7 @@ def test_half_top_bottom_anaglyph_views_reuse_the_packed_shift():
     for ours, theirs in zip(reused, direct):
         difference = np.abs(ours.astype(int) - theirs.astype(int))
         assert ours.shape == (H, N, 3) and difference.max() <= 2 and difference.mean() < 0.5  # uint8 rounding in between
-    assert reused[0][:, :8].max() == 0 and measured_shift_px(*reused) == pytest.approx(3.0 - 7.3, abs=0.06)
+    assert reused[0][:, :8].max() == 0 and measured_shift_px(*reused) == pytest.approx(measured_shift_px(*direct), abs=0.05)
 
 
 def test_crop_and_rescale_scales_disparity_and_fills_the_frame():
