@@ -36,6 +36,13 @@ class FramePlan:
         zeros = np.zeros(frame_count)
         return cls(zeros, zeros, zeros, zeros)
 
+    def frame_settings(self, index: int, eye_width_px: int, eye_height_px: int) -> dict:
+        """shift_views' keyword arguments for video frame ``index`` (past the plan's end: its last frame)."""
+        i = min(index, len(self.shift_px) - 1)
+        return dict(shift_px=float(self.shift_px[i]), eye_width_px=eye_width_px, eye_height_px=eye_height_px,
+                    crop_px=float(self.crop_px[i]), window_left_px=float(self.window_left_px[i]),
+                    window_right_px=float(self.window_right_px[i]))
+
 
 @dataclass
 class RenderResult:
@@ -85,7 +92,6 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
     eye_size = packed_layout.stored_eye_size(*packed_size)
     result = RenderResult()
     log = DecodeLog()
-    last = len(plan.shift_px) - 1
     with contextlib.ExitStack() as stack:
         packed_out = anaglyph_out = None
         if packed_path is not None:
@@ -97,10 +103,8 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         packed_frame = np.empty((packed_size[1], packed_size[0], 3), np.uint8) if packed_out else None
         halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
         for decoded in source.frames(log):
-            i = min(decoded.index, last)
             left, right = stored_views(source, decoded)
-            settings = dict(shift_px=float(plan.shift_px[i]), eye_width_px=n, eye_height_px=h, crop_px=float(plan.crop_px[i]),
-                            window_left_px=float(plan.window_left_px[i]), window_right_px=float(plan.window_right_px[i]))
+            settings = plan.frame_settings(decoded.index, n, h)
             if packed_out is not None:
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
                 packed_out.write(packed_frame, decoded.frame.pts)
