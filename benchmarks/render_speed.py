@@ -3,9 +3,11 @@
 Usage: python benchmarks/render_speed.py [VIDEO] [--out benchmarks/results/render_speed.md]
 Default clip: ../shared/data/video/gvr_congo_TB360.mp4 (real top-bottom stereo, 1920x1080, 300 frames).
 
-Targets (issue 3): re-render throughput >= 70 % of encode-only with the same codec settings in
-the same run; anaglyph conversion time <= 1.5x FFmpeg's ``stereo3d`` on the same clip. FFmpeg
-is the imageio-ffmpeg binary (a dev dependency).
+Targets (issue 11): re-render throughput with a shift drifting every frame >= 90 % of encode-only
+with the same codec settings in the same run; the bit-exact Dubois anaglyph <= 1.0x FFmpeg's
+``stereo3d`` time on the same clip (decode to RGB + convert). FFmpeg is the imageio-ffmpeg binary
+(a dev dependency). A third pass encodes the re-render's own frames, rendered beforehand: how much
+of the gap is the encoder's work on moving pictures, how much is ours.
 """
 
 from __future__ import annotations
@@ -20,14 +22,17 @@ import tempfile
 import time
 from pathlib import Path
 
+import contextlib
+
 import av
 import cv2
 import numpy as np
 
 from comfortkit.io.video import DecodeLog, open_stereo
-from comfortkit.io.writer import EncodeSettings
+from comfortkit.io.writer import EncodeSettings, video_writer
 from comfortkit.render.anaglyph import FFMPEG_NAMES, anaglyph
-from comfortkit.render.rerender import FramePlan, rerender, stored_views
+from comfortkit.render.hit import shift_views
+from comfortkit.render.rerender import FramePlan, rerender, stored_views, wide_views
 
 DEFAULT_CLIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
 FFMPEG_INPUT_FORMATS = {"sbs": "sbsl", "hsbs": "sbs2l", "tab": "abl", "htab": "ab2l"}
@@ -84,12 +89,41 @@ def our_anaglyph(source, method: str, convert: list[float]):
     return run
 
 
-def rerender_rows(source, count: int, encode: EncodeSettings, folder: Path) -> tuple[list[str], list[float]]:
-    """Table rows and the throughput ratios (constant shift: packed; packed + anaglyph) for one encoder setting.
+def rendered_frames(source, plan: FramePlan, with_anaglyph: bool) -> list[tuple[np.ndarray, np.ndarray | None]]:
+    """Every (packed, anaglyph) frame a re-render with ``plan`` writes, in memory (the same calls as rerender)."""
+    n, h = source.eye_width_px, source.eye_height_px
+    eye_size = source.layout.stored_eye_size(*source.layout.frame_size(n, h))
+    frames = []
+    for decoded in source.frames(DecodeLog()):
+        left, right = stored_views(source, decoded)
+        settings = plan.frame_settings(decoded.index, n, h)
+        packed = np.empty((eye_size[1] * source.layout.rows, eye_size[0] * source.layout.columns, 3), np.uint8)
+        halves = source.layout.split(packed)
+        shift_views(left, right, output_size=eye_size, out=halves, **settings)
+        frames.append((packed, anaglyph(*wide_views(left, right, halves, eye_size, settings)) if with_anaglyph else None))
+    return frames
+
+
+def encode_rendered(source, frames, folder: Path, encode: EncodeSettings):
+    """Decode the clip (to RGB, as a re-render does) and encode the frames rendered beforehand."""
+    def run():
+        with contextlib.ExitStack() as stack:
+            packed, wide = frames[0]
+            writers = [stack.enter_context(video_writer(folder / name, source.info.path, frame.shape[1], frame.shape[0], encode))
+                       for name, frame in (("r.mp4", packed), ("r.ana.mp4", wide)) if frame is not None]
+            for decoded, pictures in zip(source.frames(DecodeLog()), frames):
+                stored_views(source, decoded)
+                for writer, picture in zip(writers, pictures):
+                    writer.write(picture, decoded.frame.pts)
+    return run
+
+
+def rerender_rows(source, count: int, encode: EncodeSettings, folder: Path) -> tuple[list[str], dict]:
+    """Table rows and the throughput ratios for one encoder setting.
 
     Two plans: a constant sub-pixel shift (what the L1 trajectory gives a steady shot: piecewise
     constant) and a continuous drift over ±1.5 %W (the speed limit at work: every frame moves,
-    which also makes the encoder's job harder).
+    which also makes the encoder's job harder: the third pass encodes those very frames).
     """
     frames = count + 16
     constant = FramePlan(np.full(frames, 0.8 * source.eye_width_px / 100.0 + 0.37), *np.zeros((3, frames)))
@@ -99,18 +133,20 @@ def rerender_rows(source, count: int, encode: EncodeSettings, folder: Path) -> t
     layout = source.layout
     packed = lambda plan: lambda: rerender(source, plan, folder / "p.mp4", layout, None, "dubois", encode)  # noqa: E731
     both = lambda plan: lambda: rerender(source, plan, folder / "b.mp4", layout, folder / "b.ana.mp4", "dubois", encode)  # noqa: E731
-    best = best_times({
-        "encode-only, packed output (Δ = 0)": packed(still),
-        "re-render, constant sub-pixel Δ, packed output": packed(constant),
-        f"re-render, Δ drifting {slope}, packed output": packed(drift),
-        "encode-only, packed + anaglyph outputs (Δ = 0)": both(still),
-        "re-render, constant sub-pixel Δ, packed + anaglyph": both(constant),
-        f"re-render, Δ drifting {slope}, packed + anaglyph": both(drift),
-    })
+    passes = {}
+    for outputs, run, with_anaglyph in (("packed output", packed, False), ("packed + anaglyph", both, True)):
+        passes[f"encode-only, {outputs} (Δ = 0)"] = run(still)
+        passes[f"re-render, constant sub-pixel Δ, {outputs}"] = run(constant)
+        passes[f"re-render, Δ drifting {slope}, {outputs}"] = run(drift)
+        passes[f"encode-only, the drifting re-render's frames (rendered beforehand), {outputs}"] = encode_rendered(
+            source, rendered_frames(source, drift, with_anaglyph), folder, encode)
+    best = best_times(passes)
     times = list(best.values())
-    rows = [f"| {encode.preset} | {name} | {t:.2f} | {count / t:.1f} | {100 * times[3 * (i // 3)] / t:.0f} % |"
+    rows = [f"| {encode.preset} | {name} | {t:.2f} | {count / t:.1f} | {100 * times[4 * (i // 4)] / t:.0f} % |"
             for i, (name, t) in enumerate(best.items())]
-    return rows, [times[0] / times[1], times[3] / times[4], times[0] / times[2], times[3] / times[5]]
+    ratios = {"constant": (times[0] / times[1], times[4] / times[5]), "drift": (times[0] / times[2], times[4] / times[6]),
+              "drift_vs_same_frames": (times[3] / times[2], times[7] / times[6])}
+    return rows, ratios
 
 
 def main() -> None:
@@ -131,13 +167,15 @@ def main() -> None:
     count = min(args.frames, original.info.frame_count)
     fmt = FFMPEG_INPUT_FORMATS[source.layout.name]
 
+    load_before = os.getloadavg()
     table, verdicts = [], []
+    percent = lambda pair: " / ".join(f"{100 * r:.0f} %" for r in pair)  # noqa: E731
     for preset in args.presets.split(","):
         rows, ratios = rerender_rows(source, count, EncodeSettings("libx264", args.crf, preset), folder)
         table += rows
-        verdicts.append(f"{preset}, constant Δ: {'met' if ratios[0] >= 0.7 else 'NOT met'} ({100 * ratios[0]:.0f} %) packed, "
-                        f"{'met' if ratios[1] >= 0.7 else 'NOT met'} ({100 * ratios[1]:.0f} %) packed + anaglyph; "
-                        f"drifting Δ: {100 * ratios[2]:.0f} % / {100 * ratios[3]:.0f} %")
+        verdicts.append(f"{preset}: drifting Δ {percent(ratios['drift'])} "
+                        f"({'met' if min(ratios['drift']) >= 0.9 else 'NOT met'}); constant Δ {percent(ratios['constant'])}; "
+                        f"drifting Δ vs encoding the same frames {percent(ratios['drift_vs_same_frames'])}")
     convert: list[float] = []
     best = best_times({"ffmpeg_decode": ffmpeg_run(ffmpeg, clip, "format=rgb24"),
                        "ffmpeg_arcd": ffmpeg_run(ffmpeg, clip, f"stereo3d={fmt}:{FFMPEG_NAMES['dubois']}"),
@@ -153,7 +191,8 @@ def main() -> None:
         f"Clip: the first {count} frames of `{args.video.name}` ({original.info.description}), layout {source.layout.name} "
         f"(eye {source.eye_width_px}x{source.eye_height_px}). Encoder libx264 crf {args.crf}, yuv420p.",
         f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores, Python {sys.version.split()[0]}, "
-        f"PyAV {av.__version__}, OpenCV {cv2.__version__}; load average at the end {load[0]:.1f} / {load[1]:.1f} "
+        f"PyAV {av.__version__}, OpenCV {cv2.__version__}; load average (1 / 5 min) {load_before[0]:.1f} / {load_before[1]:.1f} "
+        f"at the start, {load[0]:.1f} / {load[1]:.1f} at the end "
         f"(other sessions share the cores: every time is the best of {REPEATS} interleaved runs, every ratio from the same run).",
         "Command: `python benchmarks/render_speed.py" + ("" if args.video == DEFAULT_CLIP else f" {args.video}") + "`",
         "",
@@ -163,7 +202,7 @@ def main() -> None:
         "|---|---|---|---|---|",
         *table,
         "",
-        "Target ≥ 70 %: " + "; ".join(verdicts) + ".",
+        "Throughput vs encode-only (packed / packed + anaglyph), target ≥ 90 % with Δ drifting: " + "; ".join(verdicts) + ".",
         "",
         f"## Anaglyph (Dubois red/cyan) vs FFmpeg `stereo3d={fmt}:arcd`, {count} frames",
         "",
@@ -174,8 +213,8 @@ def main() -> None:
         f"{ours_convert / ffmpeg_convert:.1f}x |",
         f"| conversion per frame (ms) | {1000 * ours_convert / count:.1f} | {1000 * ffmpeg_convert / count:.1f} | |",
         "",
-        f"Target ≤ 1.5x on the clip: {'met' if ours_total / ffmpeg_arcd <= 1.5 else 'NOT met'} "
-        f"({ours_total / ffmpeg_arcd:.2f}x; FFmpeg's conversion is hand-written SIMD, ours is bit-exact with it, tests/test_anaglyph.py).",
+        f"Target ≤ 1.0x on the clip: {'met' if ours_total / ffmpeg_arcd <= 1.0 else 'NOT met'} "
+        f"({ours_total / ffmpeg_arcd:.2f}x; ours is bit-exact with FFmpeg's, tests/test_anaglyph.py).",
         "",
     ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
