@@ -72,12 +72,14 @@ def anaglyph(left: np.ndarray, right: np.ndarray, method: str = "dubois") -> np.
 def fixed_point_anaglyph(left: np.ndarray, right: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """``clip((matrix · [left, right]) >> 16, 0, 255)`` exactly, as FFmpeg's ``ana_convert``, in float32 SIMD.
 
-    Exact by construction (every row has Σ|c| < 2^17): with v' = v - 128, each eye's
-    ``X = Σ (c/512) v'`` and their sum ``A = X_L + X_R + Σc/4 - 16384`` (the constant rides in the
-    right eye's transform) stay on the 2^-9 grid below 2^15 in magnitude: 24 significant bits, so
-    float32 rounds nothing. ``A/128 = S/65536 - 128``; ``round(A/128 - 1/2 + 2^-17)`` saturated to
-    int8 is the floor minus 128 (exact: below 128 in magnitude the sum needs 24 bits), and an XOR
-    with 0x80 gives the uint8 level. Strips of STRIP_ROWS rows keep the float32 scratch in cache.
+    Exact by construction: with v' = v - 128, each eye's ``X = Σ (c/512) v'`` and their sum
+    ``A = X_L + X_R + Σc/4 - 16384`` (the constant rides in the right eye's transform) lie on the
+    2^-9 grid and, for every shipped matrix row (Σ|c|/4 plus the constant < 2^15), below 2^15 in
+    magnitude at every step: 24 significant bits, so float32 rounds nothing. ``A/128 = S/65536 -
+    128``; ``round(A/128 - 1/2 + 2^-17)`` saturated to int8 is the floor minus 128 (exact: below 128
+    in magnitude it needs 24 bits, never a tie), and an XOR with 0x80 gives the uint8 level. The
+    tests check every corner of the value cube, where the sums are largest. Strips of STRIP_ROWS
+    rows keep the float32 scratch in cache.
     """
     coefficients = matrix.astype(np.float64)
     left_part = (coefficients[:, :3] / 512.0).astype(np.float32)
