@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import cv2
 import numpy as np
 
 from comfortkit.errors import UserError
@@ -34,6 +35,13 @@ class FramePlan:
     def unshifted(cls, frame_count: int) -> "FramePlan":
         zeros = np.zeros(frame_count)
         return cls(zeros, zeros, zeros, zeros)
+
+    def frame_settings(self, index: int, eye_width_px: int, eye_height_px: int) -> dict:
+        """shift_views' keyword arguments for video frame ``index`` (past the plan's end: its last frame)."""
+        i = min(index, len(self.shift_px) - 1)
+        return dict(shift_px=float(self.shift_px[i]), eye_width_px=eye_width_px, eye_height_px=eye_height_px,
+                    crop_px=float(self.crop_px[i]), window_left_px=float(self.window_left_px[i]),
+                    window_right_px=float(self.window_right_px[i]))
 
 
 @dataclass
@@ -59,6 +67,22 @@ def output_sizes(source: StereoSource, packed_layout: Layout) -> tuple[tuple[int
     return packed_layout.frame_size(n, h), (n, h)
 
 
+def wide_views(left: np.ndarray, right: np.ndarray, packed: tuple[np.ndarray, np.ndarray] | None,
+               packed_eye_size: tuple[int, int], settings: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The shifted views at the unsqueezed N x H (for the anaglyph).
+
+    The packed views are reused when they are at N x H (full packing) and, without a crop, when
+    they are only squeezed vertically (half top-bottom): the horizontal shift and a vertical
+    resize commute, so one shift per frame serves both outputs.
+    """
+    n, h = settings["eye_width_px"], settings["eye_height_px"]
+    if packed is not None and packed_eye_size == (n, h):
+        return packed
+    if packed is None or packed_eye_size[0] != n or settings["crop_px"]:
+        return shift_views(left, right, output_size=(n, h), **settings)
+    return tuple(cv2.resize(view, (n, h), interpolation=cv2.INTER_CUBIC) for view in packed)
+
+
 def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, packed_layout: Layout,
              anaglyph_path: Path | None, anaglyph_method: str, encode: EncodeSettings,
              output: OutputSettings = OutputSettings(), on_frame: Callable[[int], None] | None = None) -> RenderResult:
@@ -75,7 +99,6 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
     eye_size = packed_layout.stored_eye_size(*packed_size)
     result = RenderResult()
     log = DecodeLog()
-    last = len(plan.shift_px) - 1
     with contextlib.ExitStack() as stack:
         packed_out = anaglyph_out = None
         if packed_path is not None:
@@ -84,18 +107,17 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         if anaglyph_path is not None:
             anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode, output))
             result.outputs.append(anaglyph_path)
+        packed_frame = np.empty((packed_size[1], packed_size[0], 3), np.uint8) if packed_out else None
+        halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
         for decoded in source.frames(log):
-            i = min(decoded.index, last)
             left, right = stored_views(source, decoded)
-            settings = dict(shift_px=float(plan.shift_px[i]), eye_width_px=n, eye_height_px=h, crop_px=float(plan.crop_px[i]),
-                            window_left_px=float(plan.window_left_px[i]), window_right_px=float(plan.window_right_px[i]))
-            wide = None
-            if anaglyph_out is not None:
-                wide = shift_views(left, right, output_size=(n, h), **settings)
-                anaglyph_out.write(anaglyph(*wide, anaglyph_method), decoded.frame.pts)
+            settings = plan.frame_settings(decoded.index, n, h)
             if packed_out is not None:
-                views = wide if wide is not None and eye_size == (n, h) else shift_views(left, right, output_size=eye_size, **settings)
-                packed_out.write(packed_layout.pack(*views), decoded.frame.pts)
+                shift_views(left, right, output_size=eye_size, out=halves, **settings)
+                packed_out.write(packed_frame, decoded.frame.pts)
+            if anaglyph_out is not None:
+                anaglyph_out.write(anaglyph(*wide_views(left, right, halves, eye_size, settings),
+                                            anaglyph_method), decoded.frame.pts)
             result.frames += 1
             if on_frame:
                 on_frame(result.frames)
