@@ -29,6 +29,7 @@ from comfortkit.geometry import DISPLAY_PRESETS, Display
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
+from comfortkit.timecode import Clock
 
 PREVIEW_WIDTH_PX = 240
 """Width of the thumbnail and coarse disparity map kept per analysed frame for the report."""
@@ -112,6 +113,11 @@ class Analysis:
     def display(self) -> Display:
         return self.settings.display
 
+    @property
+    def clock(self) -> Clock:
+        """Frame index ↔ timecode at the file's rate, from its start timecode when it has one."""
+        return Clock.of_file(self.source.info.fps, self.source.info.timecode)
+
 
 def search_range_pct(limits: BudgetLimits, display: Display) -> tuple[float, float]:
     """Signed hypotheses (%W) from the budget: 3x the front limit in front, and behind the wider of
@@ -146,6 +152,7 @@ def analysed_frame(index: int, video_fps: float, analysis_fps: float) -> bool:
 def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callable[[int, int], None] | None = None) -> Analysis:
     """Analyse a stereo video. ``on_frame(done, total)`` is called as frames are decoded."""
     source = open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
+    cut_list = read_cut_list(settings.cuts_file, Clock.of_file(source.info.fps, source.info.timecode)) if settings.cuts_file else None
     display = settings.display
     limits = budget_limits(settings.budget, display)
     lo_pct, hi_pct = search_range_pct(limits, display)
@@ -178,7 +185,7 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     if decode is None:
         decode = _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
         cache.store_decode(decode)
-    cut_frames = read_cut_list(settings.cuts_file) if settings.cuts_file else decode["cut_frames"]
+    cut_frames = cut_list if settings.cuts_file else decode["cut_frames"]
     frame_count = decode["frame_count"]
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")

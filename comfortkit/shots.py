@@ -9,7 +9,9 @@ import numpy as np
 from scenedetect import ContentDetector
 from scenedetect.common import FrameTimecode
 
+from comfortkit.editorial import EDIT_SUFFIXES, read_edit_cuts
 from comfortkit.errors import UserError
+from comfortkit.timecode import Clock
 
 CUT_DETECTOR_WIDTH_PX = 160
 """Frames are shrunk to about this width per eye before cut detection: cuts are global changes
@@ -42,14 +44,19 @@ class CutDetector:
         self.cut_frames.extend(int(c.frame_num) for c in cuts if int(c.frame_num) > 0)
 
 
-def read_cut_list(path: str | Path) -> list[int]:
-    """Cut frames (first frame of each new shot, 0-based) from a file with one number per line.
+def read_cut_list(path: str | Path, clock: Clock | None = None) -> list[int]:
+    """Cut frames (first frame of each new shot, 0-based) from a file with one number per line, or
+    from an edit (.edl, .xml, .fcpxml, .otio: editorial.py) mapped to the file's frames by ``clock``.
 
     Blank lines and lines starting with '#' are ignored.
     """
     path = Path(path)
     if not path.is_file():
         raise UserError(f"Cut list '{path}' does not exist.")
+    if path.suffix.lower() in EDIT_SUFFIXES:
+        if clock is None:
+            raise ValueError("an edit's cut points need the analysed file's clock (rate and start timecode)")
+        return read_edit_cuts(path, clock)
     cuts = []
     for number, line in enumerate(path.read_text().splitlines(), start=1):
         text = line.strip()

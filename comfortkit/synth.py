@@ -96,13 +96,14 @@ def shipped_pair(name: str) -> StereoPair:
 
 def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 960, eye_height_px: int = 540,
                   layout: str = "hsbs", fps: float = 24.0, crf: int = 16, pairs: dict[str, StereoPair] | None = None,
-                  grain_sigma: float = 0.0) -> GeneratedClip:
+                  grain_sigma: float = 0.0, timecode: str | None = None) -> GeneratedClip:
     """Write an H.264 stereo clip of the given shots and return its exact ground truth.
 
     Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``. ``pairs`` maps
     names to pairs with ground truth; by default the shipped Middlebury pairs are used.
     ``grain_sigma`` (8-bit levels) adds fresh Gaussian grain to every frame, as film grain makes
-    real footage costlier to code and decode.
+    real footage costlier to code and decode. ``timecode`` (HH:MM:SS:FF) is written as the start timecode
+    (a QuickTime tmcd track in .mp4/.mov, a tag in .mkv).
     """
     packing = LAYOUTS[layout]
     truth: list[FrameTruth] = []
@@ -114,6 +115,8 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
             stream = container.add_stream("libx264", rate=_rational_fps(fps))
             stream.width, stream.height, stream.pix_fmt = stream_w, stream_h, "yuv420p"
             stream.options = {"crf": str(crf), "preset": "veryfast"}
+            if timecode:
+                stream.metadata["timecode"] = timecode
             frame_index = 0
             for shot_number, spec in enumerate(shots, start=1):
                 if shot_number > 1:

@@ -42,6 +42,8 @@ class VideoInfo:
     duration_s: float
     codec: str
     audio_streams: int
+    timecode: str | None = None
+    """The start timecode the container states (QuickTime tmcd track, Matroska/MXF tag), if any."""
 
     @property
     def description(self) -> str:
@@ -84,12 +86,22 @@ def probe(path: str | Path) -> VideoInfo:
                 container.duration / av.time_base if container.duration else 0.0)
             frames = stream.frames or int(round(duration_s * fps))
             info = VideoInfo(path, stream.codec_context.width, stream.codec_context.height, fps, frames,
-                             duration_s, stream.codec_context.name, len(container.streams.audio))
+                             duration_s, stream.codec_context.name, len(container.streams.audio), _start_timecode(container))
     except (av.error.FFmpegError, UnicodeDecodeError) as error:
         raise UserError(f"'{path}' is not a video FFmpeg can read ({error.__class__.__name__}).") from None
     if info.frame_width < 16 or info.frame_height < 16:
         raise UserError(f"'{path}' is {info.frame_width}x{info.frame_height}: too small to hold a stereo pair.")
     return info
+
+
+def _start_timecode(container) -> str | None:
+    """The ``timecode`` tag of the first video stream, else of a data (tmcd) stream or the container."""
+    tagged = [*container.streams.video[:1], *container.streams.data, container]
+    for item in tagged:
+        for key, value in item.metadata.items():
+            if key.lower() == "timecode" and value.strip():
+                return value.strip()
+    return None
 
 
 def decode_frames(path: Path, fps: float, log_: DecodeLog) -> Iterator[DecodedFrame]:

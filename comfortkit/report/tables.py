@@ -33,30 +33,54 @@ def csv_text(header: list[str], rows) -> str:
     return buffer.getvalue()
 
 
-def frames_csv(analysis: Analysis) -> str:
-    """One row per analysed frame: percentiles (%W), parallax angles (deg), shares (0..1)."""
+FRAME_COLUMNS = ["frame", "time_s", "timecode", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct",
+                 "disp_p99_pct", "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share",
+                 "window_left_share", "window_right_share", "range_edge_share"]
+
+
+def frame_columns(analysis: Analysis) -> dict[str, list]:
+    """The analysed frames as columns (FRAME_COLUMNS): percentiles (%W), parallax angles (deg), shares (0..1).
+
+    The one source of frames.csv and the HTML report.
+    """
     table = analysis.frames
     display = analysis.display
-    header = ["frame", "time_s", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct", "disp_p99_pct",
-              "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share", "window_left_share", "window_right_share", "range_edge_share"]
-    angle_p1 = display.parallax_angle_deg(table.disp_p1_pct)
-    angle_p99 = display.parallax_angle_deg(table.disp_p99_pct)
-    divergent = share_below_pct(np.stack([s.histogram for s in analysis.frame_stats]), -display.divergence_pct) if len(table.frame) else []
-    rows = []
-    for i in range(len(table.frame)):
-        rows.append([int(table.frame[i]), table.time_s[i], int(table.shot[i]), table.disp_p1_pct[i], table.disp_p5_pct[i],
-                     table.disp_p50_pct[i], table.disp_p95_pct[i], table.disp_p99_pct[i], table.behind_share[i],
-                     table.valid_share[i], angle_p1[i], angle_p99[i], divergent[i],
-                     table.window_left_share[i], table.window_right_share[i], table.range_edge_share[i]])
-    return csv_text(header, rows)
+    clock = analysis.clock
+    histograms = np.stack([s.histogram for s in analysis.frame_stats]) if len(table.frame) else None
+    derived = {
+        "frame": [int(f) for f in table.frame],
+        "timecode": [clock.timecode(f) for f in table.frame],
+        "shot": [int(s) for s in table.shot],
+        "angle_p1_deg": list(display.parallax_angle_deg(table.disp_p1_pct)),
+        "angle_p99_deg": list(display.parallax_angle_deg(table.disp_p99_pct)),
+        "divergent_share": list(share_below_pct(histograms, -display.divergence_pct)) if histograms is not None else [],
+    }
+    return {name: derived[name] if name in derived else list(getattr(table, name)) for name in FRAME_COLUMNS}
+
+
+def frames_csv(analysis: Analysis) -> str:
+    """One row per analysed frame (FRAME_COLUMNS)."""
+    columns = frame_columns(analysis)
+    return csv_text(FRAME_COLUMNS, zip(*columns.values()))
 
 
 SHOT_COLUMNS = [f.name for f in fields(ShotScore)]
+SHOT_COLUMNS[SHOT_COLUMNS.index("end_s") + 1 : SHOT_COLUMNS.index("end_s") + 1] = ["start_timecode", "end_timecode"]
 
 
-def shots_csv(shots: list[ShotScore]) -> str:
-    """One row per shot; ``reasons`` joined with '; '."""
-    rows = [[getattr(s, c) if c != "reasons" else "; ".join(s.reasons) for c in SHOT_COLUMNS] for s in shots]
+def shot_records(analysis: Analysis) -> list[dict]:
+    """One dict per shot (SHOT_COLUMNS; ``reasons`` a tuple); timecodes of the first and last frame (inclusive).
+
+    The one source of shots.csv and the HTML report.
+    """
+    clock = analysis.clock
+    return [asdict(s) | {"start_timecode": clock.timecode(s.start_frame), "end_timecode": clock.timecode(s.end_frame)}
+            for s in analysis.shots]
+
+
+def shots_csv(analysis: Analysis) -> str:
+    """One row per shot (SHOT_COLUMNS); ``reasons`` joined with '; '."""
+    rows = [[r[c] if c != "reasons" else "; ".join(r[c]) for c in SHOT_COLUMNS] for r in shot_records(analysis)]
     return csv_text(SHOT_COLUMNS, rows)
 
 
@@ -73,7 +97,8 @@ def summary(analysis: Analysis) -> dict:
         "input": str(source.info.path),
         "right": str(source.right_info.path) if source.right_info else None,
         "video": {"frame_width_px": source.info.frame_width, "frame_height_px": source.info.frame_height,
-                  "fps": source.info.fps, "frame_count": analysis.frame_count, "codec": source.info.codec},
+                  "fps": source.info.fps, "frame_count": analysis.frame_count, "codec": source.info.codec,
+                  "start_timecode": analysis.clock.timecode(0), "timecode_from_file": source.info.timecode is not None},
         "layout": {"name": source.layout.name, "description": source.layout.description, "how": source.layout_reason,
                    "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px},
         "display": asdict(analysis.display) | {"divergence_pct": analysis.display.divergence_pct},
@@ -95,7 +120,7 @@ def summary(analysis: Analysis) -> dict:
 def write_tables(analysis: Analysis, out_dir: Path) -> list[Path]:
     paths = [out_dir / "frames.csv", out_dir / "shots.csv", out_dir / "summary.json"]
     write_text_atomic(paths[0], frames_csv(analysis))
-    write_text_atomic(paths[1], shots_csv(analysis.shots))
+    write_text_atomic(paths[1], shots_csv(analysis))
     write_text_atomic(paths[2], json.dumps(summary(analysis), indent=2, default=_json_default) + "\n")
     return paths
 

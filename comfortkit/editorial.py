@@ -1,0 +1,147 @@
+"""The edit suite's language, through OpenTimelineIO and its adapters: cuts in, shots and markers out.
+
+In: a CMX 3600 EDL, FCP 7 XML, FCP X XML or OTIO file gives the cut points of the edit. The file
+analysed is the edit's export, so each event's *record* timecode (not its source timecode) is a
+cut, mapped to the file's frames at the file's rate: frame = record - the file's start timecode,
+or - the edit's own start when the file has none.
+
+Out: ``report/shots.otio`` (one clip per shot, in the file's timecode; a marker per flagged shot,
+red for fail, yellow for warn, named by its first reason), ``report/markers.edl`` (DaVinci
+Resolve's marker EDL: "Timeline > Import > Timeline Markers from EDL") and, for reposition,
+``report/zdp_nuke.csv`` (the ZDP shift per frame, and each eye's horizontal move, per shot).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from comfortkit.errors import UserError
+from comfortkit.timecode import Clock
+from comfortkit.writing import atomic_path, write_text_atomic
+
+EDIT_SUFFIXES = {".edl": "cmx_3600", ".xml": "fcp_xml", ".fcpxml": "fcpx_xml", ".otio": "otio_json"}
+"""File suffix -> OpenTimelineIO adapter (an .xml whose root is <fcpxml> is read as FCP X)."""
+MARKER_COLOURS = {"warn": "YELLOW", "fail": "RED"}
+"""Verdict -> OTIO marker colour (Resolve's names: ResolveColorYellow, ResolveColorRed)."""
+NUKE_COLUMNS = ["shot", "start_timecode", "end_timecode", "frame", "timecode", "zdp_shift_px", "left_shift_px", "right_shift_px"]
+
+
+def _adapter_for(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix == ".xml" and "<fcpxml" in path.read_text(errors="replace")[:2000]:
+        return "fcpx_xml"
+    return EDIT_SUFFIXES[suffix]
+
+
+def read_edit_cuts(path: str | Path, clock: Clock) -> list[int]:
+    """Cut frames (first frame of each shot after the first, 0-based in the file) of an edit's video tracks."""
+    import opentimelineio as otio
+
+    path = Path(path)
+    adapter = _adapter_for(path)
+    options = {"rate": clock.fps} if adapter == "cmx_3600" else {}
+    try:
+        timeline = otio.adapters.read_from_file(str(path), adapter_name=adapter, **options)
+    except Exception as error:  # the adapters raise their own error classes, and ValueError/KeyError on bad input
+        raise UserError(f"Cannot read the edit '{path}' as {adapter} ({error.__class__.__name__}: {error}).") from None
+    if isinstance(timeline, otio.schema.SerializableCollection):
+        timeline = next(iter(timeline.find_children(descended_from_type=otio.schema.Timeline)), None)
+    if not isinstance(timeline, otio.schema.Timeline) or not timeline.video_tracks():
+        raise UserError(f"The edit '{path}' holds no video track.")
+    starts_s = [_record_start_s(timeline, track, item) for track in timeline.video_tracks()
+                for item in track if isinstance(item, (otio.schema.Clip, otio.schema.Gap))]
+    if not starts_s:
+        raise UserError(f"The edit '{path}' holds no clip.")
+    origin_s = clock.start_frames / clock.fps if clock.start_frames else min(starts_s)
+    frames = sorted({int(round((s - origin_s) * clock.fps)) for s in starts_s})
+    return [f for f in frames if f > 0]
+
+
+def _record_start_s(timeline, track, item) -> float:
+    """Where ``item`` starts on the edit's record timecode (s): the timeline's start + its place on the trimmed track."""
+    start = item.range_in_parent().start_time
+    if track.source_range is not None:
+        start = start - track.source_range.start_time
+    if timeline.global_start_time is not None:
+        start = start + timeline.global_start_time.rescaled_to(start.rate)
+    return start.to_seconds()
+
+
+def shots_timeline(media: Path, clock: Clock, frame_count: int, shots: list[dict]):
+    """An OTIO timeline of the analysed file: a clip per shot, a marker over each flagged shot.
+
+    ``shots``: records with shot, start_frame, end_frame, verdict, reasons (as report/tables.shot_records).
+    """
+    import opentimelineio as otio
+
+    rate = clock.fps
+    time = lambda frame: otio.opentime.RationalTime(clock.start_frames + frame, rate)  # noqa: E731
+    span = lambda first, count: otio.opentime.TimeRange(time(first), otio.opentime.RationalTime(count, rate))  # noqa: E731
+    timeline = otio.schema.Timeline(name=media.name, global_start_time=time(0))
+    track = otio.schema.Track(name="V1", kind=otio.schema.TrackKind.Video)
+    timeline.tracks.append(track)
+    for shot in shots:
+        length = shot["end_frame"] - shot["start_frame"] + 1
+        reference = otio.schema.ExternalReference(target_url=media.resolve().as_uri(), available_range=span(0, frame_count))
+        clip = otio.schema.Clip(name=f"shot {shot['shot']:03d}", media_reference=reference,
+                                source_range=span(shot["start_frame"], length),
+                                metadata={"comfortkit": {"verdict": shot["verdict"], "reasons": list(shot["reasons"]),
+                                                         "worst_frame": shot["worst_frame"]}})
+        if shot["verdict"] in MARKER_COLOURS:
+            clip.markers.append(otio.schema.Marker(name=shot["reasons"][0], marked_range=span(shot["start_frame"], length),
+                                                   color=getattr(otio.schema.MarkerColor, MARKER_COLOURS[shot["verdict"]]),
+                                                   comment="; ".join(shot["reasons"]),
+                                                   metadata={"comfortkit": {"verdict": shot["verdict"]}}))
+        track.append(clip)
+    return timeline
+
+
+def write_shots_otio(path: Path, media: Path, clock: Clock, frame_count: int, shots: list[dict]) -> Path:
+    import opentimelineio as otio
+
+    with atomic_path(path) as temporary:
+        otio.adapters.write_to_file(shots_timeline(media, clock, frame_count, shots), str(temporary), adapter_name="otio_json")
+    return path
+
+
+def markers_edl(title: str, clock: Clock, shots: list[dict]) -> str:
+    """Resolve's marker EDL: one event per flagged shot at its first frame, ``|C:colour |M:name |D:frames``."""
+    mode = "DROP FRAME" if clock.drop_frame else "NON-DROP FRAME"
+    lines = [f"TITLE: {title}", f"FCM: {mode}", ""]
+    flagged = [s for s in shots if s["verdict"] in MARKER_COLOURS]
+    for event, shot in enumerate(flagged, start=1):
+        tc_in, tc_out = clock.timecode(shot["start_frame"]), clock.timecode(shot["start_frame"] + 1)
+        colour = MARKER_COLOURS[shot["verdict"]].capitalize()
+        name = shot["reasons"][0].replace("|", "/")
+        length = shot["end_frame"] - shot["start_frame"] + 1
+        lines.append(f"{event:03d}  001      V     C        {tc_in} {tc_out} {tc_in} {tc_out}  ")
+        lines.append(f" |C:ResolveColor{colour} |M:shot {shot['shot']:03d} {name} |D:{length}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def zdp_nuke_csv(plan, clock: Clock) -> str:
+    """Per video frame: the shot, its timecode in/out, Δ (px at the per-eye width) and each eye's move.
+
+    The left view moves by −Δ/2 and the right by +Δ/2 (d_new = d_old − Δ): a compositor's
+    per-eye Transform translate.x keyframes.
+    """
+    from comfortkit.report.tables import csv_text
+
+    shots = np.asarray(plan.shot)
+    bounds = {int(s): (int(np.flatnonzero(shots == s)[0]), int(np.flatnonzero(shots == s)[-1])) for s in np.unique(shots)}
+    rows = []
+    for frame, shot in enumerate(shots):
+        first, last = bounds[int(shot)]
+        shift = float(plan.shift_px[frame])
+        rows.append([int(shot), clock.timecode(first), clock.timecode(last), frame, clock.timecode(frame), shift, -shift / 2, shift / 2])
+    return csv_text(NUKE_COLUMNS, rows)
+
+
+def write_editorial(report_dir: Path, media: Path, clock: Clock, frame_count: int, shots: list[dict]) -> list[Path]:
+    """report/shots.otio and report/markers.edl."""
+    paths = [write_shots_otio(report_dir / "shots.otio", media, clock, frame_count, shots), report_dir / "markers.edl"]
+    write_text_atomic(paths[1], markers_edl(media.name, clock, shots))
+    return paths
