@@ -140,8 +140,14 @@ def zdp_nuke_csv(plan, clock: Clock) -> str:
     return csv_text(NUKE_COLUMNS, rows)
 
 
-def write_editorial(report_dir: Path, media: Path, clock: Clock, frame_count: int, shots: list[dict]) -> list[Path]:
-    """report/shots.otio and report/markers.edl."""
-    paths = [write_shots_otio(report_dir / "shots.otio", media, clock, frame_count, shots), report_dir / "markers.edl"]
+def write_editorial(analysis, report_dir: Path, plan=None) -> list[Path]:
+    """report/shots.otio and report/markers.edl of an analysis; with a reposition ``plan`` also report/zdp_nuke.csv."""
+    from comfortkit.report.tables import shot_records
+
+    media, clock, shots = analysis.source.info.path, analysis.clock, shot_records(analysis)
+    paths = [write_shots_otio(report_dir / "shots.otio", media, clock, analysis.frame_count, shots), report_dir / "markers.edl"]
     write_text_atomic(paths[1], markers_edl(media.name, clock, shots))
+    if plan is not None:
+        paths.append(report_dir / "zdp_nuke.csv")
+        write_text_atomic(paths[-1], zdp_nuke_csv(plan, clock))
     return paths

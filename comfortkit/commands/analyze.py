@@ -19,6 +19,8 @@ from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.geometry import display_from_options
 from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
+from comfortkit.editorial import write_editorial
+from comfortkit.report.html import write_html_report
 from comfortkit.report.plots import write_plots
 from comfortkit.report.tables import write_tables
 from comfortkit.synth import SAMPLE_SHOTS, generate_clip
@@ -67,7 +69,8 @@ def analyze(
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
-    for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
+    for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png, report/index.html and
+    report/shots.otio + report/markers.edl (for the editor) to --out.
     """
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
@@ -92,6 +95,7 @@ def analyze(
         written = write_tables(result, out_dir)
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+        written += write_html_report(result, out_dir / "report") + write_editorial(result, out_dir / "report")
     for error in result.decode_errors:
         console.print(f"[yellow]warning:[/] {escape(error)}")
     for first, last in result.missing_frames:

@@ -14,6 +14,7 @@ from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_f
 from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, progress_bar
+from comfortkit.editorial import write_editorial
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, layout_by_name
 from comfortkit.pipeline import AnalysisSettings
@@ -21,6 +22,7 @@ from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import METHODS
 from comfortkit.render.plan import render_plan
 from comfortkit.render.rerender import rerender
+from comfortkit.report.html import write_html_report
 from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
@@ -51,7 +53,8 @@ def reposition(
 
     The shift Δ (px at the per-eye width; d_new = d_old − Δ, Δ > 0 pushes the scene behind the screen)
     is smooth within shots, speed-limited and held to a depth jump at cuts. Writes zdp.csv,
-    report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
+    report/zdp_shots.csv, report/zdp_depth_script.png, report/index.html, report/shots.otio, report/markers.edl,
+    report/zdp_nuke.csv and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 with the input's audio and subtitles.
     """
     chosen = load_recipe(recipe)
@@ -74,6 +77,7 @@ def reposition(
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
     written = write_zdp_outputs(plan, limits, title, out_dir)
+    written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
     if not dry_run:
         stem = input.stem
         with progress_bar() as bar:
