@@ -3,7 +3,8 @@
 In: a CMX 3600 EDL, FCP 7 XML, FCP X XML or OTIO file gives the cut points of the edit. The file
 analysed is the edit's export, so each event's *record* timecode (not its source timecode) is a
 cut, mapped to the file's frames at the file's rate: frame = record - the file's start timecode,
-or - the edit's own start when the file has none.
+or - the edit's own start when the file has no timecode or the edit no record start (FCP X XML:
+its adapter drops the sequence's tcStart).
 
 Out: ``report/shots.otio`` (one clip per shot, in the file's timecode; a marker per flagged shot,
 red for fail, yellow for warn, named by its first reason), ``report/markers.edl`` (DaVinci
@@ -50,11 +51,20 @@ def read_edit_cuts(path: str | Path, clock: Clock) -> list[int]:
         timeline = next(iter(timeline.find_children(descended_from_type=otio.schema.Timeline)), None)
     if not isinstance(timeline, otio.schema.Timeline) or not timeline.video_tracks():
         raise UserError(f"The edit '{path}' holds no video track.")
-    starts_s = [_record_start_s(timeline, track, item) for track in timeline.video_tracks()
-                for item in track if isinstance(item, (otio.schema.Clip, otio.schema.Gap))]
-    if not starts_s:
+    items = [(track, item) for track in timeline.video_tracks() for item in track
+             if isinstance(item, (otio.schema.Clip, otio.schema.Gap))]
+    if not items:
         raise UserError(f"The edit '{path}' holds no clip.")
-    origin_s = clock.start_frames / clock.fps if clock.start_frames else min(starts_s)
+    starts_s = [_record_start_s(timeline, track, item) for track, item in items]
+    edit_start_known = timeline.global_start_time is not None or any(track.source_range is not None for track, _ in items)
+    if clock.start_frames and edit_start_known:
+        origin_s = clock.start_frames / clock.fps
+        if max(starts_s) < origin_s:
+            first = clock.timecode(int(round((min(starts_s) - origin_s) * clock.fps)))
+            raise UserError(f"The edit '{path}' starts at {first} and ends before the file's start timecode {clock.timecode(0)}: "
+                            "is it the edit of another file?")
+    else:  # the file has no timecode, or the edit no record start (FCP X XML through its adapter): the edit starts at frame 0
+        origin_s = min(starts_s)
     frames = sorted({int(round((s - origin_s) * clock.fps)) for s in starts_s})
     return [f for f in frames if f > 0]
 
