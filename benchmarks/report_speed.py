@@ -1,7 +1,7 @@
 """How fast report/index.html opens and sorts in headless Chromium, for a film of many shots.
 
 Builds a clip of N short shots (the shipped pairs in turn, each at its own ZDP shift, cut list
-given), analyses it with ``comfort analyze`` (one analysed frame per shot), then loads the page
+given), analyses it (one analysed frame per shot) and writes its report/index.html, then loads the page
 from disk several times and measures: the navigation's load event, the page's own script time
 (``body[data-render-ms]``) and a sort of the shot table by p99 (two clicks: descending, ascending).
 
@@ -27,6 +27,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from browser import chromium, why_no_chromium  # noqa: E402
 
+from comfortkit.pipeline import AnalysisSettings, analyze  # noqa: E402
+from comfortkit.report.html import write_html_report  # noqa: E402
 from comfortkit.synth import ShotSpec, generate_clip  # noqa: E402
 
 PAIRS = ("tsukuba", "venus", "teddy")
@@ -35,15 +37,14 @@ FPS = 24.0
 
 
 def build(folder: Path, shots: int) -> Path:
+    """The film, analysed (one analysed frame per shot) and its page written, as ``comfort analyze`` does
+    (the PNG shot sheets, which the page does not use, are left out to keep the run short)."""
     specs = [ShotSpec(PAIRS[i % 3], FRAMES_PER_SHOT, float(i % 17)) for i in range(shots)]
     clip = generate_clip(folder / f"film_{shots}.mp4", specs, eye_width_px=320, eye_height_px=180, fps=FPS, timecode="01:00:00:00")
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
-    out = folder / "out"
-    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(folder / "cache")}
-    subprocess.run([sys.executable, "-m", "comfortkit", "analyze", str(clip.path), "-o", str(out), "--cuts", str(cuts),
-                    "--analysis-fps", str(FPS / FRAMES_PER_SHOT), "--width", "320"], check=True, env=env, capture_output=True)
-    return out / "report" / "index.html"
+    settings = AnalysisSettings(analysis_fps=FPS / FRAMES_PER_SHOT, matching_width_px=320, cuts_file=cuts, cache_root=folder / "cache")
+    return write_html_report(analyze(clip.path, settings), folder / "report")[0]
 
 
 SORT_MS = """

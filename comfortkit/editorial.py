@@ -141,12 +141,14 @@ def zdp_nuke_csv(plan, clock: Clock) -> str:
     from comfortkit.report.tables import csv_text
 
     shots = np.asarray(plan.shot)
-    bounds = {int(s): (int(np.flatnonzero(shots == s)[0]), int(np.flatnonzero(shots == s)[-1])) for s in np.unique(shots)}
+    starts = np.flatnonzero(np.r_[True, shots[1:] != shots[:-1]])  # shots are runs of frames
+    ends = np.r_[starts[1:], len(shots)] - 1
     rows = []
-    for frame, shot in enumerate(shots):
-        first, last = bounds[int(shot)]
-        shift = float(plan.shift_px[frame])
-        rows.append([int(shot), clock.timecode(first), clock.timecode(last), frame, clock.timecode(frame), shift, -shift / 2, shift / 2])
+    for first, last in zip(starts, ends):
+        tc_in, tc_out = clock.timecode(first), clock.timecode(last)
+        for frame in range(first, last + 1):
+            shift = float(plan.shift_px[frame])
+            rows.append([int(shots[frame]), tc_in, tc_out, frame, clock.timecode(frame), shift, -shift / 2, shift / 2])
     return csv_text(NUKE_COLUMNS, rows)
 
 

@@ -45,9 +45,8 @@ def _clean(value):
     return value
 
 
-def _histogram(analysis: Analysis, shot: dict) -> dict | None:
-    """The shot's pooled histogram as shares (%) of 0.1 %W bars around its p1..p99."""
-    stats = [s for s in analysis.frame_stats if shot["start_frame"] <= s.frame <= shot["end_frame"]]
+def _histogram(stats: list, shot: dict) -> dict | None:
+    """The shot's pooled histogram (``stats``: its analysed frames) as shares (%) of 0.1 %W bars around its p1..p99."""
     if not stats or not math.isfinite(shot["disp_p1_pct"]):
         return None
     counts = np.sum([s.histogram for s in stats], axis=0).astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
@@ -148,9 +147,13 @@ def write_html_report(analysis: Analysis, report_dir: Path, title: str | None = 
     title = title or f"{analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
     written: list[Path] = []
     shots = shot_records(analysis)
+    stats_of: dict[int, list] = {}
+    for stats, shot_number in zip(analysis.frame_stats, analysis.frames.shot):
+        stats_of.setdefault(int(shot_number), []).append(stats)
     for shot in shots:
         images, paths = _shot_images(analysis, shot, report_dir)
-        shot |= images | {"histogram": _histogram(analysis, shot), "worst_timecode": analysis.clock.timecode(shot["worst_frame"])}
+        shot |= images | {"histogram": _histogram(stats_of.get(shot["shot"], []), shot),
+                          "worst_timecode": analysis.clock.timecode(shot["worst_frame"])}
         written += paths
     frames = frame_columns(analysis)
     frames["angle_p50_deg"] = analysis.display.parallax_angle_deg(np.asarray(frames["disp_p50_pct"], dtype=np.float64))
