@@ -172,7 +172,9 @@ def test_dry_run_writes_only_the_trajectory_and_report(clip, repositioned, tmp_p
                                         "--cache-dir", str(cache), "--dry-run", *ANALYSIS])
     assert result.exit_code == 0, result.output + repr(result.exception)
     written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
-    assert written == ["report/zdp_depth_script.png", "report/zdp_shots.csv", "zdp.csv"]
+    assert [w for w in written if not w.startswith("report/thumbs/")] == [
+        "report/index.html", "report/markers.edl", "report/shots.otio", "report/zdp_depth_script.png", "report/zdp_nuke.csv",
+        "report/zdp_shots.csv", "zdp.csv"]
     rows = read_csv(tmp_path / "zdp.csv")
     feasible_after = [float(r["disp_p99_pct_after"]) for r in rows if r["feasible"] == "1"]
     assert max(feasible_after) <= 1e-6  # behind-screen: nothing in front
