@@ -61,8 +61,8 @@ def read_edit_cuts(path: str | Path, clock: Clock) -> list[int]:
         origin_s = clock.start_frames / clock.fps
         if max(starts_s) < origin_s:
             first = clock.timecode(int(round((min(starts_s) - origin_s) * clock.fps)))
-            raise UserError(f"The edit '{path}' starts at {first} and ends before the file's start timecode {clock.timecode(0)}: "
-                            "is it the edit of another file?")
+            raise UserError(f"The edit '{path}' starts at {first} and its last event starts before the file's start timecode "
+                            f"{clock.timecode(0)}: is it the edit of another file?")
     else:  # the file has no timecode, or the edit no record start (FCP X XML through its adapter): the edit starts at frame 0
         origin_s = min(starts_s)
     frames = sorted({int(round((s - origin_s) * clock.fps)) for s in starts_s})

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from comfortkit.errors import UserError
+
 DROP_FRAME_RATES = (30000 / 1001, 60000 / 1001)
 
 
@@ -47,8 +49,6 @@ class Clock:
     def frames_of(self, timecode: str) -> int:
         """Frames since 00:00:00:00 of a timecode at this clock's rate (a UserError if it is not one)."""
         import opentimelineio as otio
-
-        from comfortkit.errors import UserError
 
         try:
             return int(round(otio.opentime.from_timecode(timecode.replace(".", ";"), self.fps).value))

@@ -7,6 +7,7 @@ stream shows as missing indices, and converted (scaled + RGB) by FFmpeg's swscal
 from __future__ import annotations
 
 import logging
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -22,6 +23,8 @@ log = logging.getLogger(__name__)
 
 _STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
 """AVStereo3D type and flag values (libavutil/stereo3d.h)."""
+
+_TIMECODE = re.compile(r"\d{2}:\d{2}:\d{2}[:;.]\d{2}")
 
 _MKV_STEREO_MODES = {"left_right": ("sbs", False), "right_left": ("sbs", True),
                      "top_bottom": ("tab", False), "bottom_top": ("tab", True)}
@@ -95,11 +98,12 @@ def probe(path: str | Path) -> VideoInfo:
 
 
 def _start_timecode(container) -> str | None:
-    """The ``timecode`` tag of the first video stream, else of a data (tmcd) stream or the container."""
+    """The ``timecode`` tag (HH:MM:SS:FF, ';' or '.' before FF for drop-frame) of the first video stream, else of a
+    data (tmcd) stream or the container; a tag that is not a timecode is not one."""
     tagged = [*container.streams.video[:1], *container.streams.data, container]
     for item in tagged:
         for key, value in item.metadata.items():
-            if key.lower() == "timecode" and value.strip():
+            if key.lower() == "timecode" and _TIMECODE.fullmatch(value.strip()):
                 return value.strip()
     return None
 
