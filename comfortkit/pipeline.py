@@ -29,6 +29,7 @@ from comfortkit.geometry import DISPLAY_PRESETS, Display
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, shots_from_cuts
+from comfortkit.timecode import Clock
 
 PREVIEW_WIDTH_PX = 240
 """Width of the thumbnail and coarse disparity map kept per analysed frame for the report."""
@@ -124,6 +125,11 @@ class Analysis:
     @property
     def display(self) -> Display:
         return self.settings.display
+
+    @property
+    def clock(self) -> Clock:
+        """Frame index ↔ timecode at the file's rate, from its start timecode when it has one."""
+        return Clock.of_file(self.source.info.fps, self.source.info.timecode)
 
 
 def search_range_pct(limits: BudgetLimits, display: Display) -> tuple[float, float]:

@@ -9,7 +9,9 @@ import numpy as np
 from scenedetect import ContentDetector
 from scenedetect.common import FrameTimecode
 
+from comfortkit.editorial import EDIT_SUFFIXES, read_edit_cuts
 from comfortkit.errors import UserError
+from comfortkit.timecode import Clock
 
 CUT_DETECTOR_WIDTH_PX = 160
 """Frames are shrunk to about this width per eye before cut detection: cuts are global changes
@@ -46,15 +48,20 @@ MAX_FRAME_DIGITS = 12
 """A frame number longer than this (a million hours at 240 fps) is a typo, not a frame."""
 
 
-def read_cut_list(path: str | Path) -> list[int]:
+def read_cut_list(path: str | Path, clock: Clock | None = None) -> list[int]:
     """Cut frames (first frame of each new shot, 0-based, sorted, no duplicates) from a cut-list file.
 
+    An edit (.edl, .xml, .fcpxml, .otio: editorial.py) is mapped to the file's frames by ``clock``.
     Plain text: one frame number (ASCII digits) per line; blank lines and lines starting with '#'
     are ignored. Anything else, or a file that is not UTF-8 text, is a UserError naming the line.
     """
     path = Path(path)
     if not path.is_file():
         raise UserError(f"Cut list '{path}' does not exist.")
+    if path.suffix.lower() in EDIT_SUFFIXES:
+        if clock is None:
+            raise UserError(f"The edit '{path}' needs a video input to map its timecodes to frames; give a plain cut list with --sample.")
+        return read_edit_cuts(path, clock)
     try:
         text = path.read_bytes().decode("utf-8-sig")
     except OSError as error:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
@@ -36,11 +37,16 @@ def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
         raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
 
 
-def read_cuts(path: Optional[Path]) -> Optional[tuple[int, ...]]:
-    """The --cuts file's cut frames, read before anything is decoded; None without --cuts."""
+def read_cuts(path: Optional[Path], source: StereoSource | None) -> Optional[tuple[int, ...]]:
+    """The --cuts file's cut frames, read before anything is decoded (an edit's timecodes mapped with the
+    opened ``source``'s rate and start timecode); None without --cuts."""
     from comfortkit.shots import read_cut_list
+    from comfortkit.timecode import Clock
 
-    return None if path is None else tuple(read_cut_list(path))
+    if path is None:
+        return None
+    clock = Clock.of_file(source.info.fps, source.info.timecode) if source is not None else None
+    return tuple(read_cut_list(path, clock))
 
 
 def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None) -> Analysis:
@@ -91,7 +97,8 @@ def analyze(
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
-    for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
+    for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png, report/index.html and
+    report/shots.otio + report/markers.edl (for the editor) to --out.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.comfort.scoring import VERDICTS, worst_verdict
@@ -105,13 +112,16 @@ def analyze(
         raise UserError("Give one input video, or --sample for the built-in clip.")
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
-                                analysis_fps=analysis_fps, matching_width_px=width, cut_frames=read_cuts(cuts), cut_threshold=cut_threshold,
+                                analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir)
     prepare_cache_root(settings.cache_root)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
+    settings = replace(settings, cut_frames=read_cuts(cuts, source))
     ensure_writable_folder(out_dir)
+    from comfortkit.editorial import write_editorial
+    from comfortkit.report.html import write_html_report
     from comfortkit.report.plots import write_plots  # matplotlib: once every setting has been checked
     from comfortkit.report.tables import write_summary, write_tables
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
@@ -128,6 +138,7 @@ def analyze(
         written = write_tables(result, out_dir)
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+        written += write_html_report(result, out_dir / "report") + write_editorial(result, out_dir / "report")
         written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
     warn_about_input(result)
     listing.print(_shot_table(result))

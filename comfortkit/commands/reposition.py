@@ -45,7 +45,8 @@ def reposition(
 
     The shift Δ (px at the per-eye width; d_new = d_old − Δ, Δ > 0 pushes the scene behind the screen)
     is smooth within shots, speed-limited and held to a depth jump at cuts. Writes zdp.csv,
-    report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
+    report/zdp_shots.csv, report/zdp_depth_script.png, report/index.html, report/shots.otio, report/markers.edl,
+    report/zdp_nuke.csv and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, scipy, OpenCV, PyAV: loaded only when the command runs
@@ -73,10 +74,12 @@ def reposition(
         check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
-                                matching_width_px=width, cut_frames=read_cuts(cuts), cut_threshold=cut_threshold, cache_root=cache_dir)
+                                matching_width_px=width, cut_frames=read_cuts(cuts, source), cut_threshold=cut_threshold, cache_root=cache_dir)
     prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_dir)
     from comfortkit.render.plan import render_plan  # matplotlib and the renderer: once every setting has been checked
+    from comfortkit.editorial import write_editorial
+    from comfortkit.report.html import write_html_report
     from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
     with progress_bar() as bar:
@@ -86,6 +89,7 @@ def reposition(
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
     written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s)
+    written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
     if not dry_run:
         stem, suffix = input.stem, f".{output.container}"
         if dropped := dropped_subtitles(input, output):

@@ -8,6 +8,7 @@ are numbered and logged as missing. Frames are converted (scaled + RGB) by FFmpe
 from __future__ import annotations
 
 import logging
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -23,6 +24,8 @@ log = logging.getLogger(__name__)
 
 _STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
 """AVStereo3D type and flag values (libavutil/stereo3d.h)."""
+
+_TIMECODE = re.compile(r"\d{2}:\d{2}:\d{2}[:;.]\d{2}")
 
 _MKV_STEREO_MODES = {"left_right": ("sbs", False), "right_left": ("sbs", True),
                      "top_bottom": ("tab", False), "bottom_top": ("tab", True)}
@@ -50,6 +53,8 @@ class VideoInfo:
     audio_streams: int
     frames_from_container: bool = False
     """Whether ``frame_count`` is the container's own count (else it is duration x average rate)."""
+    timecode: str | None = None
+    """The start timecode the container states (QuickTime tmcd track, Matroska/MXF tag), if any."""
 
     @property
     def description(self) -> str:
@@ -92,12 +97,24 @@ def probe(path: str | Path) -> VideoInfo:
                 container.duration / av.time_base if container.duration else 0.0)
             frames = stream.frames or int(round(duration_s * fps))
             info = VideoInfo(path, stream.codec_context.width, stream.codec_context.height, fps, frames,
-                             duration_s, stream.codec_context.name, len(container.streams.audio), stream.frames > 0)
+                             duration_s, stream.codec_context.name, len(container.streams.audio), stream.frames > 0,
+                             _start_timecode(container))
     except (av.error.FFmpegError, UnicodeDecodeError) as error:
         raise UserError(f"'{path}' is not a video FFmpeg can read ({error.__class__.__name__}).") from None
     if info.frame_width < 16 or info.frame_height < 16:
         raise UserError(f"'{path}' is {info.frame_width}x{info.frame_height}: too small to hold a stereo pair.")
     return info
+
+
+def _start_timecode(container) -> str | None:
+    """The ``timecode`` tag (HH:MM:SS:FF, ';' or '.' before FF for drop-frame) of the first video stream, else of a
+    data (tmcd) stream or the container; a tag that is not a timecode is not one."""
+    tagged = [*container.streams.video[:1], *container.streams.data, container]
+    for item in tagged:
+        for key, value in item.metadata.items():
+            if key.lower() == "timecode" and _TIMECODE.fullmatch(value.strip()):
+                return value.strip()
+    return None
 
 
 ON_GRID_TOLERANCE = 0.1
