@@ -11,7 +11,7 @@ import math
 from bisect import bisect_left, bisect_right
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Callable
 
@@ -25,7 +25,7 @@ from comfortkit.comfort.frame_stats import FrameStats, frame_stats
 from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_shot
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
-from comfortkit.geometry import DISPLAY_PRESETS, Display
+from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
@@ -146,6 +146,8 @@ def analysed_frame(index: int, video_fps: float, analysis_fps: float) -> bool:
 def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callable[[int, int], None] | None = None) -> Analysis:
     """Analyse a stereo video. ``on_frame(done, total)`` is called as frames are decoded."""
     source = open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
+    if isinstance(settings.display, HeadsetDisplay):
+        settings = replace(settings, display=settings.display.for_content(source.field_of_view, source.info.path.name))
     display = settings.display
     limits = budget_limits(settings.budget, display)
     lo_pct, hi_pct = search_range_pct(limits, display)

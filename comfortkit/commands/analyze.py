@@ -92,6 +92,8 @@ def analyze(
         written = write_tables(result, out_dir)
         bar.advance(plots)
         written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+    for warning in source.warnings:
+        console.print(f"[yellow]warning:[/] {escape(warning)}")
     for error in result.decode_errors:
         console.print(f"[yellow]warning:[/] {escape(error)}")
     for first, last in result.missing_frames:

@@ -59,7 +59,7 @@ def reposition(
     method = anaglyph_method or chosen["render.anaglyph"]
     if method != "none" and method not in METHODS:
         raise UserError(f"Unknown anaglyph method '{method}'; choose none or one of: {', '.join(METHODS)}.")
-    if out_layout is not None and layout_by_name(out_layout).name == "two-files":
+    if out_layout is not None and layout_by_name(out_layout).one_view_per_frame:
         raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
     out_dir = out or Path(f"{input.stem}.reposition")
     ensure_writable_folder(out_dir)
@@ -69,7 +69,7 @@ def reposition(
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar)
     source = analysis.source
-    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.name == "two-files" else source.layout)
+    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
     plan, frame_plan, _ = render_plan(analysis, chosen)
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"

@@ -23,6 +23,11 @@ class Layout:
     squeezed: bool
     description: str
 
+    @property
+    def one_view_per_frame(self) -> bool:
+        """Each coded frame holds one eye (two files, MV-HEVC layers): nothing to split."""
+        return self.columns == 1 and self.rows == 1
+
     def stored_eye_size(self, frame_width: int, frame_height: int) -> tuple[int, int]:
         """(width, height) of one eye as coded in the frame."""
         return frame_width // self.columns, frame_height // self.rows
@@ -68,6 +73,7 @@ LAYOUTS: dict[str, Layout] = {
         Layout("tab", 1, 2, False, "full top-bottom: each eye is half the frame height, shown as is"),
         Layout("htab", 1, 2, True, "half top-bottom: each eye squeezed to half height, shown at full frame height"),
         Layout("two-files", 1, 1, False, "one file per eye (--right)"),
+        Layout("mv-hevc", 1, 1, False, "multiview HEVC (Apple spatial video): one layer per eye in one stream"),
     )
 }
 

@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from comfortkit.errors import UserError
+from comfortkit.geometry import ContentFieldOfView
 from comfortkit.io.layout import LAYOUTS, Layout, layout_by_name, packing_from_aspect
 
 log = logging.getLogger(__name__)
@@ -167,6 +168,17 @@ class StereoSource:
     swap_eyes: bool
     layout_reason: str
     right_info: VideoInfo | None = None
+    field_of_view: ContentFieldOfView | None = None
+    """What one eye's image covers, where the file says (spatial video hfov, spherical projection)."""
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What the reader could not settle from the file (e.g. which view is which eye)."""
+        return ()
+
+    def format_details(self) -> dict:
+        """Format-specific facts for summary.json's layout block (spatial metadata, ...)."""
+        return {}
 
     @property
     def eye_width_px(self) -> int:
@@ -219,6 +231,13 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
     packing has two near-identical views; a mono video has neither and is refused.
     """
     info = probe(path)
+    if right is None and layout in ("auto", "mv-hevc"):
+        from comfortkit.io.mvhevc import is_mvhevc, open_mvhevc
+
+        if is_mvhevc(info.path):
+            return open_mvhevc(info, swap_eyes)
+        if layout == "mv-hevc":
+            raise UserError(f"'{info.path}' is not multiview HEVC (no second layer); choose another --layout.")
     if right is not None:
         right_info = probe(right)
         if (right_info.frame_width, right_info.frame_height) != (info.frame_width, info.frame_height):

@@ -75,7 +75,9 @@ def summary(analysis: Analysis) -> dict:
         "video": {"frame_width_px": source.info.frame_width, "frame_height_px": source.info.frame_height,
                   "fps": source.info.fps, "frame_count": analysis.frame_count, "codec": source.info.codec},
         "layout": {"name": source.layout.name, "description": source.layout.description, "how": source.layout_reason,
-                   "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px},
+                   "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px}
+                  | source.format_details(),
+        "warnings": list(source.warnings),
         "display": asdict(analysis.display) | {"divergence_pct": analysis.display.divergence_pct},
         "budget": {k: clean(v) for k, v in asdict(analysis.limits).items()},
         "matcher": {"name": settings.matcher, "matching_width_px": settings.matching_width_px,
