@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 import av
+import numpy as np
 
 from comfortkit.geometry import ContentFieldOfView
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, VideoInfo
@@ -44,6 +45,18 @@ class SpatialMetadata:
     projection: str | None = None
     eye_views_reversed: bool | None = None
     """From ``stri``: the first layer is the right eye."""
+
+    def shown_disparity_pct(self, disparity_pct):
+        """Disparity (%W) as a player shows it after the horizontal disparity adjustment ``a``: ``d - a``.
+
+        Apple documents the value as a relative shift of the left and right images that changes the
+        zero-parallax plane, in 1/10000 of the eye-view width (CoreMedia,
+        kCMFormatDescriptionExtension_HorizontalDisparityAdjustment; CoreVideo,
+        kCVImageBufferHorizontalDisparityAdjustmentKey), but not its direction. The sign taken here is
+        inferred: iPhone and Vision Pro cameras are parallel, so every recorded point has ``d > 0`` and
+        the positive values they write (about +2 %) can only move the scene back onto the zero plane.
+        """
+        return np.asarray(disparity_pct, dtype=np.float64) - (self.horizontal_disparity_adjustment_pct or 0.0)
 
 
 def is_mvhevc(path: Path) -> bool:

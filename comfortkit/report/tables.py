@@ -89,9 +89,27 @@ def summary(analysis: Analysis) -> dict:
         "verdict": worst_verdict(verdicts),
         "counts": {v: verdicts.count(v) for v in VERDICTS},
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
+        "as_shown_after_disparity_adjustment": _as_shown(analysis),
         "versions": {"comfortkit": __version__, "python": platform.python_version(), "numpy": np.__version__,
                      "opencv": cv2.__version__, "av": av.__version__},
     }
+
+
+def _as_shown(analysis: Analysis) -> list[dict] | None:
+    """Per shot, spatial video's p1/p99 after the file's horizontal disparity adjustment (None without one)."""
+    from comfortkit.io.mvhevc import MvhevcSource
+
+    source = analysis.source
+    if not isinstance(source, MvhevcSource) or source.spatial.horizontal_disparity_adjustment_pct is None:
+        return None
+    rows = []
+    for shot in analysis.shots:
+        p1, p99 = (float(v) for v in source.spatial.shown_disparity_pct([shot.disp_p1_pct, shot.disp_p99_pct]))
+        values = {"disp_p1_pct": p1, "disp_p99_pct": p99, "angle_p1_deg": float(analysis.display.parallax_angle_deg(p1)),
+                  "angle_p99_deg": float(analysis.display.parallax_angle_deg(p99))}
+        rows.append({"shot": shot.shot, "adjustment_pct": source.spatial.horizontal_disparity_adjustment_pct}
+                    | {k: v if math.isfinite(v) else None for k, v in values.items()})
+    return rows
 
 
 def write_tables(analysis: Analysis, out_dir: Path) -> list[Path]:

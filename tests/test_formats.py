@@ -1,0 +1,126 @@
+"""Stereo formats beyond frame packing: MV-HEVC spatial video, the headset display, spherical video, photos."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from comfortkit.comfort import budget_limits
+from comfortkit.errors import UserError
+from comfortkit.geometry import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
+from comfortkit.io.mvhevc import assign_eyes, decoded_views, eye_of_frame, is_mvhevc, views_by_instant
+from comfortkit.io.video import DecodeLog, open_stereo
+
+from conftest import CONGO_TB, SHARED_DATA
+from test_cli_analyze import comfort
+
+MVHEVC = SHARED_DATA / "video" / "mvhevc_spatial_160x120.mp4"
+LEFT_RED, RIGHT_RED = 200, 80
+"""The shared MV-HEVC file's left eye has R = 200, its right eye R = 80 (NOTES.txt)."""
+
+
+def red(frame) -> float:
+    return float(frame.to_ndarray(format="rgb24")[..., 0].mean())
+
+
+# ---- MV-HEVC ------------------------------------------------------------------------------------------------
+
+def test_mvhevc_is_detected_from_the_stream_not_the_pixels():
+    assert is_mvhevc(MVHEVC)
+    assert not is_mvhevc(CONGO_TB)
+    source = open_stereo(MVHEVC)
+    assert source.layout.name == "mv-hevc"
+    assert "multilayer" in source.layout_reason and "correlate" not in source.layout_reason
+    assert (source.eye_width_px, source.eye_height_px) == (160, 120)  # a genuine small spatial video is accepted
+
+
+def test_mvhevc_decodes_both_views_with_each_eye_from_its_side_data():
+    source = open_stereo(MVHEVC)
+    log = DecodeLog()
+    decoded = list(source.frames(log))
+    assert [d.index for d in decoded] == list(range(10)) and not log.errors and not log.missing_frames
+    for d in decoded:
+        left, right = source.views_rgb(d)
+        assert abs(left[..., 0].mean() - LEFT_RED) < 20 and abs(right[..., 0].mean() - RIGHT_RED) < 20
+    swapped = open_stereo(MVHEVC, swap_eyes=True)
+    left, _ = swapped.views_rgb(next(swapped.frames(DecodeLog())))
+    assert abs(left[..., 0].mean() - RIGHT_RED) < 20  # --swap-eyes overrides
+
+
+def test_eyes_follow_the_side_data_whatever_order_the_views_come_in():
+    """Taking the views in stream order would make the right eye the left one when they come reversed."""
+    instants = [views for views in views_by_instant(decoded_views(MVHEVC, DecodeLog()))]
+    assert len(instants) == 10 and all(len(v) == 2 for v in instants)
+    for views in instants:
+        assert [eye_of_frame(v) for v in views] == ["left", "right"]  # what this file's side data says
+        assert red(views[0]) > red(views[1])                           # ... and its pixels agree
+        for order in (views, views[::-1]):
+            for stri_reversed in (None, False, True):                  # the frames' side data wins over the box
+                left, right, how = assign_eyes(list(order), stri_reversed)
+                assert how == "Stereo3D side data"
+                assert abs(red(left) - LEFT_RED) < 20 and abs(red(right) - RIGHT_RED) < 20
+
+
+def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir):
+    result = comfort("analyze", str(MVHEVC), "-o", str(tmp_path / "out"), "--width", "160", "--display", "headset",
+                     "--budget", "one-degree", cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    layout = summary["layout"]
+    assert layout["name"] == "mv-hevc" and layout["eyes_from"] == "Stereo3D side data"
+    assert layout["spatial"] == {"baseline_mm": 19.24, "hfov_deg": 63.4, "horizontal_disparity_adjustment_pct": 2.0,
+                                 "hero_eye": "left", "projection": None, "eye_views_reversed": False}
+    assert summary["warnings"] == []
+    assert summary["display"]["hfov_deg"] == 63.4 and summary["display"]["projection"] == "rectilinear"
+    shot = summary["shots"][0]
+    shown = summary["as_shown_after_disparity_adjustment"][0]
+    assert shown["disp_p99_pct"] == pytest.approx(shot["disp_p99_pct"] - 2.0)
+    assert shown["angle_p99_deg"] == pytest.approx(2 * math.degrees(math.atan((shot["disp_p99_pct"] - 2.0) / 100 * math.tan(math.radians(31.7)))))
+
+
+def test_layout_mv_hevc_on_a_packed_file_is_refused():
+    with pytest.raises(UserError, match="not multiview HEVC"):
+        open_stereo(CONGO_TB, layout="mv-hevc")
+
+
+# ---- headset display ----------------------------------------------------------------------------------------
+
+def headset(projection: str, hfov_deg: float, **numbers):
+    return display_from_options("headset", **numbers).for_content(ContentFieldOfView(projection, hfov_deg, "test"), "test")
+
+
+def test_headset_angles_are_exact_for_rectilinear_and_linear_for_equirectangular():
+    flat = headset("rectilinear", 90.0)
+    # 10 %W of a 90° image: f = N/2, d = N/10 centred -> 2 atan(0.05 N / (N/2)) = 2 atan(0.1), not 9°
+    assert float(flat.parallax_angle_deg(10.0)) == pytest.approx(2 * math.degrees(math.atan(0.1)))
+    assert float(flat.parallax_angle_deg(-10.0)) == pytest.approx(-2 * math.degrees(math.atan(0.1)))
+    assert float(flat.pct_from_parallax_angle_deg(flat.parallax_angle_deg(37.0))) == pytest.approx(37.0)
+    sphere = headset("equirectangular", 360.0)
+    assert float(sphere.parallax_angle_deg(1.0)) == pytest.approx(3.6)  # 3840 px over 360°: 0.09375 °/px
+    assert float(sphere.pct_from_parallax_angle_deg(1.0)) == pytest.approx(100 / 360)
+
+
+def test_headset_budgets_are_in_degrees():
+    flat = headset("rectilinear", 63.4)
+    one = budget_limits("one-degree", flat)
+    assert float(flat.parallax_angle_deg(one.front_max_pct)) == pytest.approx(1.0)
+    assert float(flat.parallax_angle_deg(-one.behind_max_pct)) == pytest.approx(-1.0)
+    # Shibata at the stated 1.5 m focal distance (0.667 D): near bound (0.667 + 0.626) / 1.035 D
+    zone = budget_limits("zone-of-comfort", flat)
+    near_m = 1.035 / (1 / 1.5 + 0.626)
+    assert float(flat.perceived_distance_m(zone.front_max_pct)) == pytest.approx(near_m, rel=1e-6)
+    assert float(flat.perceived_distance_m(-flat.divergence_pct + 1e-9)) > 1e3  # parallel lines of sight
+    nearer = headset("rectilinear", 63.4, viewing_distance_m=0.8)
+    assert budget_limits("zone-of-comfort", nearer).front_max_pct < zone.front_max_pct
+
+
+def test_headset_needs_the_contents_field_of_view(ground_truth_clip, tmp_path, cache_dir):
+    with pytest.raises(UserError, match="field of view"):
+        DISPLAY_PRESETS["headset"].parallax_angle_deg(1.0)
+    result = comfort("analyze", str(ground_truth_clip.path), "-o", str(tmp_path / "o"), "--display", "headset", cache=cache_dir)
+    assert result.returncode == 2 and "carries none" in result.stderr and "Traceback" not in result.stderr
+    with pytest.raises(UserError, match="impossible"):
+        ContentFieldOfView("rectilinear", 190.0, "test")
