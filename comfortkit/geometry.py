@@ -123,6 +123,8 @@ class ContentFieldOfView:
     projection: str
     hfov_deg: float
     origin: str
+    latitude_range_deg: tuple[float, float] | None = None
+    """Equirectangular: latitude (deg) of the top and bottom edges of the image."""
 
     def __post_init__(self) -> None:
         if self.projection not in PROJECTIONS:

@@ -26,6 +26,7 @@ from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_sh
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
+from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
@@ -163,6 +164,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
         "cut_threshold": settings.cut_threshold,
     }
+    if _latitude_range(source) is not None:
+        key["latitude_handling"] = f"cos-scaled, poles beyond {POLE_MASK_LATITUDE_DEG:g} deg masked"
     cache = AnalysisCache(settings.cache_root or default_cache_root(), key)
     decode = cache.load_decode()
     fps = source.info.fps
@@ -232,12 +235,21 @@ def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: S
                  cache: AnalysisCache) -> FrameStats:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
-    stats = frame_stats(decoded.index, decoded.time_s, disparity, search)
+    latitudes = _latitude_range(source)
+    if latitudes is not None:  # equirectangular: degrees at every latitude, poles out of the statistics
+        disparity = latitude_scaled(disparity, latitudes)
+    stats = frame_stats(decoded.index, decoded.time_s, disparity if latitudes is None else poles_masked(disparity, latitudes), search)
     preview_size = (PREVIEW_WIDTH_PX, max(2, int(round(left.shape[0] * PREVIEW_WIDTH_PX / left.shape[1]))))
     pct = np.where(disparity.valid, disparity.px * (100.0 / disparity.width_px), np.nan).astype(np.float32)
     cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
                       cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST))
     return stats
+
+
+def _latitude_range(source: StereoSource) -> tuple[float, float] | None:
+    """(top, bottom) latitude (deg) of equirectangular views, None for flat ones."""
+    fov = source.field_of_view
+    return fov.latitude_range_deg if fov is not None and fov.projection == "equirectangular" else None
 
 
 def _score_shots(shots: list[Shot], stats: list[FrameStats], limits: BudgetLimits, display: Display, fps: float,

@@ -266,12 +266,18 @@ class MvhevcSource(StereoSource):
 def open_mvhevc(info: VideoInfo, swap_eyes: bool) -> MvhevcSource:
     """An MV-HEVC source: eyes and metadata settled from the first instant's two views."""
     from comfortkit.io.layout import LAYOUTS
+    from comfortkit.io.spherical import refuse_projection
 
     log_ = DecodeLog()
     first = next(views_by_instant(decoded_views(info.path, log_)), [])
     spatial = spatial_metadata(info.path, first[0] if first else None)
     how = assign_eyes(first, spatial.eye_views_reversed)[2] if len(first) == 2 else "unknown"
-    field_of_view = (ContentFieldOfView(spatial.projection or "rectilinear", spatial.hfov_deg, "spatial video hfov")
-                     if spatial.hfov_deg and (spatial.projection or "rectilinear") == "rectilinear" else None)
+    field_of_view = None
+    if spatial.projection == "half-equirectangular":
+        field_of_view = ContentFieldOfView("equirectangular", 180.0, "vexu prji (half-equirectangular)", (90.0, -90.0))
+    elif spatial.projection not in (None, "rectilinear"):
+        refuse_projection(spatial.projection, info.path)
+    elif spatial.hfov_deg:
+        field_of_view = ContentFieldOfView("rectilinear", spatial.hfov_deg, "spatial video hfov")
     reason = f"MV-HEVC (multilayer stream; eyes from {how})"
     return MvhevcSource(info, LAYOUTS["mv-hevc"], swap_eyes, reason, field_of_view=field_of_view, spatial=spatial, eyes_how=how)

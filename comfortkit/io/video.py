@@ -7,7 +7,7 @@ stream shows as missing indices, and converted (scaled + RGB) by FFmpeg's swscal
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterator
 
@@ -227,9 +227,21 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
                 swap_eyes: bool = False) -> StereoSource:
     """Probe the input and settle its layout: named, from container metadata, or detected.
 
-    Detection compares the two halves of a few early frames (side by side and stacked): a stereo
-    packing has two near-identical views; a mono video has neither and is refused.
+    Multiview HEVC is recognised from the stream first. Detection compares the two halves of a few
+    early frames (side by side and stacked): a stereo packing has two near-identical views; a mono
+    video is refused. Spherical metadata (VR180/360) gives the views' field of view.
     """
+    source = _open_source(path, layout, right, swap_eyes)
+    if source.right_info is None and source.field_of_view is None:
+        from comfortkit.io.spherical import spherical_field_of_view
+
+        field_of_view = spherical_field_of_view(source.info.path)
+        if field_of_view is not None:
+            source = replace(source, field_of_view=field_of_view)
+    return source
+
+
+def _open_source(path: str | Path, layout: str, right: str | Path | None, swap_eyes: bool) -> StereoSource:
     info = probe(path)
     if right is None and layout in ("auto", "mv-hevc"):
         from comfortkit.io.mvhevc import is_mvhevc, open_mvhevc

@@ -15,6 +15,7 @@ import numpy as np
 from comfortkit import __version__
 from comfortkit.comfort.frame_stats import share_below_pct
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
+from comfortkit.geometry import HeadsetDisplay
 from comfortkit.pipeline import Analysis
 from comfortkit.writing import write_text_atomic
 
@@ -42,13 +43,56 @@ def frames_csv(analysis: Analysis) -> str:
     angle_p1 = display.parallax_angle_deg(table.disp_p1_pct)
     angle_p99 = display.parallax_angle_deg(table.disp_p99_pct)
     divergent = share_below_pct(np.stack([s.histogram for s in analysis.frame_stats]), -display.divergence_pct) if len(table.frame) else []
+    bands = _latitude_bands(analysis)
+    if bands:
+        header += list(bands[0])
     rows = []
     for i in range(len(table.frame)):
         rows.append([int(table.frame[i]), table.time_s[i], int(table.shot[i]), table.disp_p1_pct[i], table.disp_p5_pct[i],
                      table.disp_p50_pct[i], table.disp_p95_pct[i], table.disp_p99_pct[i], table.behind_share[i],
                      table.valid_share[i], angle_p1[i], angle_p99[i], divergent[i],
-                     table.window_left_share[i], table.window_right_share[i], table.range_edge_share[i]])
+                     table.window_left_share[i], table.window_right_share[i], table.range_edge_share[i]]
+                    + (list(bands[i].values()) if bands else []))
     return csv_text(header, rows)
+
+
+def _latitude_bands(analysis: Analysis) -> list[dict[str, float]]:
+    """Equirectangular input: per analysed frame, p1/p99 (%W, cos-scaled) per latitude band, poles included,
+    from the coarse disparity map cached per frame; [] for flat input."""
+    from comfortkit.io.spherical import latitude_band_percentiles
+
+    fov = analysis.source.field_of_view
+    if fov is None or fov.projection != "equirectangular":
+        return []
+    bands = []
+    for index in analysis.frames.frame:
+        preview = analysis.cache.load_preview(int(index))
+        disparity_pct = preview[1] if preview is not None else np.full((1, 1), np.nan, np.float32)
+        bands.append(latitude_band_percentiles(disparity_pct, fov.latitude_range_deg))
+    return bands
+
+
+def _latitude_summary(analysis: Analysis) -> dict | None:
+    """How equirectangular input was handled, and each band's median over frames of its p1/p99 (%W and deg)."""
+    from comfortkit.io.spherical import LATITUDE_BANDS_DEG, POLE_MASK_LATITUDE_DEG, band_name
+
+    bands = _latitude_bands(analysis)
+    if not bands:
+        return None
+    out = {"handling": "disparity scaled by cos(latitude) (true angle at every latitude); rows beyond "
+                       f"±{POLE_MASK_LATITUDE_DEG:g}° masked out of every statistic but these bands",
+           "pole_mask_latitude_deg": POLE_MASK_LATITUDE_DEG, "bands": []}
+    for south, north in LATITUDE_BANDS_DEG:
+        name = band_name(south, north)
+        row = {"south_deg": south, "north_deg": north}
+        for p in (1, 99):
+            values = np.array([b[f"lat_{name}_p{p}_pct"] for b in bands])
+            median = float(np.nanmedian(values)) if np.isfinite(values).any() else None
+            row[f"median_p{p}_pct"] = median
+            row[f"median_p{p}_deg"] = None if median is None else float(analysis.display.parallax_angle_deg(median)) \
+                if isinstance(analysis.display, HeadsetDisplay) else None
+        out["bands"].append(row)
+    return out
 
 
 SHOT_COLUMNS = [f.name for f in fields(ShotScore)]
@@ -90,6 +134,7 @@ def summary(analysis: Analysis) -> dict:
         "counts": {v: verdicts.count(v) for v in VERDICTS},
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
         "as_shown_after_disparity_adjustment": _as_shown(analysis),
+        "latitude": _latitude_summary(analysis),
         "versions": {"comfortkit": __version__, "python": platform.python_version(), "numpy": np.__version__,
                      "opencv": cv2.__version__, "av": av.__version__},
     }
