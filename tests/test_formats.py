@@ -11,11 +11,13 @@ import pytest
 from comfortkit.comfort import budget_limits
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
+from comfortkit.disparity import Disparity
 from comfortkit.io.mvhevc import assign_eyes, decoded_views, eye_of_frame, is_mvhevc, views_by_instant
+from comfortkit.io.spherical import latitude_band_percentiles, latitude_scaled, poles_masked, refuse_projection, spherical_field_of_view
 from comfortkit.io.video import DecodeLog, open_stereo
 
 from conftest import CONGO_TB, SHARED_DATA
-from test_cli_analyze import comfort
+from test_cli_analyze import comfort, rows
 
 MVHEVC = SHARED_DATA / "video" / "mvhevc_spatial_160x120.mp4"
 LEFT_RED, RIGHT_RED = 200, 80
@@ -124,3 +126,41 @@ def test_headset_needs_the_contents_field_of_view(ground_truth_clip, tmp_path, c
     assert result.returncode == 2 and "carries none" in result.stderr and "Traceback" not in result.stderr
     with pytest.raises(UserError, match="impossible"):
         ContentFieldOfView("rectilinear", 190.0, "test")
+
+
+# ---- VR180/360 ----------------------------------------------------------------------------------------------
+
+def test_spherical_metadata_gives_the_views_field_of_view():
+    fov = spherical_field_of_view(CONGO_TB)
+    assert fov.projection == "equirectangular" and fov.hfov_deg == 360.0 and fov.latitude_range_deg == (90.0, -90.0)
+    assert open_stereo(CONGO_TB).field_of_view == fov
+    assert spherical_field_of_view(MVHEVC) is None  # flat spatial video: its hfov comes from vexu instead
+    with pytest.raises(UserError, match="fisheye video.*does not unwarp"):
+        refuse_projection("fisheye", CONGO_TB)
+
+
+def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
+    height = 180  # one row per degree, 90° (top) to -90°
+    disparity = Disparity(np.full((height, 8), 10.0, np.float32), np.ones((height, 8), bool))
+    scaled = latitude_scaled(disparity, (90.0, -90.0))
+    latitudes = 89.5 - np.arange(height)
+    assert np.allclose(scaled.px[:, 0], 10.0 * np.cos(np.radians(latitudes)), atol=1e-5)
+    masked = poles_masked(scaled, (90.0, -90.0))
+    assert np.array_equal(masked.valid[:, 0], np.abs(latitudes) <= 60.0)
+    bands = latitude_band_percentiles(np.where(masked.valid, scaled.px, np.nan) * 100 / 8, (90.0, -90.0))
+    assert math.isnan(bands["lat_n60_n90_p99_pct"]) and bands["lat_n0_n30_p99_pct"] == pytest.approx(125.0, abs=0.1)
+
+
+def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_dir):
+    out = tmp_path / "vr"
+    result = comfort("analyze", str(CONGO_TB), "-o", str(out), "--display", "headset", "--budget", "one-degree",
+                     "--analysis-fps", "0.5", "--width", "480", cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["display"]["projection"] == "equirectangular" and summary["display"]["hfov_deg"] == 360.0
+    assert summary["budget"]["front_max_pct"] == pytest.approx(100 / 360)  # 1° of a 360° image
+    assert [b["south_deg"] for b in summary["latitude"]["bands"]] == [-90, -60, -30, 0, 30, 60]
+    frames = rows(out / "frames.csv")
+    assert "lat_n60_n90_p99_pct" in frames[0] and "lat_s30_n0_p1_pct" in frames[0]
+    for row in frames:
+        assert float(row["angle_p99_deg"]) == pytest.approx(3.6 * float(row["disp_p99_pct"]), abs=1e-3)
