@@ -183,7 +183,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     if decode is None:
         decode = _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
         cache.store_decode(decode)
-    cut_frames = read_cut_list(settings.cuts_file) if settings.cuts_file else decode["cut_frames"]
+    cut_frames = (read_cut_list(settings.cuts_file) if settings.cuts_file
+                  else list(source.shot_starts) if source.shot_starts is not None else decode["cut_frames"])
     frame_count = decode["frame_count"]
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")

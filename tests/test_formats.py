@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import cv2
 import numpy as np
 import pytest
 
@@ -13,6 +14,9 @@ from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
 from comfortkit.disparity import Disparity
 from comfortkit.io.mvhevc import assign_eyes, decoded_views, eye_of_frame, is_mvhevc, views_by_instant
+from comfortkit.io.pairs import shift_zdp
+from comfortkit.io.photos import JpsDescriptor, jps_descriptor, read_photo, with_jps_descriptor
+from comfortkit.synth import shipped_pair
 from comfortkit.io.spherical import latitude_band_percentiles, latitude_scaled, poles_masked, refuse_projection, spherical_field_of_view
 from comfortkit.io.video import DecodeLog, open_stereo
 
@@ -164,3 +168,67 @@ def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_d
     assert "lat_n60_n90_p99_pct" in frames[0] and "lat_s30_n0_p1_pct" in frames[0]
     for row in frames:
         assert float(row["angle_p99_deg"]) == pytest.approx(3.6 * float(row["disp_p99_pct"]), abs=1e-3)
+
+
+# ---- stereo photos ------------------------------------------------------------------------------------------
+
+PHOTO_SHIFT_PX = 12.0
+"""ZDP shift applied to venus (d 3..19.75 px) so the photo has content on both sides of the screen."""
+
+
+@pytest.fixture(scope="module")
+def venus_photo_pair():
+    pair = shift_zdp(shipped_pair("venus"), PHOTO_SHIFT_PX)
+    return pair.left, pair.right, float(np.nanmedian(pair.disparity_px)) * 100.0 / pair.width_px
+
+
+def _jpeg(rgb: np.ndarray) -> bytes:
+    return cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 97])[1].tobytes()
+
+
+def write_photos(folder, left, right) -> dict[str, object]:
+    """The pair as MPO (left first), JPS cross-eyed without header, JPS with a left-first header, PNS cross-eyed."""
+    from PIL import Image
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {name: folder / name for name in ("a.mpo", "b.jps", "c.jps", "d.pns")}
+    Image.fromarray(left).save(paths["a.mpo"], format="MPO", save_all=True, append_images=[Image.fromarray(right)], quality=97)
+    paths["b.jps"].write_bytes(_jpeg(np.concatenate([right, left], axis=1)))
+    header = JpsDescriptor(side_by_side=True, half_width=False, half_height=False, left_first=True)
+    paths["c.jps"].write_bytes(with_jps_descriptor(_jpeg(np.concatenate([left, right], axis=1)), header))
+    paths["d.pns"].write_bytes(cv2.imencode(".png", cv2.cvtColor(np.concatenate([right, left], axis=1), cv2.COLOR_RGB2BGR))[1].tobytes())
+    return paths
+
+
+def test_photo_formats_give_the_left_view_first(tmp_path, venus_photo_pair):
+    left, right, _ = venus_photo_pair
+    paths = write_photos(tmp_path, left, right)
+    assert jps_descriptor(paths["b.jps"].read_bytes()) is None and jps_descriptor(paths["c.jps"].read_bytes()).left_first
+    for path in paths.values():
+        read_left, read_right, how = read_photo(path)
+        assert read_left.shape == left.shape, path
+        assert np.abs(read_left.astype(int) - left).mean() < 3 and np.abs(read_right.astype(int) - right).mean() < 3, how
+
+
+def test_a_folder_of_photos_is_one_report_with_a_shot_per_photo(tmp_path, venus_photo_pair, cache_dir):
+    left, right, truth_p50_pct = venus_photo_pair
+    write_photos(tmp_path / "photos", left, right)
+    out = tmp_path / "report"
+    result = comfort("analyze", str(tmp_path / "photos"), "-o", str(out), "--width", str(left.shape[1]), cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["layout"]["name"] == "photos" and len(summary["layout"]["photos"]) == 4
+    assert len(summary["shots"]) == 4
+    assert truth_p50_pct < -0.5  # the shifted pair is mostly behind the screen: a swapped eye order would read in front
+    for shot in summary["shots"]:
+        assert shot["disp_p50_pct"] == pytest.approx(truth_p50_pct, abs=0.3)
+        assert shot["disp_p1_pct"] < 0 < shot["disp_p99_pct"]
+
+
+def test_a_mono_image_and_an_empty_folder_are_refused(tmp_path, cache_dir):
+    noise = np.random.default_rng(1).integers(0, 255, (120, 320, 3), dtype=np.uint8)
+    cv2.imwrite(str(tmp_path / "mono.png"), noise)
+    (tmp_path / "empty").mkdir()
+    for target, message in ((tmp_path / "mono.png", "does not look like a stereo pair"), (tmp_path / "empty", "holds no stereo photo")):
+        result = comfort("analyze", str(target), "-o", str(tmp_path / "o"), cache=cache_dir)
+        assert result.returncode == 2 and message in " ".join(result.stderr.split()) and "Traceback" not in result.stderr

@@ -170,6 +170,8 @@ class StereoSource:
     right_info: VideoInfo | None = None
     field_of_view: ContentFieldOfView | None = None
     """What one eye's image covers, where the file says (spatial video hfov, spherical projection)."""
+    shot_starts: tuple[int, ...] | None = None
+    """First frame of each new shot when the input fixes them (a folder of photos), else None: detected."""
 
     @property
     def warnings(self) -> tuple[str, ...]:
@@ -231,6 +233,10 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
     early frames (side by side and stacked): a stereo packing has two near-identical views; a mono
     video is refused. Spherical metadata (VR180/360) gives the views' field of view.
     """
+    from comfortkit.io.photos import is_photo_input, open_photos
+
+    if right is None and is_photo_input(path):
+        return open_photos(path, layout, swap_eyes)
     source = _open_source(path, layout, right, swap_eyes)
     if source.right_info is None and source.field_of_view is None:
         from comfortkit.io.spherical import spherical_field_of_view
