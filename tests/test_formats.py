@@ -232,3 +232,43 @@ def test_a_mono_image_and_an_empty_folder_are_refused(tmp_path, cache_dir):
     for target, message in ((tmp_path / "mono.png", "does not look like a stereo pair"), (tmp_path / "empty", "holds no stereo photo")):
         result = comfort("analyze", str(target), "-o", str(tmp_path / "o"), cache=cache_dir)
         assert result.returncode == 2 and message in " ".join(result.stderr.split()) and "Traceback" not in result.stderr
+
+
+# ---- 10-bit input -------------------------------------------------------------------------------------------
+
+def write_main10_sbs(path, left: np.ndarray, right: np.ndarray, frames: int = 6) -> None:
+    """A full-SBS HEVC Main10 clip (libx265, yuv420p10le) of one pair."""
+    import av
+
+    h, w = (left.shape[0] // 2) * 2, (left.shape[1] // 2) * 2
+    packed = np.ascontiguousarray(np.concatenate([left[:h, :w], right[:h, :w]], axis=1))
+    with av.open(str(path), "w") as container:
+        stream = container.add_stream("libx265", rate=24)
+        stream.width, stream.height, stream.pix_fmt = 2 * w, h, "yuv420p10le"
+        stream.options = {"crf": "12", "x265-params": "log-level=error"}
+        for index in range(frames):
+            frame = av.VideoFrame.from_ndarray(packed, format="rgb24").reformat(format="yuv420p10le")
+            frame.pts = index
+            container.mux(stream.encode(frame))
+        container.mux(stream.encode())
+
+
+def test_main10_input_is_matched_on_full_range_8_bit_views(tmp_path, venus_photo_pair, cache_dir):
+    import av
+
+    left, right, truth_p50_pct = venus_photo_pair
+    clip = tmp_path / "main10.mkv"
+    write_main10_sbs(clip, left, right)
+    with av.open(str(clip)) as container:
+        assert container.streams.video[0].codec_context.pix_fmt == "yuv420p10le"
+    source = open_stereo(clip, layout="sbs")  # venus views are 1.1:1, which auto would call half-SBS
+    view, _ = source.views_rgb(next(source.frames(DecodeLog())))
+    original = left[: view.shape[0], : view.shape[1]]
+    assert view.dtype == np.uint8 and np.abs(view.astype(int) - original).mean() < 4   # no level shift or clipping
+    assert abs(int(view.max()) - int(original.max())) <= 6 and abs(int(view.min()) - int(original.min())) <= 6
+    assert len(np.unique(view[..., 1])) >= 0.9 * len(np.unique(original[..., 1]))     # no banding
+    out = tmp_path / "report"
+    result = comfort("analyze", str(clip), "-o", str(out), "--layout", "sbs", "--width", str(source.eye_width_px), cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    shot = json.loads((out / "summary.json").read_text())["shots"][0]
+    assert shot["disp_p50_pct"] == pytest.approx(truth_p50_pct * left.shape[1] / source.eye_width_px, abs=0.3)

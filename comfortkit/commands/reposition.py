@@ -54,6 +54,10 @@ def reposition(
     report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 with the input's audio and subtitles.
     """
+    from comfortkit.io.photos import is_photo_input
+
+    if is_photo_input(input):
+        raise UserError(f"Repositioning stereo photos ('{input}') is not supported yet; `comfort analyze` measures them.")
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
     method = anaglyph_method or chosen["render.anaglyph"]

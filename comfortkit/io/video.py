@@ -132,10 +132,19 @@ def decode_frames(path: Path, fps: float, log_: DecodeLog) -> Iterator[DecodedFr
 
 def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None,
                  interpolation: str = "AREA") -> np.ndarray:
-    """RGB uint8 of a coded frame, scaled by swscale (area filter by default) when a size is given."""
+    """RGB uint8 of a coded frame, scaled by swscale (area filter by default) when a size is given.
+
+    Frames deeper than 8 bits (HEVC Main10, PQ/HLG) go through 16-bit RGB and are rounded to 8 bits
+    here: swscale's direct 10-bit to rgb24 path drops about one level in seven (measured: 201 of
+    234 green levels survive on a Main10 clip), which is banding the matcher would see.
+    """
+    deep = frame.format.components[0].bits > 8
+    target = "rgb48le" if deep else "rgb24"
     if width is None:
-        return frame.to_ndarray(format="rgb24")
-    return frame.reformat(width=width, height=height, format="rgb24", interpolation=interpolation).to_ndarray()
+        rgb = frame.to_ndarray(format=target)
+    else:
+        rgb = frame.reformat(width=width, height=height, format=target, interpolation=interpolation).to_ndarray()
+    return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8) if deep else rgb
 
 
 def frame_thumbnail_bgr(frame: av.VideoFrame, max_width: int) -> np.ndarray:
