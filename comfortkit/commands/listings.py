@@ -10,7 +10,7 @@ from rich.table import Table
 from comfortkit.comfort import budget_limits, create_rule, rule_names
 from comfortkit.commands.options import DisplayOption, EyeSeparationOption, ScreenWidthOption, ViewingDistanceOption
 from comfortkit.console import listing
-from comfortkit.geometry import DISPLAY_PRESETS, display_from_options
+from comfortkit.geometry import DISPLAY_PRESETS, HeadsetDisplay, display_from_options
 from comfortkit.matchers import DEFAULT_MATCHER, describe, names
 
 
@@ -21,6 +21,9 @@ def displays() -> None:
     for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
         table.add_column(column, justify="right", no_wrap=True)
     for d in DISPLAY_PRESETS.values():
+        if isinstance(d, HeadsetDisplay):
+            table.add_row(d.name, "from content", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}", "degrees", "from content")
+            continue
         table.add_row(d.name, f"{d.screen_width_m:.3f}", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}",
                       f"{float(d.pct_from_parallax_angle_deg(1.0)):.2f}", f"{d.divergence_pct:.2f}")
     listing.print(table)
