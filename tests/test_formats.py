@@ -14,7 +14,7 @@ from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
 from comfortkit.disparity import Disparity
 from comfortkit.io.mvhevc import assign_eyes, decoded_views, eye_of_frame, is_mvhevc, views_by_instant
-from comfortkit.io.pairs import shift_zdp
+from comfortkit.io.pairs import shift_image_x, shift_zdp
 from comfortkit.io.photos import JpsDescriptor, jps_descriptor, read_photo, with_jps_descriptor
 from comfortkit.synth import shipped_pair
 from comfortkit.io.spherical import latitude_band_percentiles, latitude_scaled, poles_masked, refuse_projection, spherical_field_of_view
@@ -272,3 +272,29 @@ def test_main10_input_is_matched_on_full_range_8_bit_views(tmp_path, venus_photo
     assert result.returncode == 0, result.stderr
     shot = json.loads((out / "summary.json").read_text())["shots"][0]
     assert shot["disp_p50_pct"] == pytest.approx(truth_p50_pct * left.shape[1] / source.eye_width_px, abs=0.3)
+
+
+def test_reposition_writes_shifted_photos_in_their_format_and_an_anaglyph(tmp_path, cache_dir):
+    pair = shipped_pair("venus")  # d = 3..19.75 px: all in front, far past Sky's 1 %W
+    left, right = pair.left, pair.right
+    paths = write_photos(tmp_path / "photos", left, right)
+    out = tmp_path / "moved"
+    result = comfort("reposition", str(tmp_path / "photos"), "-o", str(out), "--width", str(left.shape[1]),
+                     "--recipe", "tv-sky", cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    plan = rows(out / "zdp.csv")
+    assert len(plan) == 4
+    for row, name in zip(plan, paths):
+        stem, suffix = name.split(".")
+        moved = out / f"{stem}.repositioned.{suffix}"
+        assert (out / f"{stem}.anaglyph.png").is_file()
+        new_left, new_right, how = read_photo(moved)
+        assert new_left.shape == left.shape, how
+        delta_px = float(row["zdp_shift_px"])
+        # the shifted views are the original views moved by -Δ/2 and +Δ/2: d_new = d - Δ
+        expected_left = shift_image_x(left.astype(np.float32), -delta_px / 2)
+        core = slice(int(abs(delta_px)) + 8, left.shape[1] - int(abs(delta_px)) - 8)
+        assert delta_px > 5.0  # pushed back
+        error = np.abs(new_left[:, core].astype(np.float32) - expected_left[:, core]).mean()
+        unshifted = np.abs(new_left[:, core].astype(np.float32) - left[:, core]).mean()
+        assert error < 4 and error < unshifted / 2, (name, error, unshifted)

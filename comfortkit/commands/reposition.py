@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 from typing import Optional
 
+import cv2
 import typer
 from rich.markup import escape
 from rich.table import Table
@@ -18,9 +19,12 @@ from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, layout_by_name
 from comfortkit.pipeline import AnalysisSettings
 from comfortkit.recipe import load_recipe
-from comfortkit.render.anaglyph import METHODS
+from comfortkit.io.photos import PHOTO_SUFFIXES, PhotoSource, read_photo, repositioned_name, write_photo
+from comfortkit.render.anaglyph import METHODS, anaglyph
+from comfortkit.render.hit import shift_views
+from comfortkit.writing import atomic_path
 from comfortkit.render.plan import render_plan
-from comfortkit.render.rerender import rerender
+from comfortkit.render.rerender import FramePlan, rerender
 from comfortkit.report.reposition import shot_rows, write_zdp_outputs
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
@@ -54,10 +58,6 @@ def reposition(
     report/zdp_shots.csv, report/zdp_depth_script.png and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 with the input's audio and subtitles.
     """
-    from comfortkit.io.photos import is_photo_input
-
-    if is_photo_input(input):
-        raise UserError(f"Repositioning stereo photos ('{input}') is not supported yet; `comfort analyze` measures them.")
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
     method = anaglyph_method or chosen["render.anaglyph"]
@@ -78,7 +78,9 @@ def reposition(
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
     written = write_zdp_outputs(plan, limits, title, out_dir)
-    if not dry_run:
+    if not dry_run and isinstance(source, PhotoSource):
+        written += _reposition_photos(source, frame_plan, out_dir, method)
+    elif not dry_run:
         stem = input.stem
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
@@ -90,6 +92,26 @@ def reposition(
             console.print(f"[yellow]warning:[/] {escape(error)}")
     console.print(_shot_table(shot_rows(plan, limits), title))
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
+
+
+def _reposition_photos(source: PhotoSource, plan: FramePlan, out_dir: Path, method: str) -> list[Path]:
+    """Each photo shifted by its planned Δ (scaled to its own width), in its format, plus an anaglyph PNG."""
+    written = []
+    for index, path in enumerate(source.files):
+        left, right, _ = read_photo(path, source.requested_layout)
+        if source.swap_eyes:
+            left, right = right, left
+        scale = left.shape[1] / source.eye_width_px  # plan is in px at the first photo's width
+        left, right = shift_views(left, right, plan.shift_px[index] * scale, left.shape[1], left.shape[0], plan.crop_px[index] * scale,
+                                  window_left_px=plan.window_left_px[index] * scale, window_right_px=plan.window_right_px[index] * scale)
+        name = repositioned_name(path)
+        written.append(write_photo(out_dir / name, PHOTO_SUFFIXES[path.suffix.lower()], left, right))
+        if method != "none":
+            target = out_dir / f"{path.stem}.anaglyph.png"
+            with atomic_path(target) as temporary:
+                temporary.write_bytes(cv2.imencode(".png", cv2.cvtColor(anaglyph(left, right, method), cv2.COLOR_RGB2BGR))[1].tobytes())
+            written.append(target)
+    return written
 
 
 def _shot_table(rows: list[dict], title: str) -> Table:

@@ -197,3 +197,26 @@ def open_photos(path: str | Path, layout: str = "auto", swap_eyes: bool = False)
     reason = views[0][2] if len(files) == 1 else f"{len(files)} stereo photos ({', '.join(kinds)})"
     return PhotoSource(info, PHOTO_LAYOUT, swap_eyes, reason, shot_starts=tuple(range(1, len(files))), files=tuple(files),
                        requested_layout=layout, eyes_how=tuple(v[2] for v in views))
+
+
+def write_photo(target: Path, kind: str, left: np.ndarray, right: np.ndarray) -> Path:
+    """A stereo photo written atomically in format ``kind``: MPO (left first), JPS/PNS (cross-eyed side by
+    side, the formats' default, no header), or a parallel side-by-side PNG for a plain image."""
+    from comfortkit.writing import atomic_path
+
+    with atomic_path(target) as temporary:
+        if kind == "mpo":
+            from PIL import Image
+
+            Image.fromarray(left).save(temporary, format="MPO", save_all=True, append_images=[Image.fromarray(right)], quality=95)
+        else:
+            packed = np.concatenate([right, left] if kind in ("jps", "pns") else [left, right], axis=1)
+            encoding = (".jpg", [cv2.IMWRITE_JPEG_QUALITY, 95]) if kind == "jps" else (".png", [])
+            temporary.write_bytes(cv2.imencode(encoding[0], cv2.cvtColor(packed, cv2.COLOR_RGB2BGR), encoding[1])[1].tobytes())
+    return target
+
+
+def repositioned_name(path: Path) -> str:
+    """Output file name of a repositioned photo: same format, ``.sbs.png`` for a plain packed image."""
+    kind = PHOTO_SUFFIXES[path.suffix.lower()]
+    return f"{path.stem}.repositioned{path.suffix if kind != 'image' else '.sbs.png'}"
