@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -68,6 +69,19 @@ def test_eyes_follow_the_side_data_whatever_order_the_views_come_in():
                 left, right, how = assign_eyes(list(order), stri_reversed)
                 assert how == "Stereo3D side data"
                 assert abs(red(left) - LEFT_RED) < 20 and abs(red(right) - RIGHT_RED) < 20
+
+
+def test_without_eye_side_data_the_stri_box_decides_else_a_warning_says_so():
+    import av
+
+    with av.open(str(CONGO_TB)) as container:  # frames whose Stereo3D side data names no eye (packed top-bottom)
+        first, second = [frame for _, frame in zip(range(2), container.decode(video=0))]
+    assert eye_of_frame(first) is None
+    assert assign_eyes([first, second], True)[:2] == (second, first)
+    assert assign_eyes([first, second], False)[:2] == (first, second)
+    assert assign_eyes([first, second], None)[2] == "unknown"
+    unsure = replace(open_stereo(MVHEVC), eyes_how="unknown")
+    assert "--swap-eyes" in unsure.warnings[0] and "neither view" in unsure.warnings[0]
 
 
 def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir):
