@@ -206,7 +206,8 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
     total = source.info.frame_count
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
         for decoded in source.frames(log):
-            cuts.feed(decoded.index, _cut_view(source, decoded))
+            if source.shot_starts is None:  # shots fixed by the input (photos) need no detector
+                cuts.feed(decoded.index, _cut_view(source, decoded))
             if analysed_frame(decoded.index, fps, settings.analysis_fps):
                 cached = cache.load_frame(decoded.index)
                 if cached is not None:
