@@ -26,6 +26,7 @@ from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_sh
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
+from comfortkit.io.photos import PhotoSource
 from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
@@ -164,6 +165,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
         "cut_threshold": settings.cut_threshold,
     }
+    if isinstance(source, PhotoSource):  # a folder's own identity misses a photo edited in place
+        key["photos"] = [file_identity(path) for path in source.files]
     if _latitude_range(source) is not None:
         key["latitude_handling"] = f"cos-scaled, poles beyond {POLE_MASK_LATITUDE_DEG:g} deg masked"
     cache = AnalysisCache(settings.cache_root or default_cache_root(), key)
