@@ -11,7 +11,7 @@ import math
 from bisect import bisect_left, bisect_right
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Callable
 
@@ -25,7 +25,9 @@ from comfortkit.comfort.frame_stats import FrameStats, frame_stats
 from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_shot
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
-from comfortkit.geometry import DISPLAY_PRESETS, Display
+from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
+from comfortkit.io.photos import PhotoSource
+from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, shots_from_cuts
@@ -169,6 +171,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     ``on_frame(done, total)`` is called as frames are decoded.
     """
     source = source or open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
+    if isinstance(settings.display, HeadsetDisplay):
+        settings = replace(settings, display=settings.display.for_content(source.field_of_view, source.info.path.name))
     display = settings.display
     limits = budget_limits(settings.budget, display)
     lo_pct, hi_pct = search_range_pct(limits, display)
@@ -184,6 +188,10 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
         "cut_threshold": settings.cut_threshold,
     }
+    if isinstance(source, PhotoSource):  # a folder's own identity misses a photo edited in place
+        key["photos"] = [file_identity(path) for path in source.files]
+    if _latitude_range(source) is not None:
+        key["latitude_handling"] = f"cos-scaled, poles beyond {POLE_MASK_LATITUDE_DEG:g} deg masked"
     cache = AnalysisCache(settings.cache_root or default_cache_root(), key)
     decode = cache.load_decode()
     if decode is not None and "frame_times_s" not in decode:
@@ -203,7 +211,8 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     if decode is None:
         decode = _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
         cache.store_decode(decode)
-    cut_frames = list(settings.cut_frames) if settings.cut_frames is not None else decode["cut_frames"]
+    cut_frames = (list(settings.cut_frames) if settings.cut_frames is not None
+                  else list(source.shot_starts) if source.shot_starts is not None else decode["cut_frames"])
     frame_count = decode["frame_count"]
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")
@@ -228,7 +237,8 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
     total = source.info.frame_count
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
         for decoded in source.frames(log):
-            cuts.feed(decoded.index, _cut_view(source, decoded))
+            if source.shot_starts is None:  # shots fixed by the input (photos) need no detector
+                cuts.feed(decoded.index, _cut_view(source, decoded))
             if analysed_frame(decoded.index, fps, settings.analysis_fps):
                 cached = cache.load_frame(decoded.index)
                 if cached is not None:
@@ -258,12 +268,21 @@ def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: S
                  cache: AnalysisCache) -> FrameStats:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
-    stats = frame_stats(decoded.index, decoded.time_s, disparity, search)
+    latitudes = _latitude_range(source)
+    if latitudes is not None:  # equirectangular: degrees at every latitude, poles out of the statistics
+        disparity = latitude_scaled(disparity, latitudes)
+    stats = frame_stats(decoded.index, decoded.time_s, disparity if latitudes is None else poles_masked(disparity, latitudes), search)
     preview_size = (PREVIEW_WIDTH_PX, max(2, int(round(left.shape[0] * PREVIEW_WIDTH_PX / left.shape[1]))))
     pct = np.where(disparity.valid, disparity.px * (100.0 / disparity.width_px), np.nan).astype(np.float32)
     cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
                       cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST))
     return stats
+
+
+def _latitude_range(source: StereoSource) -> tuple[float, float] | None:
+    """(top, bottom) latitude (deg) of equirectangular views, None for flat ones."""
+    fov = source.field_of_view
+    return fov.latitude_range_deg if fov is not None and fov.projection == "equirectangular" else None
 
 
 def _score_shots(shots: list[Shot], stats: list[FrameStats], limits: BudgetLimits, display: Display, fps: float,

@@ -20,6 +20,9 @@ def displays() -> None:
     for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
         table.add_column(column, justify="right", no_wrap=True)
     for d in DISPLAY_PRESETS.values():
+        if isinstance(d, HeadsetDisplay):
+            table.add_row(d.name, "from content", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}", "degrees", "from content")
+            continue
         table.add_row(d.name, f"{d.screen_width_m:.3f}", f"{d.viewing_distance_m:.2f}", f"{d.eye_separation_m:.3f}",
                       f"{float(d.pct_from_parallax_angle_deg(1.0)):.2f}", f"{d.divergence_pct:.2f}")
     listing.print(table)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
+import cv2
 import typer
 from rich.table import Table
 
@@ -14,6 +15,10 @@ from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, Cuts
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
+
+if TYPE_CHECKING:
+    from comfortkit.io.photos import PhotoSource
+    from comfortkit.render.rerender import FramePlan
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
 
@@ -51,6 +56,7 @@ def reposition(
     """
     from comfortkit.cache import prepare_cache_root  # numpy, scipy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.io.layout import LAYOUTS, layout_by_name
+    from comfortkit.io.photos import PhotoSource
     from comfortkit.io.video import open_stereo
     from comfortkit.io.writer import CONTAINERS, OutputSettings, check_output, default_container, dropped_subtitles
     from comfortkit.pipeline import AnalysisSettings
@@ -63,13 +69,13 @@ def reposition(
     method = anaglyph_method or chosen["render.anaglyph"]
     if method != "none" and method not in METHODS:
         raise UserError(f"Unknown anaglyph method '{method}'; choose none or one of: {', '.join(METHODS)}.")
-    if out_layout is not None and layout_by_name(out_layout).name == "two-files":
+    if out_layout is not None and layout_by_name(out_layout).one_view_per_frame:
         raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
     out_dir = out or Path(f"{input.stem}.reposition")
     source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
-    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.name == "two-files" else source.layout)
+    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
     output = OutputSettings(container or default_container(input), subtitles=not no_subtitles)
-    if not dry_run:
+    if not dry_run and not isinstance(source, PhotoSource):
         packed_size, anaglyph_size = output_sizes(source, packed)
         check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
@@ -90,7 +96,9 @@ def reposition(
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
     written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s)
     written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
-    if not dry_run:
+    if not dry_run and isinstance(source, PhotoSource):
+        written += _reposition_photos(source, frame_plan, out_dir, method)
+    elif not dry_run:
         stem, suffix = input.stem, f".{output.container}"
         if dropped := dropped_subtitles(input, output):
             console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
@@ -107,6 +115,33 @@ def reposition(
             warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
     listing.print(_shot_table(shot_rows(plan, limits), title))
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
+
+
+def _reposition_photos(source: PhotoSource, plan: FramePlan, out_dir: Path, method: str) -> list[Path]:
+    """Each photo shifted by its planned Δ (scaled to its own width), in its format, plus an anaglyph PNG."""
+    import cv2
+
+    from comfortkit.io.photos import PHOTO_SUFFIXES, read_photo, repositioned_name, write_photo
+    from comfortkit.render.anaglyph import anaglyph
+    from comfortkit.render.hit import shift_views
+    from comfortkit.writing import atomic_path
+
+    written = []
+    for index, path in enumerate(source.files):
+        left, right, _ = read_photo(path, source.requested_layout)
+        if source.swap_eyes:
+            left, right = right, left
+        scale = left.shape[1] / source.eye_width_px  # plan is in px at the first photo's width
+        left, right = shift_views(left, right, plan.shift_px[index] * scale, left.shape[1], left.shape[0], plan.crop_px[index] * scale,
+                                  window_left_px=plan.window_left_px[index] * scale, window_right_px=plan.window_right_px[index] * scale)
+        name = repositioned_name(path)
+        written.append(write_photo(out_dir / name, PHOTO_SUFFIXES[path.suffix.lower()], left, right))
+        if method != "none":
+            target = out_dir / f"{path.stem}.anaglyph.png"
+            with atomic_path(target) as temporary:
+                temporary.write_bytes(cv2.imencode(".png", cv2.cvtColor(anaglyph(left, right, method), cv2.COLOR_RGB2BGR))[1].tobytes())
+            written.append(target)
+    return written
 
 
 def _shot_table(rows: list[dict], title: str) -> Table:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import logging
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterator
 
@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from comfortkit.errors import UserError
+from comfortkit.geometry import ContentFieldOfView
 from comfortkit.io.layout import LAYOUTS, Layout, layout_by_name, packing_from_aspect
 
 log = logging.getLogger(__name__)
@@ -203,10 +204,19 @@ def _log_missing_tail(info: VideoInfo, decoded_frames: int, end_s: float | None,
 
 def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None,
                  interpolation: str = "AREA") -> np.ndarray:
-    """RGB uint8 of a coded frame, scaled by swscale (area filter by default) when a size is given."""
+    """RGB uint8 of a coded frame, scaled by swscale (area filter by default) when a size is given.
+
+    Frames deeper than 8 bits (HEVC Main10, PQ/HLG) go through 16-bit RGB and are rounded to 8 bits
+    here: swscale's direct 10-bit to rgb24 path drops about one level in seven (measured: 201 of
+    234 green levels survive on a Main10 clip), which is banding the matcher would see.
+    """
+    deep = frame.format.components[0].bits > 8
+    target = "rgb48le" if deep else "rgb24"
     if width is None:
-        return frame.to_ndarray(format="rgb24")
-    return frame.reformat(width=width, height=height, format="rgb24", interpolation=interpolation).to_ndarray()
+        rgb = frame.to_ndarray(format=target)
+    else:
+        rgb = frame.reformat(width=width, height=height, format=target, interpolation=interpolation).to_ndarray()
+    return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8) if deep else rgb
 
 
 def frame_thumbnail_bgr(frame: av.VideoFrame, max_width: int) -> np.ndarray:
@@ -241,6 +251,19 @@ class StereoSource:
     right_info: VideoInfo | None = None
     layout_warning: str | None = None
     """Set when the container's stereo metadata and the pictures disagree."""
+    field_of_view: ContentFieldOfView | None = None
+    """What one eye's image covers, where the file says (spatial video hfov, spherical projection)."""
+    shot_starts: tuple[int, ...] | None = None
+    """First frame of each new shot when the input fixes them (a folder of photos), else None: detected."""
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What the reader could not settle from the file (e.g. which view is which eye)."""
+        return ()
+
+    def format_details(self) -> dict:
+        """Format-specific facts for summary.json's layout block (spatial metadata, ...)."""
+        return {}
 
     @property
     def eye_width_px(self) -> int:
@@ -289,11 +312,16 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
                 swap_eyes: bool = False) -> StereoSource:
     """Probe the input and settle its layout: named, from container metadata, or detected.
 
-    Detection compares the two halves of a few early frames (side by side and stacked): a stereo
-    packing has two near-identical views; a mono video has neither and is refused. Container
-    metadata is checked against the same comparison, and a strong disagreement is a warning.
-    Rotated video and eye views below MIN_EYE_VIEW_PX are refused.
+    Photos and multiview HEVC are recognised first. Detection compares the two halves of a few
+    early frames (side by side and stacked): a stereo packing has two near-identical views; a mono
+    video has neither and is refused. Container metadata is checked against the same comparison,
+    and a strong disagreement is a warning. Rotated video and eye views below MIN_EYE_VIEW_PX are
+    refused. Spherical metadata (VR180/360) gives the views' field of view.
     """
+    from comfortkit.io.photos import is_photo_input, open_photos
+
+    if right is None and is_photo_input(path):
+        return open_photos(path, layout, swap_eyes)
     source = _settle_layout(probe(path), layout, right, swap_eyes)
     _refuse_rotation(source.info)
     eye_w, eye_h = source.layout.stored_eye_size(source.info.frame_width, source.info.frame_height)
@@ -301,10 +329,23 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
         raise UserError(f"'{source.info.path}' holds {eye_w}x{eye_h} px per eye ({source.layout.name}), below the "
                         f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum where one pixel of disparity is still "
                         f"under 0.8 %W of the width.")
+    if source.right_info is None and source.field_of_view is None:
+        from comfortkit.io.spherical import spherical_field_of_view
+
+        field_of_view = spherical_field_of_view(source.info.path)
+        if field_of_view is not None:
+            source = replace(source, field_of_view=field_of_view)
     return source
 
 
 def _settle_layout(info: VideoInfo, layout: str, right: str | Path | None, swap_eyes: bool) -> StereoSource:
+    if right is None and layout in ("auto", "mv-hevc"):
+        from comfortkit.io.mvhevc import is_mvhevc, open_mvhevc
+
+        if is_mvhevc(info.path):
+            return open_mvhevc(info, swap_eyes)
+        if layout == "mv-hevc":
+            raise UserError(f"'{info.path}' is not multiview HEVC (no second layer); choose another --layout.")
     if right is not None:
         right_info = probe(right)
         if (right_info.frame_width, right_info.frame_height) != (info.frame_width, info.frame_height):

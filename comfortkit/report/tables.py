@@ -15,6 +15,7 @@ import numpy as np
 from comfortkit import __version__
 from comfortkit.comfort.frame_stats import share_below_pct
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
+from comfortkit.geometry import HeadsetDisplay
 from comfortkit.pipeline import Analysis
 from comfortkit.writing import write_text_atomic
 
@@ -55,13 +56,56 @@ def frame_columns(analysis: Analysis) -> dict[str, list]:
         "angle_p99_deg": list(display.parallax_angle_deg(table.disp_p99_pct)),
         "divergent_share": list(share_below_pct(histograms, -display.divergence_pct)) if histograms is not None else [],
     }
-    return {name: derived[name] if name in derived else list(getattr(table, name)) for name in FRAME_COLUMNS}
+    columns = {name: derived[name] if name in derived else list(getattr(table, name)) for name in FRAME_COLUMNS}
+    bands = _latitude_bands(analysis)  # equirectangular input: per-latitude p1/p99 (%W)
+    for name in (bands[0] if bands else ()):
+        columns[name] = [band[name] for band in bands]
+    return columns
 
 
 def frames_csv(analysis: Analysis) -> str:
-    """One row per analysed frame (FRAME_COLUMNS)."""
+    """One row per analysed frame (FRAME_COLUMNS, then the latitude bands of equirectangular input)."""
     columns = frame_columns(analysis)
-    return csv_text(FRAME_COLUMNS, zip(*columns.values()))
+    return csv_text(list(columns), zip(*columns.values()))
+
+
+def _latitude_bands(analysis: Analysis) -> list[dict[str, float]]:
+    """Equirectangular input: per analysed frame, p1/p99 (%W, cos-scaled) per latitude band, poles included,
+    from the coarse disparity map cached per frame; [] for flat input."""
+    from comfortkit.io.spherical import latitude_band_percentiles
+
+    fov = analysis.source.field_of_view
+    if fov is None or fov.projection != "equirectangular":
+        return []
+    bands = []
+    for index in analysis.frames.frame:
+        preview = analysis.cache.load_preview(int(index))
+        disparity_pct = preview[1] if preview is not None else np.full((1, 1), np.nan, np.float32)
+        bands.append(latitude_band_percentiles(disparity_pct, fov.latitude_range_deg))
+    return bands
+
+
+def _latitude_summary(analysis: Analysis) -> dict | None:
+    """How equirectangular input was handled, and each band's median over frames of its p1/p99 (%W and deg)."""
+    from comfortkit.io.spherical import LATITUDE_BANDS_DEG, POLE_MASK_LATITUDE_DEG, band_name
+
+    bands = _latitude_bands(analysis)
+    if not bands:
+        return None
+    out = {"handling": "disparity scaled by cos(latitude) (true angle at every latitude); rows beyond "
+                       f"±{POLE_MASK_LATITUDE_DEG:g}° masked out of every statistic but these bands",
+           "pole_mask_latitude_deg": POLE_MASK_LATITUDE_DEG, "bands": []}
+    for south, north in LATITUDE_BANDS_DEG:
+        name = band_name(south, north)
+        row = {"south_deg": south, "north_deg": north}
+        for p in (1, 99):
+            values = np.array([b[f"lat_{name}_p{p}_pct"] for b in bands])
+            median = float(np.nanmedian(values)) if np.isfinite(values).any() else None
+            row[f"median_p{p}_pct"] = median
+            row[f"median_p{p}_deg"] = None if median is None else float(analysis.display.parallax_angle_deg(median)) \
+                if isinstance(analysis.display, HeadsetDisplay) else None
+        out["bands"].append(row)
+    return out
 
 
 SHOT_COLUMNS = [f.name for f in fields(ShotScore)]
@@ -100,7 +144,9 @@ def summary(analysis: Analysis) -> dict:
                   "fps": source.info.fps, "frame_count": analysis.frame_count, "codec": source.info.codec,
                   "start_timecode": analysis.clock.timecode(0), "timecode_from_file": source.info.timecode is not None},
         "layout": {"name": source.layout.name, "description": source.layout.description, "how": source.layout_reason,
-                   "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px},
+                   "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px}
+                  | source.format_details(),
+        "warnings": list(source.warnings),
         "display": asdict(analysis.display) | {"divergence_pct": analysis.display.divergence_pct},
         "budget": {k: clean(v) for k, v in asdict(analysis.limits).items()},
         "matcher": {"name": settings.matcher, "matching_width_px": settings.matching_width_px,
@@ -113,9 +159,28 @@ def summary(analysis: Analysis) -> dict:
         "verdict": worst_verdict(verdicts),
         "counts": {v: verdicts.count(v) for v in VERDICTS},
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
+        "as_shown_after_disparity_adjustment": _as_shown(analysis),
+        "latitude": _latitude_summary(analysis),
         "versions": {"comfortkit": __version__, "python": platform.python_version(), "numpy": np.__version__,
                      "opencv": cv2.__version__, "av": av.__version__},
     }
+
+
+def _as_shown(analysis: Analysis) -> list[dict] | None:
+    """Per shot, spatial video's p1/p99 after the file's horizontal disparity adjustment (None without one)."""
+    from comfortkit.io.mvhevc import MvhevcSource
+
+    source = analysis.source
+    if not isinstance(source, MvhevcSource) or source.spatial.horizontal_disparity_adjustment_pct is None:
+        return None
+    rows = []
+    for shot in analysis.shots:
+        p1, p99 = (float(v) for v in source.spatial.shown_disparity_pct([shot.disp_p1_pct, shot.disp_p99_pct]))
+        values = {"disp_p1_pct": p1, "disp_p99_pct": p99, "angle_p1_deg": float(analysis.display.parallax_angle_deg(p1)),
+                  "angle_p99_deg": float(analysis.display.parallax_angle_deg(p99))}
+        rows.append({"shot": shot.shot, "adjustment_pct": source.spatial.horizontal_disparity_adjustment_pct}
+                    | {k: v if math.isfinite(v) else None for k, v in values.items()})
+    return rows
 
 
 def write_tables(analysis: Analysis, out_dir: Path) -> list[Path]:
