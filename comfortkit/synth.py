@@ -27,8 +27,10 @@ from comfortkit.writing import atomic_path
 def render_right_view(left: np.ndarray, disparity_px: np.ndarray) -> np.ndarray:
     """The right view of a scene seen as ``left`` with dense disparity ``d`` (px, on the left view).
 
-    Disparity is splatted to the right view at ``x_R = x_L - d`` (nearest surface wins), holes
-    are filled from the background, and the right view samples the left at ``x_R + d_R``.
+    Disparity is splatted to the right view at ``x_R = x_L - d`` (nearest surface wins). Holes
+    (disoccluded background, seen by the right eye only) take the background's disparity and show
+    the background mirrored about the hole's background edge, as a real right eye sees more of the
+    background there (not the foreground's edge repeated). The right view samples the left at ``x_R + d_R``.
     """
     height, width = disparity_px.shape
     target = np.rint(np.arange(width)[None, :] - disparity_px).astype(np.int64)
@@ -36,20 +38,97 @@ def render_right_view(left: np.ndarray, disparity_px: np.ndarray) -> np.ndarray:
     rows = np.broadcast_to(np.arange(height)[:, None], (height, width))
     right_disparity = np.full((height, width), -np.inf, dtype=np.float32)
     np.maximum.at(right_disparity, (rows[inside], target[inside]), disparity_px[inside])
-    right_disparity = fill_from_background(right_disparity, np.isfinite(right_disparity))
-    map_x = (np.arange(width, dtype=np.float32)[None, :] + right_disparity).astype(np.float32)
+    known = np.isfinite(right_disparity)
+    right_disparity = fill_from_background(right_disparity, known)
+    source_x = np.broadcast_to(np.arange(width, dtype=np.float32)[None, :], (height, width)).copy()
+    if not known.all() and known.any():
+        columns = np.arange(width)[None, :]
+        previous = np.maximum.accumulate(np.where(known, columns, -1), axis=1)
+        following = np.minimum.accumulate(np.where(known, columns, width)[:, ::-1], axis=1)[:, ::-1]
+        d_previous = np.take_along_axis(right_disparity, np.clip(previous, 0, width - 1), axis=1)
+        d_following = np.take_along_axis(right_disparity, np.clip(following, 0, width - 1), axis=1)
+        background_right = (following < width) & ((previous < 0) | (d_following <= d_previous))
+        mirrored = np.where(background_right, 2 * following - 1 - columns, 2 * previous + 1 - columns)
+        mirrored = np.clip(mirrored, np.where(background_right, following, 0), np.where(background_right, width - 1, previous))
+        mirrored = np.clip(mirrored, 0, width - 1)
+        source_x = np.where(known, source_x, mirrored).astype(np.float32)
+    map_x = (source_x + np.take_along_axis(right_disparity, np.rint(source_x).astype(np.int64), axis=1)).astype(np.float32)
     map_y = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None], (height, width)).astype(np.float32)
     return cv2.remap(left, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
 @dataclass(frozen=True)
+class EyeDefects:
+    """Rig and grading errors of the right eye relative to the left, with exact values (QC ground truth).
+
+    Geometry (px at the eye height H, about the frame centre): the right eye shows the aligned
+    view warped by ``y_R - cy = (1 + scale_pct/100) * (sin(-roll) (x0 - cx) + cos(roll) (y0 - cy))
+    + vertical_px + keystone * X * Y`` (and the matching x), where roll is counter-clockwise as
+    displayed, X = (x - cx)/(W/2) and Y = (y - cy)/(H/2): ``keystone`` is the extra vertical offset
+    at the bottom-right corner (px). ``gain_rgb``: per-channel gain in linear light (sRGB decoded).
+    ``blur_sigma_px``: Gaussian blur of the right eye. ``swapped``: the right eye is stored first.
+    ``not_3d``: "identical" (right = left), "frozen" (the right eye repeats the shot's first
+    frame) or "black". ``delay_frames``: the right eye shows the camera ``delay_frames`` later
+    (sub-frame allowed; needs a ``Pan``).
+    """
+
+    vertical_px: float = 0.0
+    roll_deg: float = 0.0
+    scale_pct: float = 0.0
+    keystone_px: float = 0.0
+    gain_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    blur_sigma_px: float = 0.0
+    swapped: bool = False
+    not_3d: str | None = None
+    delay_frames: float = 0.0
+
+    @property
+    def warps(self) -> bool:
+        return any((self.vertical_px, self.roll_deg, self.scale_pct, self.keystone_px))
+
+
+@dataclass(frozen=True)
+class Pan:
+    """A camera move over the scene (px at the eye size): a steady horizontal pan plus a vertical
+    sway ``vertical_px * sin(2 pi t / period_frames)`` (vertical motion that changes speed, so an eye
+    delay shows)."""
+
+    horizontal_px_per_frame: float = 2.0
+    vertical_px: float = 12.0
+    period_frames: float = 40.0
+
+    def offset_px(self, t_frames: float, frames: int) -> tuple[float, float]:
+        """Camera offset (x, y) at time ``t_frames``, centred over the shot."""
+        x = self.horizontal_px_per_frame * (t_frames - (frames - 1) / 2)
+        return x, self.vertical_px * math.sin(2 * math.pi * t_frames / self.period_frames)
+
+    def margin_px(self, frames: int) -> tuple[int, int]:
+        return (int(math.ceil(abs(self.horizontal_px_per_frame) * (frames + 8) / 2)) + 4, int(math.ceil(abs(self.vertical_px))) + 4)
+
+
+@dataclass(frozen=True)
+class Grade:
+    """An honest colour grade, applied identically to both eyes: gain, lift and saturation in gamma space."""
+
+    gain: float = 1.08
+    lift: float = 6.0
+    saturation: float = 0.85
+
+
+@dataclass(frozen=True)
 class ShotSpec:
-    """A shot of a generated clip: a pair, its length and the ZDP shift Δ (px at the eye width) at its start and end."""
+    """A shot of a generated clip: a pair, its length and the ZDP shift Δ (px at the eye width) at its start and end.
+
+    ``defects`` (the right eye's errors), ``pan`` (a camera move) and ``grade`` are optional.
+    """
 
     pair: str
     frames: int
     start_shift_px: float
     end_shift_px: float | None = None
+    defects: EyeDefects = EyeDefects()
+    pan: Pan | None = None
+    grade: Grade | None = None
 
 
 @dataclass(frozen=True)
@@ -99,10 +178,11 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
                   grain_sigma: float = 0.0) -> GeneratedClip:
     """Write an H.264 stereo clip of the given shots and return its exact ground truth.
 
-    Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``. ``pairs`` maps
-    names to pairs with ground truth; by default the shipped Middlebury pairs are used.
-    ``grain_sigma`` (8-bit levels) adds fresh Gaussian grain to every frame, as film grain makes
-    real footage costlier to code and decode.
+    Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``; a ``Pan`` moves the
+    camera over a larger canvas; ``defects`` then act on the right eye and ``grade`` on both.
+    ``pairs`` maps names to pairs with ground truth; by default the shipped Middlebury pairs are
+    used. ``grain_sigma`` (8-bit levels) adds fresh Gaussian grain to every frame, as film grain
+    makes real footage costlier to code and decode. Depth truth is that of the aligned right eye.
     """
     packing = LAYOUTS[layout]
     truth: list[FrameTruth] = []
@@ -119,24 +199,98 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
                 if shot_number > 1:
                     cut_frames.append(frame_index)
                 pair = (pairs or {}).get(spec.pair) or shipped_pair(spec.pair)
-                left, disparity = _fit_canvas(pair, eye_width_px, eye_height_px)
+                margin_x, margin_y = spec.pan.margin_px(spec.frames) if spec.pan else (0, 0)
+                left_canvas, disparity = _fit_canvas(pair, eye_width_px + 2 * margin_x, eye_height_px + 2 * margin_y)
                 end_shift = spec.start_shift_px if spec.end_shift_px is None else spec.end_shift_px
-                rendered_shift, packed, shot_truth = None, None, None
+                rendered, packed, shot_truth, first_packed = None, None, None, None
                 for i in range(spec.frames):
                     shift = spec.start_shift_px + (end_shift - spec.start_shift_px) * (i / max(1, spec.frames - 1))
-                    if shift != rendered_shift:  # a still shot is rendered once
+                    if rendered is None or rendered[0] != shift:
                         shifted = disparity - np.float32(shift)
-                        packed = _pack(left, render_right_view(left, shifted), packing, stream_w, stream_h)
-                        shot_truth = _frame_truth(frame_index, shot_number, shifted, eye_width_px)
-                        rendered_shift = shift
+                        right_canvas = render_right_view(left_canvas, shifted)
+                    left_at = spec.pan.offset_px(i, spec.frames) if spec.pan else (0.0, 0.0)
+                    right_at = spec.pan.offset_px(i - spec.defects.delay_frames, spec.frames) if spec.pan else (0.0, 0.0)
+                    view = (shift, left_at, right_at)
+                    if view != rendered:  # a still shot is rendered once
+                        origin = (margin_x, margin_y)
+                        left = _crop(left_canvas, origin, left_at, eye_width_px, eye_height_px)
+                        right = _apply_defects(_crop(right_canvas, origin, right_at, eye_width_px, eye_height_px), spec.defects)
+                        if spec.grade:
+                            left, right = _graded(left, spec.grade), _graded(right, spec.grade)
+                        packed = _pack(left, right, packing, stream_w, stream_h)
+                        x0, y0 = margin_x + int(round(left_at[0])), margin_y + int(round(left_at[1]))
+                        shot_truth = _frame_truth(frame_index, shot_number, shifted[y0 : y0 + eye_height_px, x0 : x0 + eye_width_px], eye_width_px)
+                        rendered = view
                     truth.append(replace(shot_truth, frame=frame_index))
                     packed_frame = _with_grain(packed, grain_sigma) if grain_sigma > 0 else packed
+                    first_packed = packed_frame if first_packed is None else first_packed
+                    packed_frame = _eye_faults(packed_frame, first_packed, packing, spec.defects)
                     for packet in stream.encode(av.VideoFrame.from_ndarray(packed_frame, format="rgb24")):
                         container.mux(packet)
                     frame_index += 1
             for packet in stream.encode():
                 container.mux(packet)
     return GeneratedClip(path, eye_width_px, eye_height_px, fps, cut_frames, truth)
+
+
+def _crop(canvas: np.ndarray, origin: tuple[int, int], offset: tuple[float, float], width: int, height: int) -> np.ndarray:
+    """The eye's window of ``canvas`` at ``origin + offset`` (sub-pixel: bicubic)."""
+    x, y = origin[0] + offset[0], origin[1] + offset[1]
+    if x == int(x) and y == int(y):
+        return np.ascontiguousarray(canvas[int(y) : int(y) + height, int(x) : int(x) + width])
+    matrix = np.float32([[1, 0, x], [0, 1, y]])
+    return cv2.warpAffine(canvas, matrix, (width, height), flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REFLECT)
+
+
+def _apply_defects(right: np.ndarray, defects: EyeDefects) -> np.ndarray:
+    """The right eye with the rig errors of ``defects``: one geometric warp, gain in linear light, blur."""
+    if defects.warps:
+        right = _warped(right, defects)
+    if defects.gain_rgb != (1.0, 1.0, 1.0):
+        import colour
+
+        linear = colour.models.eotf_sRGB(right.astype(np.float64) / 255.0) * np.asarray(defects.gain_rgb)
+        right = np.clip(np.rint(colour.models.eotf_inverse_sRGB(np.clip(linear, 0, 1)) * 255.0), 0, 255).astype(np.uint8)
+    if defects.blur_sigma_px > 0:
+        right = cv2.GaussianBlur(right, (0, 0), defects.blur_sigma_px)
+    return right
+
+
+def _warped(image: np.ndarray, defects: EyeDefects) -> np.ndarray:
+    """``image`` shown through EyeDefects' model: each output pixel looks up the aligned view (inverse map)."""
+    height, width = image.shape[:2]
+    cx, cy = (width - 1) / 2, (height - 1) / 2
+    x, y = np.meshgrid(np.arange(width, dtype=np.float64) - cx, np.arange(height, dtype=np.float64) - cy)
+    y = y - defects.vertical_px - defects.keystone_px * (x / (width / 2)) * (y / (height / 2))
+    theta, magnification = math.radians(defects.roll_deg), 1.0 + defects.scale_pct / 100.0
+    # Forward (display CCW by theta, y down): X' = m(cos X + sin Y), Y' = m(-sin X + cos Y); inverse below.
+    source_x = (math.cos(theta) * x - math.sin(theta) * y) / magnification + cx
+    source_y = (math.sin(theta) * x + math.cos(theta) * y) / magnification + cy
+    return cv2.remap(image, source_x.astype(np.float32), source_y.astype(np.float32), cv2.INTER_LANCZOS4, borderMode=cv2.BORDER_REFLECT)
+
+
+def _graded(image: np.ndarray, grade: Grade) -> np.ndarray:
+    grey = image.astype(np.float32).mean(axis=2, keepdims=True)
+    graded = (grey + grade.saturation * (image - grey)) * grade.gain + grade.lift
+    return np.clip(np.rint(graded), 0, 255).astype(np.uint8)
+
+
+def _eye_faults(packed: np.ndarray, first_packed: np.ndarray, packing, defects: EyeDefects) -> np.ndarray:
+    """Faults of the stored eyes: swapped, or a right eye identical to the left, frozen or black."""
+    left, right = packing.split(packed)
+    if defects.not_3d == "identical":
+        right = left
+    elif defects.not_3d == "frozen":
+        right = packing.split(first_packed)[1]
+    elif defects.not_3d == "black":
+        right = np.zeros_like(right)
+    elif defects.not_3d is not None:
+        raise ValueError(f"unknown not_3d fault '{defects.not_3d}' (identical, frozen or black)")
+    if defects.swapped:
+        left, right = right, left
+    if defects.not_3d is None and not defects.swapped:
+        return packed
+    return np.ascontiguousarray(packing.pack(left, right))
 
 
 def _rational_fps(fps: float):
