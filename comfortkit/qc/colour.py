@@ -1,0 +1,76 @@
+"""Brightness, colour and focus of the right eye relative to the left, over matched pixels.
+
+The right view is warped onto the left with the disparity map (``x_R = x_L - d``); only pixels the
+matcher marked valid, inside the right view and not clipped (8-bit levels 5..250 in both eyes)
+count. A frame with fewer than MIN_PIXELS such pixels is not measured (NaN).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from comfortkit.disparity import Disparity
+
+MIN_PIXELS = 2000
+COLOUR_SAMPLES = 4000
+"""Luma and CIEDE2000 are taken on about this many matched pixels (evenly spaced), to bound their cost."""
+BT709_LUMA = np.array([0.2126, 0.7152, 0.0722])
+"""Relative luminance of linear BT.709/sRGB primaries (ITU-R BT.709-6 item 3.2)."""
+
+
+@dataclass(frozen=True)
+class ColourMatch:
+    """``luma_ratio``: mean relative luminance (linear light) right / left; ``colour_delta_e2000``:
+    median CIEDE2000 (CIE 142-2001) between matched pixels; ``sharpness_ratio``: variance of the
+    Laplacian right / left on the matched pixels (< 1: right softer)."""
+
+    luma_ratio: float
+    colour_delta_e2000: float
+    sharpness_ratio: float
+    reason: str = ""
+
+
+def warped_right(right_rgb: np.ndarray, disparity: Disparity, interpolation: int = cv2.INTER_LINEAR) -> tuple[np.ndarray, np.ndarray]:
+    """The right view resampled onto the left's pixels, and where that is valid (matched, inside the view)."""
+    height, width = disparity.px.shape
+    map_x = (np.arange(width, dtype=np.float32)[None, :] - np.nan_to_num(disparity.px)).astype(np.float32)
+    map_y = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None], (height, width))
+    warped = cv2.remap(right_rgb, map_x, np.ascontiguousarray(map_y), interpolation, borderMode=cv2.BORDER_REPLICATE)
+    return warped, disparity.valid & (map_x >= 0) & (map_x <= width - 1)
+
+
+def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity) -> ColourMatch:
+    """Luma ratio, median CIEDE2000 and sharpness ratio of the matched pixels (colour on an even sample of them)."""
+    import colour
+
+    warped, valid = warped_right(right_rgb, disparity)
+    unclipped = cv2.inRange(left_rgb, (5, 5, 5), (250, 250, 250)) & cv2.inRange(warped, (5, 5, 5), (250, 250, 250))
+    matched = cv2.erode(unclipped & valid.view(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    count = int(matched.sum())
+    if count < MIN_PIXELS:
+        nan = float("nan")
+        return ColourMatch(nan, nan, nan, f"too few matched pixels for colour ({count} < {MIN_PIXELS})")
+    sample = np.flatnonzero(matched)[:: max(1, count // COLOUR_SAMPLES)]
+    left_linear = colour.models.eotf_sRGB(left_rgb.reshape(-1, 3)[sample] / 255.0)
+    right_linear = colour.models.eotf_sRGB(warped.reshape(-1, 3)[sample] / 255.0)
+    luma_ratio = float((right_linear @ BT709_LUMA).mean() / max(1e-9, (left_linear @ BT709_LUMA).mean()))
+    lab = [colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)]
+    delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
+    return ColourMatch(luma_ratio, delta_e, sharpness_ratio(left_rgb, right_rgb, disparity, matched))
+
+
+def sharpness_ratio(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, matched: np.ndarray) -> float:
+    """Variance of the Laplacian (Pech-Pacheco et al. 2000) of the right eye / the left, on ``matched``.
+
+    Each view's Laplacian is taken on the view itself; the right one is then looked up at the
+    matching pixels (nearest), so neither interpolation nor warp seams change it.
+    """
+    inner = cv2.erode(matched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    if inner.sum() < MIN_PIXELS:
+        return float("nan")
+    left_laplacian, right_laplacian = (cv2.Laplacian(cv2.cvtColor(v, cv2.COLOR_RGB2GRAY), cv2.CV_32F) for v in (left_rgb, right_rgb))
+    right_laplacian, _ = warped_right(right_laplacian, disparity, cv2.INTER_NEAREST)
+    return float(right_laplacian[inner].var() / max(1e-9, left_laplacian[inner].var()))
