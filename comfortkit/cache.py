@@ -15,9 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from comfortkit.comfort.frame_stats import FrameStats
+from comfortkit.qc.frame import FrameQC
 from comfortkit.writing import atomic_path, write_text_atomic
 
-CACHE_FORMAT = 2
+CACHE_FORMAT = 3
+"""3: frames carry the between-the-eyes QC measures (qc/frame.py), the decode record the eye signals."""
 
 
 def default_cache_root() -> Path:
@@ -47,13 +49,13 @@ class AnalysisCache:
     def _frame_path(self, index: int) -> Path:
         return self.folder / f"frame_{index:07d}.npz"
 
-    def store_frame(self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray) -> None:
-        """Keep a frame's statistics, a small left view and its coarse disparity (%W, NaN invalid)."""
+    def store_frame(self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray, qc: FrameQC | None = None) -> None:
+        """Keep a frame's statistics, a small left view, its coarse disparity (%W, NaN invalid) and its QC measures."""
         scalars = {name: getattr(stats, name) for name in FrameStats.scalar_fields()}
         with atomic_path(self._frame_path(stats.frame)) as temporary:
             with open(temporary, "wb") as f:
-                np.savez(f, scalars=json.dumps(scalars), histogram=stats.histogram,
-                         thumbnail=thumbnail_rgb, disparity_pct=disparity_pct.astype(np.float16))
+                np.savez(f, scalars=json.dumps(scalars), histogram=stats.histogram, thumbnail=thumbnail_rgb,
+                         disparity_pct=disparity_pct.astype(np.float16), qc=json.dumps(qc.to_dict() if qc else None))
 
     def load_frame(self, index: int) -> FrameStats | None:
         path = self._frame_path(index)
@@ -64,6 +66,18 @@ class AnalysisCache:
                 return FrameStats(**json.loads(str(data["scalars"])), histogram=data["histogram"])
         except (OSError, ValueError, KeyError):
             return None  # a damaged entry is recomputed
+
+    def load_qc(self, index: int) -> FrameQC | None:
+        """The QC measures of an analysed frame (None if it was analysed without QC)."""
+        path = self._frame_path(index)
+        if not path.exists():
+            return None
+        try:
+            with np.load(path) as data:
+                values = json.loads(str(data["qc"]))
+        except (OSError, ValueError, KeyError):
+            return None
+        return FrameQC(**values) if values else None
 
     def load_preview(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
         """(thumbnail RGB, disparity %W float32 with NaN) of an analysed frame."""

@@ -28,6 +28,10 @@ from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
+from comfortkit.qc import pipeline as qc
+from comfortkit.qc.frame import FrameQC
+from comfortkit.qc.limits import QCLimits
+from comfortkit.qc.shot import ShotQC
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
 
 PREVIEW_WIDTH_PX = 240
@@ -53,6 +57,8 @@ class AnalysisSettings:
     cut_threshold: float = 27.0
     max_jump_pct: float = DEFAULT_MAX_JUMP_PCT
     cache_root: Path | None = None
+    qc: bool = True
+    qc_limits: QCLimits = field(default_factory=QCLimits)
 
     def __post_init__(self) -> None:
         if not (self.analysis_fps > 0 and math.isfinite(self.analysis_fps)):
@@ -107,6 +113,9 @@ class Analysis:
     decode_errors: list[str]
     missing_frames: list[tuple[int, int]]
     cache: AnalysisCache
+    qc_frames: list[FrameQC] = field(default_factory=list)
+    """Between-the-eyes measures of the analysed frames (as ``frame_stats``; empty with QC off)."""
+    qc_shots: list[ShotQC] = field(default_factory=list)
 
     @property
     def display(self) -> Display:
@@ -159,7 +168,7 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         "layout": source.layout.name, "swap_eyes": source.swap_eyes, "matcher": settings.matcher,
         "weights": file_identity(Path(settings.matcher_weights)) if settings.matcher_weights else None,
         "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
-        "cut_threshold": settings.cut_threshold,
+        "cut_threshold": settings.cut_threshold, "qc": settings.qc,
     }
     cache = AnalysisCache(settings.cache_root or default_cache_root(), key)
     decode = cache.load_decode()
@@ -185,8 +194,12 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     shots = shots_from_cuts(cut_frames, frame_count)
     ordered = [stats[i] for i in sorted(stats)]
     scores = _score_shots(shots, ordered, limits, display, fps, settings.max_jump_pct)
+    qc_frames, qc_shots = [], []
+    if settings.qc:
+        qc_frames, qc_shots, scores = qc.judge_shots(shots, scores, [cache.load_qc(s.frame) for s in ordered], decode, settings.qc_limits,
+                                                     source.eye_height_px)
     return Analysis(source, settings, limits, search, frame_count, FrameTable.build(ordered, shots), ordered, scores,
-                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache)
+                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache, qc_frames, qc_shots)
 
 
 def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher, search: SearchRange,
@@ -198,15 +211,18 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
     pending: deque[Future] = deque()
     last_index = -1
     total = source.info.frame_count
+    signals = qc.EyeSignals(source.eye_height_px) if settings.qc else None
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
         for decoded in source.frames(log):
             cuts.feed(decoded.index, _cut_view(source, decoded))
+            if signals:
+                signals.feed(decoded.index, *qc.eye_lumas(source, decoded))
             if analysed_frame(decoded.index, fps, settings.analysis_fps):
                 cached = cache.load_frame(decoded.index)
                 if cached is not None:
                     stats[decoded.index] = cached
                 else:
-                    pending.append(pool.submit(_match_frame, source, decoded, matcher, search, settings.matching_width_px, cache))
+                    pending.append(pool.submit(_match_frame, source, decoded, matcher, search, settings.matching_width_px, cache, settings.qc))
             while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
                 result = pending.popleft().result()
                 stats[result.frame] = result
@@ -217,7 +233,7 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
             result = future.result()
             stats[result.frame] = result
     return {"frame_count": last_index + 1, "cut_frames": cuts.cut_frames, "errors": log.errors,
-            "missing_frames": log.missing_frames, "comfortkit": __version__}
+            "missing_frames": log.missing_frames, "comfortkit": __version__, "eye_signals": signals.record() if signals else None}
 
 
 def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
@@ -227,14 +243,15 @@ def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
 
 
 def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: SearchRange, width: int,
-                 cache: AnalysisCache) -> FrameStats:
+                 cache: AnalysisCache, with_qc: bool = False) -> FrameStats:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
     stats = frame_stats(decoded.index, decoded.time_s, disparity, search)
     preview_size = (PREVIEW_WIDTH_PX, max(2, int(round(left.shape[0] * PREVIEW_WIDTH_PX / left.shape[1]))))
     pct = np.where(disparity.valid, disparity.px * (100.0 / disparity.width_px), np.nan).astype(np.float32)
+    frame_qc = qc.frame_qc(decoded.index, left, right, disparity, source.eye_height_px) if with_qc else None
     cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
-                      cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST))
+                      cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST), frame_qc)
     return stats
 
 

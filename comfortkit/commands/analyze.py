@@ -19,6 +19,7 @@ from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.geometry import display_from_options
 from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
+from comfortkit.qc.limits import QCLimits
 from comfortkit.report.plots import write_plots
 from comfortkit.report.tables import write_tables
 from comfortkit.synth import SAMPLE_SHOTS, generate_clip
@@ -63,6 +64,8 @@ def analyze(
     max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
+    no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
+    qc_limit: list[str] = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False),
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
@@ -73,6 +76,7 @@ def analyze(
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
     if sample == (input is not None):
         raise UserError("Give one input video, or --sample for the built-in clip.")
+    qc_limits = QCLimits().overridden(qc_limit)
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
@@ -82,7 +86,7 @@ def analyze(
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
     settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
                                 analysis_fps=analysis_fps, matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold,
-                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
+                                max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar)
         source = result.source

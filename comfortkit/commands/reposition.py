@@ -65,7 +65,8 @@ def reposition(
     ensure_writable_folder(out_dir)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
-                                matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir)
+                                matching_width_px=width, cuts_file=cuts, cut_threshold=cut_threshold, cache_root=cache_dir,
+                                qc_limits=chosen.qc_limits)
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar)
     source = analysis.source

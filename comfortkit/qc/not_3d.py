@@ -15,7 +15,7 @@ import numpy as np
 
 IDENTICAL_LEVELS = 1.0
 FROZEN_SHARE = 0.1
-MOVING_LEVELS = 0.5
+MOVING_LEVELS = 1.5
 BLACK_LEVEL = 32.0
 """Brightest level of an eye counted as black (video black is 16 in limited range)."""
 

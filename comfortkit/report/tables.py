@@ -16,6 +16,8 @@ from comfortkit import __version__
 from comfortkit.comfort.frame_stats import share_below_pct
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
 from comfortkit.pipeline import Analysis
+from comfortkit.qc.shot import COLUMNS as QC_COLUMNS, ShotQC
+from comfortkit.qc.verdicts import qc_terms
 from comfortkit.writing import write_text_atomic
 
 def _number(value) -> str:
@@ -48,16 +50,25 @@ def frames_csv(analysis: Analysis) -> str:
                      table.disp_p50_pct[i], table.disp_p95_pct[i], table.disp_p99_pct[i], table.behind_share[i],
                      table.valid_share[i], angle_p1[i], angle_p99[i], divergent[i],
                      table.window_left_share[i], table.window_right_share[i], table.range_edge_share[i]])
+    if analysis.qc_frames:
+        header, rows = header + QC_FRAME_COLUMNS, [row + [getattr(q, c) for c in QC_FRAME_COLUMNS] for row, q in zip(rows, analysis.qc_frames)]
     return csv_text(header, rows)
 
 
 SHOT_COLUMNS = [f.name for f in fields(ShotScore)]
+QC_FRAME_COLUMNS = ["vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000",
+                    "sharpness_ratio", "feature_matches", "order_votes_in", "order_votes_swapped"]
+QC_SHOT_COLUMNS = QC_COLUMNS
 
 
-def shots_csv(shots: list[ShotScore]) -> str:
-    """One row per shot; ``reasons`` joined with '; '."""
+def shots_csv(shots: list[ShotScore], qc_shots: list[ShotQC] | None = None) -> str:
+    """One row per shot; ``reasons`` joined with '; '; with QC its pooled measures and ``qc_terms`` (MovieLabs)."""
     rows = [[getattr(s, c) if c != "reasons" else "; ".join(s.reasons) for c in SHOT_COLUMNS] for s in shots]
-    return csv_text(SHOT_COLUMNS, rows)
+    if not qc_shots:
+        return csv_text(SHOT_COLUMNS, rows)
+    cell = lambda v: "" if v is None else str(v).lower() if isinstance(v, bool) else v  # noqa: E731
+    rows = [row + [cell(getattr(q, c)) for c in QC_SHOT_COLUMNS] + [qc_terms(s.reasons)] for row, s, q in zip(rows, shots, qc_shots)]
+    return csv_text(SHOT_COLUMNS + QC_SHOT_COLUMNS + ["qc_terms"], rows)
 
 
 def summary(analysis: Analysis) -> dict:
@@ -87,6 +98,8 @@ def summary(analysis: Analysis) -> dict:
         "verdict": worst_verdict(verdicts),
         "counts": {v: verdicts.count(v) for v in VERDICTS},
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
+        "qc": {"limits": asdict(settings.qc_limits), "eye_height_px": source.eye_height_px,
+               "shots": [{k: clean(v) for k, v in asdict(q).items()} for q in analysis.qc_shots]} if settings.qc else None,
         "versions": {"comfortkit": __version__, "python": platform.python_version(), "numpy": np.__version__,
                      "opencv": cv2.__version__, "av": av.__version__},
     }
@@ -95,7 +108,7 @@ def summary(analysis: Analysis) -> dict:
 def write_tables(analysis: Analysis, out_dir: Path) -> list[Path]:
     paths = [out_dir / "frames.csv", out_dir / "shots.csv", out_dir / "summary.json"]
     write_text_atomic(paths[0], frames_csv(analysis))
-    write_text_atomic(paths[1], shots_csv(analysis.shots))
+    write_text_atomic(paths[1], shots_csv(analysis.shots, analysis.qc_shots))
     write_text_atomic(paths[2], json.dumps(summary(analysis), indent=2, default=_json_default) + "\n")
     return paths
 

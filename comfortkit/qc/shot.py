@@ -1,0 +1,71 @@
+"""A shot's between-the-eyes measures, pooled from its analysed frames and its frames' eye signals."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from comfortkit.qc.eye_delay import eye_delay_frames
+from comfortkit.qc.eye_order import eye_order
+from comfortkit.qc.frame import FrameQC
+from comfortkit.qc.not_3d import not_3d_frames
+from comfortkit.shots import Shot
+
+POOLED = ("vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000", "sharpness_ratio")
+"""Per-frame measures pooled as the median over the shot's analysed frames that measured them."""
+
+
+@dataclass(frozen=True)
+class ShotQC:
+    """Pooled measures (units as in FrameQC); ``eyes_swapped`` None = not decided; ``not_measured``: reasons."""
+
+    shot: int
+    vertical_px: float
+    vertical_p95_px: float
+    roll_deg: float
+    scale_pct: float
+    keystone: float
+    luma_ratio: float
+    colour_delta_e2000: float
+    sharpness_ratio: float
+    eyes_swapped: bool | None
+    eyes_swapped_confidence: float
+    not_3d_share: float
+    eye_delay_frames: float
+    not_measured: tuple[str, ...]
+
+
+COLUMNS = [name for name in ShotQC.__dataclass_fields__ if name not in ("shot", "not_measured")]
+
+
+def shot_qc(shot: Shot, frames: list[FrameQC], signals: dict[str, np.ndarray] | None) -> ShotQC:
+    """Pool a shot: medians of the frame measures, eye order from the summed votes, not-3D and delay from the signals."""
+    pooled: dict[str, float] = {}
+    missing: list[str] = []
+    for name in POOLED:
+        values = [getattr(f, name) for f in frames if math.isfinite(getattr(f, name))]
+        pooled[name] = float(np.median(values)) if values else float("nan")
+    for group, name in (("geometry (vertical, roll, scale)", "vertical_px"), ("colour and focus", "luma_ratio")):
+        if not math.isfinite(pooled[name]):
+            why = Counter(r for f in frames for r in f.reason.split("; ") if r).most_common(1)
+            missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
+    swapped, confidence, why = eye_order(sum(f.order_votes_in for f in frames), sum(f.order_votes_swapped for f in frames))
+    if why:
+        missing.append(f"eye order: {why}")
+    not_3d_share, delay = float("nan"), float("nan")
+    if signals is not None:
+        inside = (signals["frames"] >= shot.start_frame) & (signals["frames"] <= shot.end_frame)
+        shot_signals = {k: v[inside] for k, v in signals.items()}
+        first = shot_signals["frames"] == shot.start_frame  # motion across the cut is not this shot's
+        for name in ("dy_left_px", "dy_right_px", "change_left", "change_right"):
+            shot_signals[name] = np.where(first, np.nan, shot_signals[name])
+        if inside.any():
+            not_3d_share = float(not_3d_frames(shot_signals)["not_3d"].mean())
+        delay, why = eye_delay_frames(shot_signals["dy_left_px"], shot_signals["dy_right_px"])
+        if why:
+            missing.append(f"eye delay: {why}")
+    return ShotQC(shot.shot, **pooled, eyes_swapped=swapped, eyes_swapped_confidence=confidence, not_3d_share=not_3d_share,
+                  eye_delay_frames=delay, not_measured=tuple(missing))

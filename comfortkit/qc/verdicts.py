@@ -1,0 +1,73 @@
+"""QC verdicts of a shot: each measure against its limit, reasons naming measure, value and limit, MovieLabs terms.
+
+MovieLabs' QC vocabulary (3D category: CONVERGENCE-DISTANCE, CONVERGENCE-PLACEMENT, FORMAT,
+FRAME-VIOLATION, GHOSTING, NOT-3D, SWAPPED-EYES, TIMED-TEXT, OTHER; STEREO.md §8) has no term for
+rig geometry, colour or timing errors: those are OTHER.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from comfortkit.comfort.scoring import ShotScore, worst_verdict
+from comfortkit.qc.limits import FAIL_FACTOR, NOT_3D_FAIL_SHARE, QCLimits
+from comfortkit.qc.shot import ShotQC
+
+TERM_OF_REASON = (
+    ("swapped eyes", "SWAPPED-EYES"), ("not 3-D", "NOT-3D"), ("window violation", "FRAME-VIOLATION"),
+    ("depth jump at the cut", "CONVERGENCE-PLACEMENT"), ("%W", "CONVERGENCE-DISTANCE"), ("divergence", "CONVERGENCE-DISTANCE"),
+    ("vertical offset", "OTHER"), ("roll", "OTHER"), ("scale", "OTHER"), ("luma ratio", "OTHER"), ("CIEDE2000", "OTHER"),
+    ("eye delay", "OTHER"),
+)
+"""First matching phrase of a reason → its MovieLabs QC term."""
+
+
+def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
+    """``level: text`` reasons of a shot's QC measures (``not measured: …`` changes no verdict)."""
+    reasons: list[str] = []
+
+    def against(measure: str, value: float, excess: float, limit: float, unit: str, shown: str) -> None:
+        """``excess`` (>= 0) is compared with ``limit``: warn past it, fail past FAIL_FACTOR x it."""
+        if not math.isfinite(value) or excess <= limit:
+            return
+        level = "fail" if excess > FAIL_FACTOR * limit else "warn"
+        reasons.append(f"{level}: {measure} {shown} {unit} beyond the limit {limit:.2f} {unit}".replace("  ", " "))
+
+    vertical_limit = limits.vertical_limit_px(eye_height_px)
+    against("vertical offset", qc.vertical_px, abs(qc.vertical_px), vertical_limit, "px", f"{qc.vertical_px:+.2f}")
+    against("roll", qc.roll_deg, abs(qc.roll_deg), limits.roll_max_deg, "deg", f"{qc.roll_deg:+.2f}")
+    against("scale", qc.scale_pct, abs(qc.scale_pct), limits.scale_max_pct, "%", f"{qc.scale_pct:+.2f}")
+    against("luma ratio", qc.luma_ratio, abs(qc.luma_ratio - 1.0), limits.luma_ratio_tolerance, "",
+            f"{qc.luma_ratio:.3f} (off by {abs(qc.luma_ratio - 1):.3f})")
+    against("colour difference CIEDE2000", qc.colour_delta_e2000, qc.colour_delta_e2000, limits.delta_e_max, "", f"{qc.colour_delta_e2000:.2f}")
+    if math.isfinite(qc.eye_delay_frames) and abs(qc.eye_delay_frames) > limits.eye_delay_max_frames:
+        side = "right" if qc.eye_delay_frames > 0 else "left"
+        reasons.append(f"fail: eye delay {qc.eye_delay_frames:+.2f} frames ({side} eye late) beyond the limit "
+                       f"{limits.eye_delay_max_frames:.2f} frames")
+    if qc.eyes_swapped:
+        reasons.append(f"fail: swapped eyes (confidence {qc.eyes_swapped_confidence:.2f}, from the half-occlusions at depth edges)")
+    if math.isfinite(qc.not_3d_share) and qc.not_3d_share > NOT_3D_FAIL_SHARE:
+        reasons.append(f"fail: not 3-D in {100 * qc.not_3d_share:.0f} % of the frames (an eye identical, frozen or black; "
+                       f"limit {100 * NOT_3D_FAIL_SHARE:.0f} %)")
+    reasons += [f"not measured: {text}" for text in qc.not_measured]
+    return reasons
+
+
+def with_qc(score: ShotScore, qc: ShotQC, limits: QCLimits, eye_height_px: int) -> ShotScore:
+    """``score`` with the QC reasons added and its verdict the worse of both."""
+    extra = qc_reasons(qc, limits, eye_height_px)
+    levels = [r.split(":", 1)[0] for r in extra if not r.startswith("not measured")]
+    return replace(score, verdict=worst_verdict([score.verdict, *levels]), reasons=score.reasons + tuple(extra))
+
+
+def qc_terms(reasons) -> str:
+    """The MovieLabs terms of the verdict-changing reasons, each once, joined with ';'."""
+    terms: list[str] = []
+    for reason in reasons:
+        if reason.startswith("not measured"):
+            continue
+        term = next((t for phrase, t in TERM_OF_REASON if phrase in reason), "OTHER")
+        if term not in terms:
+            terms.append(term)
+    return ";".join(terms)
