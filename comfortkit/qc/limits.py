@@ -32,8 +32,9 @@ class QCLimits:
     """Size mismatch (BT.2293-0 detection)."""
     luma_ratio_tolerance: float = 0.1
     """House default: |luma_ratio - 1| (about 0.14 stop); a beam splitter alone can cost 1.5 stops (STEREO.md §8)."""
-    delta_e_max: float = 3.0
-    """House default: median CIEDE2000 between matched pixels (clean graded pairs measure < 1.5)."""
+    delta_e_max: float = 5.0
+    """House default: median CIEDE2000 between matched pixels (clean generated clips measure 1-2, the real
+    top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it)."""
     eye_delay_max_frames: float = 0.5
     """House default: past half a frame the delay rounds to a whole frame, which fails. MSU (Ploshkin &
     Vatolin 2018) put the least noticeable shift at 0.10 frame, below this measure's resolution."""

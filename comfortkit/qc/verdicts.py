@@ -23,6 +23,15 @@ TERM_OF_REASON = (
 """First matching phrase of a reason → its MovieLabs QC term."""
 
 
+QC_PHRASES = ("vertical offset", "roll", "scale", "luma ratio", "CIEDE2000", "eye delay", "swapped eyes", "not 3-D",
+              "geometry (", "colour and focus", "eye order")
+"""Phrases that mark a reason as one of this package's (qc_reasons writes them)."""
+
+
+def is_qc_reason(reason: str) -> bool:
+    return any(phrase in reason for phrase in QC_PHRASES)
+
+
 def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
     """``level: text`` reasons of a shot's QC measures (``not measured: …`` changes no verdict)."""
     reasons: list[str] = []

@@ -18,6 +18,7 @@ from matplotlib.colors import TwoSlopeNorm  # noqa: E402
 from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT  # noqa: E402
 from comfortkit.comfort.scoring import ShotScore  # noqa: E402
 from comfortkit.pipeline import Analysis  # noqa: E402
+from comfortkit.report.qc_plots import draw_qc_panel, draw_qc_strip, sheet_figure  # noqa: E402
 from comfortkit.writing import atomic_path  # noqa: E402
 
 FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
@@ -73,16 +74,16 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     ax.set_xlim(0, end_s)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
-    ax.set_title(f"Depth script (strip: shot verdict ok/warn/fail): {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}")
+    ax.set_title(f"Depth script (strips: shot verdict, then QC verdict, ok/warn/fail): {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}")
     ax.legend(loc="lower left", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
+    draw_qc_strip(ax, analysis)
     return _save(figure, path)
 
 
 def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     """Histogram against the budget, the worst frame with a signed disparity map, parallax over time."""
-    figure, (hist_ax, image_ax, time_ax) = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained",
-                                                        gridspec_kw={"width_ratios": [1.1, 1.3, 1.1]})
+    figure, (hist_ax, image_ax, time_ax), qc_cell = sheet_figure(analysis)
     stats = [s for s in analysis.frame_stats if shot.start_frame <= s.frame <= shot.end_frame]
     centres = (HISTOGRAM_EDGES_PCT[:-1] + HISTOGRAM_EDGES_PCT[1:]) / 2
     if stats:
@@ -135,6 +136,8 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     time_ax.grid(alpha=0.3)
     reasons = "\n".join(shot.reasons) if shot.reasons else "within budget"
     figure.suptitle(reasons, fontsize=8, x=0.01, ha="left")
+    if qc_cell is not None:
+        draw_qc_panel(figure, qc_cell, analysis, shot)
     return _save(figure, path)
 
 
