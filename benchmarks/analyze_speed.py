@@ -7,7 +7,8 @@ The clip is rendered from the shipped Middlebury pairs and scikit-image's motorc
 benchmarks/.clips for reruns. Timed, on the same file, in this order:
   decode-only: PyAV decode of every frame (threaded, as the pipeline decodes), no conversion;
   decode+RGB:  the same plus conversion of every frame to RGB;
-  analyze:     `comfortkit.pipeline.analyze` at default settings with an empty cache;
+  analyze:     `comfortkit.pipeline.analyze` at default settings (QC on) with an empty cache;
+  analyze --no-qc: the same without the between-the-eyes QC (issue 10: QC adds <= 25 %);
   report:      writing the CSV/JSON/PNG report.
 Targets (issue 2): analyze / decode-only <= 2.0, and analyze >= 4x real time at 24 fps.
 """
@@ -66,6 +67,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=HERE / "results")
     args = parser.parse_args()
     clip = make_clip(args.seconds)
+    load_before = " ".join(open("/proc/loadavg").read().split()[:3])
     with av.open(str(clip)) as container:
         stream = container.streams.video[0]
         bitrate_mbps = clip.stat().st_size * 8 / float(stream.duration * stream.time_base) / 1e6
@@ -83,6 +85,9 @@ def main() -> None:
         write_tables(result, out)
         write_plots(result, out / "report")
         report_s = time.perf_counter() - start
+        start = time.perf_counter()
+        analyze(clip, AnalysisSettings(cache_root=cache / "no-qc", qc=False))
+        no_qc_s = time.perf_counter() - start
     finally:
         shutil.rmtree(cache, ignore_errors=True)
         shutil.rmtree(out, ignore_errors=True)
@@ -92,7 +97,8 @@ def main() -> None:
         "bitrate_mbps": round(bitrate_mbps, 2), "matcher": settings.matcher, "analysis_fps": settings.analysis_fps,
         "matching_width_px": settings.matching_width_px, "analysed_frames": len(result.frame_stats), "shots_found": len(result.shots),
         "decode_only_s": round(decode_s, 2), "decode_rgb_s": round(decode_rgb_s, 2), "analyze_s": round(analyze_s, 2),
-        "report_s": round(report_s, 2), "analyze_over_decode_only": round(analyze_s / decode_s, 2),
+        "report_s": round(report_s, 2), "analyze_no_qc_s": round(no_qc_s, 2), "qc_over_no_qc": round(analyze_s / no_qc_s, 3),
+        "load_average_1_5_15": load_before + "/" + " ".join(open("/proc/loadavg").read().split()[:3]), "analyze_over_decode_only": round(analyze_s / decode_s, 2),
         "analyze_over_decode_rgb": round(analyze_s / decode_rgb_s, 2), "realtime_factor": round(duration_s / analyze_s, 2),
         "decode_fps": round(frames / decode_s, 1), "analyze_fps": round(frames / analyze_s, 1),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU",
@@ -109,7 +115,10 @@ def main() -> None:
         f"| decode only | {decode_s:.2f} | {frames / decode_s:.0f} |",
         f"| decode + RGB conversion | {decode_rgb_s:.2f} | {frames / decode_rgb_s:.0f} |",
         f"| analyze (default settings, empty cache) | {analyze_s:.2f} | {frames / analyze_s:.0f} |",
+        f"| analyze --no-qc (same, QC off) | {no_qc_s:.2f} | {frames / no_qc_s:.0f} |",
         f"| report (CSV, JSON, PNG) | {report_s:.2f} | |", "",
+        f"- QC on / QC off: **{numbers['qc_over_no_qc']}** (target <= 1.25)",
+        f"- load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}",
         f"- analyze / decode-only: **{numbers['analyze_over_decode_only']}** (target <= 2.0)",
         f"- analyze / decode+RGB: {numbers['analyze_over_decode_rgb']}",
         f"- real-time factor: **{numbers['realtime_factor']}x** (target >= 4x at 24 fps)", "",
