@@ -134,3 +134,20 @@ def test_no_qc_switches_it_off(qc_run, tmp_path):
     clip, _ = qc_run
     result = analyze(clip.path, AnalysisSettings(analysis_fps=1.0, matching_width_px=320, cache_root=tmp_path / "cache", qc=False))
     assert result.qc_shots == [] and not any("not 3-D" in r or "roll" in r for s in result.shots for r in s.reasons)
+
+
+def test_limits_come_from_recipes_and_the_command_line(tmp_path):
+    import subprocess
+    import sys
+
+    from comfortkit.errors import UserError
+    from comfortkit.recipe import parse_recipe
+
+    recipe = parse_recipe("[budget]\nroll_max_deg = 0.2\nvertical_max_px = 4\n", "qc", "test")
+    assert recipe.qc_limits.roll_max_deg == 0.2 and recipe.qc_limits.vertical_limit_px(540) == pytest.approx(2.0)
+    with pytest.raises(UserError, match="budget.scale_max_pct"):
+        parse_recipe("[budget]\nscale_max_pct = -1\n", "qc", "test")
+    result = subprocess.run([sys.executable, "-m", "comfortkit", "analyze", "--sample", "-o", str(tmp_path / "out"), "--qc-limit", "roll=1"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "Unknown QC limit 'roll'" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "out" / "shots.csv").exists()
