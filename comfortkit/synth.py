@@ -24,14 +24,21 @@ from comfortkit.writing import atomic_path
 
 
 
-def render_right_view(left: np.ndarray, disparity_px: np.ndarray) -> np.ndarray:
+DISOCCLUSIONS = ("repeat", "mirror")
+
+
+def render_right_view(left: np.ndarray, disparity_px: np.ndarray, disocclusion: str = "repeat") -> np.ndarray:
     """The right view of a scene seen as ``left`` with dense disparity ``d`` (px, on the left view).
 
     Disparity is splatted to the right view at ``x_R = x_L - d`` (nearest surface wins). Holes
-    (disoccluded background, seen by the right eye only) take the background's disparity and show
-    the background mirrored about the hole's background edge, as a real right eye sees more of the
-    background there (not the foreground's edge repeated). The right view samples the left at ``x_R + d_R``.
+    (disoccluded background, seen by the right eye only) take the background's disparity and
+    sample the left view there, which repeats the foreground's edge (``repeat``); with ``mirror``
+    holes inside the frame show the background mirrored about the hole's background edge, as a
+    real right eye sees more background there (eye-order QC needs that). The right view samples
+    the left at ``x_R + d_R``.
     """
+    if disocclusion not in DISOCCLUSIONS:
+        raise ValueError(f"disocclusion must be one of {DISOCCLUSIONS}, not {disocclusion!r}")
     height, width = disparity_px.shape
     target = np.rint(np.arange(width)[None, :] - disparity_px).astype(np.int64)
     inside = (target >= 0) & (target < width)
@@ -41,17 +48,18 @@ def render_right_view(left: np.ndarray, disparity_px: np.ndarray) -> np.ndarray:
     known = np.isfinite(right_disparity)
     right_disparity = fill_from_background(right_disparity, known)
     source_x = np.broadcast_to(np.arange(width, dtype=np.float32)[None, :], (height, width)).copy()
-    if not known.all() and known.any():
+    if disocclusion == "mirror" and not known.all() and known.any():
         columns = np.arange(width)[None, :]
         previous = np.maximum.accumulate(np.where(known, columns, -1), axis=1)
         following = np.minimum.accumulate(np.where(known, columns, width)[:, ::-1], axis=1)[:, ::-1]
         d_previous = np.take_along_axis(right_disparity, np.clip(previous, 0, width - 1), axis=1)
         d_following = np.take_along_axis(right_disparity, np.clip(following, 0, width - 1), axis=1)
-        background_right = (following < width) & ((previous < 0) | (d_following <= d_previous))
+        interior = (previous >= 0) & (following < width)  # holes at the frame edges are not disocclusions
+        background_right = d_following <= d_previous
         mirrored = np.where(background_right, 2 * following - 1 - columns, 2 * previous + 1 - columns)
         mirrored = np.clip(mirrored, np.where(background_right, following, 0), np.where(background_right, width - 1, previous))
         mirrored = np.clip(mirrored, 0, width - 1)
-        source_x = np.where(known, source_x, mirrored).astype(np.float32)
+        source_x = np.where(known | ~interior, source_x, mirrored).astype(np.float32)
     map_x = (source_x + np.take_along_axis(right_disparity, np.rint(source_x).astype(np.int64), axis=1)).astype(np.float32)
     map_y = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None], (height, width)).astype(np.float32)
     return cv2.remap(left, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
@@ -175,14 +183,15 @@ def shipped_pair(name: str) -> StereoPair:
 
 def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 960, eye_height_px: int = 540,
                   layout: str = "hsbs", fps: float = 24.0, crf: int = 16, pairs: dict[str, StereoPair] | None = None,
-                  grain_sigma: float = 0.0) -> GeneratedClip:
+                  grain_sigma: float = 0.0, disocclusion: str = "repeat") -> GeneratedClip:
     """Write an H.264 stereo clip of the given shots and return its exact ground truth.
 
     Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``; a ``Pan`` moves the
     camera over a larger canvas; ``defects`` then act on the right eye and ``grade`` on both.
     ``pairs`` maps names to pairs with ground truth; by default the shipped Middlebury pairs are
     used. ``grain_sigma`` (8-bit levels) adds fresh Gaussian grain to every frame, as film grain
-    makes real footage costlier to code and decode. Depth truth is that of the aligned right eye.
+    makes real footage costlier to code and decode. ``disocclusion``: see ``render_right_view``.
+    Depth truth is that of the aligned right eye.
     """
     packing = LAYOUTS[layout]
     truth: list[FrameTruth] = []
@@ -207,7 +216,7 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
                     shift = spec.start_shift_px + (end_shift - spec.start_shift_px) * (i / max(1, spec.frames - 1))
                     if rendered is None or rendered[0] != shift:
                         shifted = disparity - np.float32(shift)
-                        right_canvas = render_right_view(left_canvas, shifted)
+                        right_canvas = render_right_view(left_canvas, shifted, disocclusion)
                     left_at = spec.pan.offset_px(i, spec.frames) if spec.pan else (0.0, 0.0)
                     right_at = spec.pan.offset_px(i - spec.defects.delay_frames, spec.frames) if spec.pan else (0.0, 0.0)
                     view = (shift, left_at, right_at)
