@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-ORB_FEATURES = 1500
+ORB_FEATURES = 1000
 RATIO_TEST = 0.75
 """Lowe's ratio: a match is kept when its distance is below 0.75 x the second best's."""
 INLIER_PX = 1.0
