@@ -18,7 +18,7 @@ from comfortkit.comfort import BudgetLimits, budget_limits, rule_names
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display, display_from_options
 from comfortkit.io.writer import EncodeSettings
-from comfortkit.qc.limits import FAIL_FACTOR, QCLimits
+from comfortkit.qc.limits import MEANINGS, QCLimits
 from comfortkit.render.anaglyph import METHODS
 from comfortkit.zdp import EDGE_MODES, GOALS, TrajectorySettings
 
@@ -75,8 +75,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
                               "a number >= 0"),
         "margin_pct": Key(float, 0.1, "Keep frames this far (%W) inside the limits where their range leaves room.",
                           _non_negative, "a number >= 0"),
-        **{name: Key(float, getattr(QCLimits(), name), f"QC limit {name} (qc/limits.py: source, warn past it, fail past "
-                     f"{FAIL_FACTOR:g}x).", _positive, "a positive number") for name in QCLimits.names()},
+        **{name: Key(float, getattr(QCLimits(), name), f"QC: {MEANINGS[name]}", _positive, "a positive number")
+           for name in QCLimits.names()},
     },
     "placement": {
         "goal": Key(str, "fit", "fit: least shift that fits the budget; median: the median on the screen plane; "

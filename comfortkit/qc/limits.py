@@ -20,24 +20,30 @@ NOT_3D_FAIL_SHARE = 0.05
 """House default: a shot with more than 5 % of its frames not 3-D fails."""
 
 
+MEANINGS = {
+    "vertical_max_px": "Vertical offset, px at 1080 lines (scaled to the eye height): 0.7 % of H, BT.2293-0 detection limit.",
+    "roll_max_deg": "Roll of the right eye, degrees: BT.2293-0 detection limit.",
+    "scale_max_pct": "Size mismatch, %: BT.2293-0 detection limit.",
+    "luma_ratio_tolerance": "Allowed |luma_ratio - 1| (house default, about 0.14 stop; a beam splitter alone can cost 1.5 stops).",
+    "delta_e_max": "Median CIEDE2000 between matched pixels (house default; clean generated clips measure 1-2, the real "
+                   "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it).",
+    "eye_delay_max_frames": "Eye delay, frames, past which a shot fails (house default: past half a frame it rounds to a whole "
+                            "frame; MSU, Ploshkin & Vatolin 2018, put the least noticeable shift at 0.10 frame, below this "
+                            "measure's resolution).",
+}
+"""What each limit bounds and where its value comes from (``comfort recipes show`` prints it)."""
+
+
 @dataclass(frozen=True)
 class QCLimits:
-    """Limits of the between-the-eyes measures."""
+    """Limits of the between-the-eyes measures; MEANINGS says what each is and its source."""
 
     vertical_max_px: float = 7.6
-    """Vertical offset at 1080 lines (0.7 % of H, BT.2293-0 detection); scaled to the eye height."""
     roll_max_deg: float = 0.5
-    """Rotation (BT.2293-0 detection)."""
     scale_max_pct: float = 1.2
-    """Size mismatch (BT.2293-0 detection)."""
     luma_ratio_tolerance: float = 0.1
-    """House default: |luma_ratio - 1| (about 0.14 stop); a beam splitter alone can cost 1.5 stops (STEREO.md §8)."""
     delta_e_max: float = 5.0
-    """House default: median CIEDE2000 between matched pixels (clean generated clips measure 1-2, the real
-    top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it)."""
     eye_delay_max_frames: float = 0.5
-    """House default: past half a frame the delay rounds to a whole frame, which fails. MSU (Ploshkin &
-    Vatolin 2018) put the least noticeable shift at 0.10 frame, below this measure's resolution."""
 
     def vertical_limit_px(self, eye_height_px: int) -> float:
         """``vertical_max_px`` scaled from 1080 lines to the eye height."""
