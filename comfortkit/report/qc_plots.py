@@ -15,9 +15,6 @@ from comfortkit.pipeline import Analysis
 from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.verdicts import is_qc_reason
 
-QC_VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
-
-
 def qc_verdict(shot: ShotScore) -> str:
     """The worst verdict among a shot's QC reasons ('ok' when none warns or fails)."""
     return worst_verdict(r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r) and not r.startswith("not measured"))
@@ -36,11 +33,13 @@ def sheet_figure(analysis: Analysis):
 
 
 def draw_qc_strip(ax, analysis: Analysis) -> None:
-    """A second verdict strip under the top of the depth script: each shot's QC verdict (grey: QC off)."""
+    """A second verdict strip under the shot verdicts of the depth script: each shot's QC verdict (none with QC off)."""
+    from comfortkit.report.plots import VERDICT_COLOURS
+
     if not analysis.qc_shots:
         return
     for shot in analysis.shots:
-        ax.axvspan(shot.start_s, shot.end_s, ymin=0.93, ymax=0.96, color=QC_VERDICT_COLOURS[qc_verdict(shot)])
+        ax.axvspan(shot.start_s, shot.end_s, ymin=0.93, ymax=0.96, color=VERDICT_COLOURS[qc_verdict(shot)])
     ax.text(0.001, 0.945, "QC", transform=ax.transAxes, fontsize=6, va="center")
 
 
