@@ -24,6 +24,7 @@ SHOTS = {
     "frozen": ShotSpec("venus", 36, 26.0, pan=PAN, defects=EyeDefects(not_3d="frozen")),
     "identical": ShotSpec("tsukuba", 24, 14.0, defects=EyeDefects(not_3d="identical")),
     "blur": ShotSpec("venus", 24, 26.0, defects=EyeDefects(blur_sigma_px=1.5)),
+    "black": ShotSpec("teddy", 16, 26.0, defects=EyeDefects(not_3d="black")),
 }
 SHOT_OF = {name: n for n, name in enumerate(SHOTS, start=1)}
 
@@ -74,7 +75,7 @@ def test_swapped_and_not_3d_shots_are_found(qc_run):
     swapped, score = _shot(result, "swapped")
     assert swapped.eyes_swapped is True and swapped.eyes_swapped_confidence > 0.2
     assert score.verdict == "fail" and "SWAPPED-EYES" in csv_row(qc_run, "swapped")["qc_terms"]
-    for name in ("frozen", "identical"):
+    for name in ("frozen", "identical", "black"):
         qc, score = _shot(result, name)
         assert qc.not_3d_share > 0.8, name
         assert score.verdict == "fail" and any(r.startswith("fail: not 3-D") for r in score.reasons)
@@ -90,7 +91,7 @@ def test_no_false_alarm_on_a_clean_pan_with_grain_and_a_grade(qc_run):
     for name in SHOTS:
         if name not in ("swapped",):
             assert _shot(result, name)[0].eyes_swapped is not True, name
-        if name not in ("frozen", "identical"):
+        if name not in ("frozen", "identical", "black"):
             assert _shot(result, name)[0].not_3d_share == 0, name
 
 

@@ -16,6 +16,8 @@ from comfortkit.shots import Shot
 
 POOLED = ("vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000", "sharpness_ratio")
 """Per-frame measures pooled as the median over the shot's analysed frames that measured them."""
+NOT_3D_ORDER_SHARE = 0.5
+"""In a shot mostly not 3-D (an eye identical, frozen or black) the eye order means nothing and is not judged."""
 
 
 @dataclass(frozen=True)
@@ -48,13 +50,10 @@ def shot_qc(shot: Shot, frames: list[FrameQC], signals: dict[str, np.ndarray] | 
     for name in POOLED:
         values = [getattr(f, name) for f in frames if math.isfinite(getattr(f, name))]
         pooled[name] = float(np.median(values)) if values else float("nan")
-    for group, name in (("geometry (vertical, roll, scale)", "vertical_px"), ("colour and focus", "luma_ratio")):
+    for group, name, topic in (("geometry (vertical, roll, scale)", "vertical_px", "feature"), ("colour and focus", "luma_ratio", "pixels")):
         if not math.isfinite(pooled[name]):
-            why = Counter(r for f in frames for r in f.reason.split("; ") if r).most_common(1)
+            why = Counter(r for f in frames for r in f.reason.split("; ") if topic in r).most_common(1)
             missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
-    swapped, confidence, why = eye_order(sum(f.order_votes_in for f in frames), sum(f.order_votes_swapped for f in frames))
-    if why:
-        missing.append(f"eye order: {why}")
     not_3d_share, delay = float("nan"), float("nan")
     if signals is not None:
         inside = (signals["frames"] >= shot.start_frame) & (signals["frames"] <= shot.end_frame)
@@ -67,5 +66,11 @@ def shot_qc(shot: Shot, frames: list[FrameQC], signals: dict[str, np.ndarray] | 
         delay, why = eye_delay_frames(shot_signals["dy_left_px"], shot_signals["dy_right_px"])
         if why:
             missing.append(f"eye delay: {why}")
+    if not_3d_share > NOT_3D_ORDER_SHARE:
+        swapped, confidence, why = None, float("nan"), f"not judged in a shot {100 * not_3d_share:.0f} % not 3-D"
+    else:
+        swapped, confidence, why = eye_order(sum(f.order_votes_in for f in frames), sum(f.order_votes_swapped for f in frames))
+    if why:
+        missing.append(f"eye order: {why}")
     return ShotQC(shot.shot, **pooled, eyes_swapped=swapped, eyes_swapped_confidence=confidence, not_3d_share=not_3d_share,
                   eye_delay_frames=delay, not_measured=tuple(missing))
