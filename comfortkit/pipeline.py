@@ -30,6 +30,10 @@ from comfortkit.io.photos import PhotoSource
 from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
+from comfortkit.qc import pipeline as qc
+from comfortkit.qc.frame import FrameQC
+from comfortkit.qc.limits import QCLimits
+from comfortkit.qc.shot import ShotQC
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, shots_from_cuts
 from comfortkit.timecode import Clock
 
@@ -57,6 +61,8 @@ class AnalysisSettings:
     cut_threshold: float = 27.0
     max_jump_pct: float = DEFAULT_MAX_JUMP_PCT
     cache_root: Path | None = None
+    qc: bool = True
+    qc_limits: QCLimits = field(default_factory=QCLimits)
 
     def __post_init__(self) -> None:
         """Every setting is checked here, before a file is opened or a frame decoded."""
@@ -123,6 +129,9 @@ class Analysis:
     cache: AnalysisCache
     warnings: list[str] = field(default_factory=list)
     """Problems with the settings found once the video was read (e.g. cuts beyond its last frame)."""
+    qc_frames: list[FrameQC] = field(default_factory=list)
+    """Between-the-eyes measures of the analysed frames (as ``frame_stats``; empty with QC off)."""
+    qc_shots: list[ShotQC] = field(default_factory=list)
 
     @property
     def display(self) -> Display:
@@ -186,7 +195,7 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         "layout": source.layout.name, "swap_eyes": source.swap_eyes, "matcher": settings.matcher,
         "weights": file_identity(Path(settings.matcher_weights)) if settings.matcher_weights else None,
         "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
-        "cut_threshold": settings.cut_threshold,
+        "cut_threshold": settings.cut_threshold, "qc": settings.qc,
     }
     if isinstance(source, PhotoSource):  # a folder's own identity misses a photo edited in place
         key["photos"] = [file_identity(path) for path in source.files]
@@ -221,9 +230,13 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     shots = shots_from_cuts(cut_frames, frame_count)
     ordered = [stats[i] for i in sorted(stats)]
     scores = _score_shots(shots, ordered, limits, display, fps, settings.max_jump_pct)
+    qc_frames, qc_shots = [], []
+    if settings.qc:
+        qc_frames, qc_shots, scores = qc.judge_shots(shots, scores, [cache.load_qc(s.frame) for s in ordered], decode, settings.qc_limits,
+                                                     source.eye_height_px)
     times = np.array([math.nan if t is None else t for t in decode["frame_times_s"]], dtype=np.float64)
     return Analysis(source, settings, limits, search, frame_count, times, FrameTable.build(ordered, shots), ordered, scores,
-                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache, warnings)
+                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache, warnings, qc_frames, qc_shots)
 
 
 def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher, search: SearchRange,
@@ -235,16 +248,19 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
     pending: deque[Future] = deque()
     times_s: list[float | None] = []
     total = source.info.frame_count
+    signals = qc.EyeSignals(source.eye_height_px) if settings.qc else None
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
         for decoded in source.frames(log):
             if source.shot_starts is None:  # shots fixed by the input (photos) need no detector
                 cuts.feed(decoded.index, _cut_view(source, decoded))
+            if signals:
+                signals.feed(decoded.index, *qc.eye_lumas(source, decoded))
             if analysed_frame(decoded.index, fps, settings.analysis_fps):
                 cached = cache.load_frame(decoded.index)
                 if cached is not None:
                     stats[decoded.index] = cached
                 else:
-                    pending.append(pool.submit(_match_frame, source, decoded, matcher, search, settings.matching_width_px, cache))
+                    pending.append(pool.submit(_match_frame, source, decoded, matcher, search, settings.matching_width_px, cache, settings.qc))
             while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
                 result = pending.popleft().result()
                 stats[result.frame] = result
@@ -255,7 +271,8 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
             result = future.result()
             stats[result.frame] = result
     return {"frame_count": len(times_s), "frame_times_s": times_s, "cut_frames": cuts.cut_frames, "errors": log.errors,
-            "missing_frames": log.missing_frames, "comfortkit": __version__}
+            "missing_frames": log.missing_frames, "comfortkit": __version__,
+            "eye_signals": signals.record() if signals else None}
 
 
 def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
@@ -265,7 +282,7 @@ def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
 
 
 def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: SearchRange, width: int,
-                 cache: AnalysisCache) -> FrameStats:
+                 cache: AnalysisCache, with_qc: bool = False) -> FrameStats:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
     latitudes = _latitude_range(source)
@@ -274,8 +291,9 @@ def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: S
     stats = frame_stats(decoded.index, decoded.time_s, disparity if latitudes is None else poles_masked(disparity, latitudes), search)
     preview_size = (PREVIEW_WIDTH_PX, max(2, int(round(left.shape[0] * PREVIEW_WIDTH_PX / left.shape[1]))))
     pct = np.where(disparity.valid, disparity.px * (100.0 / disparity.width_px), np.nan).astype(np.float32)
+    frame_qc = qc.frame_qc(decoded.index, left, right, disparity, source.eye_height_px) if with_qc else None
     cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
-                      cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST))
+                      cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST), frame_qc)
     return stats
 
 

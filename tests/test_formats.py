@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from dataclasses import replace
 
 import cv2
@@ -21,10 +22,19 @@ from comfortkit.synth import shipped_pair
 from comfortkit.io.spherical import latitude_band_percentiles, latitude_scaled, poles_masked, refuse_projection, spherical_field_of_view
 from comfortkit.io.video import DecodeLog, open_stereo
 
-from conftest import CONGO_TB, SHARED_DATA
+from conftest import shared_data
 from test_cli_analyze import comfort, rows
 
-MVHEVC = SHARED_DATA / "video" / "mvhevc_spatial_160x120.mp4"
+
+
+def _mvhevc() -> Path:
+    """The shared genuine two-layer MV-HEVC file (the test skips without ../shared)."""
+    return shared_data("video", "mvhevc_spatial_160x120.mp4")
+
+
+def _congo() -> Path:
+    """The shared real top-bottom 360 clip (the test skips without ../shared)."""
+    return shared_data("video", "gvr_congo_TB360.mp4")
 LEFT_RED, RIGHT_RED = 200, 80
 """The shared MV-HEVC file's left eye has R = 200, its right eye R = 80 (NOTES.txt)."""
 
@@ -36,30 +46,30 @@ def red(frame) -> float:
 # ---- MV-HEVC ------------------------------------------------------------------------------------------------
 
 def test_mvhevc_is_detected_from_the_stream_not_the_pixels():
-    assert is_mvhevc(MVHEVC)
-    assert not is_mvhevc(CONGO_TB)
-    source = open_stereo(MVHEVC)
+    assert is_mvhevc(_mvhevc())
+    assert not is_mvhevc(_congo())
+    source = open_stereo(_mvhevc())
     assert source.layout.name == "mv-hevc"
     assert "multilayer" in source.layout_reason and "correlate" not in source.layout_reason
     assert (source.eye_width_px, source.eye_height_px) == (160, 120)  # a genuine small spatial video is accepted
 
 
 def test_mvhevc_decodes_both_views_with_each_eye_from_its_side_data():
-    source = open_stereo(MVHEVC)
+    source = open_stereo(_mvhevc())
     log = DecodeLog()
     decoded = list(source.frames(log))
     assert [d.index for d in decoded] == list(range(10)) and not log.errors and not log.missing_frames
     for d in decoded:
         left, right = source.views_rgb(d)
         assert abs(left[..., 0].mean() - LEFT_RED) < 20 and abs(right[..., 0].mean() - RIGHT_RED) < 20
-    swapped = open_stereo(MVHEVC, swap_eyes=True)
+    swapped = open_stereo(_mvhevc(), swap_eyes=True)
     left, _ = swapped.views_rgb(next(swapped.frames(DecodeLog())))
     assert abs(left[..., 0].mean() - RIGHT_RED) < 20  # --swap-eyes overrides
 
 
 def test_eyes_follow_the_side_data_whatever_order_the_views_come_in():
     """Taking the views in stream order would make the right eye the left one when they come reversed."""
-    instants = [views for views in views_by_instant(decoded_views(MVHEVC, DecodeLog()))]
+    instants = [views for views in views_by_instant(decoded_views(_mvhevc(), DecodeLog()))]
     assert len(instants) == 10 and all(len(v) == 2 for v in instants)
     for views in instants:
         assert [eye_of_frame(v) for v in views] == ["left", "right"]  # what this file's side data says
@@ -74,18 +84,18 @@ def test_eyes_follow_the_side_data_whatever_order_the_views_come_in():
 def test_without_eye_side_data_the_stri_box_decides_else_a_warning_says_so():
     import av
 
-    with av.open(str(CONGO_TB)) as container:  # frames whose Stereo3D side data names no eye (packed top-bottom)
+    with av.open(str(_congo())) as container:  # frames whose Stereo3D side data names no eye (packed top-bottom)
         first, second = [frame for _, frame in zip(range(2), container.decode(video=0))]
     assert eye_of_frame(first) is None
     assert assign_eyes([first, second], True)[:2] == (second, first)
     assert assign_eyes([first, second], False)[:2] == (first, second)
     assert assign_eyes([first, second], None)[2] == "unknown"
-    unsure = replace(open_stereo(MVHEVC), eyes_how="unknown")
+    unsure = replace(open_stereo(_mvhevc()), eyes_how="unknown")
     assert "--swap-eyes" in unsure.warnings[0] and "neither view" in unsure.warnings[0]
 
 
 def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir):
-    result = comfort("analyze", str(MVHEVC), "-o", str(tmp_path / "out"), "--width", "160", "--display", "headset",
+    result = comfort("analyze", str(_mvhevc()), "-o", str(tmp_path / "out"), "--width", "160", "--display", "headset",
                      "--budget", "one-degree", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -103,7 +113,7 @@ def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir):
 
 def test_layout_mv_hevc_on_a_packed_file_is_refused():
     with pytest.raises(UserError, match="not multiview HEVC"):
-        open_stereo(CONGO_TB, layout="mv-hevc")
+        open_stereo(_congo(), layout="mv-hevc")
 
 
 # ---- headset display ----------------------------------------------------------------------------------------
@@ -149,12 +159,12 @@ def test_headset_needs_the_contents_field_of_view(ground_truth_clip, tmp_path, c
 # ---- VR180/360 ----------------------------------------------------------------------------------------------
 
 def test_spherical_metadata_gives_the_views_field_of_view():
-    fov = spherical_field_of_view(CONGO_TB)
+    fov = spherical_field_of_view(_congo())
     assert fov.projection == "equirectangular" and fov.hfov_deg == 360.0 and fov.latitude_range_deg == (90.0, -90.0)
-    assert open_stereo(CONGO_TB).field_of_view == fov
-    assert spherical_field_of_view(MVHEVC) is None  # flat spatial video: its hfov comes from vexu instead
+    assert open_stereo(_congo()).field_of_view == fov
+    assert spherical_field_of_view(_mvhevc()) is None  # flat spatial video: its hfov comes from vexu instead
     with pytest.raises(UserError, match="fisheye video.*does not unwarp"):
-        refuse_projection("fisheye", CONGO_TB)
+        refuse_projection("fisheye", _congo())
 
 
 def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
@@ -171,7 +181,7 @@ def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
 
 def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_dir):
     out = tmp_path / "vr"
-    result = comfort("analyze", str(CONGO_TB), "-o", str(out), "--display", "headset", "--budget", "one-degree",
+    result = comfort("analyze", str(_congo()), "-o", str(out), "--display", "headset", "--budget", "one-degree",
                      "--analysis-fps", "0.5", "--width", "480", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())

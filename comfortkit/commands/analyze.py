@@ -17,6 +17,7 @@ from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheD
                                          ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
+from comfortkit.qc.limits import QCLimits
 
 if TYPE_CHECKING:
     from comfortkit.io.video import StereoSource
@@ -93,6 +94,8 @@ def analyze(
     max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
+    no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
+    qc_limit: list[str] = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False),
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
@@ -110,10 +113,11 @@ def analyze(
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
     if sample == (input is not None):
         raise UserError("Give one input video, or --sample for the built-in clip.")
+    qc_limits = QCLimits().overridden(qc_limit)
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
                                 analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
-                                max_jump_pct=max_jump_pct, cache_root=cache_dir)
+                                max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
     prepare_cache_root(settings.cache_root)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")

@@ -80,7 +80,8 @@ def reposition(
         check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
-                                matching_width_px=width, cut_frames=read_cuts(cuts, source), cut_threshold=cut_threshold, cache_root=cache_dir)
+                                matching_width_px=width, cut_frames=read_cuts(cuts, source), cut_threshold=cut_threshold, cache_root=cache_dir,
+                                qc_limits=chosen.qc_limits)
     prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_dir)
     from comfortkit.render.plan import render_plan  # matplotlib and the renderer: once every setting has been checked

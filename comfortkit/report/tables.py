@@ -17,6 +17,8 @@ from comfortkit.comfort.frame_stats import share_below_pct
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
 from comfortkit.geometry import HeadsetDisplay
 from comfortkit.pipeline import Analysis
+from comfortkit.qc.shot import COLUMNS as QC_COLUMNS, ShotQC
+from comfortkit.qc.verdicts import qc_terms
 from comfortkit.writing import write_text_atomic
 
 def _number(value) -> str:
@@ -57,6 +59,8 @@ def frame_columns(analysis: Analysis) -> dict[str, list]:
         "divergent_share": list(share_below_pct(histograms, -display.divergence_pct)) if histograms is not None else [],
     }
     columns = {name: derived[name] if name in derived else list(getattr(table, name)) for name in FRAME_COLUMNS}
+    for name in (QC_FRAME_COLUMNS if analysis.qc_frames else ()):
+        columns[name] = [getattr(q, name) for q in analysis.qc_frames]
     bands = _latitude_bands(analysis)  # equirectangular input: per-latitude p1/p99 (%W)
     for name in (bands[0] if bands else ()):
         columns[name] = [band[name] for band in bands]
@@ -122,10 +126,21 @@ def shot_records(analysis: Analysis) -> list[dict]:
             for s in analysis.shots]
 
 
+QC_FRAME_COLUMNS = ["vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000",
+                    "sharpness_ratio", "feature_matches", "order_votes_in", "order_votes_swapped"]
+QC_SHOT_COLUMNS = QC_COLUMNS
+
+
 def shots_csv(analysis: Analysis) -> str:
-    """One row per shot (SHOT_COLUMNS); ``reasons`` joined with '; '."""
-    rows = [[r[c] if c != "reasons" else "; ".join(r[c]) for c in SHOT_COLUMNS] for r in shot_records(analysis)]
-    return csv_text(SHOT_COLUMNS, rows)
+    """One row per shot (SHOT_COLUMNS); ``reasons`` joined with '; '; with QC its pooled measures and ``qc_terms`` (MovieLabs)."""
+    records = shot_records(analysis)
+    rows = [[r[c] if c != "reasons" else "; ".join(r[c]) for c in SHOT_COLUMNS] for r in records]
+    if not analysis.qc_shots:
+        return csv_text(SHOT_COLUMNS, rows)
+    cell = lambda v: "" if v is None else str(v).lower() if isinstance(v, bool) else v  # noqa: E731
+    rows = [row + [cell(getattr(q, c)) for c in QC_SHOT_COLUMNS] + [qc_terms(r["reasons"])]
+            for row, r, q in zip(rows, records, analysis.qc_shots)]
+    return csv_text(SHOT_COLUMNS + QC_SHOT_COLUMNS + ["qc_terms"], rows)
 
 
 def summary(analysis: Analysis) -> dict:
@@ -161,6 +176,8 @@ def summary(analysis: Analysis) -> dict:
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
         "as_shown_after_disparity_adjustment": _as_shown(analysis),
         "latitude": _latitude_summary(analysis),
+        "qc": {"limits": asdict(settings.qc_limits), "eye_height_px": source.eye_height_px,
+               "shots": [{k: clean(v) for k, v in asdict(q).items()} for q in analysis.qc_shots]} if settings.qc else None,
         "versions": {"comfortkit": __version__, "python": platform.python_version(), "numpy": np.__version__,
                      "opencv": cv2.__version__, "av": av.__version__},
     }
