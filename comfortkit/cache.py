@@ -118,6 +118,15 @@ class AnalysisCache:
         with _writing_cache(self.root):
             write_text_atomic(self.folder / "decode.json", json.dumps(record))
 
+    def store_segment(self, name: str, record: dict) -> None:
+        """One finished segment's share of the decode record (segments.py), so a rerun skips it."""
+        with _writing_cache(self.root):
+            write_text_atomic(self.folder / f"{name}.json", json.dumps(record))
+
+    def load_segment(self, name: str) -> dict | None:
+        path = self.folder / f"{name}.json"
+        return json.loads(path.read_text()) if path.exists() else None
+
     def load_decode(self) -> dict | None:
         path = self.folder / "decode.json"
         return json.loads(path.read_text()) if path.exists() else None

@@ -174,10 +174,11 @@ def analysed_frame(index: int, video_fps: float, analysis_fps: float) -> bool:
 
 
 def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callable[[int, int], None] | None = None,
-            source: StereoSource | None = None) -> Analysis:
+            source: StereoSource | None = None, decode_pass: Callable[..., dict] | None = None) -> Analysis:
     """Analyse a stereo video (``source``: the input already opened with the settings' layout).
 
-    ``on_frame(done, total)`` is called as frames are decoded.
+    ``on_frame(done, total)`` is called as frames are decoded. ``decode_pass`` replaces the single
+    pass ``_decode_and_match`` (same arguments, same record): ``segments.SegmentedDecode``.
     """
     source = source or open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
     if isinstance(settings.display, HeadsetDisplay):
@@ -218,7 +219,7 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         if on_frame and decode is not None:
             on_frame(decode["frame_count"], decode["frame_count"])
     if decode is None:
-        decode = _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
+        decode = (decode_pass or _decode_and_match)(source, settings, matcher, search, cache, stats, on_frame)
         cache.store_decode(decode)
     cut_frames = (list(settings.cut_frames) if settings.cut_frames is not None
                   else list(source.shot_starts) if source.shot_starts is not None else decode["cut_frames"])

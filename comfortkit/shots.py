@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 from scenedetect import ContentDetector
+from scenedetect.detector import FlashFilter
 from scenedetect.common import FrameTimecode
 
 from comfortkit.editorial import EDIT_SUFFIXES, read_edit_cuts
@@ -27,21 +28,42 @@ class Shot:
     end_frame: int
 
 
+MIN_SHOT_FRAMES = 15
+"""ContentDetector's ``min_scene_len``: the shortest shot a detected cut may leave."""
+
+
 class CutDetector:
     """PySceneDetect's ContentDetector (HSV + luma change between frames), one frame at a time.
 
     ``threshold`` and ``min_shot_frames`` are ContentDetector's ``threshold`` and ``min_scene_len``.
     """
 
-    def __init__(self, fps: float, threshold: float = 27.0, min_shot_frames: int = 15):
+    def __init__(self, fps: float, threshold: float = 27.0, min_shot_frames: int = MIN_SHOT_FRAMES):
         self.fps = fps
-        self._detector = ContentDetector(threshold=threshold, min_scene_len=min_shot_frames)
+        self._detector = ContentDetector(threshold=threshold, min_scene_len=min_shot_frames, filter_mode=FlashFilter.Mode.MERGE)
         self.cut_frames: list[int] = []
 
     def feed(self, index: int, bgr: np.ndarray) -> None:
         """One frame (BGR, small: about CUT_DETECTOR_WIDTH_PX wide), in index order."""
         cuts = self._detector.process_frame(FrameTimecode(index, fps=self.fps), bgr)
         self.cut_frames.extend(int(c.frame_num) for c in cuts if int(c.frame_num) > 0)
+
+    @classmethod
+    def changes(cls, fps: float, threshold: float = 27.0) -> "CutDetector":
+        """A detector without a shortest shot: ``cut_frames`` lists every frame whose change from the
+        previous fed frame reaches ``threshold`` (what ``cuts_from_changes`` turns into cuts)."""
+        return cls(fps, threshold, min_shot_frames=0)
+
+
+def cuts_from_changes(fps: float, frames: list[int], changed: set[int], min_shot_frames: int = MIN_SHOT_FRAMES) -> list[int]:
+    """The cuts CutDetector finds when fed ``frames`` in order, from the frames whose change reached
+    the threshold (``CutDetector.changes``): PySceneDetect's FlashFilter as ContentDetector applies it.
+
+    So a video cut into segments (segments.py) gets exactly the cuts of one pass over it.
+    """
+    flashes = FlashFilter(mode=FlashFilter.Mode.MERGE, length=min_shot_frames)
+    cuts = [int(c.frame_num) for index in frames for c in flashes.filter(FrameTimecode(index, fps=fps), index in changed)]
+    return [c for c in cuts if c > 0]
 
 
 MAX_FRAME_DIGITS = 12

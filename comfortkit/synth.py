@@ -183,7 +183,8 @@ def shipped_pair(name: str) -> StereoPair:
 
 def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 960, eye_height_px: int = 540,
                   layout: str = "hsbs", fps: float = 24.0, crf: int = 16, pairs: dict[str, StereoPair] | None = None,
-                  grain_sigma: float = 0.0, disocclusion: str = "repeat", timecode: str | None = None) -> GeneratedClip:
+                  grain_sigma: float = 0.0, disocclusion: str = "repeat", timecode: str | None = None,
+                  keyframe_interval: int | None = None) -> GeneratedClip:
     """Write an H.264 stereo clip of the given shots and return its exact ground truth.
 
     Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``; a ``Pan`` moves the
@@ -192,7 +193,8 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
     used. ``grain_sigma`` (8-bit levels) adds fresh Gaussian grain to every frame, as film grain
     makes real footage costlier to code and decode. ``disocclusion``: see ``render_right_view``.
     Depth truth is that of the aligned right eye. ``timecode`` (HH:MM:SS:FF) is written as the start
-    timecode (a QuickTime tmcd track in .mp4/.mov, a tag in .mkv).
+    timecode (a QuickTime tmcd track in .mp4/.mov, a tag in .mkv). ``keyframe_interval`` (frames)
+    puts a keyframe exactly every so many frames (and nowhere else), else x264 places them.
     """
     packing = LAYOUTS[layout]
     truth: list[FrameTruth] = []
@@ -204,6 +206,8 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
             stream = container.add_stream("libx264", rate=_rational_fps(fps))
             stream.width, stream.height, stream.pix_fmt = stream_w, stream_h, "yuv420p"
             stream.options = {"crf": str(crf), "preset": "veryfast"}
+            if keyframe_interval:
+                stream.options = {**stream.options, "x264-params": f"keyint={keyframe_interval}:min-keyint={keyframe_interval}:scenecut=0"}
             if timecode:
                 stream.metadata["timecode"] = timecode
             frame_index = 0

@@ -1,0 +1,43 @@
+"""Segment tasks on a Dask distributed cluster (``comfort analyze --scheduler ADDRESS``; extra ``comfortkit[cluster]``).
+
+Workers read the input by its path (every worker must see the same file at the same path) and return
+segment records; nothing is written on a worker. Dask reschedules the tasks of a worker that is lost
+(up to its ``distributed.scheduler.allowed-failures``); the client gathers the records and writes the
+cache and the outputs, atomically.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterator, TypeVar
+
+from comfortkit.errors import UserError
+
+CONNECT_TIMEOUT_S = 10.0
+"""How long the client waits for the scheduler before saying it cannot be reached."""
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def connect(address: str):
+    """A ``distributed.Client`` of the scheduler at ``address`` (tcp://host:port), or a UserError saying why not."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise UserError("--scheduler needs Dask distributed: pip install 'comfortkit[cluster]'.") from None
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise UserError(f"Cannot reach the Dask scheduler at '{address}' ({error}).") from None
+
+
+def run_on_cluster(address: str, task: Callable[[T], R], inputs: list[T]) -> Iterator[R]:
+    """``task`` of each input on the cluster; results as they finish (in any order)."""
+    from distributed import as_completed
+
+    if not inputs:
+        return
+    with connect(address) as client:
+        futures = client.map(task, inputs, pure=False)
+        for future in as_completed(futures):
+            yield future.result()
