@@ -19,14 +19,14 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
-def connect(address: str):
+def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
     """A ``distributed.Client`` of the scheduler at ``address`` (tcp://host:port), or a UserError saying why not."""
     try:
         from distributed import Client
     except ImportError:
         raise UserError("--scheduler needs Dask distributed: pip install 'comfortkit[cluster]'.") from None
     try:
-        return Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+        return Client(address, timeout=timeout_s, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as error:
         raise UserError(f"Cannot reach the Dask scheduler at '{address}' ({error}).") from None
 
@@ -37,7 +37,7 @@ def run_on_cluster(address: str, task: Callable[[T], R], inputs: list[T]) -> Ite
 
     if not inputs:
         return
-    with connect(address) as client:
+    with connect(address) as client, client.as_current():
         futures = client.map(task, inputs, pure=False)
         for future in as_completed(futures):
             yield future.result()

@@ -50,12 +50,14 @@ def read_cuts(path: Optional[Path], source: StereoSource | None) -> Optional[tup
     return tuple(read_cut_list(path, clock))
 
 
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None) -> Analysis:
-    """``pipeline.analyze`` (of the opened ``source`` if given) with a task on the rich progress ``bar``."""
+def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None,
+                          decode_pass=None) -> Analysis:
+    """``pipeline.analyze`` (of the opened ``source`` if given; ``decode_pass``: segments.SegmentedDecode) with a task on the rich progress ``bar``."""
     from comfortkit.pipeline import analyze as run_analysis
 
     task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
+    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source,
+                        decode_pass=decode_pass)
 
 
 def warn_about_input(analysis: Analysis) -> None:
@@ -95,6 +97,8 @@ def analyze(
     cache_dir: Optional[Path] = CacheDirOption,
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
     no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
+    workers: int = typer.Option(1, "--workers", help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler (tcp://host:port) to send the segments to; the input must be readable at the same path on every worker. Needs comfortkit[cluster].", show_default=False),
     qc_limit: list[str] = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False),
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
@@ -114,6 +118,7 @@ def analyze(
     if sample == (input is not None):
         raise UserError("Give one input video, or --sample for the built-in clip.")
     qc_limits = QCLimits().overridden(qc_limit)
+    decode_pass = _segmented_decode(workers, scheduler)
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
     settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
                                 analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
@@ -134,7 +139,7 @@ def analyze(
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
     with progress_bar() as bar:
-        result = analyze_with_progress(input, settings, bar, source)
+        result = analyze_with_progress(input, settings, bar, source, decode_pass)
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")
@@ -153,6 +158,20 @@ def analyze(
     worst = worst_verdict(s.verdict for s in result.shots)
     if fail_on != "never" and VERDICTS.index(worst) >= VERDICTS.index(fail_on):
         raise typer.Exit(3)
+
+
+def _segmented_decode(workers: int, scheduler: Optional[str]):
+    """The segmented decode pass for --workers/--scheduler (None: the single pass); a scheduler is reached now, before any decoding."""
+    if workers == 1 and scheduler is None:
+        return None
+    from comfortkit.segments import SegmentedDecode
+
+    decode_pass = SegmentedDecode(workers=workers, scheduler=scheduler)
+    if scheduler is not None:
+        from comfortkit.cluster import connect
+
+        connect(scheduler).close()
+    return decode_pass
 
 
 def _shot_table(result) -> Table:

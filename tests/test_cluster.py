@@ -1,0 +1,69 @@
+"""Segments on a real Dask LocalCluster (2 worker processes): outputs identical to one process, even when
+a worker is killed (SIGKILL, by its pid) in the middle of a segment."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+from comfortkit.errors import UserError
+from comfortkit.segments import SegmentedDecode
+from comfortkit.synth import generate_clip
+from test_segments import SHOTS, outputs
+
+distributed = pytest.importorskip("distributed", reason="needs the cluster extra: pip install 'comfortkit[cluster]'")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  worker_dashboard_address=None) as local:
+        yield local
+
+
+@pytest.fixture(scope="module")
+def clip(tmp_path_factory):
+    return generate_clip(tmp_path_factory.mktemp("cluster") / "gop8.mp4", SHOTS, eye_width_px=256, eye_height_px=144, keyframe_interval=8)
+
+
+@pytest.fixture(scope="module")
+def single_pass(clip, tmp_path_factory):
+    root = tmp_path_factory.mktemp("single")
+    return outputs(clip.path, root / "cache", root / "out")
+
+
+def test_a_cluster_run_is_the_single_pass(cluster, clip, single_pass, tmp_path):
+    run = outputs(clip.path, tmp_path / "cache", tmp_path / "out", SegmentedDecode(scheduler=cluster.scheduler_address, starts=(8, 24, 40)))
+    assert run == single_pass
+
+
+def test_a_worker_killed_mid_segment_is_replaced_and_the_outputs_are_the_same(cluster, clip, single_pass, tmp_path):
+    starts = tuple(range(8, 56, 8))
+    result, killed = {}, {}
+    run = threading.Thread(target=lambda: result.update(outputs(clip.path, tmp_path / "cache", tmp_path / "out",
+                                                                SegmentedDecode(scheduler=cluster.scheduler_address, starts=starts))))
+    with distributed.Client(cluster.scheduler_address, set_as_default=False) as client:
+        pids = client.run(os.getpid)
+        run.start()
+        deadline = time.monotonic() + 60
+        while not killed and time.monotonic() < deadline and run.is_alive():
+            busy = [address for address, keys in client.processing().items() if keys and "analyse_segment" in str(keys)]
+            if busy:
+                os.kill(pids[busy[0]], signal.SIGKILL)
+                killed[busy[0]] = pids[busy[0]]
+            time.sleep(0.01)
+        run.join(timeout=120)
+    assert killed, "no segment was seen running to kill its worker"
+    assert not run.is_alive()
+    assert result == single_pass
+
+
+def test_an_unreachable_scheduler_is_one_sentence():
+    from comfortkit.cluster import connect
+
+    with pytest.raises(UserError, match="Cannot reach the Dask scheduler"):
+        connect("tcp://127.0.0.1:9", timeout_s=1.0)
