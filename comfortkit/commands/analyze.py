@@ -76,7 +76,7 @@ def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]
 
 
 def analyze(
-    input: Optional[Path] = typer.Argument(None, help="Stereo video (left eye's file with --right).", show_default=False),
+    inputs: Optional[list[Path]] = typer.Argument(None, help="Stereo video (left eye's file with --right); or a catalogue: several videos, a folder of videos, or a manifest .csv.", show_default=False),
     sample: bool = typer.Option(False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.comfort)."),
     right: Optional[Path] = RightOption,
@@ -105,18 +105,23 @@ def analyze(
 
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
     for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png, report/index.html and
-    report/shots.otio + report/markers.edl (for the editor) to --out.
+    report/shots.otio + report/markers.edl (for the editor) to --out. A catalogue (several inputs, a folder
+    of videos or a manifest .csv) gets one such folder per title under --out and catalogue.csv.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV: loaded only when the command runs
-    from comfortkit.comfort.scoring import VERDICTS, worst_verdict
+    from comfortkit.catalogue import read_titles
+    from comfortkit.comfort.scoring import worst_verdict
     from comfortkit.geometry import display_from_options
     from comfortkit.io.video import open_stereo
     from comfortkit.pipeline import AnalysisSettings
 
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
-    if sample == (input is not None):
-        raise UserError("Give one input video, or --sample for the built-in clip.")
+    if sample == bool(inputs):
+        raise UserError("Give an input video (or a catalogue), or --sample for the built-in clip.")
+    titles = read_titles(inputs or [])
+    if titles is not None and (right is not None or cuts is not None):
+        raise UserError("In a catalogue --right and --cuts are per title: give them as a manifest's right and cuts columns.")
     qc_limits = QCLimits().overridden(qc_limit)
     decode_pass = _segmented_decode(workers, scheduler)
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
@@ -124,20 +129,41 @@ def analyze(
                                 analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
     prepare_cache_root(settings.cache_root)
+    if titles is not None:
+        worst = _analyze_catalogue(titles, settings, out or Path("catalogue.comfort"), decode_pass,
+                                   lambda name: display_from_options(name, screen_width_m, viewing_distance_m, eye_separation_m))
+        _exit_for(worst, fail_on)
+        return
+    input = inputs[0] if inputs else None
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     settings = replace(settings, cut_frames=read_cuts(cuts, source))
     ensure_writable_folder(out_dir)
-    from comfortkit.editorial import write_editorial
-    from comfortkit.report.html import write_html_report
-    from comfortkit.report.plots import write_plots  # matplotlib: once every setting has been checked
-    from comfortkit.report.tables import write_summary, write_tables
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
+    result = _analyze_title(input, settings, source, out_dir, decode_pass)
+    _exit_for(worst_verdict(s.verdict for s in result.shots), fail_on)
+
+
+def _exit_for(worst: str, fail_on: str) -> None:
+    """Exit status 3 when the worst verdict is at least --fail-on."""
+    from comfortkit.comfort.scoring import VERDICTS
+
+    if fail_on != "never" and VERDICTS.index(worst) >= VERDICTS.index(fail_on):
+        raise typer.Exit(3)
+
+
+def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource | None, out_dir: Path, decode_pass) -> Analysis:
+    """Analyse one title and write its outputs to ``out_dir`` (summary.json last), listing its shots."""
+    from comfortkit.editorial import write_editorial
+    from comfortkit.report.html import write_html_report
+    from comfortkit.report.plots import write_plots  # matplotlib: once every setting has been checked
+    from comfortkit.report.tables import write_summary, write_tables
+
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar, source, decode_pass)
         source = result.source
@@ -155,9 +181,40 @@ def analyze(
         for reason in shot.reasons:
             listing.print(f"  shot {shot.shot}: {escape(reason)}", highlight=False)
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
-    worst = worst_verdict(s.verdict for s in result.shots)
-    if fail_on != "never" and VERDICTS.index(worst) >= VERDICTS.index(fail_on):
-        raise typer.Exit(3)
+    return result
+
+
+def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, decode_pass, display_named) -> str:
+    """Every unfinished title into its own folder under ``out_root``, then catalogue.csv; the worst verdict.
+
+    All titles are opened and their settings checked before the first frame of any is decoded.
+    """
+    from comfortkit.catalogue import catalogue_row, finished_summary, write_catalogue
+    from comfortkit.comfort.scoring import worst_verdict
+    from comfortkit.io.video import open_stereo
+
+    planned = []
+    for title in titles:
+        if finished_summary(out_root / title.name) is not None:
+            planned.append((title, None, None))
+            continue
+        if not title.path.exists():
+            raise UserError(f"Input '{title.path}' does not exist.")
+        own = replace(settings, display=display_named(title.display) if title.display else settings.display,
+                      budget=title.budget or settings.budget, layout=title.layout or settings.layout, right=title.right)
+        source = open_stereo(title.path, own.layout, own.right, own.swap_eyes)
+        planned.append((title, replace(own, cut_frames=read_cuts(title.cuts, source)), source))
+    ensure_writable_folder(out_root)
+    for title, own, source in planned:
+        folder = out_root / title.name
+        if own is None:
+            console.print(f"{title.name}: finished by an earlier run ({folder / 'summary.json'}), skipped")
+            continue
+        ensure_writable_folder(folder)
+        _analyze_title(title.path, own, source, folder, decode_pass)
+    rows = [catalogue_row(title, finished_summary(out_root / title.name)) for title, _, _ in planned]
+    console.print(f"Wrote {write_catalogue(rows, out_root)} ({len(rows)} titles)")
+    return worst_verdict(row["verdict"] for row in rows)
 
 
 def _segmented_decode(workers: int, scheduler: Optional[str]):
