@@ -7,7 +7,8 @@ H.264 with film grain and a keyframe every 2 s (as delivered films have), kept i
 Timed on the same file with an empty cache each time, in this order: the single pass (`comfort analyze`),
 `--workers 2` (segments.SegmentedDecode on a process pool) and `--scheduler` on a 2-process LocalCluster
 (started beforehand, its start-up timed apart). Every run's decode record and shots are checked equal to
-the single pass's. Peak RSS: of the single pass's process, and of each worker (getrusage ru_maxrss).
+the single pass's. Peak RSS: of the single pass's process and of each Dask worker (getrusage ru_maxrss),
+of the pool's worker processes sampled every 0.1 s (psutil).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import platform
 import resource
 import shutil
 import tempfile
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -52,6 +54,30 @@ def single_pass_in_child(film: Path, cache: Path) -> tuple[float, dict, list, fl
     return elapsed, decode, shots, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def sampled_peak_rss_mib(run):
+    """``run()``'s result and the largest RSS (MiB) any of this process's descendants reached, sampled every 0.1 s."""
+    import psutil
+
+    peaks: dict[int, float] = {}
+    done = threading.Event()
+
+    def sample() -> None:
+        while not done.wait(0.1):
+            for child in psutil.Process().children(recursive=True):
+                try:
+                    peaks[child.pid] = max(peaks.get(child.pid, 0.0), child.memory_info().rss / 2**20)
+                except psutil.Error:
+                    pass
+
+    sampler = threading.Thread(target=sample)
+    sampler.start()
+    try:
+        return run(), sorted(peaks.values())
+    finally:
+        done.set()
+        sampler.join()
+
+
 def peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
@@ -67,8 +93,7 @@ def main() -> None:
     try:
         with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver")) as one:
             single_s, single_decode, single_shots, single_rss = one.submit(single_pass_in_child, film, scratch / "single").result()
-        pool_s, pool_decode, pool_shots = timed_run(film, scratch / "pool", SegmentedDecode(workers=2))
-        pool_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024  # the largest pool worker (and the one above)
+        (pool_s, pool_decode, pool_shots), pool_rss = sampled_peak_rss_mib(lambda: timed_run(film, scratch / "pool", SegmentedDecode(workers=2)))
         from distributed import Client, LocalCluster
 
         start = time.perf_counter()
@@ -88,7 +113,7 @@ def main() -> None:
         "segments_for_2_workers": 6, "single_pass_s": round(single_s, 2), "workers_2_s": round(pool_s, 2),
         "local_cluster_2_s": round(dask_s, 2), "local_cluster_startup_s": round(startup_s, 2),
         "single_over_workers_2": round(single_s / pool_s, 2), "single_over_local_cluster_2": round(single_s / dask_s, 2),
-        "peak_rss_single_pass_mib": round(single_rss), "peak_rss_largest_pool_worker_mib": round(pool_rss),
+        "peak_rss_single_pass_mib": round(single_rss), "peak_rss_pool_processes_mib": [round(v) for v in pool_rss],
         "peak_rss_dask_workers_mib": [round(v) for v in dask_rss],
         "load_average_1_5_15": load_before + " / " + " ".join(open("/proc/loadavg").read().split()[:3]),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores shared with other sessions, {platform.python_implementation()} "
@@ -105,7 +130,7 @@ def main() -> None:
         f"| --workers 2 (process pool, 6 segments) | {pool_s:.2f} | {single_s / pool_s:.2f} |",
         f"| --scheduler: 2-worker LocalCluster (start-up {startup_s:.1f} s not counted) | {dask_s:.2f} | {single_s / dask_s:.2f} |", "",
         "Outputs: decode record (frame times, cuts, eye signals) and shots of both segmented runs equal the single pass's.", "",
-        f"Peak RSS (MiB): single pass {numbers['peak_rss_single_pass_mib']}; largest pool worker {numbers['peak_rss_largest_pool_worker_mib']}; "
+        f"Peak RSS (MiB): single pass {numbers['peak_rss_single_pass_mib']}; pool processes (forkserver and workers) {numbers['peak_rss_pool_processes_mib']}; "
         f"Dask workers {numbers['peak_rss_dask_workers_mib']}.", "",
         f"Load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}.", "",
     ]

@@ -63,14 +63,14 @@ def test_a_bad_manifest_is_one_sentence_before_any_decoding(films, tmp_path, cac
     path = films / f"bad_{abs(hash(manifest))}.csv"
     path.write_text(manifest)
     run = comfort("analyze", str(path), "--out", str(tmp_path / "out"), cache=cache_dir)
-    assert run.returncode == 2 and complaint in run.stderr and "Traceback" not in run.stderr
+    assert run.returncode == 2 and complaint in " ".join(run.stderr.split()) and "Traceback" not in run.stderr
     assert not (tmp_path / "out").exists()
 
 
 def test_workers_and_scheduler_are_checked_before_decoding(films, tmp_path, cache_dir):
     bad_workers = comfort("analyze", str(films / "alpha.mp4"), "--out", str(tmp_path / "a"), "--workers", "0", cache=cache_dir)
-    assert bad_workers.returncode == 2 and "--workers" in bad_workers.stderr
+    assert bad_workers.returncode == 2 and "--workers must be" in " ".join(bad_workers.stderr.split())
     pytest.importorskip("distributed")
     nowhere = comfort("analyze", str(films / "alpha.mp4"), "--out", str(tmp_path / "b"), "--scheduler", "tcp://127.0.0.1:9", cache=cache_dir)
-    assert nowhere.returncode == 2 and "Cannot reach the Dask scheduler" in nowhere.stderr and "Traceback" not in nowhere.stderr
+    assert nowhere.returncode == 2 and "Cannot reach the Dask scheduler" in " ".join(nowhere.stderr.split()) and "Traceback" not in nowhere.stderr
     assert not (tmp_path / "b").exists()
