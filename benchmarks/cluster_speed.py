@@ -1,6 +1,6 @@
 """Segments on workers: one process vs 2 local worker processes vs a 2-worker Dask LocalCluster, on a many-shot film.
 
-    python benchmarks/cluster_speed.py [--shots 24] [--out benchmarks/results]
+    python benchmarks/cluster_speed.py [--shots 24] [--out benchmarks/results]   # -> cluster_speed_<shots>shots.md/.json
 
 The film: ``--shots`` 2 s shots cycling through the shipped Middlebury pairs, 960x540 per eye half-SBS
 H.264 with film grain and a keyframe every 2 s (as delivered films have), kept in benchmarks/.clips.
@@ -120,7 +120,7 @@ def main() -> None:
                    f"{platform.python_version()}, no GPU",
     }
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "cluster_speed.json").write_text(json.dumps(numbers, indent=2) + "\n")
+    (args.out / f"cluster_speed_{args.shots}shots.json").write_text(json.dumps(numbers, indent=2) + "\n")
     lines = [
         "# Segments on workers (benchmarks/cluster_speed.py)", "",
         f"Film: {film.name}, {frames} frames ({frames / 24:.0f} s at 24 fps), {len(single_shots)} shots, 960x540 per eye half-SBS, "
@@ -134,7 +134,7 @@ def main() -> None:
         f"Dask workers {numbers['peak_rss_dask_workers_mib']}.", "",
         f"Load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}.", "",
     ]
-    (args.out / "cluster_speed.md").write_text("\n".join(lines))
+    (args.out / f"cluster_speed_{args.shots}shots.md").write_text("\n".join(lines))
     print("\n".join(lines))
 
 
