@@ -128,7 +128,6 @@ def analyze(
     settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
                                 analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
-    prepare_cache_root(settings.cache_root)
     if titles is not None:
         worst = _analyze_catalogue(titles, settings, out or Path("catalogue.comfort"), decode_pass,
                                    lambda name: display_from_options(name, screen_width_m, viewing_distance_m, eye_separation_m))
@@ -139,6 +138,7 @@ def analyze(
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     settings = replace(settings, cut_frames=read_cuts(cuts, source))
+    prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_dir)
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
@@ -189,6 +189,7 @@ def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, decod
 
     All titles are opened and their settings checked before the first frame of any is decoded.
     """
+    from comfortkit.cache import prepare_cache_root
     from comfortkit.catalogue import catalogue_row, finished_summary, write_catalogue
     from comfortkit.comfort.scoring import worst_verdict
     from comfortkit.io.video import open_stereo
@@ -204,6 +205,7 @@ def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, decod
                       budget=title.budget or settings.budget, layout=title.layout or settings.layout, right=title.right)
         source = open_stereo(title.path, own.layout, own.right, own.swap_eyes)
         planned.append((title, replace(own, cut_frames=read_cuts(title.cuts, source)), source))
+    prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_root)
     for title, own, source in planned:
         folder = out_root / title.name
