@@ -57,10 +57,23 @@ def test_outputs_follow_the_contract(two_shot_clip, tmp_path, cache_dir):
     assert [s["verdict"] for s in summary["shots"]] == [s["verdict"] for s in shots]
     # venus pushed 30 px (4.7 %W at 640) back: far beyond Sky's 2 %W behind limit.
     assert shots[0]["verdict"] == "fail" and "behind" in shots[0]["reasons"]
-    for name in ("depth_script.png", "shot_001.png", "shot_002.png"):
+    flagged = [f"shot_{int(s['shot']):03d}.png" for s in shots if s["verdict"] != "ok"]
+    assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == flagged
+    for name in ("depth_script.png", "contact_sheet.png", *flagged):
         data = (out / "report" / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
     assert not list(out.rglob("*.part*")), "no temporary file is left behind"
+
+
+def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir):
+    for sheets, expected in (("all", ["shot_001.png", "shot_002.png"]), ("none", [])):
+        out = tmp_path / sheets
+        result = comfort("analyze", str(two_shot_clip.path), "-o", str(out), "--sheets", sheets, cache=cache_dir)
+        assert result.returncode == 0, result.stderr
+        assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == expected
+        assert (out / "report" / "contact_sheet.png").exists()
+    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--sheets", "some", cache=cache_dir),
+                         "--sheets must be")
 
 
 def test_a_rerun_reuses_the_cache_and_a_lost_entry_is_recomputed(two_shot_clip, tmp_path, cache_dir):

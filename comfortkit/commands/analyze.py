@@ -19,7 +19,7 @@ from comfortkit.console import console, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.geometry import display_from_options
 from comfortkit.pipeline import Analysis, AnalysisSettings, analyze as run_analysis
-from comfortkit.report.plots import write_plots
+from comfortkit.report.plots import SHEETS, sheet_shots, write_plots
 from comfortkit.report.tables import write_tables
 from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
@@ -62,15 +62,20 @@ def analyze(
     cut_threshold: float = CutThresholdOption,
     max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
+    sheets: str = typer.Option("flagged", "--sheets", help="Full shot sheets (report/shot_NNN.png) for: flagged (warn/fail) shots, all or none; "
+                                                             "report/contact_sheet.png always shows every shot."),
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
-    for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png to --out.
+    for the chosen display. Writes frames.csv, shots.csv, summary.json and report/*.png (depth script,
+    contact sheet, shot sheets) to --out.
     """
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
+    if sheets not in SHEETS:
+        raise UserError(f"--sheets must be {', '.join(SHEETS)}, not '{sheets}'.")
     if sample == (input is not None):
         raise UserError("Give one input video, or --sample for the built-in clip.")
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
@@ -88,10 +93,10 @@ def analyze(
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")
-        plots = bar.add_task("writing report", total=len(result.shots) + 1)
+        plots = bar.add_task("writing report", total=len(sheet_shots(result, sheets)) + 1)
         written = write_tables(result, out_dir)
         bar.advance(plots)
-        written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+        written += write_plots(result, out_dir / "report", sheets, on_shot=lambda: bar.advance(plots))
     for error in result.decode_errors:
         console.print(f"[yellow]warning:[/] {escape(error)}")
     for first, last in result.missing_frames:

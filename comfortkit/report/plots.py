@@ -1,4 +1,7 @@
-"""Report pictures (matplotlib, Agg): the whole-video depth script and one sheet per shot.
+"""Report pictures: the whole-video depth script, a contact sheet of every shot and shot sheets.
+
+The depth script and shot sheets are drawn with matplotlib (Agg); the contact sheet is composed
+from the cached thumbnails with OpenCV, so it costs about a millisecond a shot.
 
 Colours: red = in front of the screen (d > 0), blue = behind (d < 0), as in depth scripts.
 """
@@ -22,6 +25,14 @@ from comfortkit.writing import atomic_path  # noqa: E402
 
 FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
+MAX_LABELLED_SHOTS = 40
+"""The depth script names its shots only up to this many (beyond, the labels would overlap)."""
+SHEETS = ("flagged", "all", "none")
+"""Which shots get a full sheet: those with a warn/fail verdict, every shot, or none."""
+CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
+"""Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
+CONTACT_CAPTION_PX = 22
+"""Height of the verdict-coloured caption strip above each contact-sheet thumbnail."""
 
 
 def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
@@ -64,12 +75,16 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     for n, (first, last) in enumerate(analysis.missing_frames):
         ax.axvspan(first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable")
     _budget_lines(ax, analysis)
-    top = ax.get_ylim()[1]
-    for shot in analysis.shots:
-        if shot.shot > 1:
-            ax.axvline(shot.start_frame / fps, color="gray", linewidth=0.8)
-        ax.axvspan(shot.start_s, shot.end_s, ymin=0.97, ymax=1.0, color=VERDICT_COLOURS[shot.verdict])
-        ax.text((shot.start_s + shot.end_s) / 2, top, f"shot {shot.shot}", ha="center", va="top", fontsize=7)
+    shots = analysis.shots
+    ax.vlines([s.start_frame / fps for s in shots[1:]], 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8)
+    for verdict, colour in VERDICT_COLOURS.items():  # one collection per verdict: fast for thousands of shots
+        spans = [(s.start_s, s.end_s - s.start_s) for s in shots if s.verdict == verdict]
+        if spans:
+            ax.broken_barh(spans, (0.97, 0.03), transform=ax.get_xaxis_transform(), color=colour)
+    if len(shots) <= MAX_LABELLED_SHOTS:
+        top = ax.get_ylim()[1]
+        for shot in shots:
+            ax.text((shot.start_s + shot.end_s) / 2, top, f"shot {shot.shot}", ha="center", va="top", fontsize=7)
     ax.set_xlim(0, end_s)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
@@ -138,9 +153,66 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     return _save(figure, path)
 
 
-def write_plots(analysis: Analysis, report_dir: Path, on_shot=None) -> list[Path]:
-    paths = [depth_script(analysis, report_dir / "depth_script.png")]
-    for shot in analysis.shots:
+def _contact_tile(analysis: Analysis, shot: ShotScore, width: int, height: int) -> np.ndarray:
+    """The shot's worst frame (RGB) under a verdict-coloured strip with its number, verdict and p1..p99."""
+    import cv2
+
+    caption_px = CONTACT_CAPTION_PX
+    tile = np.full((height + caption_px, width, 3), 255, dtype=np.uint8)
+    preview = analysis.cache.load_preview(shot.worst_frame)
+    if preview is not None:
+        tile[caption_px:] = cv2.resize(preview[0], (width, height), interpolation=cv2.INTER_AREA)
+    colour = tuple(int(VERDICT_COLOURS[shot.verdict][i : i + 2], 16) for i in (1, 3, 5))
+    tile[:caption_px] = colour
+    extremes = f" {shot.disp_p1_pct:+.1f}..{shot.disp_p99_pct:+.1f}%W" if math.isfinite(shot.disp_p1_pct) else ""
+    cv2.putText(tile, f"{shot.shot} {shot.verdict.upper()}{extremes}", (4, caption_px - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                (255, 255, 255), 1, cv2.LINE_AA)
+    return tile
+
+
+def contact_sheets(analysis: Analysis, report_dir: Path, columns: int = CONTACT_COLUMNS, rows: int = CONTACT_ROWS) -> list[Path]:
+    """Every shot's worst frame as a thumbnail with shot number, verdict colour and p1..p99 (%W), in
+    pages of ``columns`` x ``rows``: contact_sheet.png, then contact_sheet_2.png, ..."""
+    import cv2
+
+    from comfortkit.pipeline import PREVIEW_WIDTH_PX
+
+    width = PREVIEW_WIDTH_PX
+    height = max(2, int(round(width * analysis.source.eye_height_px / analysis.source.eye_width_px)))
+    per_page = columns * rows
+    gap = 4
+    paths = []
+    for page, first in enumerate(range(0, max(1, len(analysis.shots)), per_page), start=1):
+        tiles = [_contact_tile(analysis, shot, width, height) for shot in analysis.shots[first : first + per_page]]
+        across = min(columns, max(1, len(tiles)))
+        down = max(1, math.ceil(len(tiles) / across))
+        tile_h, tile_w = tiles[0].shape[:2] if tiles else (height, width)
+        sheet = np.full((down * (tile_h + gap) + gap, across * (tile_w + gap) + gap, 3), 255, dtype=np.uint8)
+        for n, tile in enumerate(tiles):
+            y, x = gap + (n // across) * (tile_h + gap), gap + (n % across) * (tile_w + gap)
+            sheet[y : y + tile_h, x : x + tile_w] = tile
+        path = report_dir / ("contact_sheet.png" if page == 1 else f"contact_sheet_{page}.png")
+        with atomic_path(path) as temporary:
+            ok, data = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+            Path(temporary).write_bytes(data.tobytes())
+        paths.append(path)
+    return paths
+
+
+def sheet_shots(analysis: Analysis, sheets: str) -> list[ShotScore]:
+    """The shots that get a full sheet under ``--sheets`` (flagged = warn or fail)."""
+    if sheets not in SHEETS:
+        raise ValueError(f"sheets must be one of {SHEETS}, not {sheets!r}")
+    if sheets == "none":
+        return []
+    return [s for s in analysis.shots if sheets == "all" or s.verdict != "ok"]
+
+
+def write_plots(analysis: Analysis, report_dir: Path, sheets: str = "flagged", on_shot=None) -> list[Path]:
+    """depth_script.png, the contact sheet(s) and the shot sheets ``sheets`` selects; ``on_shot()`` after each sheet."""
+    report_dir.mkdir(parents=True, exist_ok=True)
+    paths = [depth_script(analysis, report_dir / "depth_script.png"), *contact_sheets(analysis, report_dir)]
+    for shot in sheet_shots(analysis, sheets):
         paths.append(shot_sheet(analysis, shot, report_dir / f"shot_{shot.shot:03d}.png"))
         if on_shot:
             on_shot()

@@ -1,0 +1,168 @@
+"""Whole-command `comfort analyze` on a many-shot 1080p half-SBS film vs decoding it to RGB, in one run.
+
+    python benchmarks/film_speed.py [--quick] [--out benchmarks/results]
+
+Films (kept in benchmarks/.clips for reruns): a 36 s segment of four 9 s shots (teddy,
+motorcycle, venus, tsukuba; rendered by comfortkit.synth with fresh film grain on every frame,
+1920x1080 half-SBS H.264 at ~10 Mbit/s), and the long film: that segment repeated 50 times by
+stream copy (200 shots, 7.5 min; --quick: 5 times, 20 shots, 3 min). Timed on each film:
+  decode to RGB: PyAV decode of every frame (threaded, as the pipeline decodes) converted to RGB;
+  analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
+                 analysis and every report file), with its peak RSS (wait4);
+  rerun:         the same command again with the cache full: start-up + report alone.
+Report seconds per shot = (rerun long - rerun short) / (shots long - shots short).
+Targets (issue 11): analyze >= 10x real time and <= 1.5x decode-to-RGB; report growth <= 20 ms
+per shot; peak RSS of the long film within 10 % of the short one's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import av
+
+HERE = Path(__file__).resolve().parent
+SHOT_S = 9.0
+FPS = 24.0
+SHOTS = (("teddy", 45.0), ("motorcycle", 20.0), ("venus", 60.0), ("tsukuba", 40.0))
+"""Pair and ZDP shift Δ (px at the 1920-px eye width) of the four shots of a segment."""
+
+
+def segment() -> Path:
+    """The 36 s four-shot film, rendered once."""
+    from comfortkit.io.pairs import motorcycle
+    from comfortkit.synth import ShotSpec, generate_clip
+
+    path = HERE / ".clips" / "film_hsbs_1080p_36s.mp4"
+    if not path.exists():
+        frames = int(SHOT_S * FPS)
+        generate_clip(path, [ShotSpec(name, frames, shift) for name, shift in SHOTS], eye_width_px=1920, eye_height_px=1080,
+                      layout="hsbs", fps=FPS, crf=17, grain_sigma=3.0, pairs={"motorcycle": motorcycle()})
+    return path
+
+
+def repeated(source: Path, times: int) -> Path:
+    """``source`` played ``times`` times in a row, by stream copy (every copy starts on its keyframe)."""
+    path = source.with_name(f"{source.stem}_x{times}.mp4")
+    if path.exists():
+        return path
+    temporary = path.with_suffix(".partial.mp4")
+    with av.open(str(source)) as src, av.open(str(temporary), "w") as dst:
+        stream = src.streams.video[0]
+        out = dst.add_stream_from_template(stream)
+        packets = [(bytes(p), p.pts, p.dts, p.duration, p.is_keyframe) for p in src.demux(stream) if p.dts is not None]
+        step = max(pts for _, pts, _, _, _ in packets) + packets[-1][3]
+        for copy in range(times):
+            for data, pts, dts, duration, keyframe in packets:
+                packet = av.Packet(data)
+                packet.pts, packet.dts, packet.duration = pts + copy * step, dts + copy * step, duration
+                packet.is_keyframe, packet.time_base, packet.stream = keyframe, stream.time_base, out
+                dst.mux(packet)
+    temporary.rename(path)
+    return path
+
+
+def decode_to_rgb(path: Path) -> tuple[float, int]:
+    start = time.perf_counter()
+    count = 0
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        stream.thread_type = "AUTO"
+        for frame in container.decode(stream):
+            frame.to_ndarray(format="rgb24")
+            count += 1
+    return time.perf_counter() - start, count
+
+
+def run_command(arguments: list[str]) -> tuple[float, float, str]:
+    """Wall seconds, peak RSS (MiB) and stdout of one command."""
+    start = time.perf_counter()
+    process = subprocess.Popen(arguments, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    output = process.stdout.read()
+    _, status, usage = os.wait4(process.pid, 0)
+    seconds = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode not in (0, 3):
+        raise SystemExit(f"{' '.join(arguments)} failed ({process.returncode}):\n{output}")
+    return seconds, usage.ru_maxrss / 1024.0, output
+
+
+def load() -> str:
+    return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+
+
+def measure(film: Path, extra: list[str]) -> dict:
+    with av.open(str(film)) as container:
+        stream = container.streams.video[0]
+        duration_s = float(stream.duration * stream.time_base)
+    bitrate = film.stat().st_size * 8 / duration_s / 1e6
+    work = Path(tempfile.mkdtemp(prefix="comfortkit-film-"))
+    try:
+        load_before = load()
+        decode_s, frames = decode_to_rgb(film)
+        command = [sys.executable, "-m", "comfortkit", "analyze", str(film), "--cache-dir", str(work / "cache"),
+                   "-o", str(work / "out"), *extra]
+        analyze_s, rss_mib, _ = run_command(command)
+        rerun_s, _, _ = run_command(command)
+        summary = json.loads((work / "out" / "summary.json").read_text())
+        report_files = len(list((work / "out" / "report").glob("*.png")))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    verdicts = [s["verdict"] for s in summary["shots"]]
+    return {"film": film.name, "frames": frames, "duration_s": round(frames / FPS, 1), "bitrate_mbps": round(bitrate, 2),
+            "shots": len(verdicts), "flagged_shots": sum(v != "ok" for v in verdicts), "report_pngs": report_files,
+            "decode_rgb_s": round(decode_s, 2), "analyze_s": round(analyze_s, 2), "rerun_s": round(rerun_s, 2),
+            "analyze_over_decode_rgb": round(analyze_s / decode_s, 2), "realtime_factor": round(frames / FPS / analyze_s, 2),
+            "peak_rss_mib": round(rss_mib, 1), "load_before": load_before, "load_after": load()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="a 5x repeat (3 min, 20 shots) instead of 50x")
+    parser.add_argument("--sheets", default=None, help="pass --sheets to comfort analyze (default: its default)")
+    parser.add_argument("--out", type=Path, default=HERE / "results")
+    args = parser.parse_args()
+    short = segment()
+    long = repeated(short, 5 if args.quick else 50)
+    extra = ["--sheets", args.sheets] if args.sheets else []
+    rows = [measure(short, extra), measure(long, extra)]
+    a, b = rows
+    per_shot_ms = 1000 * (b["rerun_s"] - a["rerun_s"]) / max(1, b["shots"] - a["shots"])
+    numbers = {"rows": rows, "report_ms_per_shot": round(per_shot_ms, 1),
+               "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3), "sheets": args.sheets or "default",
+               "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU"}
+    name = "film_speed.quick" if args.quick else "film_speed"
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"{name}.json").write_text(json.dumps(numbers, indent=2) + "\n")
+    lines = [
+        "# Film speed (benchmarks/film_speed.py)", "",
+        f"Whole `comfort analyze FILM` (subprocess: start-up, analysis, every report file; default settings"
+        f"{', --sheets ' + args.sheets if args.sheets else ''}) against PyAV decoding the same file to RGB, same run. "
+        f"1920x1080 half-SBS H.264 with film grain, 24 fps. Machine: {numbers['machine']}; shared with other jobs: "
+        "load average (1/5/15 min) before and after each film is listed.", "",
+        "| film | frames | shots (flagged) | Mbit/s | decode to RGB s | analyze s | analyze / decode | real time | rerun (full cache) s | report PNGs | peak RSS MiB | load before → after |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | {r['bitrate_mbps']} | "
+                     f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | **{r['realtime_factor']}x** | "
+                     f"{r['rerun_s']} | {r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |")
+    lines += ["",
+              f"- report growth: **{per_shot_ms:.1f} ms per shot** (rerun with a full cache, long minus short, per extra shot; target <= 20)",
+              f"- peak RSS long / short: **{numbers['rss_long_over_short']}** (target <= 1.10)",
+              "- targets: analyze / decode <= 1.5 and >= 10x real time", ""]
+    (args.out / f"{name}.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""Report pictures: the contact sheet's tiles, pages and verdict colours; which shots get a sheet."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
+from comfortkit.synth import ShotSpec, generate_clip
+
+
+@pytest.fixture(scope="module")
+def analysis(tmp_path_factory):
+    """Against the 1° rule (±3.0 %W on tv-65): venus 30 px back (p1 -3.9 %W: fail), tsukuba 24 px back
+    (p1..p99 -2.5..-0.1 %W: ok), venus again."""
+    folder = tmp_path_factory.mktemp("plots")
+    clip = generate_clip(folder / "three_shots.mp4", [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 24.0), ShotSpec("venus", 24, 30.0)],
+                         eye_width_px=640, eye_height_px=360)
+    return analyze(clip.path, AnalysisSettings(budget="one-degree", analysis_fps=4.0, cache_root=folder / "cache"))
+
+
+def _rgb(hex_colour: str) -> np.ndarray:
+    return np.array([int(hex_colour[i : i + 2], 16) for i in (1, 3, 5)])
+
+
+def test_contact_sheet_pages_hold_every_shot_in_its_verdict_colour(analysis, tmp_path):
+    assert len(analysis.shots) == 3
+    pages = contact_sheets(analysis, tmp_path, columns=1, rows=2)
+    assert [p.name for p in pages] == ["contact_sheet.png", "contact_sheet_2.png"]
+    first, second = (cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB) for p in pages)
+    tile_h = (first.shape[0] - 4) // 2
+    assert second.shape[0] == tile_h + 4, "the last page holds the one shot left"
+    for image, row, shot in ((first, 0, analysis.shots[0]), (first, 1, analysis.shots[1]), (second, 0, analysis.shots[2])):
+        caption = image[4 + row * tile_h + 2, 6:12]  # left of the caption text
+        np.testing.assert_array_equal(caption, np.tile(_rgb(VERDICT_COLOURS[shot.verdict]), (6, 1)))
+        thumbnail = image[4 + row * tile_h + CONTACT_CAPTION_PX + 5 : 4 + (row + 1) * tile_h - 5, 4:-4]
+        assert thumbnail.std() > 10, "the shot's worst frame is shown"
+
+
+def test_flagged_sheets_are_the_warn_and_fail_shots(analysis, tmp_path):
+    assert [s.verdict for s in analysis.shots] == ["fail", "ok", "fail"]
+    assert [s.shot for s in sheet_shots(analysis, "flagged")] == [1, 3]
+    assert [s.shot for s in sheet_shots(analysis, "all")] == [1, 2, 3]
+    written = write_plots(analysis, tmp_path / "report")
+    assert sorted(p.name for p in written) == ["contact_sheet.png", "depth_script.png", "shot_001.png", "shot_003.png"]
+    assert sorted(p.name for p in write_plots(analysis, tmp_path / "none", "none")) == ["contact_sheet.png", "depth_script.png"]
