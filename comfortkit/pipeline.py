@@ -27,7 +27,7 @@ from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
-from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
+from comfortkit.matchers import DEFAULT_MATCHER, DEFAULT_MATCHING_WIDTH_PX, accepts, create, names
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, read_cut_list, shots_from_cuts
 
 PREVIEW_WIDTH_PX = 240
@@ -48,7 +48,7 @@ class AnalysisSettings:
     right: Path | None = None
     swap_eyes: bool = False
     analysis_fps: float = 2.0
-    matching_width_px: int = 960
+    matching_width_px: int = DEFAULT_MATCHING_WIDTH_PX
     cuts_file: Path | None = None
     cut_threshold: float = 27.0
     max_jump_pct: float = DEFAULT_MAX_JUMP_PCT

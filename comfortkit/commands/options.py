@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from comfortkit.errors import UserError
-from comfortkit.matchers import DEFAULT_MATCHER
+from comfortkit.matchers import DEFAULT_MATCHER, DEFAULT_MATCHING_WIDTH_PX
 
 
 def parse_numbers(text: str, option: str, example: str) -> list[float]:
@@ -30,7 +30,7 @@ SwapEyesOption = typer.Option(False, "--swap-eyes", help="The first view in the 
 MatcherOption = typer.Option(DEFAULT_MATCHER, "--matcher", help="Signed matcher (see `comfort matchers`).")
 WeightsOption = typer.Option(None, "--weights", help="Weights for a neural matcher (raft, raft-reposition): a RAFT-Stereo .pth or a `comfort train` checkpoint.")
 AnalysisFpsOption = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched (every frame is still seen by the cut detector).")
-WidthOption = typer.Option(960, "--width", "--width-px", help="Matching width in px (each eye is scaled to it).")
+WidthOption = typer.Option(DEFAULT_MATCHING_WIDTH_PX, "--width", "--width-px", help="Matching width in px (each eye is scaled to it).")
 CutsOption = typer.Option(None, "--cuts", help="Cut list: one frame number (0-based, first frame of a shot) per line, instead of detection.")
 CutThresholdOption = typer.Option(27.0, "--cut-threshold", help="PySceneDetect ContentDetector threshold.")
 CacheDirOption = typer.Option(None, "--cache-dir", help="Per-frame analysis cache, shared by analyze and reposition (default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit).")

@@ -29,6 +29,9 @@ MAX_LABELLED_SHOTS = 40
 """The depth script names its shots only up to this many (beyond, the labels would overlap)."""
 SHEETS = ("flagged", "all", "none")
 """Which shots get a full sheet: those with a warn/fail verdict, every shot, or none."""
+SHEET_AXES = ((0.045, 0.12, 0.26, 0.62), (0.35, 0.12, 0.27, 0.62), (0.625, 0.12, 0.008, 0.62), (0.715, 0.12, 0.275, 0.62))
+"""Shot-sheet boxes (figure fractions): histogram, worst frame, its colour bar, angle over time. Fixed
+rather than constrained layout, which took a third of a sheet's time."""
 CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
 """Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
 CONTACT_CAPTION_PX = 22
@@ -60,7 +63,7 @@ def _budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
 
 def _save(figure, path: Path) -> Path:
     with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=110, format="png")
+        figure.savefig(temporary, dpi=110, format="png", pil_kwargs={"compress_level": 1})  # 3x faster than level 6, ~15 % larger
     plt.close(figure)
     return path
 
@@ -96,8 +99,8 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
 
 def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     """Histogram against the budget, the worst frame with a signed disparity map, parallax over time."""
-    figure, (hist_ax, image_ax, time_ax) = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained",
-                                                        gridspec_kw={"width_ratios": [1.1, 1.3, 1.1]})
+    figure = plt.figure(figsize=(15, 4.2))
+    hist_ax, image_ax, colour_ax, time_ax = (figure.add_axes(box) for box in SHEET_AXES)
     stats = [s for s in analysis.frame_stats if shot.start_frame <= s.frame <= shot.end_frame]
     centres = (HISTOGRAM_EDGES_PCT[:-1] + HISTOGRAM_EDGES_PCT[1:]) / 2
     if stats:
@@ -129,7 +132,9 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
         finite = np.abs(disparity[np.isfinite(disparity)])
         limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
         overlay = image_ax.imshow(np.ma.masked_invalid(disparity), cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), alpha=0.6)
-        figure.colorbar(overlay, ax=image_ax, fraction=0.035, label="disparity (%W)")
+        figure.colorbar(overlay, cax=colour_ax, label="disparity (%W)")
+    else:
+        colour_ax.axis("off")
     image_ax.set_title(f"worst frame {shot.worst_frame} (red in front, blue behind)", fontsize=9)
     image_ax.axis("off")
 
@@ -149,7 +154,7 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     time_ax.legend(fontsize=7)
     time_ax.grid(alpha=0.3)
     reasons = "\n".join(shot.reasons) if shot.reasons else "within budget"
-    figure.suptitle(reasons, fontsize=8, x=0.01, ha="left")
+    figure.suptitle(reasons, fontsize=7, x=0.01, y=0.99, ha="left", va="top")
     return _save(figure, path)
 
 
