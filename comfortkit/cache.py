@@ -61,7 +61,8 @@ class AnalysisCache:
             return None
         try:
             with np.load(path) as data:
-                return FrameStats(**json.loads(str(data["scalars"])), histogram=data["histogram"])
+                scalars = json.loads(str(data["scalars"]))
+                return FrameStats.create(*(scalars[name] for name in FrameStats.scalar_fields()), histogram=data["histogram"])
         except (OSError, ValueError, KeyError):
             return None  # a damaged entry is recomputed
 

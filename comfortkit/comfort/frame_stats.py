@@ -42,11 +42,28 @@ class FrameStats:
     window_left_share: float
     window_right_share: float
     range_edge_share: float
-    histogram: np.ndarray
+    histogram_first_bin: int
+    histogram_counts: np.ndarray
+    """The histogram over HISTOGRAM_EDGES_PCT from its first to its last non-empty bin: a frame spans a
+    few %W, so this keeps ~1 KB a frame instead of 20 KB (memory flat in film length)."""
 
     @classmethod
     def scalar_fields(cls) -> list[str]:
-        return [f.name for f in fields(cls) if f.name != "histogram"]
+        return [f.name for f in fields(cls) if not f.name.startswith("histogram")]
+
+    @classmethod
+    def create(cls, *scalars, histogram: np.ndarray) -> "FrameStats":
+        """FrameStats from its scalar fields (in order) and a full-length histogram, kept trimmed."""
+        filled = np.flatnonzero(histogram)
+        first, last = (int(filled[0]), int(filled[-1]) + 1) if filled.size else (0, 0)
+        return cls(*scalars, first, np.array(histogram[first:last], dtype=np.int32))
+
+    @property
+    def histogram(self) -> np.ndarray:
+        """Pixel counts (int32) in the 0.02 %W bins of HISTOGRAM_EDGES_PCT."""
+        full = np.zeros(len(HISTOGRAM_EDGES_PCT) - 1, dtype=np.int32)
+        full[self.histogram_first_bin : self.histogram_first_bin + len(self.histogram_counts)] = self.histogram_counts
+        return full
 
 
 def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchRange | None = None) -> FrameStats:
@@ -63,7 +80,7 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[0].astype(np.int32)
     if valid_share < MIN_VALID_SHARE:
         nan = float("nan")
-        return FrameStats(frame, time_s, nan, nan, nan, nan, nan, nan, valid_share, nan, nan, nan, histogram)
+        return FrameStats.create(frame, time_s, nan, nan, nan, nan, nan, nan, valid_share, nan, nan, nan, histogram=histogram)
     p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
     behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
@@ -71,9 +88,9 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     if search is not None:
         px = disparity.px[valid]
         at_edge = float(((px <= search.min_px + RANGE_EDGE_PX) | (px >= search.max_px - RANGE_EDGE_PX)).mean())
-    return FrameStats(frame, time_s, p1, p5, p50, p95, p99, behind, valid_share,
-                      _front_share(disparity, slice(0, band)), _front_share(disparity, slice(width - band, width)),
-                      at_edge, histogram)
+    return FrameStats.create(frame, time_s, p1, p5, p50, p95, p99, behind, valid_share,
+                             _front_share(disparity, slice(0, band)), _front_share(disparity, slice(width - band, width)),
+                             at_edge, histogram=histogram)
 
 
 def _front_share(disparity: Disparity, columns: slice) -> float:

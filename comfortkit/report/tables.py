@@ -41,7 +41,7 @@ def frames_csv(analysis: Analysis) -> str:
               "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share", "window_left_share", "window_right_share", "range_edge_share"]
     angle_p1 = display.parallax_angle_deg(table.disp_p1_pct)
     angle_p99 = display.parallax_angle_deg(table.disp_p99_pct)
-    divergent = share_below_pct(np.stack([s.histogram for s in analysis.frame_stats]), -display.divergence_pct) if len(table.frame) else []
+    divergent = [float(share_below_pct(s.histogram, -display.divergence_pct)[0]) for s in analysis.frame_stats]  # one frame at a time: memory flat
     rows = []
     for i in range(len(table.frame)):
         rows.append([int(table.frame[i]), table.time_s[i], int(table.shot[i]), table.disp_p1_pct[i], table.disp_p5_pct[i],
