@@ -13,6 +13,12 @@ stream copy (200 shots, 7.5 min; --quick: 5 times, 20 shots, 3 min). Timed on ea
 Report seconds per shot = (rerun long - rerun short) / (shots long - shots short).
 Targets (issue 11): analyze >= 10x real time and <= 1.5x decode-to-RGB; report growth <= 20 ms
 per shot; peak RSS of the long film within 10 % of the short one's.
+
+    python benchmarks/film_speed.py --widths 960,640,480
+
+instead measures the accuracy each matching width gives on tests/test_analyze_accuracy.py's
+ground-truth clip (median |error| of p1/p99 per frame, %W) and its analysis time, and writes
+benchmarks/results/matching_width.md.
 """
 
 from __future__ import annotations
@@ -125,12 +131,53 @@ def measure(film: Path, extra: list[str]) -> dict:
             "peak_rss_mib": round(rss_mib, 1), "load_before": load_before, "load_after": load()}
 
 
+def accuracy_by_width(widths: list[int], out: Path) -> None:
+    """Median |p1|/|p99| error (%W) per shot and over all frames on the ground-truth clip, per matching width."""
+    import numpy as np
+
+    sys.path.insert(0, str(HERE.parent / "tests"))
+    from conftest import GROUND_TRUTH_SHOTS
+
+    from comfortkit.pipeline import AnalysisSettings, analyze
+    from comfortkit.synth import generate_clip
+
+    work = Path(tempfile.mkdtemp(prefix="comfortkit-width-"))
+    lines = ["# Matching width vs accuracy (benchmarks/film_speed.py --widths)", "",
+             "Ground-truth clip of tests/test_analyze_accuracy.py (tsukuba, venus drifting, teddy; 960x540 half-SBS, 8 analysed "
+             f"frames/s). Median |measured - true| in %W. Load average before: {load()}.", "",
+             "| width px | p1 all | p1 per shot | p99 all | p99 per shot | cuts | analyse s |", "|---|---|---|---|---|---|---|"]
+    try:
+        clip = generate_clip(work / "truth.mp4", GROUND_TRUTH_SHOTS, eye_width_px=960, eye_height_px=540)
+        for width in widths:
+            start = time.perf_counter()
+            result = analyze(clip.path, AnalysisSettings(analysis_fps=8.0, matching_width_px=width, cache_root=work / f"cache{width}"))
+            seconds = time.perf_counter() - start
+            cells = []
+            for column in ("disp_p1_pct", "disp_p99_pct"):
+                truth = {t.frame: getattr(t, column) for t in clip.truth}
+                error = np.abs(getattr(result.frames, column) - np.array([truth[int(f)] for f in result.frames.frame]))
+                shots = result.frames.shot
+                cells += [f"{np.median(error):.3f}", " / ".join(f"{np.median(error[shots == s]):.3f}" for s in sorted(set(shots)))]
+            cuts = "exact" if [s.start_frame for s in result.shots[1:]] == clip.cut_frames else "differ"
+            lines.append(f"| {width} | {' | '.join(cells)} | {cuts} | {seconds:.1f} |")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    lines += ["", f"Load average after: {load()}.", ""]
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "matching_width.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a 5x repeat (3 min, 20 shots) instead of 50x")
     parser.add_argument("--sheets", default=None, help="pass --sheets to comfort analyze (default: its default)")
+    parser.add_argument("--widths", help="comma-separated matching widths: measure their accuracy instead")
     parser.add_argument("--out", type=Path, default=HERE / "results")
     args = parser.parse_args()
+    if args.widths:
+        accuracy_by_width([int(w) for w in args.widths.split(",")], args.out)
+        return
     short = segment()
     long = repeated(short, 5 if args.quick else 50)
     extra = ["--sheets", args.sheets] if args.sheets else []
