@@ -5,7 +5,7 @@
 Films (kept in benchmarks/.clips for reruns): a 36 s segment of four 9 s shots (teddy,
 motorcycle, venus, tsukuba; rendered by comfortkit.synth with fresh film grain on every frame,
 1920x1080 half-SBS H.264 at ~10 Mbit/s), and the long film: that segment repeated 50 times by
-stream copy (200 shots, 7.5 min; --quick: 5 times, 20 shots, 3 min). Timed on each film:
+stream copy (200 shots, 30 min; --quick: 5 times, 20 shots, 3 min). Timed on each film:
   decode to RGB: PyAV decode of every frame (threaded, as the pipeline decodes) converted to RGB;
   analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
                  analysis and every report file), with its peak RSS (wait4);
