@@ -29,7 +29,7 @@ from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
 from comfortkit.io.photos import PhotoSource
 from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
-from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
+from comfortkit.matchers import DEFAULT_MATCHER, DEFAULT_MATCHING_WIDTH_PX, accepts, create, names
 from comfortkit.qc import pipeline as qc
 from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.limits import QCLimits
@@ -55,7 +55,7 @@ class AnalysisSettings:
     right: Path | None = None
     swap_eyes: bool = False
     analysis_fps: float = 2.0
-    matching_width_px: int = 960
+    matching_width_px: int = DEFAULT_MATCHING_WIDTH_PX
     cut_frames: tuple[int, ...] | None = None
     """Cuts from a cut list (``shots.read_cut_list``, read before any decoding), else detected."""
     cut_threshold: float = 27.0

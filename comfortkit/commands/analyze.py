@@ -18,6 +18,7 @@ from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheD
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.qc.limits import QCLimits
+from comfortkit.report import SHEETS
 
 if TYPE_CHECKING:
     from comfortkit.io.video import StereoSource
@@ -93,6 +94,8 @@ def analyze(
     cut_threshold: float = CutThresholdOption,
     max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
+    sheets: str = typer.Option("flagged", "--sheets", help="Full shot sheets (report/shot_NNN.png) for: flagged (warn/fail) shots, all or none; "
+                                                             "report/contact_sheet.png always shows every shot."),
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
     no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
     qc_limit: list[str] = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False),
@@ -100,8 +103,8 @@ def analyze(
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
-    for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png, report/index.html and
-    report/shots.otio + report/markers.edl (for the editor) to --out.
+    for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png (depth script, contact
+    sheet, shot sheets), report/index.html and report/shots.otio + report/markers.edl (for the editor) to --out.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.comfort.scoring import VERDICTS, worst_verdict
@@ -111,6 +114,8 @@ def analyze(
 
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
+    if sheets not in SHEETS:
+        raise UserError(f"--sheets must be {', '.join(SHEETS)}, not '{sheets}'.")
     if sample == (input is not None):
         raise UserError("Give one input video, or --sample for the built-in clip.")
     qc_limits = QCLimits().overridden(qc_limit)
@@ -126,7 +131,7 @@ def analyze(
     ensure_writable_folder(out_dir)
     from comfortkit.editorial import write_editorial
     from comfortkit.report.html import write_html_report
-    from comfortkit.report.plots import write_plots  # matplotlib: once every setting has been checked
+    from comfortkit.report.plots import sheet_shots, write_plots  # matplotlib: once every setting has been checked
     from comfortkit.report.tables import write_summary, write_tables
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
@@ -138,10 +143,10 @@ def analyze(
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")
-        plots = bar.add_task("writing report", total=len(result.shots) + 1)
+        plots = bar.add_task("writing report", total=len(sheet_shots(result, sheets)) + 1)
         written = write_tables(result, out_dir)
         bar.advance(plots)
-        written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+        written += write_plots(result, out_dir / "report", sheets, on_shot=lambda: bar.advance(plots))
         written += write_html_report(result, out_dir / "report") + write_editorial(result, out_dir / "report")
         written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
     warn_about_input(result)

@@ -20,16 +20,20 @@ def qc_verdict(shot: ShotScore) -> str:
     return worst_verdict(r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r) and not r.startswith("not measured"))
 
 
-def sheet_figure(analysis: Analysis):
-    """The shot sheet's figure: (figure, its three depth axes, the grid cell of the QC panel or None with QC off)."""
+def sheet_figure(analysis: Analysis, depth_boxes, depth_height_in: float = 4.2, qc_height_in: float = 3.4):
+    """The shot sheet's figure: (figure, the depth axes at ``depth_boxes`` (fractions of a ``depth_height_in`` tall
+    figure), the grid cell of the QC panel below them, or None with QC off). Fixed boxes, no constrained layout."""
     import matplotlib.pyplot as plt
 
+    extra = qc_height_in if analysis.qc_shots else 0.0
+    height = depth_height_in + extra
+    figure = plt.figure(figsize=(15, height))
+    axes = [figure.add_axes((left, (bottom * depth_height_in + extra) / height, width, box_h * depth_height_in / height))
+            for left, bottom, width, box_h in depth_boxes]
     if not analysis.qc_shots:
-        figure, axes = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained", gridspec_kw={"width_ratios": [1.1, 1.3, 1.1]})
         return figure, axes, None
-    figure = plt.figure(figsize=(15, 7.6), layout="constrained")
-    grid = figure.add_gridspec(2, 3, width_ratios=[1.1, 1.3, 1.1], height_ratios=[4.2, 3.4])
-    return figure, [figure.add_subplot(grid[0, i]) for i in range(3)], grid[1, :]
+    cell = figure.add_gridspec(1, 1, left=0.045, right=0.99, bottom=0.35 / height, top=(extra - 0.45) / height)[0]
+    return figure, axes, cell
 
 
 def draw_qc_strip(ax, analysis: Analysis) -> None:

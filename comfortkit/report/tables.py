@@ -49,14 +49,14 @@ def frame_columns(analysis: Analysis) -> dict[str, list]:
     table = analysis.frames
     display = analysis.display
     clock = analysis.clock
-    histograms = np.stack([s.histogram for s in analysis.frame_stats]) if len(table.frame) else None
     derived = {
         "frame": [int(f) for f in table.frame],
         "timecode": [clock.timecode(f) for f in table.frame],
         "shot": [int(s) for s in table.shot],
         "angle_p1_deg": list(display.parallax_angle_deg(table.disp_p1_pct)),
         "angle_p99_deg": list(display.parallax_angle_deg(table.disp_p99_pct)),
-        "divergent_share": list(share_below_pct(histograms, -display.divergence_pct)) if histograms is not None else [],
+        # one frame at a time: memory flat in film length
+        "divergent_share": [float(share_below_pct(s.histogram, -display.divergence_pct)[0]) for s in analysis.frame_stats],
     }
     columns = {name: derived[name] if name in derived else list(getattr(table, name)) for name in FRAME_COLUMNS}
     for name in (QC_FRAME_COLUMNS if analysis.qc_frames else ()):
