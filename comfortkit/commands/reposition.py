@@ -74,8 +74,9 @@ def reposition(
     out_dir = out or Path(f"{input.stem}.reposition")
     source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
     packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
-    output = OutputSettings(container or default_container(input), subtitles=not no_subtitles)
-    if not dry_run and not isinstance(source, PhotoSource):
+    photos = isinstance(source, PhotoSource)  # written back as photos, not through the video writer
+    output = OutputSettings(container or ("mp4" if photos else default_container(input)), subtitles=not no_subtitles)
+    if not dry_run and not photos:
         packed_size, anaglyph_size = output_sizes(source, packed)
         check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
@@ -97,7 +98,7 @@ def reposition(
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
     written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s)
     written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
-    if not dry_run and isinstance(source, PhotoSource):
+    if not dry_run and photos:
         written += _reposition_photos(source, frame_plan, out_dir, method)
     elif not dry_run:
         stem, suffix = input.stem, f".{output.container}"
