@@ -1,0 +1,90 @@
+"""Save the result files of `comfort analyze` and `comfort reposition --dry-run` on the sample and the shared clip,
+or compare two saved sets, so a refactoring can show that it changed no result.
+
+    python benchmarks/outputs_unchanged.py save /tmp/before      # on the old code
+    python benchmarks/outputs_unchanged.py save /tmp/after       # on the new code
+    python benchmarks/outputs_unchanged.py compare /tmp/before /tmp/after
+
+Saved: frames.csv, shots.csv, summary.json of each analysis and zdp.csv of each reposition. Compared byte for byte,
+except summary.json's "versions" (and the input path of the sample, rendered into a temporary folder). Each run uses
+its own new cache folder, so nothing is reused from an earlier run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+SHARED_CLIP = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
+SAVED = ("frames.csv", "shots.csv", "summary.json", "zdp.csv")
+
+
+def runs(clip: Path) -> dict[str, list[str]]:
+    """Name -> `comfort` arguments (the output folder and cache are added)."""
+    return {
+        "sample": ["analyze", "--sample"],
+        "congo": ["analyze", str(clip)],
+        "congo_reposition": ["reposition", str(clip), "--dry-run"],
+    }
+
+
+def save(folder: Path, clip: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, arguments in runs(clip).items():
+        with tempfile.TemporaryDirectory(prefix="outputs-unchanged-") as work:
+            out = Path(work) / "out"
+            command = [sys.executable, "-m", "comfortkit", *arguments, "-o", str(out), "--cache-dir", str(Path(work) / "cache")]
+            print(" ".join(command), flush=True)
+            subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+            for file in SAVED:
+                if (out / file).exists():
+                    (folder / name).mkdir(exist_ok=True)
+                    shutil.copy(out / file, folder / name / file)
+
+
+def _comparable(path: Path) -> bytes:
+    if path.name != "summary.json":
+        return path.read_bytes()
+    summary = json.loads(path.read_text())
+    summary.pop("versions", None)
+    if summary["input"].endswith("sample_hsbs.mp4"):  # rendered into a temporary folder per run
+        summary["input"] = Path(summary["input"]).name
+    return json.dumps(summary, indent=2).encode()
+
+
+def compare(before: Path, after: Path) -> int:
+    different = 0
+    files = sorted(p.relative_to(before) for p in before.rglob("*") if p.is_file())
+    for relative in files:
+        same = (after / relative).exists() and _comparable(before / relative) == _comparable(after / relative)
+        print(f"{'same' if same else 'DIFFERENT'}  {relative}")
+        different += not same
+    missing = sorted({p.relative_to(after) for p in after.rglob("*") if p.is_file()} - set(files))
+    for relative in missing:
+        print(f"DIFFERENT  {relative} (only in {after})")
+    return 1 if different or missing else 0
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="action", required=True)
+    saving = sub.add_parser("save")
+    saving.add_argument("folder", type=Path)
+    saving.add_argument("--clip", type=Path, default=SHARED_CLIP)
+    comparing = sub.add_parser("compare")
+    comparing.add_argument("before", type=Path)
+    comparing.add_argument("after", type=Path)
+    args = parser.parse_args()
+    if args.action == "save":
+        save(args.folder, args.clip.resolve())
+        return 0
+    return compare(args.before, args.after)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
