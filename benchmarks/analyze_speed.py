@@ -96,7 +96,7 @@ def main() -> None:
     numbers = {
         "clip": clip.name, "frame_width_px": width, "frame_height_px": height, "frames": frames, "duration_s": duration_s,
         "bitrate_mbps": round(bitrate_mbps, 2), "matcher": settings.matcher, "analysis_fps": settings.analysis_fps,
-        "matching_width_px": settings.matching_width_px, "analysed_frames": len(result.frame_stats), "shots_found": len(result.shots),
+        "matching_width_px": settings.matching_width_px, "analysed_frames": len(result.frames), "shots_found": len(result.shots),
         "decode_only_s": round(decode_s, 2), "decode_rgb_s": round(decode_rgb_s, 2), "analyze_s": round(analyze_s, 2),
         "report_s": round(report_s, 2), "analyze_no_qc_s": round(no_qc_s, 2), "qc_over_no_qc": round(analyze_s / no_qc_s, 3),
         "load_average_1_5_15": load_before + "/" + " ".join(open("/proc/loadavg").read().split()[:3]), "analyze_over_decode_only": round(analyze_s / decode_s, 2),

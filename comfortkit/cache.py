@@ -12,14 +12,17 @@ import hashlib
 import json
 import os
 import tempfile
+from dataclasses import asdict
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
 from comfortkit.comfort.frame_stats import FrameStats
+from comfortkit.decode_record import DecodeRecord
 from comfortkit.errors import UserError
 from comfortkit.qc.frame import FrameQC
+from comfortkit.statistics import from_source
 from comfortkit.writing import atomic_path, write_text_atomic
 
 CACHE_FORMAT = 3
@@ -77,33 +80,26 @@ class AnalysisCache:
 
     def store_frame(self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray, qc: FrameQC | None = None) -> None:
         """Keep a frame's statistics, a small left view, its coarse disparity (%W, NaN invalid) and its QC measures."""
-        scalars = {name: getattr(stats, name) for name in FrameStats.scalar_fields()}
+        scalars = {s.name: getattr(stats, s.name) for s in from_source("key", "depth")}
         with _writing_cache(self.root), atomic_path(self._frame_path(stats.frame)) as temporary:
             with open(temporary, "wb") as f:
                 np.savez(f, scalars=json.dumps(scalars), histogram=stats.histogram, thumbnail=thumbnail_rgb,
-                         disparity_pct=disparity_pct.astype(np.float16), qc=json.dumps(qc.to_dict() if qc else None))
+                         disparity_pct=disparity_pct.astype(np.float16), qc=json.dumps(asdict(qc) if qc else None))
 
-    def load_frame(self, index: int) -> FrameStats | None:
+    def load_frame(self, index: int, with_qc: bool) -> tuple[FrameStats, FrameQC | None] | None:
+        """A frame's statistics and (``with_qc``) QC measures; None if it is not cached (or damaged, or lacks the QC)."""
         path = self._frame_path(index)
         if not path.exists():
             return None
         try:
             with np.load(path) as data:
-                return FrameStats(**json.loads(str(data["scalars"])), histogram=data["histogram"])
-        except (OSError, ValueError, KeyError):
+                stats = FrameStats(**json.loads(str(data["scalars"])), histogram=data["histogram"])
+                qc = json.loads(str(data["qc"])) if with_qc else None
+        except (OSError, ValueError, KeyError, TypeError):
             return None  # a damaged entry is recomputed
-
-    def load_qc(self, index: int) -> FrameQC | None:
-        """The QC measures of an analysed frame (None if it was analysed without QC)."""
-        path = self._frame_path(index)
-        if not path.exists():
+        if with_qc and not qc:
             return None
-        try:
-            with np.load(path) as data:
-                values = json.loads(str(data["qc"]))
-        except (OSError, ValueError, KeyError):
-            return None
-        return FrameQC(**values) if values else None
+        return stats, FrameQC(**qc) if qc else None
 
     def load_preview(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
         """(thumbnail RGB, disparity %W float32 with NaN) of an analysed frame."""
@@ -113,12 +109,12 @@ class AnalysisCache:
         with np.load(path) as data:
             return data["thumbnail"], data["disparity_pct"].astype(np.float32)
 
-    def store_decode(self, record: dict) -> None:
-        """The outcome of a whole decode pass: frame count, cut frames, decode errors, missing frames."""
+    def store_decode(self, record: DecodeRecord) -> None:
+        """The outcome of a whole decode pass."""
         with _writing_cache(self.root):
-            write_text_atomic(self.folder / "decode.json", json.dumps(record))
+            write_text_atomic(self.folder / "decode.json", record.to_json())
 
-    def load_decode(self) -> dict | None:
+    def load_decode(self) -> DecodeRecord | None:
+        """The decode pass of this key, None if there was none yet (or this version cannot read it)."""
         path = self.folder / "decode.json"
-        return json.loads(path.read_text()) if path.exists() else None
-
+        return DecodeRecord.from_json(path.read_text()) if path.exists() else None

@@ -8,10 +8,9 @@ cached per frame (cache.py), so a re-run or ``reposition`` reuses them.
 from __future__ import annotations
 
 import math
-from bisect import bisect_left, bisect_right
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -23,8 +22,10 @@ from comfortkit.cache import AnalysisCache, default_cache_root, file_identity
 from comfortkit.comfort import BudgetLimits, budget_limits
 from comfortkit.comfort.frame_stats import FrameStats, frame_stats
 from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_shot
+from comfortkit.decode_record import DecodeRecord
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
+from comfortkit.frame_table import FrameTable
 from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
 from comfortkit.io.photos import PhotoSource
 from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
@@ -80,37 +81,6 @@ class AnalysisSettings:
 
 
 @dataclass(frozen=True)
-class FrameTable:
-    """Analysed frames as columns (numpy arrays), with the shot each belongs to."""
-
-    frame: np.ndarray
-    time_s: np.ndarray
-    shot: np.ndarray
-    disp_p1_pct: np.ndarray
-    disp_p5_pct: np.ndarray
-    disp_p50_pct: np.ndarray
-    disp_p95_pct: np.ndarray
-    disp_p99_pct: np.ndarray
-    behind_share: np.ndarray
-    valid_share: np.ndarray
-    window_left_share: np.ndarray
-    window_right_share: np.ndarray
-    range_edge_share: np.ndarray
-
-    @classmethod
-    def build(cls, stats: list[FrameStats], shots: list[Shot]) -> "FrameTable":
-        frame = np.array([s.frame for s in stats], dtype=np.int64)
-        starts = np.array([s.start_frame for s in shots], dtype=np.int64)
-        shot = np.searchsorted(starts, frame, side="right").astype(np.int64)
-        columns = {f.name: np.array([getattr(s, f.name) for s in stats], dtype=np.float64)
-                   for f in fields(cls) if f.name not in ("frame", "shot")}
-        return cls(frame=frame, shot=shot, **columns)
-
-    def column_names(self) -> list[str]:
-        return [f.name for f in fields(self)]
-
-
-@dataclass(frozen=True)
 class Analysis:
     """What ``analyze`` found: the source, the display and budget, frames, shots and their scores."""
 
@@ -122,15 +92,13 @@ class Analysis:
     frame_times_s: np.ndarray
     """Presentation time (s) of every frame index, NaN where a frame was lost."""
     frames: FrameTable
-    frame_stats: list[FrameStats]
+    """The analysed frames: every statistic of comfortkit/statistics.py (QC's only with QC on) and the histograms."""
     shots: list[ShotScore]
     decode_errors: list[str]
     missing_frames: list[tuple[int, int]]
     cache: AnalysisCache
     warnings: list[str] = field(default_factory=list)
     """Problems with the settings found once the video was read (e.g. cuts beyond its last frame)."""
-    qc_frames: list[FrameQC] = field(default_factory=list)
-    """Between-the-eyes measures of the analysed frames (as ``frame_stats``; empty with QC off)."""
     qc_shots: list[ShotQC] = field(default_factory=list)
 
     @property
@@ -203,44 +171,45 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         key["latitude_handling"] = f"cos-scaled, poles beyond {POLE_MASK_LATITUDE_DEG:g} deg masked"
     cache = AnalysisCache(settings.cache_root or default_cache_root(), key)
     decode = cache.load_decode()
-    if decode is not None and "frame_times_s" not in decode:
-        decode = None  # a record from before frame times were kept
     fps = source.info.fps
-    stats: dict[int, FrameStats] = {}
+    measured: dict[int, tuple[FrameStats, FrameQC | None]] = {}
     if decode is not None:
-        for index in range(decode["frame_count"]):
+        for index in range(decode.frame_count):
             if analysed_frame(index, fps, settings.analysis_fps):
-                cached = cache.load_frame(index)
+                cached = cache.load_frame(index, settings.qc)
                 if cached is None:
                     decode = None  # an entry went missing: decode again
                     break
-                stats[index] = cached
+                measured[index] = cached
         if on_frame and decode is not None:
-            on_frame(decode["frame_count"], decode["frame_count"])
+            on_frame(decode.frame_count, decode.frame_count)
     if decode is None:
-        decode = _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
+        decode = _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
         cache.store_decode(decode)
     cut_frames = (list(settings.cut_frames) if settings.cut_frames is not None
-                  else list(source.shot_starts) if source.shot_starts is not None else decode["cut_frames"])
-    frame_count = decode["frame_count"]
+                  else list(source.shot_starts) if source.shot_starts is not None else decode.cut_frames)
+    frame_count = decode.frame_count
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")
     beyond = [c for c in cut_frames if c >= frame_count]
     warnings = [f"the cut list's cuts at frames {', '.join(map(str, beyond))} lie beyond the last frame ({frame_count - 1}) and were ignored"] if beyond else []
     shots = shots_from_cuts(cut_frames, frame_count)
-    ordered = [stats[i] for i in sorted(stats)]
-    scores = _score_shots(shots, ordered, limits, display, fps, settings.max_jump_pct)
-    qc_frames, qc_shots = [], []
+    ordered = [measured[i] for i in sorted(measured)]
+    clock = Clock.of_file(fps, source.info.timecode)
+    frames = FrameTable.build([stats for stats, _ in ordered], [qc for _, qc in ordered] if settings.qc else None, shots,
+                              display, clock)
+    scores = _score_shots(shots, frames, limits, display, fps, settings.max_jump_pct)
+    qc_shots = []
     if settings.qc:
-        qc_frames, qc_shots, scores = qc.judge_shots(shots, scores, [cache.load_qc(s.frame) for s in ordered], decode, settings.qc_limits,
-                                                     source.eye_height_px)
-    times = np.array([math.nan if t is None else t for t in decode["frame_times_s"]], dtype=np.float64)
-    return Analysis(source, settings, limits, search, frame_count, times, FrameTable.build(ordered, shots), ordered, scores,
-                    decode["errors"], [tuple(r) for r in decode["missing_frames"]], cache, warnings, qc_frames, qc_shots)
+        qc_shots, scores = qc.judge_shots(shots, scores, frames, decode.eye_signals, settings.qc_limits, source.eye_height_px)
+    times = np.array([math.nan if t is None else t for t in decode.frame_times_s], dtype=np.float64)
+    return Analysis(source=source, settings=settings, limits=limits, search_range_px=search, frame_count=frame_count,
+                    frame_times_s=times, frames=frames, shots=scores, decode_errors=decode.errors,
+                    missing_frames=decode.missing_frames, cache=cache, warnings=warnings, qc_shots=qc_shots)
 
 
 def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher, search: SearchRange,
-                      cache: AnalysisCache, stats: dict[int, FrameStats], on_frame) -> dict:
+                      cache: AnalysisCache, measured: dict[int, tuple[FrameStats, FrameQC | None]], on_frame) -> DecodeRecord:
     """One decode pass: cut detection on every frame, matching of the analysed ones (cached)."""
     fps = source.info.fps
     cuts = CutDetector(fps, settings.cut_threshold)
@@ -256,23 +225,23 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
             if signals:
                 signals.feed(decoded.index, *qc.eye_lumas(source, decoded))
             if analysed_frame(decoded.index, fps, settings.analysis_fps):
-                cached = cache.load_frame(decoded.index)
+                cached = cache.load_frame(decoded.index, settings.qc)
                 if cached is not None:
-                    stats[decoded.index] = cached
+                    measured[decoded.index] = cached
                 else:
                     pending.append(pool.submit(_match_frame, source, decoded, matcher, search, settings.matching_width_px, cache, settings.qc))
             while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
                 result = pending.popleft().result()
-                stats[result.frame] = result
+                measured[result[0].frame] = result
             times_s += [None] * (decoded.index - len(times_s)) + [round(decoded.time_s, 6)]
             if on_frame:
                 on_frame(decoded.index + 1, max(total, decoded.index + 1))
         for future in pending:
             result = future.result()
-            stats[result.frame] = result
-    return {"frame_count": len(times_s), "frame_times_s": times_s, "cut_frames": cuts.cut_frames, "errors": log.errors,
-            "missing_frames": log.missing_frames, "comfortkit": __version__,
-            "eye_signals": signals.record() if signals else None}
+            measured[result[0].frame] = result
+    return DecodeRecord(frame_count=len(times_s), frame_times_s=times_s, cut_frames=cuts.cut_frames, errors=log.errors,
+                        missing_frames=[tuple(run) for run in log.missing_frames], comfortkit=__version__,
+                        eye_signals=signals.record() if signals else None)
 
 
 def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
@@ -282,7 +251,7 @@ def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
 
 
 def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: SearchRange, width: int,
-                 cache: AnalysisCache, with_qc: bool = False) -> FrameStats:
+                 cache: AnalysisCache, with_qc: bool = False) -> tuple[FrameStats, FrameQC | None]:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
     latitudes = _latitude_range(source)
@@ -294,7 +263,7 @@ def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: S
     frame_qc = qc.frame_qc(decoded.index, left, right, disparity, source.eye_height_px) if with_qc else None
     cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
                       cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST), frame_qc)
-    return stats
+    return stats, frame_qc
 
 
 def _latitude_range(source: StereoSource) -> tuple[float, float] | None:
@@ -303,12 +272,9 @@ def _latitude_range(source: StereoSource) -> tuple[float, float] | None:
     return fov.latitude_range_deg if fov is not None and fov.projection == "equirectangular" else None
 
 
-def _score_shots(shots: list[Shot], stats: list[FrameStats], limits: BudgetLimits, display: Display, fps: float,
+def _score_shots(shots: list[Shot], frames: FrameTable, limits: BudgetLimits, display: Display, fps: float,
                  max_jump_pct: float) -> list[ShotScore]:
-    frames = [s.frame for s in stats]  # sorted
-    frames_of = {shot.shot: stats[bisect_left(frames, shot.start_frame) : bisect_right(frames, shot.end_frame)] for shot in shots}
-    scores = []
-    for shot in shots:
-        previous = frames_of.get(shot.shot - 1, [])
-        scores.append(score_shot(shot, frames_of[shot.shot], previous, limits, display, fps, max_jump_pct))
-    return scores
+    """Each shot scored from its analysed frames, the shot before's frames judging the depth jump at its cut."""
+    of = [frames.rows(shot.start_frame, shot.end_frame) for shot in shots]
+    return [score_shot(shot, rows, previous, limits, display, fps, max_jump_pct)
+            for shot, rows, previous in zip(shots, of, [None, *of[:-1]], strict=True)]

@@ -9,8 +9,10 @@ from comfortkit.comfort import budget_limits
 from comfortkit.comfort.frame_stats import frame_stats, pooled_percentiles_pct, share_below_pct
 from comfortkit.comfort.scoring import score_shot
 from comfortkit.disparity import Disparity
+from comfortkit.frame_table import FrameTable
 from comfortkit.geometry import DISPLAY_PRESETS
 from comfortkit.shots import Shot, read_cut_list, shots_from_cuts
+from comfortkit.timecode import Clock
 
 TV = DISPLAY_PRESETS["tv-65"]
 SKY = budget_limits("sky", TV)
@@ -68,9 +70,14 @@ def test_share_below_counts_the_divergent_tail():
     assert float(share_below_pct(histogram, -5.0)[0]) == pytest.approx(0.5, abs=0.01)
 
 
+def _table(stats: list, shot: Shot) -> FrameTable:
+    return FrameTable.build(stats, None, [shot], TV, Clock.of_file(24.0, None))
+
+
 def _shot(frames_pct: list[np.ndarray], previous: list | None = None, limits=SKY):
     stats = [_stats(i * 12, values) for i, values in enumerate(frames_pct)]
-    return score_shot(Shot(2, 0, 12 * len(stats) - 1), stats, previous or [], limits, TV, 24.0)
+    shot = Shot(2, 0, 12 * len(stats) - 1)
+    return score_shot(shot, _table(stats, shot), _table(previous, shot) if previous else None, limits, TV, 24.0)
 
 
 def test_inside_the_budget_is_ok():

@@ -1,16 +1,15 @@
 """Per-frame disparity statistics: robust percentiles, behind share, window violations, histogram.
 
 Display-independent (all in %W of the eye width), so a cached frame serves any display;
-angles and divergence are derived at scoring time.
+angles and divergence are derived per display (frame_table.DERIVED). The statistics are declared in statistics.py.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-
 import numpy as np
 
 from comfortkit.disparity import Disparity, SearchRange
+from comfortkit.statistics import from_source, record_class
 
 PERCENTILES = (1, 5, 50, 95, 99)
 HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
@@ -26,27 +25,9 @@ MIN_VALID_SHARE = 0.02
 """Below this share of valid pixels a frame's statistics are not computed (NaN)."""
 
 
-@dataclass(frozen=True)
-class FrameStats:
-    """Statistics of one analysed frame; disparities in %W of the per-eye width."""
-
-    frame: int
-    time_s: float
-    disp_p1_pct: float
-    disp_p5_pct: float
-    disp_p50_pct: float
-    disp_p95_pct: float
-    disp_p99_pct: float
-    behind_share: float
-    valid_share: float
-    window_left_share: float
-    window_right_share: float
-    range_edge_share: float
-    histogram: np.ndarray
-
-    @classmethod
-    def scalar_fields(cls) -> list[str]:
-        return [f.name for f in fields(cls) if f.name != "histogram"]
+FrameStats = record_class("FrameStats", __name__, "depth", "Depth statistics of one analysed frame (comfortkit/statistics.py); "
+                          "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins.",
+                          (("histogram", np.ndarray),))
 
 
 def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchRange | None = None) -> FrameStats:
@@ -62,8 +43,8 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     valid_share = float(valid.mean())
     histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[0].astype(np.int32)
     if valid_share < MIN_VALID_SHARE:
-        nan = float("nan")
-        return FrameStats(frame, time_s, nan, nan, nan, nan, nan, nan, valid_share, nan, nan, nan, histogram)
+        unmeasured = dict.fromkeys((s.name for s in from_source("depth")), float("nan"))
+        return FrameStats(**unmeasured | {"frame": frame, "time_s": time_s, "valid_share": valid_share, "histogram": histogram})
     p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
     behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
@@ -71,9 +52,11 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     if search is not None:
         px = disparity.px[valid]
         at_edge = float(((px <= search.min_px + RANGE_EDGE_PX) | (px >= search.max_px - RANGE_EDGE_PX)).mean())
-    return FrameStats(frame, time_s, p1, p5, p50, p95, p99, behind, valid_share,
-                      _front_share(disparity, slice(0, band)), _front_share(disparity, slice(width - band, width)),
-                      at_edge, histogram)
+    return FrameStats(frame=frame, time_s=time_s, disp_p1_pct=p1, disp_p5_pct=p5, disp_p50_pct=p50, disp_p95_pct=p95,
+                      disp_p99_pct=p99, behind_share=behind, valid_share=valid_share,
+                      window_left_share=_front_share(disparity, slice(0, band)),
+                      window_right_share=_front_share(disparity, slice(width - band, width)), range_edge_share=at_edge,
+                      histogram=histogram)
 
 
 def _front_share(disparity: Disparity, columns: slice) -> float:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from comfortkit.comfort.budget import BudgetLimits
-from comfortkit.comfort.frame_stats import FrameStats, pooled_percentiles_pct, share_below_pct
+from comfortkit.frame_table import FrameTable
 from comfortkit.geometry import Display
 from comfortkit.shots import Shot
 
@@ -57,22 +57,20 @@ class ShotScore:
     reasons: tuple[str, ...]
 
 
-def score_shot(shot: Shot, frames: list[FrameStats], previous: list[FrameStats], limits: BudgetLimits,
+def score_shot(shot: Shot, frames: FrameTable, previous: FrameTable | None, limits: BudgetLimits,
                display: Display, fps: float, max_jump_pct: float = DEFAULT_MAX_JUMP_PCT) -> ShotScore:
     """Score one shot from its analysed frames (``previous``: the frames of the shot before, if any)."""
-    usable = [f for f in frames if math.isfinite(f.disp_p50_pct)]
+    usable = frames.usable()
     start_s, end_s = shot.start_frame / fps, (shot.end_frame + 1) / fps
-    if not usable:
+    if not usable.any():
         nan = float("nan")
         return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), nan, nan, nan, nan, nan,
                          nan, nan, nan, 0.0, nan, nan, shot.start_frame, "warn",
                          ("no analysed frame with enough valid disparity: not scored",))
-    histograms = np.stack([f.histogram for f in usable])
-    p1, p5, p50, p95, p99 = (float(v) for v in pooled_percentiles_pct(histograms))
-    counts = histograms.sum(axis=1)
-    divergent = float(np.average(share_below_pct(histograms, -display.divergence_pct), weights=np.maximum(1, counts)))
-    previous_usable = [f for f in previous if math.isfinite(f.disp_p50_pct)]
-    jump = usable[0].disp_p50_pct - previous_usable[-1].disp_p50_pct if previous_usable else 0.0
+    pooled = frames.pooled()
+    p1, p99 = pooled["disp_p1_pct"], pooled["disp_p99_pct"]
+    previous_p50 = previous.disp_p50_pct[previous.usable()] if previous is not None else np.empty(0)
+    jump = frames.disp_p50_pct[usable][0] - previous_p50[-1] if previous_p50.size else 0.0
 
     reasons: list[str] = []
     verdict = VERDICTS[0]
@@ -84,26 +82,28 @@ def score_shot(shot: Shot, frames: list[FrameStats], previous: list[FrameStats],
 
     if p1 < -display.divergence_pct:
         flag("fail", f"divergence: behind {-p1:.2f} %W exceeds the eye separation ({display.divergence_pct:.2f} %W on {display.name})")
-    _check_side(flag, limits, "front", p99, [f.disp_p99_pct for f in usable], limits.front_max_pct, limits.brief_front_max_pct)
-    _check_side(flag, limits, "behind", -p1, [-f.disp_p1_pct for f in usable], limits.behind_max_pct, limits.brief_behind_max_pct)
+    _check_side(flag, limits, "front", p99, list(frames.disp_p99_pct[usable]), limits.front_max_pct, limits.brief_front_max_pct)
+    _check_side(flag, limits, "behind", -p1, list(-frames.disp_p1_pct[usable]), limits.behind_max_pct, limits.brief_behind_max_pct)
     if p99 - p1 > limits.total_max_pct + TOLERANCE_PCT:
         flag("fail", f"{limits.rule}: total range {p99 - p1:.2f} %W > {limits.total_max_pct:.2f} %W (+{p99 - p1 - limits.total_max_pct:.2f})")
     for side in ("left", "right"):
-        shares = [getattr(f, f"window_{side}_share") for f in usable]
-        if max(shares) > WINDOW_VIOLATION_WARN_SHARE:
-            flag("warn", f"window violation at the {side} edge: up to {100 * max(shares):.0f} % of the edge in front of the screen")
-    at_edge = max(f.range_edge_share for f in usable)
+        share = pooled[f"window_{side}_share"]
+        if share > WINDOW_VIOLATION_WARN_SHARE:
+            flag("warn", f"window violation at the {side} edge: up to {100 * share:.0f} % of the edge in front of the screen")
+    at_edge = pooled["range_edge_share"]
     if at_edge > RANGE_EDGE_WARN_SHARE:
         flag("warn", f"content reaches the edge of the matcher's search range in up to {100 * at_edge:.0f} % of the pixels: "
                      "it may lie further out, and the extremes are then under-reported")
-    if previous_usable and abs(jump) > max_jump_pct:
+    if previous_p50.size and abs(jump) > max_jump_pct:
         flag("warn", f"depth jump at the cut: median moves {jump:+.2f} %W (limit {max_jump_pct:.2f} %W)")
 
-    worst = max(usable, key=lambda f: max(f.disp_p99_pct - limits.front_max_pct, -f.disp_p1_pct - limits.behind_max_pct))
-    return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), p1, p5, p50, p95, p99,
+    front, behind = frames.disp_p99_pct[usable], -frames.disp_p1_pct[usable]
+    worst = max(range(len(front)), key=lambda i: max(front[i] - limits.front_max_pct, behind[i] - limits.behind_max_pct))
+    return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), p1, pooled["disp_p5_pct"],
+                     pooled["disp_p50_pct"], pooled["disp_p95_pct"], p99,
                      float(display.parallax_angle_deg(p1)), float(display.parallax_angle_deg(p99)),
-                     float(np.mean([f.behind_share for f in usable])), float(np.mean([f.valid_share for f in frames])),
-                     divergent, float(jump), worst.frame, verdict, tuple(reasons))
+                     pooled["behind_share"], pooled["valid_share"], pooled["divergent_share"], float(jump),
+                     int(frames.frame[usable][worst]), verdict, tuple(reasons))
 
 
 def worst_verdict(verdicts) -> str:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import field
 
 import numpy as np
 
@@ -10,35 +10,15 @@ from comfortkit.disparity import Disparity
 from comfortkit.qc.colour import measure_colour
 from comfortkit.qc.eye_order import order_votes
 from comfortkit.qc.geometry import measure_geometry
+from comfortkit.statistics import record_class
 
 COLOUR_STEP = 2
 """Colour and focus are measured on every 2nd pixel of every 2nd row (a quarter of the work)."""
 
 
-@dataclass(frozen=True)
-class FrameQC:
-    """Measures of the right eye relative to the left (see geometry.py, colour.py, eye_order.py); NaN = not measured."""
-
-    frame: int
-    vertical_px: float
-    vertical_p95_px: float
-    roll_deg: float
-    scale_pct: float
-    keystone: float
-    feature_matches: int
-    luma_ratio: float
-    colour_delta_e2000: float
-    sharpness_ratio: float
-    order_votes_in: int
-    order_votes_swapped: int
-    reason: str = ""
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def columns(cls) -> list[str]:
-        return [f.name for f in fields(cls) if f.name not in ("frame", "reason")]
+FrameQC = record_class("FrameQC", __name__, "qc", "Measures of the right eye relative to the left (comfortkit/statistics.py; see "
+                       "geometry.py, colour.py, eye_order.py); NaN = not measured, ``reason``: why not.",
+                       (("reason", str, field(default="")),))
 
 
 def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, eye_height_px: int) -> FrameQC:
@@ -49,5 +29,7 @@ def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity:
     colour = measure_colour(np.ascontiguousarray(left_rgb[::step, ::step]), np.ascontiguousarray(right_rgb[::step, ::step]), coarse)
     votes = order_votes(left_rgb, disparity)
     reason = "; ".join(r for r in (geometry.reason, colour.reason) if r)
-    return FrameQC(frame, geometry.vertical_px, geometry.vertical_p95_px, geometry.roll_deg, geometry.scale_pct, geometry.keystone,
-                   geometry.inliers, colour.luma_ratio, colour.colour_delta_e2000, colour.sharpness_ratio, *votes, reason)
+    return FrameQC(frame=frame, vertical_px=geometry.vertical_px, vertical_p95_px=geometry.vertical_p95_px, roll_deg=geometry.roll_deg,
+                   scale_pct=geometry.scale_pct, keystone=geometry.keystone, luma_ratio=colour.luma_ratio,
+                   colour_delta_e2000=colour.colour_delta_e2000, sharpness_ratio=colour.sharpness_ratio,
+                   feature_matches=geometry.inliers, order_votes_in=votes[0], order_votes_swapped=votes[1], reason=reason)

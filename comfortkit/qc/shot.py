@@ -8,21 +8,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from comfortkit.frame_table import FrameTable
 from comfortkit.qc.eye_delay import eye_delay_frames
 from comfortkit.qc.eye_order import eye_order
-from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.not_3d import not_3d_frames
 from comfortkit.shots import Shot
 
-POOLED = ("vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000", "sharpness_ratio")
-"""Per-frame measures pooled as the median over the shot's analysed frames that measured them."""
 NOT_3D_ORDER_SHARE = 0.5
 """In a shot mostly not 3-D (an eye identical, frozen or black) the eye order means nothing and is not judged."""
 
 
 @dataclass(frozen=True)
 class ShotQC:
-    """Pooled measures (units as in FrameQC); ``eyes_swapped`` None = not decided; ``not_measured``: reasons."""
+    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided; ``not_measured``: reasons."""
 
     shot: int
     vertical_px: float
@@ -43,16 +41,14 @@ class ShotQC:
 COLUMNS = [name for name in ShotQC.__dataclass_fields__ if name not in ("shot", "not_measured")]
 
 
-def shot_qc(shot: Shot, frames: list[FrameQC], signals: dict[str, np.ndarray] | None) -> ShotQC:
-    """Pool a shot: medians of the frame measures, eye order from the summed votes, not-3D and delay from the signals."""
-    pooled: dict[str, float] = {}
+def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | None) -> ShotQC:
+    """Pool a shot (``frames``: its analysed frames, with QC): the frame measures as declared in statistics.py
+    (medians), eye order from the summed votes, not-3D and delay from the signals."""
+    pooled = frames.pooled()
     missing: list[str] = []
-    for name in POOLED:
-        values = [getattr(f, name) for f in frames if math.isfinite(getattr(f, name))]
-        pooled[name] = float(np.median(values)) if values else float("nan")
     for group, name, topic in (("geometry (vertical, roll, scale)", "vertical_px", "feature"), ("colour and focus", "luma_ratio", "pixels")):
         if not math.isfinite(pooled[name]):
-            why = Counter(r for f in frames for r in f.reason.split("; ") if topic in r).most_common(1)
+            why = Counter(r for reason in frames.qc_reasons for r in reason.split("; ") if topic in r).most_common(1)
             missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
     not_3d_share, delay = float("nan"), float("nan")
     if signals is not None:
@@ -69,8 +65,9 @@ def shot_qc(shot: Shot, frames: list[FrameQC], signals: dict[str, np.ndarray] | 
     if not_3d_share > NOT_3D_ORDER_SHARE:
         swapped, confidence, why = None, float("nan"), f"not judged in a shot {100 * not_3d_share:.0f} % not 3-D"
     else:
-        swapped, confidence, why = eye_order(sum(f.order_votes_in for f in frames), sum(f.order_votes_swapped for f in frames))
+        swapped, confidence, why = eye_order(pooled["order_votes_in"], pooled["order_votes_swapped"])
     if why:
         missing.append(f"eye order: {why}")
-    return ShotQC(shot.shot, **pooled, eyes_swapped=swapped, eyes_swapped_confidence=confidence, not_3d_share=not_3d_share,
+    shown = {name: pooled[name] for name in COLUMNS if name in pooled}
+    return ShotQC(shot.shot, **shown, eyes_swapped=swapped, eyes_swapped_confidence=confidence, not_3d_share=not_3d_share,
                   eye_delay_frames=delay, not_measured=tuple(missing))

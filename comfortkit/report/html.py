@@ -45,11 +45,11 @@ def _clean(value):
     return value
 
 
-def _histogram(stats: list, shot: dict) -> dict | None:
-    """The shot's pooled histogram (``stats``: its analysed frames) as shares (%) of 0.1 %W bars around its p1..p99."""
-    if not stats or not math.isfinite(shot["disp_p1_pct"]):
+def _histogram(histograms: np.ndarray, shot: dict) -> dict | None:
+    """The shot's pooled histogram (``histograms``: its analysed frames') as shares (%) of 0.1 %W bars around its p1..p99."""
+    if not len(histograms) or not math.isfinite(shot["disp_p1_pct"]):
         return None
-    counts = np.sum([s.histogram for s in stats], axis=0).astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
+    counts = np.sum(histograms, axis=0).astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
     left = HISTOGRAM_EDGES_PCT[:-1].reshape(-1, HISTOGRAM_BAR_BINS)[:, 0]
     shown = np.flatnonzero((left > shot["disp_p1_pct"] - HISTOGRAM_MARGIN_PCT) & (left < shot["disp_p99_pct"] + HISTOGRAM_MARGIN_PCT))
     share = counts / max(1.0, counts.sum()) * 100
@@ -111,7 +111,7 @@ def _meta(analysis: Analysis, title: str) -> dict:
         "front_max_deg": deg(limits.front_max_pct), "behind_max_deg": -deg(-limits.behind_max_pct) if math.isfinite(limits.behind_max_pct) else None,
         "divergence_pct": display.divergence_pct,
         "matcher": f"{analysis.settings.matcher} at {analysis.settings.matching_width_px} px, search {search.min_px:+.0f}…{search.max_px:+.0f} px, "
-                   f"{analysis.settings.analysis_fps:g} analysed frames/s ({len(analysis.frame_stats)} frames)",
+                   f"{analysis.settings.analysis_fps:g} analysed frames/s ({len(analysis.frames)} frames)",
         "notes": notes, "counts": {v: verdicts.count(v) for v in VERDICTS},
     }
 
@@ -147,12 +147,10 @@ def write_html_report(analysis: Analysis, report_dir: Path, title: str | None = 
     title = title or f"{analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
     written: list[Path] = []
     shots = shot_records(analysis)
-    stats_of: dict[int, list] = {}
-    for stats, shot_number in zip(analysis.frame_stats, analysis.frames.shot):
-        stats_of.setdefault(int(shot_number), []).append(stats)
     for shot in shots:
         images, paths = _shot_images(analysis, shot, report_dir)
-        shot |= images | {"histogram": _histogram(stats_of.get(shot["shot"], []), shot),
+        histograms = analysis.frames.rows(shot["start_frame"], shot["end_frame"]).histograms
+        shot |= images | {"histogram": _histogram(histograms, shot),
                           "worst_timecode": analysis.clock.timecode(shot["worst_frame"])}
         written += paths
     frames = frame_columns(analysis)

@@ -84,10 +84,10 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
 def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     """Histogram against the budget, the worst frame with a signed disparity map, parallax over time."""
     figure, (hist_ax, image_ax, time_ax), qc_cell = sheet_figure(analysis)
-    stats = [s for s in analysis.frame_stats if shot.start_frame <= s.frame <= shot.end_frame]
+    frames = analysis.frames.rows(shot.start_frame, shot.end_frame)
     centres = (HISTOGRAM_EDGES_PCT[:-1] + HISTOGRAM_EDGES_PCT[1:]) / 2
-    if stats:
-        counts = np.sum([s.histogram for s in stats], axis=0).astype(np.float64)
+    if len(frames):
+        counts = np.sum(frames.histograms, axis=0).astype(np.float64)
         # Pool the 0.02 %W bins into 0.1 %W bars for readability.
         coarse = counts.reshape(-1, 5).sum(axis=1)
         x = centres.reshape(-1, 5).mean(axis=1)
@@ -119,11 +119,10 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     image_ax.set_title(f"worst frame {shot.worst_frame} (red in front, blue behind)", fontsize=9)
     image_ax.axis("off")
 
-    if stats:
-        times = [s.time_s for s in stats]
+    if len(frames):
         display = analysis.display
-        time_ax.plot(times, display.parallax_angle_deg([s.disp_p99_pct for s in stats]), color=FRONT_COLOUR, marker=".", label="p99 angle")
-        time_ax.plot(times, display.parallax_angle_deg([s.disp_p1_pct for s in stats]), color=BEHIND_COLOUR, marker=".", label="p1 angle")
+        time_ax.plot(frames.time_s, frames.angle_p99_deg, color=FRONT_COLOUR, marker=".", label="p99 angle")
+        time_ax.plot(frames.time_s, frames.angle_p1_deg, color=BEHIND_COLOUR, marker=".", label="p1 angle")
         limits = analysis.limits
         for pct, colour in ((limits.front_max_pct, FRONT_COLOUR), (-limits.behind_max_pct, BEHIND_COLOUR)):
             if math.isfinite(pct):

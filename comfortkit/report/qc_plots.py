@@ -12,7 +12,6 @@ import numpy as np
 
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
 from comfortkit.pipeline import Analysis
-from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.verdicts import is_qc_reason
 
 def qc_verdict(shot: ShotScore) -> str:
@@ -45,25 +44,26 @@ def draw_qc_strip(ax, analysis: Analysis) -> None:
 
 def draw_qc_panel(figure, grid_cell, analysis: Analysis, shot: ShotScore) -> None:
     """Worst QC frame with vertical-disparity vectors, and the measures over the shot's frames."""
-    frames = [q for q in analysis.qc_frames if shot.start_frame <= q.frame <= shot.end_frame]
+    frames = analysis.frames.rows(shot.start_frame, shot.end_frame)
     sub = grid_cell.subgridspec(1, 2, width_ratios=[1.2, 1.6])
     image_ax, time_ax = figure.add_subplot(sub[0]), figure.add_subplot(sub[1])
-    measured = [q for q in frames if math.isfinite(q.vertical_px)]
-    worst = max(measured, key=lambda q: abs(q.vertical_px) + q.vertical_p95_px, default=None)
-    preview = analysis.cache.load_preview(worst.frame) if worst else None
+    measured = np.flatnonzero(np.isfinite(frames.vertical_px))
+    worst = max(measured, key=lambda i: abs(frames.vertical_px[i]) + frames.vertical_p95_px[i], default=None)
+    preview = analysis.cache.load_preview(int(frames.frame[worst])) if worst is not None else None
     if preview is not None:
-        magnified = _vector_field(image_ax, preview[0], worst, analysis.source.eye_height_px)
-        image_ax.set_title(f"vertical disparity (arrows x{magnified:.0f}), frame {worst.frame}: {worst.vertical_px:+.2f} px, "
-                           f"roll {worst.roll_deg:+.2f}°, scale {worst.scale_pct:+.2f} %", fontsize=7)
+        row = {name: values[worst] for name, values in frames.columns.items()}
+        magnified = _vector_field(image_ax, preview[0], row, analysis.source.eye_height_px)
+        image_ax.set_title(f"vertical disparity (arrows x{magnified:.0f}), frame {row['frame']}: {row['vertical_px']:+.2f} px, "
+                           f"roll {row['roll_deg']:+.2f}°, scale {row['scale_pct']:+.2f} %", fontsize=7)
     else:
         image_ax.set_title("geometry not measured", fontsize=8)
     image_ax.axis("off")
-    if frames:
-        times = [q.frame / analysis.source.info.fps for q in frames]
+    if len(frames):
+        times = frames.frame / analysis.source.info.fps
         for name, label, colour in (("vertical_px", "vertical (px)", "#9467bd"), ("roll_deg", "roll (deg)", "#8c564b"),
                                     ("scale_pct", "scale (%)", "#e377c2")):
-            time_ax.plot(times, [getattr(q, name) for q in frames], marker=".", color=colour, label=label)
-        time_ax.plot(times, [(q.luma_ratio - 1) * 100 for q in frames], marker=".", color="#7f7f7f", label="luma ratio − 1 (%)")
+            time_ax.plot(times, frames.columns[name], marker=".", color=colour, label=label)
+        time_ax.plot(times, (frames.luma_ratio - 1) * 100, marker=".", color="#7f7f7f", label="luma ratio − 1 (%)")
         time_ax.axhline(0, color="black", linewidth=0.8)
         time_ax.legend(fontsize=6, ncol=2)
     time_ax.set_xlabel("time (s)")
@@ -71,18 +71,18 @@ def draw_qc_panel(figure, grid_cell, analysis: Analysis, shot: ShotScore) -> Non
     time_ax.grid(alpha=0.3)
 
 
-def _vector_field(ax, thumbnail: np.ndarray, qc: FrameQC, eye_height_px: int) -> float:
-    """The model's y_R - y_L (geometry.py) on a 9x6 grid over the thumbnail, magnified so the largest is 1/8 of
-    the height; returns the magnification."""
+def _vector_field(ax, thumbnail: np.ndarray, qc: dict[str, float], eye_height_px: int) -> float:
+    """The model's y_R - y_L (geometry.py; ``qc``: a frame's measures by name) on a 9x6 grid over the thumbnail,
+    magnified so the largest is 1/8 of the height; returns the magnification."""
     ax.imshow(thumbnail)
     height, width = thumbnail.shape[:2]
     x, y = np.meshgrid(np.linspace(0.08, 0.92, 9) * width, np.linspace(0.1, 0.9, 6) * height)
     cx, cy = (width - 1) / 2, (height - 1) / 2
-    theta, magnification = math.radians(qc.roll_deg), 1 + qc.scale_pct / 100
+    theta, magnification = math.radians(qc['roll_deg']), 1 + qc['scale_pct'] / 100
     to_thumb = height / eye_height_px
     # vertical shift (thumbnail px) of the right eye at each grid point, from the fitted terms
     shift = ((magnification * (-math.sin(theta) * (x - cx) + math.cos(theta) * (y - cy)) - (y - cy))
-             + (qc.vertical_px + qc.keystone * ((x - cx) / (width / 2)) * ((y - cy) / (height / 2))) * to_thumb)
+             + (qc['vertical_px'] + qc['keystone'] * ((x - cx) / (width / 2)) * ((y - cy) / (height / 2))) * to_thumb)
     largest = max(1e-6, float(np.abs(shift).max()))
     ax.quiver(x, y, np.zeros_like(shift), shift, angles="xy", scale_units="xy", scale=largest / (height / 8), color="yellow", width=0.004)
     return height / 8 / largest

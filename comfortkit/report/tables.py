@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from comfortkit import __version__
-from comfortkit.comfort.frame_stats import share_below_pct
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
 from comfortkit.geometry import HeadsetDisplay
 from comfortkit.pipeline import Analysis
@@ -36,31 +35,11 @@ def csv_text(header: list[str], rows) -> str:
     return buffer.getvalue()
 
 
-FRAME_COLUMNS = ["frame", "time_s", "timecode", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct",
-                 "disp_p99_pct", "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg", "divergent_share",
-                 "window_left_share", "window_right_share", "range_edge_share"]
-
-
 def frame_columns(analysis: Analysis) -> dict[str, list]:
-    """The analysed frames as columns (FRAME_COLUMNS): percentiles (%W), parallax angles (deg), shares (0..1).
-
-    The one source of frames.csv and the HTML report.
-    """
+    """The analysed frames as columns, in frames.csv's order (comfortkit/statistics.py), then the latitude bands
+    of equirectangular input. The one source of frames.csv and the HTML report."""
     table = analysis.frames
-    display = analysis.display
-    clock = analysis.clock
-    histograms = np.stack([s.histogram for s in analysis.frame_stats]) if len(table.frame) else None
-    derived = {
-        "frame": [int(f) for f in table.frame],
-        "timecode": [clock.timecode(f) for f in table.frame],
-        "shot": [int(s) for s in table.shot],
-        "angle_p1_deg": list(display.parallax_angle_deg(table.disp_p1_pct)),
-        "angle_p99_deg": list(display.parallax_angle_deg(table.disp_p99_pct)),
-        "divergent_share": list(share_below_pct(histograms, -display.divergence_pct)) if histograms is not None else [],
-    }
-    columns = {name: derived[name] if name in derived else list(getattr(table, name)) for name in FRAME_COLUMNS}
-    for name in (QC_FRAME_COLUMNS if analysis.qc_frames else ()):
-        columns[name] = [getattr(q, name) for q in analysis.qc_frames]
+    columns = {s.name: list(table.columns[s.name]) for s in table.statistics() if s.in_csv}
     bands = _latitude_bands(analysis)  # equirectangular input: per-latitude p1/p99 (%W)
     for name in (bands[0] if bands else ()):
         columns[name] = [band[name] for band in bands]
@@ -68,7 +47,7 @@ def frame_columns(analysis: Analysis) -> dict[str, list]:
 
 
 def frames_csv(analysis: Analysis) -> str:
-    """One row per analysed frame (FRAME_COLUMNS, then the latitude bands of equirectangular input)."""
+    """One row per analysed frame (``frame_columns``)."""
     columns = frame_columns(analysis)
     return csv_text(list(columns), zip(*columns.values()))
 
@@ -126,11 +105,6 @@ def shot_records(analysis: Analysis) -> list[dict]:
             for s in analysis.shots]
 
 
-QC_FRAME_COLUMNS = ["vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000",
-                    "sharpness_ratio", "feature_matches", "order_votes_in", "order_votes_swapped"]
-QC_SHOT_COLUMNS = QC_COLUMNS
-
-
 def shots_csv(analysis: Analysis) -> str:
     """One row per shot (SHOT_COLUMNS); ``reasons`` joined with '; '; with QC its pooled measures and ``qc_terms`` (MovieLabs)."""
     records = shot_records(analysis)
@@ -138,9 +112,9 @@ def shots_csv(analysis: Analysis) -> str:
     if not analysis.qc_shots:
         return csv_text(SHOT_COLUMNS, rows)
     cell = lambda v: "" if v is None else str(v).lower() if isinstance(v, bool) else v  # noqa: E731
-    rows = [row + [cell(getattr(q, c)) for c in QC_SHOT_COLUMNS] + [qc_terms(r["reasons"])]
+    rows = [row + [cell(getattr(q, c)) for c in QC_COLUMNS] + [qc_terms(r["reasons"])]
             for row, r, q in zip(rows, records, analysis.qc_shots)]
-    return csv_text(SHOT_COLUMNS + QC_SHOT_COLUMNS + ["qc_terms"], rows)
+    return csv_text(SHOT_COLUMNS + QC_COLUMNS + ["qc_terms"], rows)
 
 
 def summary(analysis: Analysis) -> dict:
@@ -167,7 +141,7 @@ def summary(analysis: Analysis) -> dict:
         "matcher": {"name": settings.matcher, "matching_width_px": settings.matching_width_px,
                     "search_min_px": analysis.search_range_px.min_px, "search_max_px": analysis.search_range_px.max_px},
         "analysis_fps": settings.analysis_fps,
-        "analysed_frames": len(analysis.frame_stats),
+        "analysed_frames": len(analysis.frames),
         "decode_errors": analysis.decode_errors,
         "missing_frames": [list(r) for r in analysis.missing_frames],
         "warnings": analysis.warnings,
