@@ -33,7 +33,6 @@ class Statistic:
     over_all_frames: bool = False
     """Pool over every analysed frame, also those without depth statistics (NaN rows are then not skipped)."""
     integer: bool = False
-    in_csv: bool = True
 
     def __post_init__(self) -> None:
         assert self.source in SOURCES and self.pool in POOLS, self

@@ -39,7 +39,7 @@ def frame_columns(analysis: Analysis) -> dict[str, list]:
     """The analysed frames as columns, in frames.csv's order (comfortkit/statistics.py), then the latitude bands
     of equirectangular input. The one source of frames.csv and the HTML report."""
     table = analysis.frames
-    columns = {s.name: list(table.columns[s.name]) for s in table.statistics() if s.in_csv}
+    columns = {s.name: list(table.columns[s.name]) for s in table.statistics()}
     bands = _latitude_bands(analysis)  # equirectangular input: per-latitude p1/p99 (%W)
     for name in (bands[0] if bands else ()):
         columns[name] = [band[name] for band in bands]
