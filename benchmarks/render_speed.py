@@ -30,7 +30,8 @@ import numpy as np
 
 from comfortkit.io.video import DecodeLog, open_stereo
 from comfortkit.io.writer import EncodeSettings, video_writer
-from comfortkit.render.anaglyph import FFMPEG_NAMES, anaglyph
+from comfortkit.render.anaglyph import anaglyph
+from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.hit import shift_views
 from comfortkit.render.rerender import FramePlan, rerender, stored_views, wide_views
 
@@ -178,7 +179,7 @@ def main() -> None:
                         f"drifting Δ vs encoding the same frames {percent(ratios['drift_vs_same_frames'])}")
     convert: list[float] = []
     best = best_times({"ffmpeg_decode": ffmpeg_run(ffmpeg, clip, "format=rgb24"),
-                       "ffmpeg_arcd": ffmpeg_run(ffmpeg, clip, f"stereo3d={fmt}:{FFMPEG_NAMES['dubois']}"),
+                       "ffmpeg_arcd": ffmpeg_run(ffmpeg, clip, f"stereo3d={fmt}:{METHODS['dubois'].ffmpeg_name}"),
                        "ours_total": our_anaglyph(source, "dubois", convert)})
     shutil.rmtree(folder)
     ffmpeg_arcd, ours_total, ours_convert = best["ffmpeg_arcd"], best["ours_total"], min(convert)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from comfortkit.errors import UserError
+from comfortkit.registry import lookup
 
 DEFAULT_EYE_SEPARATION_M = 0.063
 """Adult mean inter-pupillary distance (Dodgson 2004, 'Variation and extrema of human IPD')."""
@@ -244,9 +245,7 @@ def display_from_options(
         if screen_width_m is None or viewing_distance_m is None:
             raise UserError("Name a display preset (see `comfort displays`) or give both --screen-width-m and --viewing-distance-m.")
         return Display("custom", screen_width_m, viewing_distance_m, eye_separation_m or DEFAULT_EYE_SEPARATION_M)
-    if preset not in DISPLAY_PRESETS:
-        raise UserError(f"Unknown display '{preset}'; choose one of: {', '.join(DISPLAY_PRESETS)}.")
-    base = DISPLAY_PRESETS[preset]
+    base = lookup(DISPLAY_PRESETS, preset, "display")
     if isinstance(base, HeadsetDisplay) and screen_width_m is not None:
         raise UserError("--screen-width-m does not apply to the headset display: its image spans the content's field of view.")
     return replace(

@@ -29,11 +29,12 @@ from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
 from comfortkit.io.photos import PhotoSource
 from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
-from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
+from comfortkit.matchers import DEFAULT_MATCHER, accepts, check, create, names
 from comfortkit.qc import pipeline as qc
 from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.limits import QCLimits
 from comfortkit.qc.shot import ShotQC
+from comfortkit.registry import spelled_out
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, shots_from_cuts
 from comfortkit.timecode import Clock
 
@@ -75,8 +76,7 @@ class AnalysisSettings:
         if not (math.isfinite(self.max_jump_pct) and self.max_jump_pct >= 0):
             raise UserError(f"--max-jump-pct must be a number of %W >= 0, not {self.max_jump_pct}.")
         budget_limits(self.budget, self.display)  # an unknown budget is a UserError
-        if self.matcher not in names():
-            raise UserError(f"Unknown matcher '{self.matcher}'; choose one of: {', '.join(names())}.")
+        check(self.matcher)
 
 
 @dataclass(frozen=True)
@@ -159,8 +159,9 @@ def search_range_pct(limits: BudgetLimits, display: Display) -> tuple[float, flo
 def _create_matcher(settings: AnalysisSettings):
     if settings.matcher_weights is None:
         return create(settings.matcher)
-    if settings.matcher in names() and not accepts(settings.matcher, "weights"):
-        raise UserError(f"Matcher '{settings.matcher}' takes no weights; --weights is for the neural matchers (raft, raft-reposition).")
+    if not accepts(settings.matcher, "weights"):
+        neural = spelled_out([name for name in names() if accepts(name, "weights")], "and")
+        raise UserError(f"Matcher '{settings.matcher}' takes no weights; --weights is for the neural matchers ({neural}).")
     if not Path(settings.matcher_weights).is_file():
         raise UserError(f"Weights file '{settings.matcher_weights}' does not exist.")
     return create(settings.matcher, weights=str(settings.matcher_weights))

@@ -12,15 +12,19 @@ import sys
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
-from comfortkit.comfort import BudgetLimits, budget_limits, rule_names
+from comfortkit.comfort import BUDGET_RULES, BudgetLimits, budget_limits
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display, display_from_options
 from comfortkit.io.writer import EncodeSettings
 from comfortkit.qc.limits import MEANINGS, QCLimits
-from comfortkit.render.anaglyph import METHODS
+from comfortkit.registry import lookup
+from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.zdp import EDGE_MODES, GOALS, TrajectorySettings
+
+if TYPE_CHECKING:
+    from importlib.abc import Traversable
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -68,7 +72,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "budget": {
         "rule": Key(str, "sky", "Comfort budget rule (see `comfort budgets`); divergence always applies.",
-                    lambda value: value in rule_names(), "a budget rule name"),
+                    _one_of(BUDGET_RULES), f"one of {', '.join(BUDGET_RULES)}"),
         "front_max_pct": Key(float, None, "Tighter front limit in %W than the rule's (never looser).", _non_negative,
                              "a number >= 0"),
         "behind_max_pct": Key(float, None, "Tighter behind limit in %W than the rule's (never looser).", _non_negative,
@@ -164,8 +168,14 @@ def recipes_folder():
     return packaged if packaged.is_dir() else Path(__file__).resolve().parent.parent / "recipes"
 
 
+def shipped_recipes() -> dict[str, Traversable]:
+    """The shipped recipes by name (the file's stem), in name order: every ``*.toml`` of :func:`recipes_folder`."""
+    entries = sorted((entry.name[: -len(".toml")], entry) for entry in recipes_folder().iterdir() if entry.name.endswith(".toml"))
+    return dict(entries)
+
+
 def shipped_recipe_names() -> list[str]:
-    return sorted(entry.name[: -len(".toml")] for entry in recipes_folder().iterdir() if entry.name.endswith(".toml"))
+    return list(shipped_recipes())
 
 
 def load_recipe(name_or_path: str | Path) -> Recipe:
@@ -176,9 +186,7 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
         if not path.is_file():
             raise UserError(f"Recipe file '{path}' does not exist.")
         return parse_recipe(_read_text(path), path.stem, str(path))
-    entry = recipes_folder() / f"{text}.toml"
-    if not entry.is_file():
-        raise UserError(f"Unknown recipe '{text}'; choose one of: {', '.join(shipped_recipe_names())}, or give a .toml path.")
+    entry = lookup(shipped_recipes(), text, "recipe", hint=", or give a .toml path")
     return parse_recipe(entry.read_text(encoding="utf-8"), text, f"shipped recipe {text}")
 
 

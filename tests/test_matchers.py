@@ -1,4 +1,7 @@
-"""Every matcher on a real pair (venus at 320 px) on both sides of the screen, and the references failing."""
+"""Every matcher on a real pair (venus at 320 px) on both sides of the screen, and the references failing.
+
+The matchers come from the registry: a new one is tested here without editing this file.
+"""
 
 from __future__ import annotations
 
@@ -7,15 +10,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from comfortkit.bench import scored_mask, score
+from comfortkit.bench import buildable_matchers, scored_mask, score
 from comfortkit.disparity import SearchRange
 from comfortkit.io.pairs import load_shared_pair, resize_pair, shift_zdp, visible_mask
-from comfortkit.matchers import DEFAULT_MATCHER, create, names
+from comfortkit.errors import UserError
+from comfortkit.matchers import DEFAULT_MATCHER, MATCHERS, create, names
 from comfortkit.matchers.fill import fill_from_background
 
 VENUS = Path(__file__).resolve().parents[1] / "comfortkit" / "data" / "pairs" / "venus"
 WIDTH_PX = 320
 SEARCH = SearchRange(-128 / 3, 128)  # the bench's [-128, 384] at 960 px, at 320 px
+ONE_SIDED_REFERENCES = ("onesided", "reposition")
+"""Search [0, d_max] only on purpose (what released matchers do); tested below for failing as they should."""
+SIGNED = [name for name in buildable_matchers()[0] if name not in ONE_SIDED_REFERENCES]
+"""Every registered matcher that builds without user options (raft needs weights: tests/test_neural.py)."""
 
 
 @pytest.fixture(scope="module")
@@ -30,11 +38,11 @@ def epe_px(name: str, pair, delta_px: int, search: SearchRange = SEARCH) -> floa
                  scored_mask(shifted.disparity_px, visible_mask(pair.disparity_px)))["epe_px"]
 
 
-# Measured 0.21 / 0.24 / 0.21 px at both shifts; bounds leave room for OpenCV versions.
-@pytest.mark.parametrize("name, bound_px", [("c2f", 0.35), ("dis", 0.4), ("sgbm", 0.35)])
-@pytest.mark.parametrize("delta_px", [0, 16])  # Δ = +16: 90 % of venus behind the screen (d down to -13.8 px)
-def test_signed_matchers_are_accurate_in_front_of_and_behind_the_screen(venus, name, bound_px, delta_px):
-    assert epe_px(name, venus, delta_px) < bound_px
+# c2f / dis / sgbm measured 0.20-0.21 / 0.24-0.25 / 0.20 px over the three shifts; the bound leaves room for OpenCV versions.
+@pytest.mark.parametrize("name", SIGNED)
+@pytest.mark.parametrize("delta_px", [-16, 0, 16])  # Δ = +16: 90 % of venus behind the screen (d down to -13.8 px); -16: all in front
+def test_signed_matchers_are_accurate_in_front_of_and_behind_the_screen(venus, name, delta_px):
+    assert epe_px(name, venus, delta_px) < 0.4
 
 
 def test_one_sided_reference_collapses_once_the_scene_goes_behind_the_screen(venus):
@@ -53,7 +61,7 @@ def test_default_matcher_works_far_behind_the_screen(venus):
     assert epe_px(DEFAULT_MATCHER, venus, 32) < 0.35
 
 
-@pytest.mark.parametrize("name", ["c2f", "dis", "sgbm"])
+@pytest.mark.parametrize("name", SIGNED)
 def test_matchers_keep_to_the_signed_range_they_are_given(venus, name):
     narrow = SearchRange(-4.0, 6.0)
     disparity = create(name).match(venus.left, venus.right, narrow)
@@ -79,5 +87,13 @@ def test_background_fill_takes_the_farther_neighbour_on_the_row():
     np.testing.assert_array_equal(filled[1], [-2.0] * 5)  # a row with nothing valid takes the farthest value
 
 
-def test_registry_lists_the_default_and_both_references():
-    assert {DEFAULT_MATCHER, "c2f", "dis", "sgbm", "onesided", "reposition"} <= set(names())
+@pytest.mark.parametrize("name", MATCHERS)
+def test_every_registered_matcher_names_a_class_that_matches(name):
+    entry = MATCHERS[name]
+    assert entry.description and callable(getattr(entry.load(), "match", None))
+
+
+def test_registry_holds_the_default_and_both_references_and_names_them_all_when_asked_for_another():
+    assert {DEFAULT_MATCHER, *ONE_SIDED_REFERENCES} <= set(names())
+    with pytest.raises(UserError, match="Unknown matcher 'magic'; choose one of: " + ", ".join(names())):
+        create("magic")

@@ -1,5 +1,5 @@
-"""Comfort budgets (one rule per file, registered by name), per-frame statistics and per-shot scoring."""
+"""Comfort budgets (one rule per file, listed by name in ``budget.BUDGET_RULES``), per-frame statistics and per-shot scoring."""
 
-from comfortkit.comfort.budget import BudgetLimits, budget_limits, rule_names, create_rule
+from comfortkit.comfort.budget import BUDGET_RULES, BudgetLimits, budget_limits, create_rule, rule_names
 
-__all__ = ["BudgetLimits", "budget_limits", "create_rule", "rule_names"]
+__all__ = ["BUDGET_RULES", "BudgetLimits", "budget_limits", "create_rule", "rule_names"]

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from comfortkit.comfort.budget import BudgetLimits, register_rule
-from comfortkit.geometry import Display
+from comfortkit.comfort.limits import BudgetLimits
+
+if TYPE_CHECKING:
+    from comfortkit.geometry import Display
 
 
-@register_rule
 class Divergence:
     name = "divergence"
     description = "only the hard geometric limit: behind-screen separation at most the eye separation (p >= -e)"

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from comfortkit.comfort.budget import BudgetLimits, register_rule
-from comfortkit.geometry import Display
+from typing import TYPE_CHECKING
+
+from comfortkit.comfort.limits import BudgetLimits
+
+if TYPE_CHECKING:
+    from comfortkit.geometry import Display
 
 
-@register_rule
 class OneDegree:
     name = "one-degree"
     description = "parallax angle within ±1° of the screen plane (Lambooij et al. 2009)"

@@ -5,11 +5,14 @@ Source: BSkyB 3D technical specification (also Nuke Ocula O_DisparityViewer defa
 
 from __future__ import annotations
 
-from comfortkit.comfort.budget import BudgetLimits, register_rule
-from comfortkit.geometry import Display
+from typing import TYPE_CHECKING
+
+from comfortkit.comfort.limits import BudgetLimits
+
+if TYPE_CHECKING:
+    from comfortkit.geometry import Display
 
 
-@register_rule
 class Sky:
     name = "sky"
     description = "Sky 3D: front <= 1 %W, behind <= 2 %W, total <= 3 %W; brief excursions to 2.5 / 4 %W"

@@ -9,9 +9,12 @@ A far bound at or below 0 D (beyond infinity) leaves only divergence.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from comfortkit.comfort.budget import BudgetLimits, register_rule
-from comfortkit.geometry import Display
+from comfortkit.comfort.limits import BudgetLimits
+
+if TYPE_CHECKING:
+    from comfortkit.geometry import Display
 
 M_FAR, T_FAR_D, M_NEAR, T_NEAR_D = 1.129, 0.442, 1.035, -0.626
 
@@ -25,7 +28,6 @@ def comfort_zone_vergence_d(focal_d: float) -> tuple[float, float]:
     return (focal_d - T_FAR_D) / M_FAR, (focal_d - T_NEAR_D) / M_NEAR
 
 
-@register_rule
 class ZoneOfComfort:
     name = "zone-of-comfort"
     description = "Shibata et al. 2011 zone of comfort: vergence-accommodation conflict bounds in diopters"

@@ -7,29 +7,31 @@ from typing import Optional
 
 import typer
 
+from comfortkit.commands.options import LayoutOption, RightOption, SwapEyesOption
 from comfortkit.console import console
 from comfortkit.errors import UserError
+from comfortkit.registry import lookup
+from comfortkit.render.anaglyph_methods import METHODS
 
 
 def anaglyph(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
     frame: int = typer.Option(0, "--frame", help="Frame number (0-based)."),
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write (default: <stem>.frame<N>.<method>.png)."),
-    method: str = typer.Option("dubois", "--method", help="dubois (FFmpeg stereo3d arcd, gamma space), dubois-linear (Bino, linear light), half-color, gray, green-magenta or yellow-blue."),
-    layout: str = typer.Option("auto", "--layout", help="Input packing: auto, sbs, hsbs, tab or htab."),
-    right: Optional[Path] = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file."),
-    swap_eyes: bool = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye."),
+    method: str = typer.Option("dubois", "--method", help="Anaglyph method: " + "; ".join(f"{name}: {m.description}" for name, m in METHODS.items()) + "."),
+    layout: str = LayoutOption,
+    right: Optional[Path] = RightOption,
+    swap_eyes: bool = SwapEyesOption,
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing output file."),
 ) -> None:
     """Write one frame as a red/cyan (or other) anaglyph at the per-eye unsqueezed size."""
     import cv2  # with the decoder and the anaglyph matrices: loaded only when the command runs
 
     from comfortkit.io.video import DecodeLog, open_stereo
-    from comfortkit.render.anaglyph import METHODS, anaglyph as make_anaglyph
+    from comfortkit.render.anaglyph import anaglyph as make_anaglyph
     from comfortkit.writing import atomic_path
 
-    if method not in METHODS:
-        raise UserError(f"Unknown anaglyph method '{method}'; choose one of: {', '.join(METHODS)}.")
+    lookup(METHODS, method, "anaglyph method")
     if frame < 0:
         raise UserError(f"--frame must be 0 or more, not {frame}.")
     source = open_stereo(input, layout, right, swap_eyes)

@@ -53,7 +53,7 @@ def bench(
     from comfortkit.bench import (WIDE_DELTAS_PX, buildable_matchers, check_deltas, deltas_at_width, markdown,  # numpy, OpenCV:
                                   plot_epe, run_bench, write_json)  # loaded only when the command runs
     from comfortkit.commands.analyze import ensure_writable_folder
-    from comfortkit.matchers import names
+    from comfortkit.matchers import check
     from comfortkit.writing import write_text_atomic
 
     try:
@@ -68,10 +68,7 @@ def bench(
             ensure_writable_folder(out, "--out")
         chosen_pairs = _pairs(pair or [], gt_scale or [], mask or [], builtin or [], shared_pairs, pairs)
         if matcher:
-            matchers = matcher
-            for name in matchers:
-                if name not in names():
-                    raise UserError(f"Unknown matcher '{name}'; choose one of: {', '.join(names())}.")
+            matchers = [check(name) for name in matcher]
         else:
             matchers, skipped = buildable_matchers(options)
             for name, reason in skipped.items():

@@ -11,10 +11,9 @@ from comfortkit.commands.options import DisplayOption, EyeSeparationOption, Scre
 from comfortkit.console import listing
 
 
-
 def displays() -> None:
     """Display presets: screen width (m), viewing distance (m), eye separation (m), and what 1° and divergence are in %W."""
-    from comfortkit.geometry import DISPLAY_PRESETS
+    from comfortkit.geometry import DISPLAY_PRESETS, HeadsetDisplay  # numpy: only when the command runs
 
     table = Table(title="Display presets (override any number with --screen-width-m, --viewing-distance-m, --eye-separation-m)")
     for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
@@ -35,7 +34,7 @@ def budgets(
     eye_separation_m: Optional[float] = EyeSeparationOption,
 ) -> None:
     """Comfort budgets and their limits in %W on a display (divergence applied to every rule)."""
-    from comfortkit.comfort import budget_limits, create_rule, rule_names
+    from comfortkit.comfort import BUDGET_RULES, budget_limits
     from comfortkit.geometry import display_from_options
 
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
@@ -44,19 +43,19 @@ def budgets(
         table.add_column(column, no_wrap=True)
     table.add_column("description", overflow="fold")
     show = lambda v: "—" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
-    for name in rule_names():
+    for name, rule in BUDGET_RULES.items():
         limits = budget_limits(name, target)
-        table.add_row(name, show(limits.front_max_pct), show(limits.behind_max_pct), show(limits.total_max_pct), create_rule(name).description)
+        table.add_row(name, show(limits.front_max_pct), show(limits.behind_max_pct), show(limits.total_max_pct), rule.description)
     listing.print(table)
 
 
 def matchers() -> None:
     """Registered signed matchers (the default is marked)."""
-    from comfortkit.matchers import DEFAULT_MATCHER, describe, names
+    from comfortkit.matchers import DEFAULT_MATCHER, MATCHERS
 
     table = Table(title="Matchers (accuracy and speed: README, 'Matchers')")
     table.add_column("name", no_wrap=True)
     table.add_column("description", overflow="fold")
-    for name in names():
-        table.add_row(name + (" (default)" if name == DEFAULT_MATCHER else ""), describe(name))
+    for name, entry in MATCHERS.items():
+        table.add_row(name + (" (default)" if name == DEFAULT_MATCHER else ""), entry.description)
     listing.print(table)

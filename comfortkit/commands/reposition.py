@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
-import cv2
 import typer
 from rich.table import Table
 
@@ -15,6 +14,9 @@ from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, Cuts
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
+from comfortkit.io.layout import LAYOUTS, PACKINGS, layout_by_name
+from comfortkit.registry import lookup, spelled_out
+from comfortkit.render.anaglyph_methods import METHODS
 
 if TYPE_CHECKING:
     from comfortkit.io.photos import PhotoSource
@@ -29,13 +31,13 @@ def reposition(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.reposition)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Write only the trajectory (zdp.csv) and the report, no video."),
     layout: str = LayoutOption,
-    out_layout: Optional[str] = typer.Option(None, "--out-layout", help="Packing of <stem>.sbs.mp4: sbs, hsbs, tab or htab (default: the input's; sbs for two files)."),
+    out_layout: Optional[str] = typer.Option(None, "--out-layout", help=f"Packing of <stem>.sbs.mp4: {spelled_out(PACKINGS)} (default: the input's; sbs for two files)."),
     right: Optional[Path] = RightOption,
     swap_eyes: bool = SwapEyesOption,
     codec: Optional[str] = typer.Option(None, "--codec", help="Video encoder (default: the recipe's, libx264)."),
     crf: Optional[int] = typer.Option(None, "--crf", help="Constant rate factor, lower = better (default: the recipe's, 18)."),
     preset: Optional[str] = typer.Option(None, "--preset", help="Encoder preset, e.g. veryfast, medium (default: the recipe's)."),
-    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help="Anaglyph method (default: the recipe's, dubois); 'none' skips the anaglyph."),
+    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help=f"Anaglyph method: {spelled_out(METHODS)} (default: the recipe's, dubois; see `comfort anaglyph --help`); 'none' skips the anaglyph."),
     matcher: str = MatcherOption,
     weights: Optional[Path] = WeightsOption,
     analysis_fps: float = AnalysisFpsOption,
@@ -55,22 +57,20 @@ def reposition(
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, scipy, OpenCV, PyAV: loaded only when the command runs
-    from comfortkit.io.layout import LAYOUTS, layout_by_name
     from comfortkit.io.photos import PhotoSource
     from comfortkit.io.video import open_stereo
     from comfortkit.io.writer import CONTAINERS, OutputSettings, check_output, default_container, dropped_subtitles
     from comfortkit.pipeline import AnalysisSettings
     from comfortkit.recipe import load_recipe
-    from comfortkit.render.anaglyph import METHODS
     from comfortkit.render.rerender import output_sizes, rerender
 
     chosen = load_recipe(recipe)
     encode = chosen.encode_settings(codec, crf, preset)
     method = anaglyph_method or chosen["render.anaglyph"]
-    if method != "none" and method not in METHODS:
-        raise UserError(f"Unknown anaglyph method '{method}'; choose none or one of: {', '.join(METHODS)}.")
+    if method != "none":
+        lookup(METHODS, method, "anaglyph method", also=("none",))
     if out_layout is not None and layout_by_name(out_layout).one_view_per_frame:
-        raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
+        raise UserError(f"--out-layout must be a packing of both eyes in one frame: {spelled_out(PACKINGS)}.")
     out_dir = out or Path(f"{input.stem}.reposition")
     source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
     packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)

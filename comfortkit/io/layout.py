@@ -7,10 +7,12 @@ Per-eye *unsqueezed* size is what disparity is measured at (STEREO.md §1): a ha
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
+from comfortkit.registry import lookup
 
-from comfortkit.errors import UserError
+if TYPE_CHECKING:
+    import numpy as np
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,8 @@ class Layout:
 
     def pack(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
         """Inverse of :meth:`split`."""
+        import numpy as np  # here, not at the top: LAYOUTS is read by `comfort --help`, which must stay cheap
+
         if self.columns == 2:
             return np.concatenate([first, second], axis=1)
         if self.rows == 2:
@@ -78,10 +82,12 @@ LAYOUTS: dict[str, Layout] = {
 }
 
 
+PACKINGS: tuple[str, ...] = tuple(name for name, layout in LAYOUTS.items() if not layout.one_view_per_frame)
+"""The layouts that hold both eyes in one frame (what an output or a photo can be packed as)."""
+
+
 def layout_by_name(name: str) -> Layout:
-    if name not in LAYOUTS:
-        raise UserError(f"Unknown layout '{name}'; choose auto or one of: {', '.join(LAYOUTS)}.")
-    return LAYOUTS[name]
+    return lookup(LAYOUTS, name, "layout", also=("auto",))
 
 
 def packing_from_aspect(side_by_side: bool, frame_width: int, frame_height: int) -> Layout:

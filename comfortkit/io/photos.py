@@ -24,8 +24,9 @@ import cv2
 import numpy as np
 
 from comfortkit.errors import UserError
-from comfortkit.io.layout import LAYOUTS, Layout, layout_by_name, packing_from_aspect
+from comfortkit.io.layout import LAYOUTS, PACKINGS, Layout, layout_by_name, packing_from_aspect
 from comfortkit.io.video import SAME_VIEW_MIN_CORRELATION, DecodedFrame, DecodeLog, StereoSource, VideoInfo, _halves_alike
+from comfortkit.registry import spelled_out
 
 PHOTO_SUFFIXES = {".mpo": "mpo", ".jps": "jps", ".pns": "pns", ".png": "image", ".jpg": "image", ".jpeg": "image",
                   ".tif": "image", ".tiff": "image", ".webp": "image"}
@@ -147,7 +148,7 @@ def read_photo(path: Path, layout: str = "auto") -> tuple[np.ndarray, np.ndarray
         return (first, second, how) if header.left_first else (second, first, how)
     packing = _detected_packing(image, path) if layout == "auto" else layout_by_name(layout)
     if packing.one_view_per_frame:
-        raise UserError(f"--layout {packing.name} does not apply to a photo; choose sbs, hsbs, tab or htab.")
+        raise UserError(f"--layout {packing.name} does not apply to a photo; choose {spelled_out(PACKINGS)}.")
     first, second = _unpacked(image, packing)
     return first, second, f"{packing.name} image, left view first ({'given' if layout != 'auto' else 'halves compared'})"
 

@@ -1,12 +1,12 @@
-"""Signed stereo matchers behind one protocol (base.Matcher), registered by name (registry).
+"""Signed stereo matchers behind one protocol (base.Matcher), listed by name in ``registry.MATCHERS``.
 
-The built-in matchers are imported (and so registered) by ``registry`` when a name is first looked
-up, so importing this package stays cheap for ``comfort --help``.
+A matcher's module is imported when one is built, so importing this package stays cheap for
+``comfort --help``.
 """
 
-from comfortkit.matchers.registry import accepts, create, describe, names, register
+from comfortkit.matchers.registry import MATCHERS, accepts, check, create, describe, names
 
 DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
 
-__all__ = ["DEFAULT_MATCHER", "create", "describe", "names", "register", "accepts"]
+__all__ = ["DEFAULT_MATCHER", "MATCHERS", "accepts", "check", "create", "describe", "names"]

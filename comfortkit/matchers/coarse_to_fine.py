@@ -8,11 +8,9 @@ import cv2
 import numpy as np
 
 from comfortkit.disparity import Disparity, SearchRange
-from comfortkit.matchers.registry import register
 from comfortkit.matchers.sgbm import signed_sgbm
 
 
-@register("c2f", "Coarse-to-fine signed SGBM: whole range at 1/4 size, then full size over the scene's own range")
 class CoarseToFineMatcher:
     """Two passes of signed SGBM; cost follows the scene's depth span, not the search range.
 

@@ -6,13 +6,11 @@ import cv2
 import numpy as np
 
 from comfortkit.disparity import Disparity, SearchRange
-from comfortkit.matchers.registry import register
 
 PRESETS = {"ultrafast": cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST, "fast": cv2.DISOPTICAL_FLOW_PRESET_FAST,
            "medium": cv2.DISOPTICAL_FLOW_PRESET_MEDIUM}
 
 
-@register("dis", "DIS optical flow, horizontal component as signed disparity; range-free, forward-backward checked")
 class DisMatcher:
     """Flow left → right gives ``x_R = x_L + u``, so ``d = -u``; no hypothesis range, any sign.
 

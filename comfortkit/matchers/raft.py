@@ -12,10 +12,8 @@ import numpy as np
 from comfortkit.disparity import Disparity, SearchRange
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import shift_image_x
-from comfortkit.matchers.registry import register
 
 
-@register("raft", "RAFT-Stereo (range-free, signed), weights from --weights PATH; left-right checked")
 class RaftMatcher:
     """Iterative RAFT-Stereo on the given pair; px at the pair's width.
 
@@ -47,7 +45,6 @@ class RaftMatcher:
         return Disparity(px=forward, valid=_consistent(forward, backward, self.lr_tolerance_px) & _inside(forward, search))
 
 
-@register("raft-reposition", "RAFT-Stereo on the pair re-positioned by a fixed budget (default 2.9 %W), budget subtracted")
 class RaftRepositionMatcher:
     """The practitioner's baseline for one-sided checkpoints (seed paper, supplementary "re-position").
 

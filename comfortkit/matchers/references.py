@@ -10,14 +10,12 @@ import numpy as np
 
 from comfortkit.disparity import Disparity, SearchRange
 from comfortkit.io.pairs import shift_image_x
-from comfortkit.matchers.registry import register
 from comfortkit.matchers.sgbm import signed_sgbm
 
 REPOSITION_PCT = 2.9
 """The practitioner's fixed re-position, %W: 1° at 3 screen heights on 16:9 (seed paper §Discussion)."""
 
 
-@register("onesided", "Reference, not for analysis: SGBM over [0, d_max] only, as released matchers search")
 class OneSidedMatcher:
     """Signed SGBM restricted to ``[0, search.max_px]``: content behind the screen cannot be expressed."""
 
@@ -25,7 +23,6 @@ class OneSidedMatcher:
         return signed_sgbm(left, right, 0.0, max(1.0, search.max_px))
 
 
-@register("reposition", "Reference, not for analysis: shift by a fixed 2.9 %W, match over [0, d_max], subtract")
 class RepositionMatcher:
     """Moves the right view left by ``r = round(2.9 %W)`` px (``d + r``), matches one-sided, subtracts ``r``.
 

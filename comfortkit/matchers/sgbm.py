@@ -9,7 +9,6 @@ import numpy as np
 
 from comfortkit.disparity import Disparity, SearchRange
 from comfortkit.matchers.fill import fill_from_background
-from comfortkit.matchers.registry import register
 
 
 def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: float, block_size: int = 3,
@@ -43,7 +42,6 @@ def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: floa
     return Disparity(px=fill_from_background(np.clip(px, min_px, max_px), valid), valid=valid)
 
 
-@register("sgbm", "OpenCV StereoSGBM (3-way) over the whole signed range given, edges padded")
 class SgbmMatcher:
     """Signed SGBM over the full search range: exact inside it, cost grows with its width."""
 
