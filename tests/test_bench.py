@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from comfortkit.bench import (buildable_matchers, builtin_pair, deltas_at_width, generated_clip, markdown, plot_epe,
                               run_bench, score, scored_mask, temporal_epe, write_json)
 from comfortkit.commands.bench import bench
-from comfortkit.matchers import DEFAULT_MATCHER
+from comfortkit.matchers import DEFAULT_MATCHER, names
 
 
 def test_score_matches_hand_computed_errors():
@@ -128,7 +128,7 @@ def test_cli_rejects_bad_input_in_one_sentence(arguments, message):
 
 def test_all_matchers_by_default_skips_those_needing_user_options():
     built, skipped = buildable_matchers()
-    assert {"c2f", "dis", "sgbm", "onesided", "reposition"} <= set(built)
+    assert DEFAULT_MATCHER in built and sorted(built + list(skipped)) == sorted(names())
     assert "raft" in skipped and "weights" in skipped["raft"]
 
 

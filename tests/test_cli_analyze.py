@@ -13,6 +13,9 @@ from pathlib import Path
 
 import pytest
 
+from comfortkit.comfort import BUDGET_RULES
+from comfortkit.geometry import DISPLAY_PRESETS
+from comfortkit.matchers import MATCHERS
 from comfortkit.synth import ShotSpec, generate_clip
 
 
@@ -174,11 +177,12 @@ def test_fail_on_sets_the_exit_status(two_shot_clip, tmp_path, cache_dir):
 def test_listings(cache_dir):
     displays = comfort("displays", cache=cache_dir)
     assert displays.returncode == 0
-    for name in ("cinema", "tv-65", "tv-55", "monitor-27", "laptop-15", "phone-6"):
-        assert name in displays.stdout
+    assert all(name in displays.stdout for name in DISPLAY_PRESETS)
     assert "1.439" in displays.stdout  # 65" 16:9 is 1.439 m wide
     budgets = comfort("budgets", "--display", "tv-65", cache=cache_dir)
-    assert budgets.returncode == 0 and "zone-of-comfort" in budgets.stdout and "3.03" in budgets.stdout
+    assert budgets.returncode == 0 and all(name in budgets.stdout for name in BUDGET_RULES) and "3.03" in budgets.stdout
+    matchers = comfort("matchers", cache=cache_dir)
+    assert matchers.returncode == 0 and all(name in matchers.stdout for name in MATCHERS)
 
 
 def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_shot_clip, tmp_path, cache_dir):

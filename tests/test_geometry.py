@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from comfortkit.comfort import budget_limits
+from comfortkit.comfort import BUDGET_RULES, budget_limits
 from comfortkit.comfort.zone_of_comfort import comfort_zone_vergence_d
 from comfortkit.errors import UserError
-from comfortkit.geometry import DISPLAY_PRESETS, Display, pct_to_px, px_to_pct, screen_width_m_from_diagonal_in
+from comfortkit.geometry import (DISPLAY_PRESETS, ContentFieldOfView, Display, HeadsetDisplay, pct_to_px, px_to_pct,
+                                 screen_width_m_from_diagonal_in)
 
 TV_46 = Display("tv-46", screen_width_m_from_diagonal_in(46.0), 2.5)
 
@@ -90,3 +91,24 @@ def test_nonsensical_display_numbers_are_refused(field, value):
     numbers = {"screen_width_m": 1.0, "viewing_distance_m": 2.0, "eye_separation_m": 0.063} | {field: value}
     with pytest.raises(UserError, match="metres"):
         Display("custom", **numbers)
+
+
+def _judged(display: Display) -> Display:
+    """A preset ready to judge: a headset bound to a 60° rectilinear image (as a spatial video sets it)."""
+    if isinstance(display, HeadsetDisplay):
+        return display.for_content(ContentFieldOfView("rectilinear", 60.0, "test"), "test")
+    return display
+
+
+@pytest.mark.parametrize("display_name", DISPLAY_PRESETS)
+@pytest.mark.parametrize("rule", BUDGET_RULES)
+def test_every_budget_gives_sane_limits_on_every_display(rule, display_name):
+    display = _judged(DISPLAY_PRESETS[display_name])
+    limits = budget_limits(rule, display)
+    assert limits.rule == BUDGET_RULES[rule].name == rule and BUDGET_RULES[rule].description
+    assert 0 < limits.behind_max_pct <= display.divergence_pct + 1e-9  # divergence always applies: finite
+    assert limits.front_max_pct > 0 and limits.total_max_pct > 0
+    behind_m = float(display.perceived_distance_m(-limits.behind_max_pct))
+    assert display.viewing_distance_m < behind_m  # behind the screen (inf exactly at divergence)
+    if math.isfinite(limits.front_max_pct):
+        assert 0 < float(display.perceived_distance_m(limits.front_max_pct)) < display.viewing_distance_m

@@ -1,6 +1,7 @@
 """Recipes: shipped ones load, every key is validated by name, unknown keys are errors; `comfort recipes`."""
 
 import math
+from pathlib import Path
 
 import pytest
 import typer
@@ -10,10 +11,21 @@ from comfortkit.commands.recipes import recipes_app
 from comfortkit.errors import UserError
 from comfortkit.recipe import SCHEMA, load_recipe, parse_recipe, shipped_recipe_names
 
-SHIPPED = ["behind-screen", "cinema", "one-degree", "pop-out", "tv-sky"]
+SHIPPED = sorted(path.stem for path in (Path(__file__).resolve().parents[1] / "recipes").glob("*.toml"))
+"""The checkout's recipes/*.toml: a new recipe is tested without editing this file."""
 
 
-def test_every_shipped_recipe_loads_with_its_intent():
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_recipe_loads_with_sane_limits_and_settings(name):
+    recipe = load_recipe(name)
+    assert recipe.name == name and recipe["description"]
+    limits = recipe.limits
+    assert 0 <= limits.front_max_pct and 0 < limits.behind_max_pct <= recipe.display.divergence_pct + 1e-9
+    assert recipe.trajectory_settings().behind_max_pct == limits.behind_max_pct
+    assert recipe.encode_settings().codec == recipe["render.codec"]
+
+
+def test_shipped_recipes_are_found_and_keep_their_intent():
     assert shipped_recipe_names() == SHIPPED
     sky = load_recipe("tv-sky")
     assert (sky.limits.front_max_pct, sky.limits.behind_max_pct, sky.limits.total_max_pct) == (1.0, 2.0, 3.0)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from comfortkit.errors import UserError
+from comfortkit.io.layout import LAYOUTS, PACKINGS
 from comfortkit.io.video import DecodeLog, open_stereo
 from comfortkit.synth import ShotSpec, generate_clip, shipped_pair
 
@@ -16,8 +17,9 @@ from comfortkit.synth import ShotSpec, generate_clip, shipped_pair
 SHORT = [ShotSpec("venus", 8, 10.0)]
 
 
-@pytest.mark.parametrize("layout,eye", [("sbs", (480, 270)), ("hsbs", (480, 270)), ("tab", (480, 270)), ("htab", (480, 270))])
-def test_packing_is_detected_with_full_or_half_size(tmp_path, layout, eye):
+@pytest.mark.parametrize("layout", PACKINGS)
+def test_packing_is_detected_with_full_or_half_size(tmp_path, layout):
+    eye = (480, 270)
     clip = generate_clip(tmp_path / f"{layout}.mp4", SHORT, eye_width_px=eye[0], eye_height_px=eye[1], layout=layout)
     source = open_stereo(clip.path)
     assert source.layout.name == layout
@@ -108,11 +110,16 @@ def test_swap_eyes_exchanges_the_views(tmp_path):
     np.testing.assert_array_equal(r1, l2)
 
 
-@pytest.mark.parametrize("name", ["sbs", "hsbs", "tab", "htab"])
-def test_frame_size_inverts_eye_size(name):
-    from comfortkit.io.layout import LAYOUTS
-
+@pytest.mark.parametrize("name", PACKINGS)
+def test_frame_size_inverts_eye_size_and_pack_inverts_split(name):
     layout = LAYOUTS[name]
     frame = layout.frame_size(960, 540)
     assert layout.eye_size(*frame) == (960, 540)
-    assert frame == {"sbs": (1920, 540), "hsbs": (960, 540), "tab": (960, 1080), "htab": (960, 540)}[name]
+    stored = layout.stored_eye_size(*frame)
+    assert (stored[0] < 960 or stored[1] < 540) == layout.squeezed  # half packings store squeezed eyes
+    rng = np.random.default_rng(1)
+    first, second = (rng.integers(0, 256, (stored[1], stored[0], 3), dtype=np.uint8) for _ in range(2))
+    packed = layout.pack(first, second)
+    assert packed.shape[:2] == (frame[1], frame[0])
+    for view, original in zip(layout.split(packed), (first, second)):
+        np.testing.assert_array_equal(view, original)

@@ -4,9 +4,9 @@ A matcher's module is imported when one is built, so importing this package stay
 ``comfort --help``.
 """
 
-from comfortkit.matchers.registry import MATCHERS, accepts, check, create, describe, names
+from comfortkit.matchers.registry import MATCHERS, accepts, check, create, names
 
 DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
 
-__all__ = ["DEFAULT_MATCHER", "MATCHERS", "accepts", "check", "create", "describe", "names"]
+__all__ = ["DEFAULT_MATCHER", "MATCHERS", "accepts", "check", "create", "names"]

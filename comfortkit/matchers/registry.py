@@ -37,10 +37,6 @@ def names() -> list[str]:
     return list(MATCHERS)
 
 
-def describe(name: str) -> str:
-    return lookup(MATCHERS, name, "matcher").description
-
-
 def check(name: str) -> str:
     """``name`` if a matcher is registered under it, else a UserError listing the matchers."""
     lookup(MATCHERS, name, "matcher")
