@@ -170,8 +170,8 @@ def recipes_folder():
 
 def shipped_recipes() -> dict[str, Traversable]:
     """The shipped recipes by name (the file's stem), in name order: every ``*.toml`` of :func:`recipes_folder`."""
-    entries = sorted((entry.name[: -len(".toml")], entry) for entry in recipes_folder().iterdir() if entry.name.endswith(".toml"))
-    return dict(entries)
+    entries = (entry for entry in recipes_folder().iterdir() if entry.name.endswith(".toml"))
+    return dict(sorted((entry.name[: -len(".toml")], entry) for entry in entries))
 
 
 def shipped_recipe_names() -> list[str]:

@@ -38,9 +38,10 @@ def epe_px(name: str, pair, delta_px: int, search: SearchRange = SEARCH) -> floa
                  scored_mask(shifted.disparity_px, visible_mask(pair.disparity_px)))["epe_px"]
 
 
-# c2f / dis / sgbm measured 0.20-0.21 / 0.24-0.25 / 0.20 px over the three shifts; the bound leaves room for OpenCV versions.
+# c2f / dis / sgbm measured 0.20-0.21 / 0.24-0.25 / 0.20 px over the three shifts; the bound leaves room for OpenCV.
+# Δ = +16: 90 % of venus behind the screen (d down to -13.8 px); Δ = -16: all of it in front (d 18 .. 31 px).
 @pytest.mark.parametrize("name", SIGNED)
-@pytest.mark.parametrize("delta_px", [-16, 0, 16])  # Δ = +16: 90 % of venus behind the screen (d down to -13.8 px); -16: all in front
+@pytest.mark.parametrize("delta_px", [-16, 0, 16])
 def test_signed_matchers_are_accurate_in_front_of_and_behind_the_screen(venus, name, delta_px):
     assert epe_px(name, venus, delta_px) < 0.4
 

@@ -45,7 +45,7 @@ def test_names_are_spelled_out_for_a_sentence():
     ("matcher", MATCHERS, create),
     ("budget", BUDGET_RULES, create_rule),
     ("layout", LAYOUTS, layout_by_name),
-    ("anaglyph method", METHODS, lambda name: anaglyph(np.zeros((2, 2, 3), np.uint8), np.zeros((2, 2, 3), np.uint8), name)),
+    ("anaglyph method", METHODS, lambda name: anaglyph(*[np.zeros((2, 2, 3), np.uint8)] * 2, name)),
     ("display", DISPLAY_PRESETS, display_from_options),
     ("recipe", shipped_recipes(), load_recipe),
 ])

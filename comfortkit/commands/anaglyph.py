@@ -13,12 +13,14 @@ from comfortkit.errors import UserError
 from comfortkit.registry import lookup
 from comfortkit.render.anaglyph_methods import METHODS
 
+METHOD_HELP = "Anaglyph method: " + "; ".join(f"{name}: {method.description}" for name, method in METHODS.items()) + "."
+
 
 def anaglyph(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
     frame: int = typer.Option(0, "--frame", help="Frame number (0-based)."),
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write (default: <stem>.frame<N>.<method>.png)."),
-    method: str = typer.Option("dubois", "--method", help="Anaglyph method: " + "; ".join(f"{name}: {m.description}" for name, m in METHODS.items()) + "."),
+    method: str = typer.Option("dubois", "--method", help=METHOD_HELP),
     layout: str = LayoutOption,
     right: Optional[Path] = RightOption,
     swap_eyes: bool = SwapEyesOption,

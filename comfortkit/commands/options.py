@@ -32,10 +32,13 @@ BudgetOption = typer.Option("sky", "--budget", help=f"Comfort budget: {spelled_o
 
 # Reading and matching the input: shared by `analyze` and `reposition`, which share the cache.
 RightOption = typer.Option(None, "--right", help="Right eye's video, when each eye is its own file.")
-LayoutOption = typer.Option("auto", "--layout", help=f"Input packing: {spelled_out(['auto', *LAYOUTS])} (auto: container metadata, else compare the halves).")
+LayoutOption = typer.Option("auto", "--layout", help=f"Input packing: {spelled_out(['auto', *LAYOUTS])} "
+                            "(auto: container metadata, else compare the halves).")
 SwapEyesOption = typer.Option(False, "--swap-eyes", help="The first view in the frame is the right eye.")
-MatcherOption = typer.Option(DEFAULT_MATCHER, "--matcher", help=f"Signed matcher: {spelled_out(MATCHERS)} (see `comfort matchers`).")
-WeightsOption = typer.Option(None, "--weights", help="Weights for a neural matcher (see `comfort matchers`): a RAFT-Stereo .pth or a `comfort train` checkpoint.")
+MatcherOption = typer.Option(DEFAULT_MATCHER, "--matcher",
+                             help=f"Signed matcher: {spelled_out(MATCHERS)} (see `comfort matchers`).")
+WeightsOption = typer.Option(None, "--weights", help="Weights for a neural matcher (see `comfort matchers`): "
+                             "a RAFT-Stereo .pth or a `comfort train` checkpoint.")
 AnalysisFpsOption = typer.Option(2.0, "--analysis-fps", help="Frames per second of video that are matched (every frame is still seen by the cut detector).")
 WidthOption = typer.Option(960, "--width", "--width-px", help="Matching width in px (each eye is scaled to it).")
 CutsOption = typer.Option(None, "--cuts", help="Cut list: one frame number (0-based, first frame of a shot) per line, instead of detection.")

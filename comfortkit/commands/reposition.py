@@ -31,13 +31,15 @@ def reposition(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.reposition)."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Write only the trajectory (zdp.csv) and the report, no video."),
     layout: str = LayoutOption,
-    out_layout: Optional[str] = typer.Option(None, "--out-layout", help=f"Packing of <stem>.sbs.mp4: {spelled_out(PACKINGS)} (default: the input's; sbs for two files)."),
+    out_layout: Optional[str] = typer.Option(None, "--out-layout", help=f"Packing of <stem>.sbs.mp4: {spelled_out(PACKINGS)} "
+                                             "(default: the input's; sbs for two files)."),
     right: Optional[Path] = RightOption,
     swap_eyes: bool = SwapEyesOption,
     codec: Optional[str] = typer.Option(None, "--codec", help="Video encoder (default: the recipe's, libx264)."),
     crf: Optional[int] = typer.Option(None, "--crf", help="Constant rate factor, lower = better (default: the recipe's, 18)."),
     preset: Optional[str] = typer.Option(None, "--preset", help="Encoder preset, e.g. veryfast, medium (default: the recipe's)."),
-    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help=f"Anaglyph method: {spelled_out(METHODS)} (default: the recipe's, dubois; see `comfort anaglyph --help`); 'none' skips the anaglyph."),
+    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help=f"Anaglyph method: {spelled_out(METHODS)} (default: "
+                                                  "the recipe's, dubois; see `comfort anaglyph --help`); 'none' skips the anaglyph."),
     matcher: str = MatcherOption,
     weights: Optional[Path] = WeightsOption,
     analysis_fps: float = AnalysisFpsOption,

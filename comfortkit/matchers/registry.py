@@ -24,8 +24,8 @@ MATCHERS: dict[str, Plugin] = {
                        "Reference, not for analysis: SGBM over [0, d_max] only, as released matchers search"),
     "raft": Plugin("comfortkit.matchers.raft", "RaftMatcher",
                    "RAFT-Stereo (range-free, signed), weights from --weights PATH; left-right checked"),
-    "raft-reposition": Plugin("comfortkit.matchers.raft", "RaftRepositionMatcher",
-                              "RAFT-Stereo on the pair re-positioned by a fixed budget (default 2.9 %W), budget subtracted"),
+    "raft-reposition": Plugin("comfortkit.matchers.raft", "RaftRepositionMatcher", "RAFT-Stereo on the pair re-positioned "
+                              "by a fixed budget (default 2.9 %W), budget subtracted"),
     "reposition": Plugin("comfortkit.matchers.references", "RepositionMatcher",
                          "Reference, not for analysis: shift by a fixed 2.9 %W, match over [0, d_max], subtract"),
     "sgbm": Plugin("comfortkit.matchers.sgbm", "SgbmMatcher",
