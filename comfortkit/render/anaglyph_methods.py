@@ -32,12 +32,12 @@ METHODS: dict[str, AnaglyphMethod] = {
                      (-2621, -2490, -1049, 24773, 48103, -1180),
                      (-983, -1376, -328, -4719, -7406, 80347))),
     "half-color": AnaglyphMethod(
-        "red/cyan half colour: left luma in red, right green and blue as they are (arch)", ffmpeg_name="arch",
+        "red/cyan half colour (left luma in red, right green and blue as they are; arch)", ffmpeg_name="arch",
         fixed_point=((19595, 38470, 7471, 0, 0, 0),
                      (0, 0, 0, 0, 65536, 0),
                      (0, 0, 0, 0, 0, 65536))),
     "gray": AnaglyphMethod(
-        "red/cyan gray: BT.601 luma of each eye (arcg)", ffmpeg_name="arcg",
+        "red/cyan gray (BT.601 luma of each eye; arcg)", ffmpeg_name="arcg",
         fixed_point=((19595, 38470, 7471, 0, 0, 0),
                      (0, 0, 0, 19595, 38470, 7471),
                      (0, 0, 0, 19595, 38470, 7471))),
