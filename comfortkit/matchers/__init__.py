@@ -1,10 +1,10 @@
-"""Signed stereo matchers behind one protocol (base.Matcher), registered by name (registry).
+"""Signed stereo matchers behind one protocol (base.Matcher), listed by name in ``registry.MATCHERS``.
 
-The built-in matchers are imported (and so registered) by ``registry`` when a name is first looked
-up, so importing this package stays cheap for ``comfort --help``.
+A matcher's module is imported when one is built, so importing this package stays cheap for
+``comfort --help``.
 """
 
-from comfortkit.matchers.registry import accepts, create, describe, names, register
+from comfortkit.matchers.registry import MATCHERS, accepts, check, create, names
 
 DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
@@ -12,4 +12,4 @@ DEFAULT_MATCHING_WIDTH_PX = 640
 """Width `comfort analyze`/`reposition` match at: a third of 960 px's SGBM work (cost ~ width³), the
 median p1/p99 error on the ground-truth clips still <= 0.05 %W (README, 'Speed')."""
 
-__all__ = ["DEFAULT_MATCHER", "DEFAULT_MATCHING_WIDTH_PX", "create", "describe", "names", "register", "accepts"]
+__all__ = ["DEFAULT_MATCHER", "DEFAULT_MATCHING_WIDTH_PX", "MATCHERS", "accepts", "check", "create", "names"]
