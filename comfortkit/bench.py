@@ -25,7 +25,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX
-from comfortkit.disparity import SearchRange
+from comfortkit.disparity import SearchRange, lands_in_right_view
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
 from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
@@ -94,10 +94,7 @@ def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:
 
 def scored_mask(gt_px: np.ndarray, nonoccluded: np.ndarray) -> np.ndarray:
     """Pixels to score: known, non-occluded, and with their match ``x - d`` inside the right view."""
-    width = gt_px.shape[1]
-    known = np.isfinite(gt_px)
-    x_right = np.arange(width)[None, :] - np.where(known, gt_px, 0)
-    return known & nonoccluded & (x_right >= 0) & (x_right <= width - 1)
+    return np.isfinite(gt_px) & nonoccluded & lands_in_right_view(gt_px)
 
 
 def score(px: np.ndarray, valid: np.ndarray, gt_px: np.ndarray, scored: np.ndarray) -> dict[str, float]:

@@ -17,9 +17,7 @@ from typing import Any, Callable
 from comfortkit.comfort import BudgetLimits, budget_limits, rule_names
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display, display_from_options
-from comfortkit.io.writer import EncodeSettings
 from comfortkit.qc.limits import MEANINGS, QCLimits
-from comfortkit.render.anaglyph import METHODS
 from comfortkit.zdp import EDGE_MODES, GOALS, TrajectorySettings
 
 if sys.version_info >= (3, 11):
@@ -102,8 +100,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
                     "just past them (scales disparities by N/(N-c), accounted for).", _one_of(EDGE_MODES),
                     f"one of {', '.join(EDGE_MODES)}"),
         "floating_window": Key(bool, False, "Mask the edges of shots whose in-front content touches the frame edge."),
-        "anaglyph": Key(str, "dubois", "Anaglyph method of the .anaglyph.mp4 output.", _one_of(METHODS),
-                        f"one of {', '.join(METHODS)}"),
+        "anaglyph": Key(str, "dubois", "Anaglyph method of the .anaglyph.mp4 output (`comfort anaglyph --help`); "
+                        "checked when the recipe is used."),
         "codec": Key(str, "libx264", "Video encoder of both outputs."),
         "crf": Key(int, 18, "Constant rate factor (lower = better quality, larger files).", lambda value: 0 <= value <= 63,
                    "an integer from 0 to 63"),
@@ -151,11 +149,6 @@ class Recipe:
                                   ease_in_frames=self["trajectory.ease_in_frames"],
                                   smooth_weights=tuple(float(v) for v in self["trajectory.smooth_weights"]),
                                   edge=self["render.edge"])
-
-    def encode_settings(self, codec: str | None = None, crf: int | None = None, preset: str | None = None) -> EncodeSettings:
-        """The recipe's encoder settings, each overridable (command-line flags)."""
-        return EncodeSettings(codec or self["render.codec"], self["render.crf"] if crf is None else crf,
-                              preset or self["render.preset"])
 
 
 def recipes_folder():

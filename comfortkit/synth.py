@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX, FRONT_THRESHOLD_PX, WINDOW_EDGE_BAND_PCT
+from comfortkit.disparity import right_view_columns
 from comfortkit.io.layout import LAYOUTS
 from comfortkit.io.pairs import StereoPair, load_shared_pair
 from comfortkit.matchers.fill import fill_from_background
@@ -40,8 +41,7 @@ def render_right_view(left: np.ndarray, disparity_px: np.ndarray, disocclusion: 
     if disocclusion not in DISOCCLUSIONS:
         raise ValueError(f"disocclusion must be one of {DISOCCLUSIONS}, not {disocclusion!r}")
     height, width = disparity_px.shape
-    target = np.rint(np.arange(width)[None, :] - disparity_px).astype(np.int64)
-    inside = (target >= 0) & (target < width)
+    target, inside = right_view_columns(disparity_px)
     rows = np.broadcast_to(np.arange(height)[:, None], (height, width))
     right_disparity = np.full((height, width), -np.inf, dtype=np.float32)
     np.maximum.at(right_disparity, (rows[inside], target[inside]), disparity_px[inside])

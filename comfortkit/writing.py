@@ -13,6 +13,8 @@ import tempfile
 from pathlib import Path
 from typing import Iterator
 
+from comfortkit.errors import UserError
+
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -69,3 +71,21 @@ def _running(pid: int) -> bool:
 def write_text_atomic(target: str | Path, text: str) -> None:
     with atomic_path(target) as temporary:
         temporary.write_text(text, encoding="utf-8")
+
+
+def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
+    """Create ``folder`` if needed and prove a file can be written there, or say why not (naming ``option``)."""
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"The output folder '{folder}' is a file; choose another with {option}.")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
+            pass
+    except OSError as error:
+        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
+
+
+def refuse_input_as_output(target: str | Path, inputs: list[str | Path], option: str) -> None:
+    """A UserError when ``target`` is one of the ``inputs`` (inputs are never overwritten), naming ``option``."""
+    if Path(target).resolve() in {Path(path).resolve() for path in inputs}:
+        raise UserError(f"The output '{target}' is an input file; choose another {option}.")

@@ -26,7 +26,7 @@ def anaglyph(
 
     from comfortkit.io.video import DecodeLog, open_stereo
     from comfortkit.render.anaglyph import METHODS, anaglyph as make_anaglyph
-    from comfortkit.writing import atomic_path
+    from comfortkit.writing import atomic_path, refuse_input_as_output
 
     if method not in METHODS:
         raise UserError(f"Unknown anaglyph method '{method}'; choose one of: {', '.join(METHODS)}.")
@@ -36,8 +36,7 @@ def anaglyph(
     target = output or Path(f"{input.stem}.frame{frame}.{method}.png")
     if target.suffix.lower() != ".png":
         raise UserError(f"The output '{target}' must be a .png file.")
-    if target.resolve() == source.info.path.resolve():
-        raise UserError(f"The output '{target}' is the input file; choose another -o.")
+    refuse_input_as_output(target, source.input_paths, "-o")
     if target.exists() and not overwrite:
         raise UserError(f"The output '{target}' exists; pass --overwrite to replace it.")
     for decoded in source.frames(DecodeLog()):

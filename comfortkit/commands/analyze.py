@@ -3,74 +3,24 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import Optional
 
 import typer
 from rich.markup import escape
 from rich.table import Table
 
+from comfortkit.commands.common import analyze_with_progress, read_cuts, warn_about_input
 from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
                                          DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
                                          ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.qc.limits import QCLimits
-
-if TYPE_CHECKING:
-    from comfortkit.io.video import StereoSource
-    from comfortkit.pipeline import Analysis, AnalysisSettings
+from comfortkit.writing import ensure_writable_folder
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
-
-
-def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
-    """Create ``folder`` if needed and prove a file can be written there, or say why not (naming ``option``)."""
-    if folder.exists() and not folder.is_dir():
-        raise UserError(f"The output folder '{folder}' is a file; choose another with {option}.")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
-            pass
-    except OSError as error:
-        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
-
-
-def read_cuts(path: Optional[Path], source: StereoSource | None) -> Optional[tuple[int, ...]]:
-    """The --cuts file's cut frames, read before anything is decoded (an edit's timecodes mapped with the
-    opened ``source``'s rate and start timecode); None without --cuts."""
-    from comfortkit.shots import read_cut_list
-    from comfortkit.timecode import Clock
-
-    if path is None:
-        return None
-    clock = Clock.of_file(source.info.fps, source.info.timecode) if source is not None else None
-    return tuple(read_cut_list(path, clock))
-
-
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None) -> Analysis:
-    """``pipeline.analyze`` (of the opened ``source`` if given) with a task on the rich progress ``bar``."""
-    from comfortkit.pipeline import analyze as run_analysis
-
-    task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
-
-
-def warn_about_input(analysis: Analysis) -> None:
-    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames, cut-list problems."""
-    if analysis.source.layout_warning:
-        console.print(f"[yellow]warning:[/] {escape(analysis.source.layout_warning)}")
-    warn_decode_problems(analysis.decode_errors + analysis.warnings, analysis.missing_frames)
-
-
-def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]]) -> None:
-    """Decode errors and the frame ranges that never decoded, as warnings."""
-    for error in errors:
-        console.print(f"[yellow]warning:[/] {escape(error)}")
-    for first, last in missing_frames:
-        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
 
 
 def analyze(

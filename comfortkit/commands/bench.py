@@ -52,7 +52,7 @@ def bench(
     """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
     from comfortkit.bench import (WIDE_DELTAS_PX, buildable_matchers, check_deltas, deltas_at_width, markdown,  # numpy, OpenCV:
                                   plot_epe, run_bench, write_json)  # loaded only when the command runs
-    from comfortkit.commands.analyze import ensure_writable_folder
+    from comfortkit.writing import ensure_writable_folder
     from comfortkit.matchers import names
     from comfortkit.writing import write_text_atomic
 

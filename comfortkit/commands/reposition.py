@@ -4,21 +4,15 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import Optional
 
-import cv2
 import typer
 from rich.table import Table
 
-from comfortkit.commands.analyze import analyze_with_progress, ensure_writable_folder, read_cuts, warn_about_input, warn_decode_problems
+from comfortkit.commands.common import read_cuts, warn_about_input, warn_decode_problems
 from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
                                          MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
-from comfortkit.errors import UserError
-
-if TYPE_CHECKING:
-    from comfortkit.io.photos import PhotoSource
-    from comfortkit.render.rerender import FramePlan
 
 STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red"}
 
@@ -54,95 +48,34 @@ def reposition(
     report/zdp_nuke.csv and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
-    from comfortkit.cache import prepare_cache_root  # numpy, scipy, OpenCV, PyAV: loaded only when the command runs
-    from comfortkit.io.layout import LAYOUTS, layout_by_name
-    from comfortkit.io.photos import PhotoSource
-    from comfortkit.io.video import open_stereo
-    from comfortkit.io.writer import CONTAINERS, OutputSettings, check_output, default_container, dropped_subtitles
-    from comfortkit.pipeline import AnalysisSettings
-    from comfortkit.recipe import load_recipe
-    from comfortkit.render.anaglyph import METHODS
-    from comfortkit.render.rerender import output_sizes, rerender
+    from comfortkit.io.writer import dropped_subtitles  # numpy, OpenCV, PyAV: loaded only when the command runs
+    from comfortkit.report.reposition import shot_rows
+    from comfortkit.reposition import prepare_reposition
 
-    chosen = load_recipe(recipe)
-    encode = chosen.encode_settings(codec, crf, preset)
-    method = anaglyph_method or chosen["render.anaglyph"]
-    if method != "none" and method not in METHODS:
-        raise UserError(f"Unknown anaglyph method '{method}'; choose none or one of: {', '.join(METHODS)}.")
-    if out_layout is not None and layout_by_name(out_layout).one_view_per_frame:
-        raise UserError("--out-layout must be a packing of both eyes in one frame: sbs, hsbs, tab or htab.")
-    out_dir = out or Path(f"{input.stem}.reposition")
-    source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
-    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
-    output = OutputSettings(container or default_container(input), subtitles=not no_subtitles)
-    if not dry_run and not isinstance(source, PhotoSource):
-        packed_size, anaglyph_size = output_sizes(source, packed)
-        check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
-    settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
-                                layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
-                                matching_width_px=width, cut_frames=read_cuts(cuts, source), cut_threshold=cut_threshold, cache_root=cache_dir,
-                                qc_limits=chosen.qc_limits)
-    prepare_cache_root(settings.cache_root)
-    ensure_writable_folder(out_dir)
-    from comfortkit.render.plan import render_plan  # matplotlib and the renderer: once every setting has been checked
-    from comfortkit.editorial import write_editorial
-    from comfortkit.report.html import write_html_report
-    from comfortkit.report.reposition import shot_rows, write_zdp_outputs
-
+    job = prepare_reposition(input, recipe, out, dry_run=dry_run, out_layout=out_layout, codec=codec, crf=crf, preset=preset,
+                             anaglyph=anaglyph_method, container=container, subtitles=not no_subtitles,
+                             cuts=lambda source: read_cuts(cuts, source), matcher=matcher, matcher_weights=weights,
+                             layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
+                             matching_width_px=width, cut_threshold=cut_threshold, cache_root=cache_dir)
     with progress_bar() as bar:
-        analysis = analyze_with_progress(input, settings, bar, source)
+        task = bar.add_task("analysing", total=None)
+        analysis = job.analyse(on_frame=lambda done, total: bar.update(task, completed=done, total=total))
     warn_about_input(analysis)
-    plan, frame_plan, _ = render_plan(analysis, chosen)
-    limits = chosen.limits
-    title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
-    written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s)
-    written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
-    if not dry_run and isinstance(source, PhotoSource):
-        written += _reposition_photos(source, frame_plan, out_dir, method)
-    elif not dry_run:
-        stem, suffix = input.stem, f".{output.container}"
-        if dropped := dropped_subtitles(input, output):
-            console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
+    plan = job.plan(analysis)
+    written = plan.written
+    if job.writes_video and (dropped := dropped_subtitles(input, job.output)):
+        console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
+    if job.writes_video:
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
-            result = rerender(source, frame_plan, out_dir / f"{stem}.sbs{suffix}", packed,
-                              None if method == "none" else out_dir / f"{stem}.anaglyph{suffix}", method, encode, output,
-                              on_frame=lambda done: bar.update(task, completed=done))
-        written += result.outputs
-        for kind in ("sbs", "anaglyph"):  # videos of an earlier run this one replaced (other container, no anaglyph)
-            for stale in {out_dir / f"{stem}.{kind}.{ext}" for ext in CONTAINERS} - set(result.outputs):
-                stale.unlink(missing_ok=True)
-        if (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):
-            warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
-    listing.print(_shot_table(shot_rows(plan, limits), title))
-    console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
-
-
-def _reposition_photos(source: PhotoSource, plan: FramePlan, out_dir: Path, method: str) -> list[Path]:
-    """Each photo shifted by its planned Δ (scaled to its own width), in its format, plus an anaglyph PNG."""
-    import cv2
-
-    from comfortkit.io.photos import PHOTO_SUFFIXES, read_photo, repositioned_name, write_photo
-    from comfortkit.render.anaglyph import anaglyph
-    from comfortkit.render.hit import shift_views
-    from comfortkit.writing import atomic_path
-
-    written = []
-    for index, path in enumerate(source.files):
-        left, right, _ = read_photo(path, source.requested_layout)
-        if source.swap_eyes:
-            left, right = right, left
-        scale = left.shape[1] / source.eye_width_px  # plan is in px at the first photo's width
-        left, right = shift_views(left, right, plan.shift_px[index] * scale, left.shape[1], left.shape[0], plan.crop_px[index] * scale,
-                                  window_left_px=plan.window_left_px[index] * scale, window_right_px=plan.window_right_px[index] * scale)
-        name = repositioned_name(path)
-        written.append(write_photo(out_dir / name, PHOTO_SUFFIXES[path.suffix.lower()], left, right))
-        if method != "none":
-            target = out_dir / f"{path.stem}.anaglyph.png"
-            with atomic_path(target) as temporary:
-                temporary.write_bytes(cv2.imencode(".png", cv2.cvtColor(anaglyph(left, right, method), cv2.COLOR_RGB2BGR))[1].tobytes())
-            written.append(target)
-    return written
+            rendered, result = job.render(plan, on_frame=lambda done: bar.update(task, completed=done))
+    else:
+        rendered, result = job.render(plan)
+    written += rendered
+    if result is not None and (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):
+        warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
+    listing.print(_shot_table(shot_rows(plan.trajectory, job.recipe.limits), plan.title))
+    console.print(f"Wrote {len(written)} files to {job.out_dir}{os.sep}")
 
 
 def _shot_table(rows: list[dict], title: str) -> Table:

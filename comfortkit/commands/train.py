@@ -40,7 +40,7 @@ def train(
     seed: Annotated[int, typer.Option(help="Seeds the initial weights and every batch.")] = 0,
 ) -> None:
     """Train a signed RAFT-Stereo: crops whose right view moves by Δ, relabelled d' = d - Δ (AdamW + OneCycle)."""
-    from comfortkit.commands.analyze import ensure_writable_folder
+    from comfortkit.writing import ensure_writable_folder
 
     if not (math.isfinite(lr) and lr > 0):
         raise UserError(f"--lr must be a positive learning rate, e.g. 2e-4, not {lr}.")

@@ -17,6 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from comfortkit.disparity import right_view_columns
 from comfortkit.errors import UserError
 
 
@@ -228,10 +229,8 @@ def visible_mask(disparity_px: np.ndarray, tolerance_px: float = 1.0) -> np.ndar
     Unknown (NaN) pixels are not visible. For pairs shipped without a non-occlusion mask.
     """
     height, width = disparity_px.shape
-    known = np.isfinite(disparity_px)
-    d = np.where(known, disparity_px, -np.inf)
-    x_right = np.rint(np.arange(width)[None, :] - np.where(known, disparity_px, 0)).astype(np.int64)
-    inside = known & (x_right >= 0) & (x_right < width)
+    d = np.where(np.isfinite(disparity_px), disparity_px, -np.inf)
+    x_right, inside = right_view_columns(disparity_px)
     rows = np.broadcast_to(np.arange(height)[:, None], d.shape)
     zbuffer = np.full((height, width), -np.inf)
     np.maximum.at(zbuffer, (rows[inside], x_right[inside]), d[inside])

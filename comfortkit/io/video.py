@@ -305,7 +305,24 @@ class StereoSource:
         else:
             packed = frame_to_rgb(decoded.frame, out_w * self.layout.columns, out_h * self.layout.rows)
             first, second = self.layout.split(packed)
+        return self.eyes(first, second)
+
+    def stored_views(self, decoded: DecodedFrame) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) RGB views as coded in the file (squeezed views stay squeezed)."""
+        if decoded.right_frame is not None:
+            first, second = decoded.frame.to_ndarray(format="rgb24"), decoded.right_frame.to_ndarray(format="rgb24")
+        else:
+            first, second = self.layout.split(decoded.frame.to_ndarray(format="rgb24"))
+        return self.eyes(first, second)
+
+    def eyes(self, first, second) -> tuple:
+        """(left, right) of two views in stored order: the first view is the right eye with --swap-eyes."""
         return (second, first) if self.swap_eyes else (first, second)
+
+    @property
+    def input_paths(self) -> list[Path]:
+        """The files read: the video (or the left eye's), and the right eye's when each eye is its own file."""
+        return [self.info.path] + ([self.right_info.path] if self.right_info else [])
 
 
 def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None = None,

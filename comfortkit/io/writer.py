@@ -21,7 +21,7 @@ import av
 import numpy as np
 
 from comfortkit.errors import UserError
-from comfortkit.writing import atomic_path
+from comfortkit.writing import atomic_path, refuse_input_as_output
 
 INTERLEAVE_AHEAD_S = 0.5
 """Audio/subtitle packets are muxed up to this far ahead of the last video frame written."""
@@ -178,8 +178,7 @@ def video_writer(target: str | Path, template: str | Path, width: int, height: i
     ``target`` must differ from ``template``: inputs are never overwritten.
     """
     target, template = Path(target), Path(template)
-    if target.resolve() == template.resolve():
-        raise UserError(f"The output '{target}' is the input file; choose another --out.")
+    refuse_input_as_output(target, [template], "--out")
     with av.open(str(template)) as source, atomic_path(target) as temporary:
         with av.open(str(temporary), "w", format=CONTAINERS[output.container]) as container:
             video, carried = _add_streams(container, source, width, height, settings, output)

@@ -7,7 +7,7 @@ import math
 import cv2
 import numpy as np
 
-from comfortkit.disparity import Disparity, SearchRange
+from comfortkit.disparity import Disparity, SearchRange, lands_in_right_view
 from comfortkit.matchers.registry import register
 from comfortkit.matchers.sgbm import signed_sgbm
 
@@ -49,7 +49,7 @@ class CoarseToFineMatcher:
         coarse = signed_sgbm(*small, search.min_px / scale, search.max_px / scale, block_size=5,
                              uniqueness_pct=self.coarse_uniqueness_pct)
         x = np.arange(size[0])[None, :]
-        trusted = coarse.valid & (x - coarse.px >= 0) & (x - coarse.px <= size[0] - 1)  # matched in the view, not the padding
+        trusted = coarse.valid & lands_in_right_view(coarse.px)  # matched in the view, not the padding
         if trusted.mean() < 0.05:
             return search
         percentiles = [self.coarse_percentile, 100 - self.coarse_percentile]

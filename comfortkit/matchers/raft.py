@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from comfortkit.disparity import Disparity, SearchRange
+from comfortkit.disparity import Disparity, SearchRange, lands_in_right_view, right_view_x
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import shift_image_x
 from comfortkit.matchers.registry import register
@@ -69,11 +69,9 @@ class RaftRepositionMatcher:
 def _consistent(forward: np.ndarray, backward: np.ndarray, tolerance_px: float) -> np.ndarray:
     """Left pixels whose match ``x - d`` is inside the right view and whose right-view disparity agrees."""
     width = forward.shape[1]
-    target = np.arange(width, dtype=np.float32)[None, :] - forward
-    inside = (target >= 0) & (target <= width - 1)
-    columns = np.clip(np.rint(target), 0, width - 1).astype(np.intp)
+    columns = np.clip(np.rint(right_view_x(forward)), 0, width - 1).astype(np.intp)
     seen = np.take_along_axis(backward, columns, axis=1)
-    return inside & (np.abs(forward - seen) <= tolerance_px)
+    return lands_in_right_view(forward) & (np.abs(forward - seen) <= tolerance_px)
 
 
 def _inside(disparity: np.ndarray, search: SearchRange) -> np.ndarray:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from comfortkit.disparity import lands_in_right_view
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, shift_zdp
 
@@ -29,10 +30,8 @@ def delta_at_width_px(delta_px_at_960: float, width_px: int) -> int:
 
 def supervised(disparity_px: np.ndarray) -> np.ndarray:
     """Pixels with known ground truth whose match ``x - d`` lies inside the right view (bool HxW)."""
-    width = disparity_px.shape[1]
     with np.errstate(invalid="ignore"):
-        target = np.arange(width, dtype=np.float32)[None, :] - disparity_px
-        return np.isfinite(disparity_px) & (target >= 0) & (target <= width - 1) & (np.abs(disparity_px) < MAX_SUPERVISED_PX)
+        return lands_in_right_view(disparity_px) & (np.abs(disparity_px) < MAX_SUPERVISED_PX)
 
 
 @dataclass(frozen=True)

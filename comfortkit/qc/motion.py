@@ -31,7 +31,7 @@ def eye_lumas(source: StereoSource, decoded: DecodedFrame) -> tuple[np.ndarray, 
         first, second = _luma(decoded.frame, THUMBNAIL_WIDTH_PX), _luma(decoded.right_frame, THUMBNAIL_WIDTH_PX)
     else:
         first, second = source.layout.split(_luma(decoded.frame, THUMBNAIL_WIDTH_PX * source.layout.columns))
-    return (second, first) if source.swap_eyes else (first, second)
+    return source.eyes(first, second)
 
 
 def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:

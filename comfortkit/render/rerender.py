@@ -14,12 +14,12 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from comfortkit.errors import UserError
 from comfortkit.io.layout import Layout
 from comfortkit.io.video import DecodeLog, StereoSource
 from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.hit import shift_views
+from comfortkit.writing import refuse_input_as_output
 
 
 @dataclass(frozen=True)
@@ -52,15 +52,6 @@ class RenderResult:
     missing_frames: list[tuple[int, int]] = field(default_factory=list)
 
 
-def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]:
-    """(left, right) RGB views as coded in the file (squeezed views stay squeezed)."""
-    if decoded.right_frame is not None:
-        first, second = decoded.frame.to_ndarray(format="rgb24"), decoded.right_frame.to_ndarray(format="rgb24")
-    else:
-        first, second = source.layout.split(decoded.frame.to_ndarray(format="rgb24"))
-    return (second, first) if source.swap_eyes else (first, second)
-
-
 def output_sizes(source: StereoSource, packed_layout: Layout) -> tuple[tuple[int, int], tuple[int, int]]:
     """(packed frame size, anaglyph frame size) in px: the packing of the per-eye N x H, and N x H."""
     n, h = source.eye_width_px, source.eye_height_px
@@ -90,10 +81,9 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
 
     Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
     """
-    inputs = {source.info.path.resolve()} | ({source.right_info.path.resolve()} if source.right_info else set())
     for path in (packed_path, anaglyph_path):
-        if path is not None and Path(path).resolve() in inputs:
-            raise UserError(f"The output '{path}' is an input file; choose another output folder.")
+        if path is not None:
+            refuse_input_as_output(path, source.input_paths, "output folder")
     n, h = source.eye_width_px, source.eye_height_px
     packed_size = output_sizes(source, packed_layout)[0]
     eye_size = packed_layout.stored_eye_size(*packed_size)
@@ -110,7 +100,7 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         packed_frame = np.empty((packed_size[1], packed_size[0], 3), np.uint8) if packed_out else None
         halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
         for decoded in source.frames(log):
-            left, right = stored_views(source, decoded)
+            left, right = source.stored_views(decoded)
             settings = plan.frame_settings(decoded.index, n, h)
             if packed_out is not None:
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
