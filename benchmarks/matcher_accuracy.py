@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from comfortkit.bench import (DELTAS_PX, WIDE_DELTAS_PX, buildable_matchers, builtin_pair, markdown, plot_epe, run_bench,
+from comfortkit.bench import (WIDE_DELTAS_PX, buildable_matchers, builtin_pair, markdown, plot_epe, run_bench,
                               write_json)
+from comfortkit.constants import PAPER_DELTAS_PX
 from comfortkit.io.pairs import load_shared_pairs
 from comfortkit.matchers import DEFAULT_MATCHER
 from comfortkit.writing import write_text_atomic
@@ -36,7 +37,7 @@ TARGETS = {"epe_px": 0.9, "spread_px": 0.1, "seconds": 0.1}
 
 def target_check(report, matcher: str) -> str:
     """The issue-4 targets against what ``matcher`` measured on motorcycle at the paper's Δ."""
-    rows = [report.find(matcher, "motorcycle", d) for d in DELTAS_PX]
+    rows = [report.find(matcher, "motorcycle", d) for d in PAPER_DELTAS_PX]
     epe = [r.epe_px for r in rows]
     seconds = float(np.median([r.seconds for r in rows]))
     cpu_seconds = float(np.median([r.cpu_seconds for r in rows]))

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from comfortkit.bench import SEARCH_RANGE_PX, buildable_matchers, builtin_pair, load_average, machine_description
+from comfortkit.bench import buildable_matchers, builtin_pair, load_average, machine_description
+from comfortkit.constants import SEARCH_RANGE_PX
 from comfortkit.disparity import SearchRange
 from comfortkit.io.pairs import resize_pair
 from comfortkit.matchers import DEFAULT_MATCHER, create

@@ -35,15 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
+from comfortkit.constants import BEHIND_THRESHOLD_PX, PAPER_DELTAS_PX, delta_at_width_px
 from comfortkit.io.pairs import StereoPair, load_shared_pair, motorcycle, resize_pair, shift_zdp
 from comfortkit.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "pairs"
-EVAL_DELTAS_PX_AT_960 = (-16, 0, 16, 24, 32)
+EVAL_DELTAS_PX_AT_960 = tuple(int(d) for d in PAPER_DELTAS_PX)
 TRAIN_ROWS = 0.75
-BEHIND_PX = -0.5
-"""A pixel is behind the screen when d < -0.5 px (ZDPShift protocol, STEREO.md §4)."""
 STEPS = {"quick": 300, "full": 1200}
 BASE = dict(batch_size=4, crop_hw_px=(64, 128), lr_peak=1e-3, iterations=6, seed=0)
 HALVED = ("teddy", "motorcycle")
@@ -105,7 +104,7 @@ def evaluate(name: str, work: Path, reposition: bool = False) -> dict:
     """Per Δ, means over the held-out pairs: EPE, bad-3, EPE behind the screen, share of scored pixels behind."""
     from comfortkit.disparity import SearchRange
     from comfortkit.matchers import create
-    from comfortkit.neural.signed_batches import delta_at_width_px, supervised
+    from comfortkit.neural.signed_batches import supervised
 
     matcher = create("raft-reposition" if reposition else "raft", weights=str(work / name / "checkpoint.pt"), device="cpu")
     rows = {}
@@ -119,7 +118,7 @@ def evaluate(name: str, work: Path, reposition: bool = False) -> dict:
             error = np.abs(estimate - moved.disparity_px)[scored]
             epe.append(float(error.mean()))
             bad3.append(float((error > 3).mean() * 100))
-            is_behind = moved.disparity_px[scored] < BEHIND_PX
+            is_behind = moved.disparity_px[scored] < BEHIND_THRESHOLD_PX
             behind.append(float(is_behind.mean() * 100))
             if is_behind.any():
                 epe_behind.append(float(error[is_behind].mean()))

@@ -24,7 +24,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX
+from comfortkit.constants import BEHIND_THRESHOLD_PX, PAPER_DELTAS_PX, REFERENCE_WIDTH_PX, SEARCH_RANGE_PX, delta_at_width_px
 from comfortkit.disparity import SearchRange, lands_in_right_view
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
@@ -32,14 +32,8 @@ from comfortkit.matchers import DEFAULT_MATCHER, accepts, create, names
 from comfortkit.matchers.fill import fill_from_background
 from comfortkit.writing import atomic_path, write_text_atomic
 
-REFERENCE_WIDTH_PX = 960
-"""Width at which the paper states Δ and the search range; both scale with ``width_px``."""
-DELTAS_PX = (-16, 0, 16, 24, 32)
-"""The paper's ZDP shifts at 960 px."""
 WIDE_DELTAS_PX = (-96, -64, -32, -16, 0, 16, 24, 32, 64, 96)
 """Far beyond the paper's shifts, where range-limited matchers fail."""
-SEARCH_RANGE_PX = (-128.0, 384.0)
-"""The paper's inference bound at 960 px (§Recipe): wide enough for motorcycle at Δ = ±96."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +83,7 @@ def check_deltas(deltas_px: Iterable[float]) -> None:
 
 def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:
     """ZDP shifts stated at 960 px, scaled to ``width_px`` and rounded to whole px (exact shifts)."""
-    return sorted({int(round(d * width_px / REFERENCE_WIDTH_PX)) for d in deltas_px})
+    return sorted({delta_at_width_px(d, width_px) for d in deltas_px})
 
 
 def scored_mask(gt_px: np.ndarray, nonoccluded: np.ndarray) -> np.ndarray:
@@ -210,7 +204,7 @@ def buildable_matchers(options: dict[str, dict] | None = None) -> tuple[list[str
 
 
 def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int = REFERENCE_WIDTH_PX,
-              deltas_px: Iterable[float] = DELTAS_PX, repeats: int = 1, options: dict[str, dict] | None = None,
+              deltas_px: Iterable[float] = PAPER_DELTAS_PX, repeats: int = 1, options: dict[str, dict] | None = None,
               clip_frames: int = 0, progress: Callable[[str], None] | None = None) -> BenchReport:
     """Every matcher on every pair at every Δ (stated at 960 px); ``seconds`` is the fastest of ``repeats`` calls.
 

@@ -18,11 +18,11 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from comfortkit import __version__
+from comfortkit import __version__, constants
 from comfortkit.cache import AnalysisCache, default_cache_root, file_identity
 from comfortkit.comfort import BudgetLimits, budget_limits
 from comfortkit.comfort.frame_stats import FrameStats, frame_stats
-from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_shot
+from comfortkit.comfort.scoring import ShotScore, score_shot
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
@@ -47,19 +47,19 @@ MAX_FRAMES_IN_FLIGHT = 3
 class AnalysisSettings:
     """Everything ``analyze`` needs besides the input file."""
 
-    display: Display = field(default_factory=lambda: DISPLAY_PRESETS["tv-65"])
-    budget: str = "sky"
+    display: Display = field(default_factory=lambda: DISPLAY_PRESETS[constants.DISPLAY])
+    budget: str = constants.BUDGET
     matcher: str = DEFAULT_MATCHER
     matcher_weights: Path | None = None
-    layout: str = "auto"
+    layout: str = constants.LAYOUT
     right: Path | None = None
     swap_eyes: bool = False
-    analysis_fps: float = 2.0
-    matching_width_px: int = 960
+    analysis_fps: float = constants.ANALYSIS_FPS
+    matching_width_px: int = constants.MATCHING_WIDTH_PX
     cut_frames: tuple[int, ...] | None = None
     """Cuts from a cut list (``shots.read_cut_list``, read before any decoding), else detected."""
-    cut_threshold: float = 27.0
-    max_jump_pct: float = DEFAULT_MAX_JUMP_PCT
+    cut_threshold: float = constants.CUT_THRESHOLD
+    max_jump_pct: float = constants.MAX_JUMP_PCT
     cache_root: Path | None = None
     qc: bool = True
     qc_limits: QCLimits = field(default_factory=QCLimits)

@@ -9,6 +9,7 @@ import numpy as np
 from scenedetect import ContentDetector
 from scenedetect.common import FrameTimecode
 
+from comfortkit.constants import CUT_THRESHOLD
 from comfortkit.editorial import EDIT_SUFFIXES, read_edit_cuts
 from comfortkit.errors import UserError
 from comfortkit.timecode import Clock
@@ -33,7 +34,7 @@ class CutDetector:
     ``threshold`` and ``min_shot_frames`` are ContentDetector's ``threshold`` and ``min_scene_len``.
     """
 
-    def __init__(self, fps: float, threshold: float = 27.0, min_shot_frames: int = 15):
+    def __init__(self, fps: float, threshold: float = CUT_THRESHOLD, min_shot_frames: int = 15):
         self.fps = fps
         self._detector = ContentDetector(threshold=threshold, min_scene_len=min_shot_frames)
         self.cut_frames: list[int] = []

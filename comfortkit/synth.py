@@ -16,7 +16,8 @@ import av
 import cv2
 import numpy as np
 
-from comfortkit.comfort.frame_stats import BEHIND_THRESHOLD_PX, FRONT_THRESHOLD_PX, WINDOW_EDGE_BAND_PCT
+from comfortkit.comfort.frame_stats import FRONT_THRESHOLD_PX, WINDOW_EDGE_BAND_PCT
+from comfortkit.constants import BEHIND_THRESHOLD_PX
 from comfortkit.disparity import right_view_columns
 from comfortkit.io.layout import LAYOUTS
 from comfortkit.io.pairs import StereoPair, load_shared_pair

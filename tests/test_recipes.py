@@ -89,3 +89,16 @@ def test_recipes_command_lists_and_shows(monkeypatch):
     assert "budget.behind_max_pct" in shown.output and "one-degree" in shown.output
     bad = runner.invoke(app, ["recipes", "show", "nope"])
     assert isinstance(bad.exception, UserError)
+
+
+def test_a_bad_anaglyph_method_is_an_error_naming_the_key_when_the_recipe_is_used():
+    # recipe.py imports nothing of render/: the method is checked by reposition.py, before any frame is decoded
+    from comfortkit.reposition import anaglyph_method
+
+    recipe = parse_recipe('[render]\nanaglyph = "purple"\n', "bad", "test")
+    with pytest.raises(UserError, match=r"render\.anaglyph.*'purple'"):
+        anaglyph_method(recipe)
+    assert anaglyph_method(recipe, "gray") == "gray"  # --anaglyph overrides the recipe's
+    assert anaglyph_method(parse_recipe("", "plain", "test")) == "dubois"
+    with pytest.raises(UserError, match="Unknown anaglyph method 'purple'"):
+        anaglyph_method(recipe, "purple")

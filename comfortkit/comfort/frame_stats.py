@@ -10,13 +10,12 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from comfortkit.constants import BEHIND_THRESHOLD_PX
 from comfortkit.disparity import Disparity, SearchRange
 
 PERCENTILES = (1, 5, 50, 95, 99)
 HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
 """0.02 %W bins over ±50 %W: fine enough to pool shot percentiles to well under 0.1 %W."""
-BEHIND_THRESHOLD_PX = -0.5
-"""Behind the screen: d < -0.5 px at the matching width (ZDPShift protocol, STEREO.md §4)."""
 FRONT_THRESHOLD_PX = 0.5
 WINDOW_EDGE_BAND_PCT = 2.0
 """Width of the frame-edge band, in %W, in which in-front content violates the stereo window."""

@@ -14,6 +14,7 @@ import numpy as np
 
 from comfortkit.comfort.budget import BudgetLimits
 from comfortkit.comfort.frame_stats import FrameStats, pooled_percentiles_pct, share_below_pct
+from comfortkit.constants import MAX_JUMP_PCT
 from comfortkit.geometry import Display
 from comfortkit.shots import Shot
 
@@ -27,8 +28,6 @@ VERDICTS = ("ok", "warn", "fail")
 """Verdicts from best to worst."""
 RANGE_EDGE_WARN_SHARE = 0.01
 """More than 1 % of a frame's valid pixels at the search range's edge: the range probably cut content off."""
-DEFAULT_MAX_JUMP_PCT = 2.0
-"""Median-disparity change at a cut above which a shot is flagged (qualitative in BT.2160-2)."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +57,7 @@ class ShotScore:
 
 
 def score_shot(shot: Shot, frames: list[FrameStats], previous: list[FrameStats], limits: BudgetLimits,
-               display: Display, fps: float, max_jump_pct: float = DEFAULT_MAX_JUMP_PCT) -> ShotScore:
+               display: Display, fps: float, max_jump_pct: float = MAX_JUMP_PCT) -> ShotScore:
     """Score one shot from its analysed frames (``previous``: the frames of the shot before, if any)."""
     usable = [f for f in frames if math.isfinite(f.disp_p50_pct)]
     start_s, end_s = shot.start_frame / fps, (shot.end_frame + 1) / fps

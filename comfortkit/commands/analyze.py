@@ -11,6 +11,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from comfortkit import constants
 from comfortkit.commands.common import analyze_with_progress, read_cuts, warn_about_input
 from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
                                          DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
@@ -41,7 +42,7 @@ def analyze(
     width: int = WidthOption,
     cuts: Optional[Path] = CutsOption,
     cut_threshold: float = CutThresholdOption,
-    max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
+    max_jump_pct: float = typer.Option(constants.MAX_JUMP_PCT, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
     no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),

@@ -12,6 +12,7 @@ from typing_extensions import Annotated
 
 from comfortkit.commands.options import parse_numbers
 from comfortkit.console import console, listing, print_error, progress_bar
+from comfortkit.constants import PAPER_DELTAS_PX, REFERENCE_WIDTH_PX
 from comfortkit.errors import UserError
 
 SHARED_PAIRS_FOLDER = Path("../shared/data/pairs")
@@ -38,10 +39,10 @@ def bench(
         metavar="NAME", help="Matcher to compare. Repeatable; default every registered matcher that needs no option.")] = None,
     option: Annotated[Optional[List[str]], typer.Option(
         metavar="NAME.KEY=VALUE", help="A matcher option, e.g. raft.weights=raftstereo-middlebury.pth. Repeatable.")] = None,
-    width_px: Annotated[int, typer.Option("--width-px", "--width", min=64, max=7680, help="Inference width; pairs are scaled to it, errors are px at it.")] = 960,
+    width_px: Annotated[int, typer.Option("--width-px", "--width", min=64, max=7680, help="Inference width; pairs are scaled to it, errors are px at it.")] = REFERENCE_WIDTH_PX,
     deltas_px: Annotated[str, typer.Option(
         metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
-        "±96 px.")] = "-16,0,16,24,32",  # bench.DELTAS_PX, as a literal so that --help imports no numpy
+        "±96 px.")] = ",".join(f"{delta:g}" for delta in PAPER_DELTAS_PX),
     clip_frames: Annotated[int, typer.Option(
         min=0, help="Also measure temporal EPE on clips of this many frames rendered from each pair (Δ drifting "
         "-16 to +32 px at 960 px); 0 skips it.")] = 0,
@@ -52,9 +53,8 @@ def bench(
     """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
     from comfortkit.bench import (WIDE_DELTAS_PX, buildable_matchers, check_deltas, deltas_at_width, markdown,  # numpy, OpenCV:
                                   plot_epe, run_bench, write_json)  # loaded only when the command runs
-    from comfortkit.writing import ensure_writable_folder
     from comfortkit.matchers import names
-    from comfortkit.writing import write_text_atomic
+    from comfortkit.writing import ensure_writable_folder, write_text_atomic
 
     try:
         deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32 or 'wide'")

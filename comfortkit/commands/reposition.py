@@ -49,7 +49,6 @@ def reposition(
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
     from comfortkit.io.writer import dropped_subtitles  # numpy, OpenCV, PyAV: loaded only when the command runs
-    from comfortkit.report.reposition import shot_rows
     from comfortkit.reposition import prepare_reposition
 
     job = prepare_reposition(input, recipe, out, dry_run=dry_run, out_layout=out_layout, codec=codec, crf=crf, preset=preset,
@@ -57,21 +56,22 @@ def reposition(
                              cuts=lambda source: read_cuts(cuts, source), matcher=matcher, matcher_weights=weights,
                              layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
                              matching_width_px=width, cut_threshold=cut_threshold, cache_root=cache_dir)
+    from comfortkit.report.reposition import shot_rows  # matplotlib: once every setting has been checked
+
     with progress_bar() as bar:
         task = bar.add_task("analysing", total=None)
         analysis = job.analyse(on_frame=lambda done, total: bar.update(task, completed=done, total=total))
     warn_about_input(analysis)
     plan = job.plan(analysis)
-    written = plan.written
-    if job.writes_video and (dropped := dropped_subtitles(input, job.output)):
-        console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
     if job.writes_video:
+        if dropped := dropped_subtitles(input, job.output):
+            console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
             rendered, result = job.render(plan, on_frame=lambda done: bar.update(task, completed=done))
     else:
         rendered, result = job.render(plan)
-    written += rendered
+    written = plan.written + rendered
     if result is not None and (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):
         warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
     listing.print(_shot_table(shot_rows(plan.trajectory, job.recipe.limits), plan.title))

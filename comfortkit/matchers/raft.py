@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from comfortkit.constants import REPOSITION_PCT
 from comfortkit.disparity import Disparity, SearchRange, lands_in_right_view, right_view_x
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import shift_image_x
@@ -56,7 +57,7 @@ class RaftRepositionMatcher:
     Default 2.9 %W: 1° at three screen heights on 16:9 (3DC guideline, seed paper).
     """
 
-    def __init__(self, budget_pct: float = 2.9, **raft_options):
+    def __init__(self, budget_pct: float = REPOSITION_PCT, **raft_options):
         self.raft = RaftMatcher(**raft_options)
         self.budget_pct = budget_pct
 

@@ -8,13 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from comfortkit.constants import REPOSITION_PCT
 from comfortkit.disparity import Disparity, SearchRange
 from comfortkit.io.pairs import shift_image_x
 from comfortkit.matchers.registry import register
 from comfortkit.matchers.sgbm import signed_sgbm
-
-REPOSITION_PCT = 2.9
-"""The practitioner's fixed re-position, %W: 1° at 3 screen heights on 16:9 (seed paper §Discussion)."""
 
 
 @register("onesided", "Reference, not for analysis: SGBM over [0, d_max] only, as released matchers search")

@@ -13,19 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from comfortkit.constants import PAPER_DELTAS_PX, delta_at_width_px
 from comfortkit.disparity import lands_in_right_view
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, shift_zdp
 
-PAPER_DELTAS_PX_AT_960 = (-16.0, 0.0, 16.0, 24.0, 32.0)
-REFERENCE_WIDTH_PX = 960
 MAX_SUPERVISED_PX = 700.0
 """RAFT-Stereo's training ignores |d| above this (``train_stereo.py``, ``max_flow``)."""
-
-
-def delta_at_width_px(delta_px_at_960: float, width_px: int) -> int:
-    """A Δ given at 960 px width, in whole px of an image ``width_px`` wide."""
-    return int(round(delta_px_at_960 * width_px / REFERENCE_WIDTH_PX))
 
 
 def supervised(disparity_px: np.ndarray) -> np.ndarray:
@@ -49,7 +43,7 @@ class SignedCropSampler:
     """Batches of random ``crop_hw_px`` crops from ``pairs`` (a sequence of StereoPair, read on access)."""
 
     def __init__(self, pairs: Sequence[StereoPair], crop_hw_px: tuple[int, int],
-                 deltas_px_at_960: Sequence[float] = PAPER_DELTAS_PX_AT_960, unshifted_fraction: float = 0.5):
+                 deltas_px_at_960: Sequence[float] = PAPER_DELTAS_PX, unshifted_fraction: float = 0.5):
         if len(pairs) == 0:
             raise UserError("No training pairs with ground truth were found.")
         if not 0 <= unshifted_fraction <= 1:

@@ -16,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+from comfortkit.constants import PAPER_DELTAS_PX
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair
 from comfortkit.neural import require_torch
 from comfortkit.neural.checkpoint import read_checkpoint, save_checkpoint
 from comfortkit.neural.inference import to_tensor
 from comfortkit.neural.model import RaftStereo
-from comfortkit.neural.signed_batches import PAPER_DELTAS_PX_AT_960, Batch, SignedCropSampler
+from comfortkit.neural.signed_batches import Batch, SignedCropSampler
 
 torch = require_torch()
 
@@ -40,7 +41,7 @@ class TrainSettings:
     steps: int = 1000
     batch_size: int = 4
     crop_hw_px: tuple[int, int] = (320, 480)
-    deltas_px_at_960: tuple[float, ...] = PAPER_DELTAS_PX_AT_960
+    deltas_px_at_960: tuple[float, ...] = PAPER_DELTAS_PX
     unshifted_fraction: float = 0.5
     lr_peak: float = 2e-4
     weight_decay: float = 1e-5
