@@ -35,7 +35,22 @@ _MODULES = ("bench", "matchers", "reposition", "synth")
 """Public submodules: ``bench.run_bench``, ``matchers.create``, ``reposition`` (callable), ``synth.generate_clip``
 (clips with exact ground truth from the shipped pairs: ``synth.shipped_pair``, ``synth.SAMPLE_SHOTS``)."""
 
-__all__ = ["analyze", "__version__", *_ATTRIBUTES, *_MODULES]
+__all__ = [
+    "DISPLAY_PRESETS",
+    "Analysis",
+    "AnalysisSettings",
+    "Display",
+    "Recipe",
+    "RepositionResult",
+    "UserError",
+    "__version__",
+    "analyze",
+    "bench",
+    "load_recipe",
+    "matchers",
+    "reposition",
+    "synth",
+]
 
 if TYPE_CHECKING:
     from comfortkit import bench, matchers, reposition, synth
@@ -54,7 +69,8 @@ def analyze(path, display="tv-65", budget="sky", *, on_frame=None, **settings) -
     ``on_frame(done, total)`` is called per analysed frame.
     """
     from comfortkit.geometry import Display, display_from_options
-    from comfortkit.pipeline import AnalysisSettings, analyze as run_analysis
+    from comfortkit.pipeline import AnalysisSettings
+    from comfortkit.pipeline import analyze as run_analysis
 
     target = display if isinstance(display, Display) else display_from_options(display)
     return run_analysis(path, AnalysisSettings(display=target, budget=budget, **settings), on_frame=on_frame)

@@ -1,4 +1,4 @@
-"""Repositioning, orchestrated as ``pipeline.py`` orchestrates analysis: analysis -> ZDP trajectory -> render plan -> render.
+"""Repositioning, orchestrated as ``pipeline.py`` orchestrates analysis: analysis, ZDP trajectory, render plan, render.
 
 ``prepare_reposition`` checks every option, file and output setting and opens the input before a
 frame is decoded; the returned :class:`Reposition` then analyses (``analyse``), plans and writes the
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import sys
 import types
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -20,9 +20,21 @@ import numpy as np
 from comfortkit.cache import prepare_cache_root
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, Layout, layout_by_name
-from comfortkit.io.photos import PHOTO_SUFFIXES, PhotoSource, read_photo, repositioned_name, write_photo
+from comfortkit.io.photos import (
+    PHOTO_SUFFIXES,
+    PhotoSource,
+    read_photo,
+    repositioned_name,
+    write_photo,
+)
 from comfortkit.io.video import StereoSource, open_stereo
-from comfortkit.io.writer import CONTAINERS, EncodeSettings, OutputSettings, check_output, default_container
+from comfortkit.io.writer import (
+    CONTAINERS,
+    EncodeSettings,
+    OutputSettings,
+    check_output,
+    default_container,
+)
 from comfortkit.pipeline import Analysis, AnalysisSettings, analyze
 from comfortkit.recipe import Recipe, load_recipe
 from comfortkit.render.anaglyph import METHODS, anaglyph
@@ -45,10 +57,18 @@ def trajectory_input(analysis: Analysis, recipe: Recipe) -> tuple[TrajectoryInpu
     keep = np.isfinite(table.disp_p1_pct) & np.isfinite(table.disp_p99_pct) & np.isfinite(table.disp_p50_pct)
     px = lambda column: np.asarray(column, dtype=np.float64)[keep] * n / 100.0  # noqa: E731
     target = px(getattr(table, f"disp_p{recipe['placement.percentile']}_pct"))
-    data = TrajectoryInput(frame=table.frame[keep], shot=table.shot[keep], lo_px=px(table.disp_p1_pct),
-                           hi_px=px(table.disp_p99_pct), median_px=px(table.disp_p50_pct),
-                           frame_count=analysis.frame_count, fps=analysis.source.info.fps, eye_width_px=n,
-                           target_px=target, shot_start_frames=np.array([s.start_frame for s in analysis.shots]))
+    data = TrajectoryInput(
+        frame=table.frame[keep],
+        shot=table.shot[keep],
+        lo_px=px(table.disp_p1_pct),
+        hi_px=px(table.disp_p99_pct),
+        median_px=px(table.disp_p50_pct),
+        frame_count=analysis.frame_count,
+        fps=analysis.source.info.fps,
+        eye_width_px=n,
+        target_px=target,
+        shot_start_frames=np.array([s.start_frame for s in analysis.shots]),
+    )
     return data, keep
 
 
@@ -64,10 +84,13 @@ def render_plan(analysis: Analysis, recipe: Recipe) -> tuple[Trajectory, FramePl
     return trajectory, FramePlan(trajectory.shift_px, trajectory.crop_px, windows[0], windows[1]), keep
 
 
-def encode_settings(recipe: Recipe, codec: str | None = None, crf: int | None = None, preset: str | None = None) -> EncodeSettings:
+def encode_settings(
+    recipe: Recipe, codec: str | None = None, crf: int | None = None, preset: str | None = None
+) -> EncodeSettings:
     """The recipe's encoder settings, each overridable (command-line flags)."""
-    return EncodeSettings(codec or recipe["render.codec"], recipe["render.crf"] if crf is None else crf,
-                          preset or recipe["render.preset"])
+    return EncodeSettings(
+        codec or recipe["render.codec"], recipe["render.crf"] if crf is None else crf, preset or recipe["render.preset"]
+    )
 
 
 def anaglyph_method(recipe: Recipe, override: str | None = None) -> str:
@@ -78,7 +101,9 @@ def anaglyph_method(recipe: Recipe, override: str | None = None) -> str:
         return override
     method = recipe["render.anaglyph"]
     if method not in METHODS:
-        raise UserError(f"Recipe {recipe.source}: 'render.anaglyph' must be one of {', '.join(METHODS)}, not {method!r}.")
+        raise UserError(
+            f"Recipe {recipe.source}: 'render.anaglyph' must be one of {', '.join(METHODS)}, not {method!r}."
+        )
     return method
 
 
@@ -94,7 +119,7 @@ class PlanResult:
 
 @dataclass
 class RepositionResult:
-    """What :func:`reposition` did: the analysis, the plan, every file written, the render pass (None: dry run or photos)."""
+    """What :func:`reposition` did: the analysis, the plan, every file written, the render pass (None: no video)."""
 
     analysis: Analysis
     plan: PlanResult
@@ -128,40 +153,66 @@ class Reposition:
 
     def plan(self, analysis: Analysis) -> PlanResult:
         """Plan the trajectory and write zdp.csv and the report (report/zdp_*, index.html, shots.otio, markers.edl)."""
-        from comfortkit.editorial import write_editorial  # matplotlib and the report writers: only once planned
+        from comfortkit.editorial import (
+            write_editorial,  # matplotlib and the report writers: only once planned
+        )
         from comfortkit.report.html import write_html_report
         from comfortkit.report.reposition import write_zdp_outputs
 
         trajectory, frame_plan, _ = render_plan(analysis, self.recipe)
         limits = self.recipe.limits
-        title = (f"ZDP plan: {self.source.info.path.name} · recipe {self.recipe.name} · {self.recipe.display.describe()} "
-                 f"· budget {limits.rule}")
+        title = (
+            f"ZDP plan: {self.source.info.path.name} · recipe {self.recipe.name} · {self.recipe.display.describe()} "
+            f"· budget {limits.rule}"
+        )
         written = write_zdp_outputs(trajectory, limits, title, self.out_dir, analysis.frame_times_s)
         written += write_html_report(analysis, self.out_dir / "report", title, trajectory, limits)
         written += write_editorial(analysis, self.out_dir / "report", trajectory)
         return PlanResult(trajectory, frame_plan, title, written)
 
-    def render(self, plan: PlanResult, on_frame: Callable[[int], None] | None = None) -> tuple[list[Path], RenderResult | None]:
-        """Write the shifted photos, or the packed and anaglyph videos (removing those of an earlier run this one replaces)."""
+    def render(
+        self, plan: PlanResult, on_frame: Callable[[int], None] | None = None
+    ) -> tuple[list[Path], RenderResult | None]:
+        """Write the shifted photos, or the packed and anaglyph videos (removing the stale ones of an earlier run)."""
         if self.dry_run:
             return [], None
         if not self.writes_video:
             return reposition_photos(self.source, plan.frame_plan, self.out_dir, self.anaglyph_method), None
         stem, suffix = self.input.stem, f".{self.output.container}"
         anaglyph_path = None if self.anaglyph_method == NO_ANAGLYPH else self.out_dir / f"{stem}.anaglyph{suffix}"
-        result = rerender(self.source, plan.frame_plan, self.out_dir / f"{stem}.sbs{suffix}", self.packed_layout,
-                          anaglyph_path, self.anaglyph_method, self.encode, self.output, on_frame=on_frame)
+        result = rerender(
+            self.source,
+            plan.frame_plan,
+            self.out_dir / f"{stem}.sbs{suffix}",
+            self.packed_layout,
+            anaglyph_path,
+            self.anaglyph_method,
+            self.encode,
+            self.output,
+            on_frame=on_frame,
+        )
         for kind in ("sbs", "anaglyph"):  # videos of an earlier run this one replaced (other container, no anaglyph)
             for stale in {self.out_dir / f"{stem}.{kind}.{ext}" for ext in CONTAINERS} - set(result.outputs):
                 stale.unlink(missing_ok=True)
         return list(result.outputs), result
 
 
-def prepare_reposition(input: str | Path, recipe: str | Path | Recipe = "tv-sky", out: str | Path | None = None, *,
-                       dry_run: bool = False, out_layout: str | None = None, codec: str | None = None, crf: int | None = None,
-                       preset: str | None = None, anaglyph: str | None = None, container: str | None = None,
-                       subtitles: bool = True, cuts: Callable[[StereoSource], tuple[int, ...] | None] | None = None,
-                       **settings) -> Reposition:
+def prepare_reposition(
+    input: str | Path,
+    recipe: str | Path | Recipe = "tv-sky",
+    out: str | Path | None = None,
+    *,
+    dry_run: bool = False,
+    out_layout: str | None = None,
+    codec: str | None = None,
+    crf: int | None = None,
+    preset: str | None = None,
+    anaglyph: str | None = None,
+    container: str | None = None,
+    subtitles: bool = True,
+    cuts: Callable[[StereoSource], tuple[int, ...] | None] | None = None,
+    **settings,
+) -> Reposition:
     """Check everything and open the input; create the output folder (default ``./<stem>.reposition``) last.
 
     ``settings`` are :class:`AnalysisSettings` fields (``layout``, ``right``, ``swap_eyes``, ``matcher`` …;
@@ -176,20 +227,30 @@ def prepare_reposition(input: str | Path, recipe: str | Path | Recipe = "tv-sky"
     out_dir = Path(out) if out is not None else Path(f"{input.stem}.reposition")
     layout, right, swap_eyes = settings.get("layout", "auto"), settings.get("right"), settings.get("swap_eyes", False)
     source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
-    packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
+    packed = (
+        layout_by_name(out_layout)
+        if out_layout
+        else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
+    )
     output = OutputSettings(container or default_container(input), subtitles=subtitles)
     if not dry_run and not isinstance(source, PhotoSource):
         packed_size, anaglyph_size = output_sizes(source, packed)
         check_output(input, [packed_size] if method == NO_ANAGLYPH else [packed_size, anaglyph_size], encode, output)
-    analysis_settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], qc_limits=chosen.qc_limits,
-                                         **{**settings, "cut_frames": cuts(source) if cuts else settings.get("cut_frames")})
+    analysis_settings = AnalysisSettings(
+        display=chosen.display,
+        budget=chosen["budget.rule"],
+        qc_limits=chosen.qc_limits,
+        **{**settings, "cut_frames": cuts(source) if cuts else settings.get("cut_frames")},
+    )
     prepare_cache_root(analysis_settings.cache_root)
     ensure_writable_folder(out_dir)
     return Reposition(input, chosen, out_dir, source, analysis_settings, packed, method, encode, output, dry_run)
 
 
-def reposition(input: str | Path, recipe: str | Path | Recipe = "tv-sky", out: str | Path | None = None, **options) -> RepositionResult:
-    """Analyse ``input``, plan its ZDP trajectory with ``recipe`` and write what ``comfort reposition`` writes to ``out``.
+def reposition(
+    input: str | Path, recipe: str | Path | Recipe = "tv-sky", out: str | Path | None = None, **options
+) -> RepositionResult:
+    """Analyse ``input``, plan its ZDP trajectory with ``recipe``, write what ``comfort reposition`` writes to ``out``.
 
     ``options``: those of :func:`prepare_reposition` (``dry_run``, ``out_layout``, ``anaglyph``, ``matcher`` …).
     """
@@ -207,13 +268,23 @@ def reposition_photos(source: PhotoSource, plan: FramePlan, out_dir: Path, metho
         left, right, _ = read_photo(path, source.requested_layout)
         left, right = source.eyes(left, right)
         scale = left.shape[1] / source.eye_width_px  # plan is in px at the first photo's width
-        left, right = shift_views(left, right, plan.shift_px[index] * scale, left.shape[1], left.shape[0], plan.crop_px[index] * scale,
-                                  window_left_px=plan.window_left_px[index] * scale, window_right_px=plan.window_right_px[index] * scale)
+        left, right = shift_views(
+            left,
+            right,
+            plan.shift_px[index] * scale,
+            left.shape[1],
+            left.shape[0],
+            plan.crop_px[index] * scale,
+            window_left_px=plan.window_left_px[index] * scale,
+            window_right_px=plan.window_right_px[index] * scale,
+        )
         written.append(write_photo(out_dir / repositioned_name(path), PHOTO_SUFFIXES[path.suffix.lower()], left, right))
         if method != NO_ANAGLYPH:
             target = out_dir / f"{path.stem}.anaglyph.png"
             with atomic_path(target) as temporary:
-                temporary.write_bytes(cv2.imencode(".png", cv2.cvtColor(anaglyph(left, right, method), cv2.COLOR_RGB2BGR))[1].tobytes())
+                temporary.write_bytes(
+                    cv2.imencode(".png", cv2.cvtColor(anaglyph(left, right, method), cv2.COLOR_RGB2BGR))[1].tobytes()
+                )
             written.append(target)
     return written
 

@@ -22,15 +22,26 @@ parser.add_argument("--budget", default="sky")
 parser.add_argument("--analysis-fps", type=float, default=2.0, help="frames per second of video that are matched")
 args = parser.parse_args()
 
-display = (comfortkit.Display("my screen", args.screen_width_m, args.viewing_distance_m) if args.screen_width_m
-           else args.display)
+display = (
+    comfortkit.Display("my screen", args.screen_width_m, args.viewing_distance_m)
+    if args.screen_width_m
+    else args.display
+)
 with tempfile.TemporaryDirectory() as folder:
-    video = args.video or comfortkit.synth.generate_clip(Path(folder) / "sample_hsbs.mp4", comfortkit.synth.SAMPLE_SHOTS).path
+    video = (
+        args.video
+        or comfortkit.synth.generate_clip(Path(folder) / "sample_hsbs.mp4", comfortkit.synth.SAMPLE_SHOTS).path
+    )
     result = comfortkit.analyze(video, display=display, budget=args.budget, analysis_fps=args.analysis_fps)
 
-print(f"{result.source.info.description}, layout {result.source.layout.name} ({result.source.layout_reason}); "
-      f"{result.display.describe()}, budget {result.limits.rule}")
+print(
+    f"{result.source.info.description}, layout {result.source.layout.name} ({result.source.layout_reason}); "
+    f"{result.display.describe()}, budget {result.limits.rule}"
+)
 for shot in result.shots:
-    print(f"shot {shot.shot:3d} frames {shot.start_frame}-{shot.end_frame}: "
-          f"{shot.disp_p1_pct:+.2f} .. {shot.disp_p99_pct:+.2f} %W ({shot.angle_p1_deg:+.2f} .. {shot.angle_p99_deg:+.2f} deg) "
-          f"{shot.verdict}{': ' + '; '.join(shot.reasons) if shot.reasons else ''}")
+    print(
+        f"shot {shot.shot:3d} frames {shot.start_frame}-{shot.end_frame}: "
+        f"{shot.disp_p1_pct:+.2f} .. {shot.disp_p99_pct:+.2f} %W "
+        f"({shot.angle_p1_deg:+.2f} .. {shot.angle_p99_deg:+.2f} deg) "
+        f"{shot.verdict}{': ' + '; '.join(shot.reasons) if shot.reasons else ''}"
+    )

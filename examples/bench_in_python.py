@@ -11,7 +11,9 @@ import argparse
 import comfortkit
 
 parser = argparse.ArgumentParser()
-parser.add_argument("--matcher", action="append", help=f"matcher (repeatable; default {comfortkit.matchers.DEFAULT_MATCHER})")
+parser.add_argument(
+    "--matcher", action="append", help=f"matcher (repeatable; default {comfortkit.matchers.DEFAULT_MATCHER})"
+)
 parser.add_argument("--width-px", type=int, default=960, help="bench width in px")
 parser.add_argument("--pair", action="append", help="shipped pair: tsukuba, venus or teddy (repeatable; default all)")
 args = parser.parse_args()
@@ -22,5 +24,7 @@ for name in matchers:
 pairs = [comfortkit.synth.shipped_pair(name) for name in args.pair or ["tsukuba", "venus", "teddy"]]
 report = comfortkit.bench.run_bench(pairs, matchers, width_px=args.width_px)
 for result in report.results:
-    print(f"{result.matcher:8s} {result.pair:8s} Δ {result.delta_px:+4d} px: EPE {result.epe_px:.2f} px, "
-          f"behind misjudged {result.behind_error_pct:.1f} %, {result.seconds:.2f} s")
+    print(
+        f"{result.matcher:8s} {result.pair:8s} Δ {result.delta_px:+4d} px: EPE {result.epe_px:.2f} px, "
+        f"behind misjudged {result.behind_error_pct:.1f} %, {result.seconds:.2f} s"
+    )

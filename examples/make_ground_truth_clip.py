@@ -17,10 +17,15 @@ parser.add_argument("--eye-width-px", type=int, default=960, help="per-eye width
 args = parser.parse_args()
 
 ShotSpec = comfortkit.synth.ShotSpec
-clip = comfortkit.synth.generate_clip(args.out, [ShotSpec("tsukuba", 48, 22.0), ShotSpec("venus", 48, 30.0, 50.0),
-                                                 ShotSpec("teddy", 48, 40.0)],
-                                      eye_width_px=args.eye_width_px, eye_height_px=args.eye_width_px * 9 // 16)
+clip = comfortkit.synth.generate_clip(
+    args.out,
+    [ShotSpec("tsukuba", 48, 22.0), ShotSpec("venus", 48, 30.0, 50.0), ShotSpec("teddy", 48, 40.0)],
+    eye_width_px=args.eye_width_px,
+    eye_height_px=args.eye_width_px * 9 // 16,
+)
 print(f"wrote {clip.path}; cuts at {clip.cut_frames}")
 for truth in clip.truth[::12]:
-    print(f"frame {truth.frame:4d} shot {truth.shot}: p1 {truth.disp_p1_pct:+.2f} %W, p99 {truth.disp_p99_pct:+.2f} %W, "
-          f"behind {100 * truth.behind_share:.0f} %")
+    print(
+        f"frame {truth.frame:4d} shot {truth.shot}: p1 {truth.disp_p1_pct:+.2f} %W, p99 {truth.disp_p99_pct:+.2f} %W, "
+        f"behind {100 * truth.behind_share:.0f} %"
+    )

@@ -21,14 +21,26 @@ args = parser.parse_args()
 
 recipe = comfortkit.load_recipe(args.recipe)
 with tempfile.TemporaryDirectory() as folder:
-    video = args.video or comfortkit.synth.generate_clip(Path(folder) / "sample_hsbs.mp4", comfortkit.synth.SAMPLE_SHOTS).path
+    video = (
+        args.video
+        or comfortkit.synth.generate_clip(Path(folder) / "sample_hsbs.mp4", comfortkit.synth.SAMPLE_SHOTS).path
+    )
     result = comfortkit.reposition(video, recipe, args.out, dry_run=args.dry_run)
 
 trajectory = result.plan.trajectory
-pct = 100.0 / trajectory.eye_width_px
 print(f"{recipe.name}: {recipe.display.describe()}, budget {recipe.limits.rule}; wrote {len(result.written)} files")
+
+
+def pct_range(low_px, high_px) -> str:
+    """A range in px at the per-eye width N, in %W."""
+    n = trajectory.eye_width_px
+    return f"{100 * low_px.min() / n:+.2f} .. {100 * high_px.max() / n:+.2f} %W"
+
+
 for shot in result.analysis.shots:
     frames, samples = trajectory.shot == shot.shot, trajectory.sample_shot == shot.shot
-    print(f"shot {shot.shot:3d}: shift {pct * trajectory.shift_px[frames].min():+.2f} .. {pct * trajectory.shift_px[frames].max():+.2f} %W; "
-          f"p1..p99 {pct * trajectory.lo_before_px[samples].min():+.2f} .. {pct * trajectory.hi_before_px[samples].max():+.2f} %W before, "
-          f"{pct * trajectory.lo_after_px[samples].min():+.2f} .. {pct * trajectory.hi_after_px[samples].max():+.2f} %W after")
+    print(
+        f"shot {shot.shot:3d}: shift {pct_range(trajectory.shift_px[frames], trajectory.shift_px[frames])}; "
+        f"p1..p99 {pct_range(trajectory.lo_before_px[samples], trajectory.hi_before_px[samples])} before, "
+        f"{pct_range(trajectory.lo_after_px[samples], trajectory.hi_after_px[samples])} after"
+    )

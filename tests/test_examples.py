@@ -21,8 +21,14 @@ NUMBER = r"([+-]\d+\.\d+)"
 def run_example(name: str, *args, cwd: Path) -> str:
     """Run examples/<name> as a script with its own interpreter; its stdout (a failure shows its stderr)."""
     environment = {**os.environ, "COMFORTKIT_CACHE_DIR": str(cwd / "cache")}
-    result = subprocess.run([sys.executable, str(EXAMPLES / name), *map(str, args)], cwd=cwd, env=environment,
-                            capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *map(str, args)],
+        cwd=cwd,
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     return result.stdout
 
@@ -30,8 +36,12 @@ def run_example(name: str, *args, cwd: Path) -> str:
 @pytest.fixture(scope="module")
 def two_shot_clip(tmp_path_factory):
     """Two 24-frame shots (long enough for the cut detector), 320 px per eye: quick to analyse and render."""
-    return generate_clip(tmp_path_factory.mktemp("examples") / "film_hsbs.mp4",
-                         [ShotSpec("tsukuba", 24, 10.0), ShotSpec("venus", 24, 20.0)], eye_width_px=320, eye_height_px=180)
+    return generate_clip(
+        tmp_path_factory.mktemp("examples") / "film_hsbs.mp4",
+        [ShotSpec("tsukuba", 24, 10.0), ShotSpec("venus", 24, 20.0)],
+        eye_width_px=320,
+        eye_height_px=180,
+    )
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
@@ -40,8 +50,11 @@ def test_examples_import_only_the_public_api(script):
     imported = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
     imported |= {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
     assert {name for name in imported if name.startswith("comfortkit")} == {"comfortkit"}
-    used = {node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)
-            and isinstance(node.value, ast.Name) and node.value.id == "comfortkit"}
+    used = {
+        node.attr
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "comfortkit"
+    }
     assert used and used <= set(comfortkit.__all__), used - set(comfortkit.__all__)
 
 
@@ -58,7 +71,9 @@ def test_make_ground_truth_clip(tmp_path):
 
 
 def test_analyze_in_python_finds_the_true_ranges(two_shot_clip, tmp_path):
-    out = run_example("analyze_in_python.py", two_shot_clip.path, "--display", "tv-55", "--budget", "one-degree", cwd=tmp_path)
+    out = run_example(
+        "analyze_in_python.py", two_shot_clip.path, "--display", "tv-55", "--budget", "one-degree", cwd=tmp_path
+    )
     assert "budget one-degree" in out
     shots = re.findall(rf"^shot +(\d+) frames \d+-\d+: {NUMBER} \.\. {NUMBER} %W", out, re.M)
     assert len(shots) == 2

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
 from rich.markup import escape
 
@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from comfortkit.pipeline import Analysis, AnalysisSettings
 
 
-def read_cuts(path: Optional[Path], source: StereoSource | None) -> Optional[tuple[int, ...]]:
+def read_cuts(path: Path | None, source: StereoSource | None) -> tuple[int, ...] | None:
     """The --cuts file's cut frames, read before anything is decoded (an edit's timecodes mapped with the
     opened ``source``'s rate and start timecode); None without --cuts."""
     from comfortkit.shots import read_cut_list
@@ -31,11 +31,13 @@ def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: 
     from comfortkit.pipeline import analyze as run_analysis
 
     task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
+    return run_analysis(
+        input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source
+    )
 
 
 def warn_about_input(analysis: Analysis) -> None:
-    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames, cut-list problems."""
+    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames, cut lists."""
     if analysis.source.layout_warning:
         console.print(f"[yellow]warning:[/] {escape(analysis.source.layout_warning)}")
     warn_decode_problems(analysis.decode_errors + analysis.warnings, analysis.missing_frames)
@@ -46,4 +48,6 @@ def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]
     for error in errors:
         console.print(f"[yellow]warning:[/] {escape(error)}")
     for first, last in missing_frames:
-        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
+        console.print(
+            f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis"
+        )

@@ -1,1 +1,2 @@
-"""Re-rendering: horizontal image translation with floating windows (hit.py) and anaglyphs (anaglyph.py)."""
+"""Image operations only: horizontal image translation with floating windows (hit.py), anaglyphs (anaglyph.py) and
+the frame loop (rerender.py); the repositioning they serve is orchestrated by ``comfortkit.reposition``."""
