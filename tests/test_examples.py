@@ -59,7 +59,7 @@ def test_examples_import_only_the_public_api(script):
 
 
 def test_every_example_is_run_here():
-    tested = set(re.findall(r'run_example\("([\w.]+)"', Path(__file__).read_text(encoding="utf-8")))
+    tested = set(re.findall(r'run_example\(\s*"([\w.]+)"', Path(__file__).read_text(encoding="utf-8")))
     assert tested == {p.name for p in EXAMPLES.glob("*.py")}
 
 
