@@ -153,9 +153,7 @@ class Reposition:
 
     def plan(self, analysis: Analysis) -> PlanResult:
         """Plan the trajectory and write zdp.csv and the report (report/zdp_*, index.html, shots.otio, markers.edl)."""
-        from comfortkit.editorial import (
-            write_editorial,  # matplotlib and the report writers: only once planned
-        )
+        from comfortkit.editorial import write_editorial  # the report writers (matplotlib): only once planned
         from comfortkit.report.html import write_html_report
         from comfortkit.report.reposition import write_zdp_outputs
 
