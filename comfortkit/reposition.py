@@ -230,8 +230,9 @@ def prepare_reposition(
         if out_layout
         else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
     )
-    output = OutputSettings(container or default_container(input), subtitles=subtitles)
-    if not dry_run and not isinstance(source, PhotoSource):
+    photos = isinstance(source, PhotoSource)  # photos are written in their own formats, not in a container
+    output = OutputSettings(container or ("mp4" if photos else default_container(input)), subtitles=subtitles)
+    if not dry_run and not photos:
         packed_size, anaglyph_size = output_sizes(source, packed)
         check_output(input, [packed_size] if method == NO_ANAGLYPH else [packed_size, anaglyph_size], encode, output)
     analysis_settings = AnalysisSettings(

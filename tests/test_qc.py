@@ -11,6 +11,7 @@ import pytest
 from comfortkit.io.pairs import StereoPair
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.qc.limits import QCLimits
+from comfortkit.shots import read_cut_list
 from comfortkit.synth import EyeDefects, Grade, Pan, ShotSpec, generate_clip
 
 EYE_W, EYE_H = 640, 360
@@ -36,7 +37,7 @@ def qc_run(tmp_path_factory):
                          disocclusion="mirror")
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
-    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cuts_file=cuts, cache_root=folder / "cache")
+    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=tuple(read_cut_list(cuts)), cache_root=folder / "cache")
     return clip, analyze(clip.path, settings)
 
 
