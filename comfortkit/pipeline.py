@@ -17,11 +17,11 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from comfortkit import __version__
+from comfortkit import __version__, constants
 from comfortkit.cache import AnalysisCache, default_cache_root, file_identity
 from comfortkit.comfort import BudgetLimits, budget_limits, create_rule
 from comfortkit.comfort.frame_stats import FrameStats, frame_stats
-from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_shot
+from comfortkit.comfort.scoring import ShotScore, score_shot
 from comfortkit.decode_record import DecodeRecord
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
@@ -30,7 +30,7 @@ from comfortkit.geometry import DISPLAY_PRESETS, Display, HeadsetDisplay
 from comfortkit.io.photos import PhotoSource
 from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_scaled, poles_masked
 from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, frame_thumbnail_bgr, open_stereo
-from comfortkit.matchers import DEFAULT_MATCHER, DEFAULT_MATCHING_WIDTH_PX, accepts, check, create, names
+from comfortkit.matchers import DEFAULT_MATCHER, accepts, check, create, names
 from comfortkit.qc import pipeline as qc
 from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.limits import QCLimits
@@ -49,19 +49,19 @@ MAX_FRAMES_IN_FLIGHT = 3
 class AnalysisSettings:
     """Everything ``analyze`` needs besides the input file."""
 
-    display: Display = field(default_factory=lambda: DISPLAY_PRESETS["tv-65"])
-    budget: str = "sky"
+    display: Display = field(default_factory=lambda: DISPLAY_PRESETS[constants.DISPLAY])
+    budget: str = constants.BUDGET
     matcher: str = DEFAULT_MATCHER
     matcher_weights: Path | None = None
-    layout: str = "auto"
+    layout: str = constants.LAYOUT
     right: Path | None = None
     swap_eyes: bool = False
-    analysis_fps: float = 2.0
-    matching_width_px: int = DEFAULT_MATCHING_WIDTH_PX
+    analysis_fps: float = constants.ANALYSIS_FPS
+    matching_width_px: int = constants.MATCHING_WIDTH_PX
     cut_frames: tuple[int, ...] | None = None
     """Cuts from a cut list (``shots.read_cut_list``, read before any decoding), else detected."""
-    cut_threshold: float = 27.0
-    max_jump_pct: float = DEFAULT_MAX_JUMP_PCT
+    cut_threshold: float = constants.CUT_THRESHOLD
+    max_jump_pct: float = constants.MAX_JUMP_PCT
     cache_root: Path | None = None
     qc: bool = True
     qc_limits: QCLimits = field(default_factory=QCLimits)

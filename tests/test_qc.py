@@ -11,6 +11,7 @@ import pytest
 from comfortkit.io.pairs import StereoPair
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.qc.limits import QCLimits
+from comfortkit.shots import read_cut_list
 from comfortkit.synth import EyeDefects, Grade, Pan, ShotSpec, generate_clip
 
 EYE_W, EYE_H = 640, 360

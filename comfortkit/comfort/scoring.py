@@ -14,6 +14,7 @@ import numpy as np
 
 from comfortkit.comfort.budget import BudgetLimits
 from comfortkit.frame_table import FrameTable
+from comfortkit.constants import MAX_JUMP_PCT
 from comfortkit.geometry import Display
 from comfortkit.shots import Shot
 
@@ -27,8 +28,6 @@ VERDICTS = ("ok", "warn", "fail")
 """Verdicts from best to worst."""
 RANGE_EDGE_WARN_SHARE = 0.01
 """More than 1 % of a frame's valid pixels at the search range's edge: the range probably cut content off."""
-DEFAULT_MAX_JUMP_PCT = 2.0
-"""Median-disparity change at a cut above which a shot is flagged (qualitative in BT.2160-2)."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +57,7 @@ class ShotScore:
 
 
 def score_shot(shot: Shot, frames: FrameTable, previous: FrameTable | None, limits: BudgetLimits,
-               display: Display, fps: float, max_jump_pct: float = DEFAULT_MAX_JUMP_PCT) -> ShotScore:
+               display: Display, fps: float, max_jump_pct: float = MAX_JUMP_PCT) -> ShotScore:
     """Score one shot from its analysed frames (``previous``: the frames of the shot before, if any)."""
     usable = frames.usable()
     start_s, end_s = shot.start_frame / fps, (shot.end_frame + 1) / fps

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import Optional
 
 import typer
 from rich.markup import escape
 from rich.table import Table
 
+from comfortkit import constants
+from comfortkit.commands.common import analyze_with_progress, read_cuts, warn_about_input
 from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
                                          DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
                                          ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
@@ -19,59 +20,9 @@ from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.qc.limits import QCLimits
 from comfortkit.report import SHEETS
-
-if TYPE_CHECKING:
-    from comfortkit.io.video import StereoSource
-    from comfortkit.pipeline import Analysis, AnalysisSettings
+from comfortkit.writing import ensure_writable_folder
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
-
-
-def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
-    """Create ``folder`` if needed and prove a file can be written there, or say why not (naming ``option``)."""
-    if folder.exists() and not folder.is_dir():
-        raise UserError(f"The output folder '{folder}' is a file; choose another with {option}.")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
-            pass
-    except OSError as error:
-        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
-
-
-def read_cuts(path: Optional[Path], source: StereoSource | None) -> Optional[tuple[int, ...]]:
-    """The --cuts file's cut frames, read before anything is decoded (an edit's timecodes mapped with the
-    opened ``source``'s rate and start timecode); None without --cuts."""
-    from comfortkit.shots import read_cut_list
-    from comfortkit.timecode import Clock
-
-    if path is None:
-        return None
-    clock = Clock.of_file(source.info.fps, source.info.timecode) if source is not None else None
-    return tuple(read_cut_list(path, clock))
-
-
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None) -> Analysis:
-    """``pipeline.analyze`` (of the opened ``source`` if given) with a task on the rich progress ``bar``."""
-    from comfortkit.pipeline import analyze as run_analysis
-
-    task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source)
-
-
-def warn_about_input(analysis: Analysis) -> None:
-    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames, cut-list problems."""
-    if analysis.source.layout_warning:
-        console.print(f"[yellow]warning:[/] {escape(analysis.source.layout_warning)}")
-    warn_decode_problems(analysis.decode_errors + analysis.warnings, analysis.missing_frames)
-
-
-def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]]) -> None:
-    """Decode errors and the frame ranges that never decoded, as warnings."""
-    for error in errors:
-        console.print(f"[yellow]warning:[/] {escape(error)}")
-    for first, last in missing_frames:
-        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
 
 
 def analyze(
@@ -92,7 +43,7 @@ def analyze(
     width: int = WidthOption,
     cuts: Optional[Path] = CutsOption,
     cut_threshold: float = CutThresholdOption,
-    max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
+    max_jump_pct: float = typer.Option(constants.MAX_JUMP_PCT, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
     sheets: str = typer.Option("flagged", "--sheets", help="Full shot sheets (report/shot_NNN.png) for: flagged (warn/fail) shots, all or none; "
                                                              "report/contact_sheet.png always shows every shot."),
@@ -127,7 +78,7 @@ def analyze(
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     settings = replace(settings, cut_frames=read_cuts(cuts, source))
-    prepare_cache_root(settings.cache_root)
+    prepare_cache_root(settings.cache_root)  # once the cut list is read: a missing one leaves nothing behind
     ensure_writable_folder(out_dir)
     from comfortkit.editorial import write_editorial
     from comfortkit.report.html import write_html_report

@@ -8,8 +8,5 @@ from comfortkit.matchers.registry import MATCHERS, accepts, check, create, names
 
 DEFAULT_MATCHER = "c2f"
 """Chosen by measurement with `comfort bench` (README, 'Matchers')."""
-DEFAULT_MATCHING_WIDTH_PX = 640
-"""Width `comfort analyze`/`reposition` match at: a third of 960 px's SGBM work (cost ~ width³), the
-median p1/p99 error on the ground-truth clips still <= 0.05 %W (README, 'Speed')."""
 
-__all__ = ["DEFAULT_MATCHER", "DEFAULT_MATCHING_WIDTH_PX", "MATCHERS", "accepts", "check", "create", "names"]
+__all__ = ["DEFAULT_MATCHER", "MATCHERS", "accepts", "check", "create", "names"]

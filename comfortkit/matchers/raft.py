@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from comfortkit.disparity import Disparity, SearchRange
+from comfortkit.constants import REPOSITION_PCT
+from comfortkit.disparity import Disparity, SearchRange, lands_in_right_view, right_view_x
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import shift_image_x
 
@@ -53,7 +54,7 @@ class RaftRepositionMatcher:
     Default 2.9 %W: 1° at three screen heights on 16:9 (3DC guideline, seed paper).
     """
 
-    def __init__(self, budget_pct: float = 2.9, **raft_options):
+    def __init__(self, budget_pct: float = REPOSITION_PCT, **raft_options):
         self.raft = RaftMatcher(**raft_options)
         self.budget_pct = budget_pct
 
@@ -66,11 +67,9 @@ class RaftRepositionMatcher:
 def _consistent(forward: np.ndarray, backward: np.ndarray, tolerance_px: float) -> np.ndarray:
     """Left pixels whose match ``x - d`` is inside the right view and whose right-view disparity agrees."""
     width = forward.shape[1]
-    target = np.arange(width, dtype=np.float32)[None, :] - forward
-    inside = (target >= 0) & (target <= width - 1)
-    columns = np.clip(np.rint(target), 0, width - 1).astype(np.intp)
+    columns = np.clip(np.rint(right_view_x(forward)), 0, width - 1).astype(np.intp)
     seen = np.take_along_axis(backward, columns, axis=1)
-    return inside & (np.abs(forward - seen) <= tolerance_px)
+    return lands_in_right_view(forward) & (np.abs(forward - seen) <= tolerance_px)
 
 
 def _inside(disparity: np.ndarray, search: SearchRange) -> np.ndarray:
