@@ -17,8 +17,6 @@ from comfortkit.errors import UserError
 DEFAULT_EYE_SEPARATION_M = 0.063
 """Adult mean inter-pupillary distance (Dodgson 2004, 'Variation and extrema of human IPD')."""
 
-_SIXTEEN_BY_NINE_WIDTH_PER_DIAGONAL = 16.0 / math.hypot(16.0, 9.0)
-
 
 def screen_width_m_from_diagonal_in(diagonal_in: float, aspect_w: float = 16.0, aspect_h: float = 9.0) -> float:
     """Width (m) of a screen with the given diagonal (inches) and aspect ratio.

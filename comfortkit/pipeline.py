@@ -106,9 +106,6 @@ class FrameTable:
                    for f in fields(cls) if f.name not in ("frame", "shot")}
         return cls(frame=frame, shot=shot, **columns)
 
-    def column_names(self) -> list[str]:
-        return [f.name for f in fields(self)]
-
 
 @dataclass(frozen=True)
 class Analysis:

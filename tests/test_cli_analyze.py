@@ -13,11 +13,13 @@ from pathlib import Path
 
 import pytest
 
+from comfortkit.geometry import DISPLAY_PRESETS
 from comfortkit.synth import ShotSpec, generate_clip
 
 
-FRAME_COLUMNS = ["frame", "time_s", "shot", "disp_p1_pct", "disp_p50_pct", "disp_p99_pct", "behind_share", "valid_share",
-                 "angle_p1_deg", "angle_p99_deg"]
+FRAME_COLUMNS = ["frame", "time_s", "timecode", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct",
+                 "disp_p99_pct", "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg"]
+"""The first columns of frames.csv, in the README's order."""
 SHOT_COLUMNS = ["shot", "start_frame", "end_frame", "start_s", "end_s", "disp_p1_pct", "disp_p50_pct", "disp_p99_pct",
                 "behind_share", "jump_pct", "verdict", "reasons"]
 
@@ -43,7 +45,7 @@ def test_outputs_follow_the_contract(two_shot_clip, tmp_path, cache_dir):
     result = comfort("analyze", str(two_shot_clip.path), "-o", str(out), "--analysis-fps", "4", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     frames = rows(out / "frames.csv")
-    assert list(frames[0])[: len(FRAME_COLUMNS)] == FRAME_COLUMNS or set(FRAME_COLUMNS) <= set(frames[0])
+    assert list(frames[0])[: len(FRAME_COLUMNS)] == FRAME_COLUMNS
     assert [int(r["frame"]) for r in frames] == list(range(0, 48, 6))
     shots = rows(out / "shots.csv")
     assert set(SHOT_COLUMNS) <= set(shots[0])
@@ -174,7 +176,7 @@ def test_fail_on_sets_the_exit_status(two_shot_clip, tmp_path, cache_dir):
 def test_listings(cache_dir):
     displays = comfort("displays", cache=cache_dir)
     assert displays.returncode == 0
-    for name in ("cinema", "tv-65", "tv-55", "monitor-27", "laptop-15", "phone-6"):
+    for name in DISPLAY_PRESETS:  # the headset too (it is listed differently: its width comes from the content)
         assert name in displays.stdout
     assert "1.439" in displays.stdout  # 65" 16:9 is 1.439 m wide
     budgets = comfort("budgets", "--display", "tv-65", cache=cache_dir)

@@ -73,9 +73,9 @@ def test_schema_documents_every_key():
 
 
 def test_recipes_command_lists_and_shows(monkeypatch):
-    from comfortkit.console import console
+    from comfortkit.console import listing
 
-    monkeypatch.setattr(console, "width", 200)  # no wrapping of the table cells
+    monkeypatch.setattr(listing, "width", 200)  # the listings' console (stdout): no wrapping of the table cells
     app = typer.Typer()
     app.add_typer(recipes_app, name="recipes")
     runner = CliRunner()

@@ -1,5 +1,7 @@
 """ZDP trajectory optimisation on plain arrays: bounds, smoothness, speed, cut jumps, infeasibility."""
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -95,7 +97,11 @@ def test_sparse_analysis_is_interpolated_to_every_frame():
     data = clip([(10.0, -20.0), 0.0], step=6)
     plan = plan_trajectory(data, TrajectorySettings(**SKY, max_speed_pct_per_s=2.0))
     assert len(plan.shift_px) == data.frame_count == len(plan.shot)
-    assert np.allclose(plan.shift_px[data.frame], np.interp(data.frame, np.arange(data.frame_count), plan.shift_px))
+    shift = plan.shift_px
+    for (a, shot_a), (b, shot_b) in pairwise(zip(data.frame, data.shot)):  # a straight line between analysed frames
+        if shot_a == shot_b:
+            assert np.allclose(shift[a:b + 1], shift[a] + (shift[b] - shift[a]) * np.arange(b - a + 1) / (b - a))
+    assert np.allclose(shift[42:48], shift[42]) and np.allclose(shift[90:96], shift[90])  # held after a shot's last
     first = plan.shot == 1
     assert np.abs(np.diff(plan.shift_px[first])).max() <= 2.0 * PCT / FPS + 1e-6
     assert list(np.unique(plan.shot)) == [1, 2]
@@ -111,16 +117,21 @@ def test_behind_goal_keeps_everything_behind_with_the_least_shift():
     assert np.allclose(plan.hi_after_px, 0.0, atol=1e-6)
 
 
+def test_disparity_scale_is_the_zoom_that_refills_the_width():
+    assert disparity_scale(96.0, 960) == pytest.approx(10 / 9)  # 864 px left, zoomed back to 960
+    assert disparity_scale(0.0, 960) == 1.0
+
+
 def test_crop_mode_accounts_for_the_rescale():
-    settings = TrajectorySettings(**SKY, edge="crop", margin_pct=0.0)
-    plan = plan_trajectory(clip([40.0]), settings)
-    crop = plan.crop_px[0]
-    assert np.allclose(crop, np.abs(plan.shift_px).max(), atol=1e-3)
-    scale = disparity_scale(crop, N)
-    assert np.allclose(plan.hi_after_px, (plan.hi_before_px - plan.shift_px[plan.sample_frame]) * scale)
-    assert plan.hi_after_px.max() <= 1.0 * PCT + 1e-3
-    # without the scale the same shift would already be outside the budget
-    assert (40.0 + 10.0 - plan.shift_px[0]) * scale > (40.0 + 10.0 - plan.shift_px[0]) + 0.1
+    # p1 = 28 px, p99 = 50 px. Cropping c = Δ and zooming by 960 / (960 - Δ), the least Δ that brings p99 to the
+    # 9.6 px front limit solves (50 - Δ) 960 / (960 - Δ) = 9.6: Δ = 38784 / 950.4 = 40.808 px (black edges: 40.4 px)
+    plan = plan_trajectory(clip([40.0]), TrajectorySettings(**SKY, edge="crop", margin_pct=0.0))
+    assert np.allclose(plan.shift_px, 38784 / 950.4, atol=1e-3)
+    assert np.allclose(plan.crop_px, 38784 / 950.4, atol=1e-3)
+    assert np.allclose(plan.hi_after_px, 9.6, atol=1e-3)
+    assert np.allclose(plan.lo_after_px, -13.3767, atol=1e-3)  # (28 - 40.808) x 960 / 919.192
+    black = plan_trajectory(clip([40.0]), TrajectorySettings(**SKY, edge="black", margin_pct=0.0))
+    assert np.allclose(black.shift_px, 40.4, atol=1e-3) and np.allclose(black.crop_px, 0.0)
 
 
 def test_unknown_goal_is_a_user_error():

@@ -83,7 +83,7 @@ def bench(
                                progress=lambda text: bar.update(task, advance=1, description=text))
     except UserError as error:
         print_error(str(error))
-        raise typer.Exit(2)
+        raise typer.Exit(2) from None
     listing.print(_summary(report))  # the result on stdout, progress and messages on stderr
     if json_path:
         write_json(report, json_path)

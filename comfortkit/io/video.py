@@ -7,7 +7,6 @@ are numbered and logged as missing. Frames are converted (scaled + RGB) by FFmpe
 
 from __future__ import annotations
 
-import logging
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,8 +19,6 @@ import numpy as np
 from comfortkit.errors import UserError
 from comfortkit.geometry import ContentFieldOfView
 from comfortkit.io.layout import LAYOUTS, Layout, layout_by_name, packing_from_aspect
-
-log = logging.getLogger(__name__)
 
 _STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
 """AVStereo3D type and flag values (libavutil/stereo3d.h)."""

@@ -135,7 +135,6 @@ class VideoWriter:
         self._container, self._video, self._carried, self._packets = container, video, carried, packets
         self._time_base = input_time_base
         self._pending = None
-        self.frames_written = 0
 
     def write(self, rgb: np.ndarray, pts: int | None) -> None:
         """Encode one HxWx3 uint8 frame shown at ``pts`` (in the input video stream's time base)."""
@@ -143,7 +142,6 @@ class VideoWriter:
         frame.pts, frame.time_base = pts, self._time_base
         for packet in self._video.encode(frame):
             self._container.mux(packet)
-        self.frames_written += 1
         if pts is not None:
             self._mux_carried_until(float(pts * self._time_base) + INTERLEAVE_AHEAD_S)
 

@@ -98,7 +98,9 @@ class ContextEncoder(_Trunk):
         width = dims[2]
         self.layer4 = _stage(width, width, norm, 2)
         self.layer5 = _stage(width, width, norm, 2)
-        residual_head = lambda: nn.Sequential(ResidualBlock(width, width, norm), nn.Conv2d(width, hidden_dim, 3, padding=1))
+        def residual_head() -> nn.Sequential:
+            return nn.Sequential(ResidualBlock(width, width, norm), nn.Conv2d(width, hidden_dim, 3, padding=1))
+
         self.outputs08 = nn.ModuleList(residual_head() for _ in range(2))
         self.outputs16 = nn.ModuleList(residual_head() for _ in range(2))
         self.outputs32 = nn.ModuleList(nn.Conv2d(width, hidden_dim, 3, padding=1) for _ in range(2))

@@ -161,7 +161,7 @@ def summary(analysis: Analysis) -> dict:
         "layout": {"name": source.layout.name, "description": source.layout.description, "how": source.layout_reason,
                    "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px}
                   | source.format_details(),
-        "warnings": list(source.warnings),
+        "warnings": list(source.warnings) + analysis.warnings,  # the reader's, then the analysis's (cut list)
         "display": asdict(analysis.display) | {"divergence_pct": analysis.display.divergence_pct},
         "budget": {k: clean(v) for k, v in asdict(analysis.limits).items()},
         "matcher": {"name": settings.matcher, "matching_width_px": settings.matching_width_px,
@@ -170,7 +170,6 @@ def summary(analysis: Analysis) -> dict:
         "analysed_frames": len(analysis.frame_stats),
         "decode_errors": analysis.decode_errors,
         "missing_frames": [list(r) for r in analysis.missing_frames],
-        "warnings": analysis.warnings,
         "verdict": worst_verdict(verdicts),
         "counts": {v: verdicts.count(v) for v in VERDICTS},
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
