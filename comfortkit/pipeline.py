@@ -20,7 +20,7 @@ import numpy as np
 
 from comfortkit import __version__
 from comfortkit.cache import AnalysisCache, default_cache_root, file_identity
-from comfortkit.comfort import BudgetLimits, budget_limits
+from comfortkit.comfort import BudgetLimits, budget_limits, create_rule
 from comfortkit.comfort.frame_stats import FrameStats, frame_stats
 from comfortkit.comfort.scoring import DEFAULT_MAX_JUMP_PCT, ShotScore, score_shot
 from comfortkit.disparity import SearchRange
@@ -74,7 +74,7 @@ class AnalysisSettings:
             raise UserError(f"--cut-threshold must be a positive number (PySceneDetect's scale, default 27), not {self.cut_threshold}.")
         if not (math.isfinite(self.max_jump_pct) and self.max_jump_pct >= 0):
             raise UserError(f"--max-jump-pct must be a number of %W >= 0, not {self.max_jump_pct}.")
-        budget_limits(self.budget, self.display)  # an unknown budget is a UserError
+        create_rule(self.budget)  # an unknown budget is a UserError (its limits may need the content: headset)
         if self.matcher not in names():
             raise UserError(f"Unknown matcher '{self.matcher}'; choose one of: {', '.join(names())}.")
 

@@ -45,6 +45,12 @@ def congo_tb() -> Path:
     return shared_data("video", "gvr_congo_TB360.mp4")
 
 
+@pytest.fixture(scope="session")
+def mvhevc_spatial() -> Path:
+    """A genuine two-layer MV-HEVC spatial video (160x120 per eye); left eye R = 200, right eye R = 80 (NOTES.txt)."""
+    return shared_data("video", "mvhevc_spatial_160x120.mp4")
+
+
 @pytest.fixture()
 def cache_dir(tmp_path) -> Path:
     return tmp_path / "cache"

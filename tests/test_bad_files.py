@@ -18,8 +18,6 @@ import pytest
 
 from comfortkit.synth import ShotSpec, generate_clip
 
-from conftest import shared_data
-
 COMFORT = Path(sys.executable).with_name("comfort")
 FAST = ["--width", "320", "--analysis-fps", "6"]
 VFR_STEPS_MS = [40, 40, 100, 40, 60]
@@ -87,10 +85,9 @@ def decoded_times(path: Path) -> list[float]:
 
 
 @pytest.fixture(scope="module")
-def truncated(tmp_path_factory):
-    congo = shared_data("video", "gvr_congo_TB360.mp4")
+def truncated(tmp_path_factory, congo_tb):
     path = tmp_path_factory.mktemp("truncated") / "congo_half.mp4"
-    path.write_bytes(congo.read_bytes()[:1469892])
+    path.write_bytes(congo_tb.read_bytes()[:1469892])
     return path
 
 

@@ -22,19 +22,8 @@ from comfortkit.synth import shipped_pair
 from comfortkit.io.spherical import latitude_band_percentiles, latitude_scaled, poles_masked, refuse_projection, spherical_field_of_view
 from comfortkit.io.video import DecodeLog, open_stereo
 
-from conftest import shared_data
 from test_cli_analyze import comfort, rows
 
-
-
-def _mvhevc() -> Path:
-    """The shared genuine two-layer MV-HEVC file (the test skips without ../shared)."""
-    return shared_data("video", "mvhevc_spatial_160x120.mp4")
-
-
-def _congo() -> Path:
-    """The shared real top-bottom 360 clip (the test skips without ../shared)."""
-    return shared_data("video", "gvr_congo_TB360.mp4")
 LEFT_RED, RIGHT_RED = 200, 80
 """The shared MV-HEVC file's left eye has R = 200, its right eye R = 80 (NOTES.txt)."""
 
@@ -45,31 +34,31 @@ def red(frame) -> float:
 
 # ---- MV-HEVC ------------------------------------------------------------------------------------------------
 
-def test_mvhevc_is_detected_from_the_stream_not_the_pixels():
-    assert is_mvhevc(_mvhevc())
-    assert not is_mvhevc(_congo())
-    source = open_stereo(_mvhevc())
+def test_mvhevc_is_detected_from_the_stream_not_the_pixels(mvhevc_spatial, congo_tb):
+    assert is_mvhevc(mvhevc_spatial)
+    assert not is_mvhevc(congo_tb)
+    source = open_stereo(mvhevc_spatial)
     assert source.layout.name == "mv-hevc"
     assert "multilayer" in source.layout_reason and "correlate" not in source.layout_reason
     assert (source.eye_width_px, source.eye_height_px) == (160, 120)  # a genuine small spatial video is accepted
 
 
-def test_mvhevc_decodes_both_views_with_each_eye_from_its_side_data():
-    source = open_stereo(_mvhevc())
+def test_mvhevc_decodes_both_views_with_each_eye_from_its_side_data(mvhevc_spatial):
+    source = open_stereo(mvhevc_spatial)
     log = DecodeLog()
     decoded = list(source.frames(log))
     assert [d.index for d in decoded] == list(range(10)) and not log.errors and not log.missing_frames
     for d in decoded:
         left, right = source.views_rgb(d)
         assert abs(left[..., 0].mean() - LEFT_RED) < 20 and abs(right[..., 0].mean() - RIGHT_RED) < 20
-    swapped = open_stereo(_mvhevc(), swap_eyes=True)
+    swapped = open_stereo(mvhevc_spatial, swap_eyes=True)
     left, _ = swapped.views_rgb(next(swapped.frames(DecodeLog())))
     assert abs(left[..., 0].mean() - RIGHT_RED) < 20  # --swap-eyes overrides
 
 
-def test_eyes_follow_the_side_data_whatever_order_the_views_come_in():
+def test_eyes_follow_the_side_data_whatever_order_the_views_come_in(mvhevc_spatial):
     """Taking the views in stream order would make the right eye the left one when they come reversed."""
-    instants = [views for views in views_by_instant(decoded_views(_mvhevc(), DecodeLog()))]
+    instants = [views for views in views_by_instant(decoded_views(mvhevc_spatial, DecodeLog()))]
     assert len(instants) == 10 and all(len(v) == 2 for v in instants)
     for views in instants:
         assert [eye_of_frame(v) for v in views] == ["left", "right"]  # what this file's side data says
@@ -81,21 +70,21 @@ def test_eyes_follow_the_side_data_whatever_order_the_views_come_in():
                 assert abs(red(left) - LEFT_RED) < 20 and abs(red(right) - RIGHT_RED) < 20
 
 
-def test_without_eye_side_data_the_stri_box_decides_else_a_warning_says_so():
+def test_without_eye_side_data_the_stri_box_decides_else_a_warning_says_so(mvhevc_spatial, congo_tb):
     import av
 
-    with av.open(str(_congo())) as container:  # frames whose Stereo3D side data names no eye (packed top-bottom)
+    with av.open(str(congo_tb)) as container:  # frames whose Stereo3D side data names no eye (packed top-bottom)
         first, second = [frame for _, frame in zip(range(2), container.decode(video=0))]
     assert eye_of_frame(first) is None
     assert assign_eyes([first, second], True)[:2] == (second, first)
     assert assign_eyes([first, second], False)[:2] == (first, second)
     assert assign_eyes([first, second], None)[2] == "unknown"
-    unsure = replace(open_stereo(_mvhevc()), eyes_how="unknown")
+    unsure = replace(open_stereo(mvhevc_spatial), eyes_how="unknown")
     assert "--swap-eyes" in unsure.warnings[0] and "neither view" in unsure.warnings[0]
 
 
-def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir):
-    result = comfort("analyze", str(_mvhevc()), "-o", str(tmp_path / "out"), "--width", "160", "--display", "headset",
+def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir, mvhevc_spatial):
+    result = comfort("analyze", str(mvhevc_spatial), "-o", str(tmp_path / "out"), "--width", "160", "--display", "headset",
                      "--budget", "one-degree", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -111,9 +100,9 @@ def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir):
     assert shown["angle_p99_deg"] == pytest.approx(2 * math.degrees(math.atan((shot["disp_p99_pct"] - 2.0) / 100 * math.tan(math.radians(31.7)))))
 
 
-def test_layout_mv_hevc_on_a_packed_file_is_refused():
+def test_layout_mv_hevc_on_a_packed_file_is_refused(congo_tb):
     with pytest.raises(UserError, match="not multiview HEVC"):
-        open_stereo(_congo(), layout="mv-hevc")
+        open_stereo(congo_tb, layout="mv-hevc")
 
 
 # ---- headset display ----------------------------------------------------------------------------------------
@@ -158,13 +147,13 @@ def test_headset_needs_the_contents_field_of_view(ground_truth_clip, tmp_path, c
 
 # ---- VR180/360 ----------------------------------------------------------------------------------------------
 
-def test_spherical_metadata_gives_the_views_field_of_view():
-    fov = spherical_field_of_view(_congo())
+def test_spherical_metadata_gives_the_views_field_of_view(mvhevc_spatial, congo_tb):
+    fov = spherical_field_of_view(congo_tb)
     assert fov.projection == "equirectangular" and fov.hfov_deg == 360.0 and fov.latitude_range_deg == (90.0, -90.0)
-    assert open_stereo(_congo()).field_of_view == fov
-    assert spherical_field_of_view(_mvhevc()) is None  # flat spatial video: its hfov comes from vexu instead
+    assert open_stereo(congo_tb).field_of_view == fov
+    assert spherical_field_of_view(mvhevc_spatial) is None  # flat spatial video: its hfov comes from vexu instead
     with pytest.raises(UserError, match="fisheye video.*does not unwarp"):
-        refuse_projection("fisheye", _congo())
+        refuse_projection("fisheye", congo_tb)
 
 
 def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
@@ -179,9 +168,9 @@ def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
     assert math.isnan(bands["lat_n60_n90_p99_pct"]) and bands["lat_n0_n30_p99_pct"] == pytest.approx(125.0, abs=0.1)
 
 
-def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_dir):
+def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_dir, congo_tb):
     out = tmp_path / "vr"
-    result = comfort("analyze", str(_congo()), "-o", str(out), "--display", "headset", "--budget", "one-degree",
+    result = comfort("analyze", str(congo_tb), "-o", str(out), "--display", "headset", "--budget", "one-degree",
                      "--analysis-fps", "0.5", "--width", "480", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())

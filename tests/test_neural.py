@@ -14,14 +14,14 @@ torch.set_num_threads(1)  # these tensors are tiny: one thread avoids stalls on 
 
 from comfortkit.disparity import SearchRange  # noqa: E402
 from comfortkit.errors import UserError  # noqa: E402
-from comfortkit.io.pairs import StereoPair, load_shared_pair, shift_image_x  # noqa: E402
-from conftest import shared_data  # noqa: E402
+from comfortkit.io.pairs import StereoPair, shift_image_x  # noqa: E402
 from comfortkit.matchers import create  # noqa: E402
 from comfortkit.neural.checkpoint import load_model, save_checkpoint  # noqa: E402
 from comfortkit.neural.config import ModelConfig  # noqa: E402
 from comfortkit.neural.model import RaftStereo  # noqa: E402
 from comfortkit.neural.signed_batches import SignedCropSampler, supervised  # noqa: E402
 from comfortkit.neural.train import TrainSettings, _tensors, sequence_loss, train  # noqa: E402
+from comfortkit.synth import shipped_pair  # noqa: E402
 
 TINY = ModelConfig(encoder_dims=(8, 8, 16), feature_dim=16, hidden_dim=16, motion_dim=16, head_dim=16)
 
@@ -33,7 +33,7 @@ def tiny_model(seed: int = 0) -> RaftStereo:
 
 @pytest.fixture(scope="module")
 def venus() -> StereoPair:
-    return load_shared_pair(shared_data("pairs", "venus"))
+    return shipped_pair("venus")  # the copy shipped in the package
 
 
 def test_checkpoint_round_trip_gives_identical_output(tmp_path):

@@ -74,8 +74,9 @@ def reposition(
     out_dir = out or Path(f"{input.stem}.reposition")
     source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
     packed = layout_by_name(out_layout) if out_layout else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
-    output = OutputSettings(container or default_container(input), subtitles=not no_subtitles)
-    if not dry_run and not isinstance(source, PhotoSource):
+    photos = isinstance(source, PhotoSource)  # no container to follow: the photos keep their formats
+    output = OutputSettings(container or ("mp4" if photos else default_container(input)), subtitles=not no_subtitles)
+    if not dry_run and not photos:
         packed_size, anaglyph_size = output_sizes(source, packed)
         check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
