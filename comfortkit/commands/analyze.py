@@ -73,6 +73,10 @@ def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]
         console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
 
 
+QcLimitOption = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False)
+"""Declared once, outside the signature: its help lists the QC limits' names."""
+
+
 def analyze(
     input: Optional[Path] = typer.Argument(None, help="Stereo video (left eye's file with --right).", show_default=False),
     sample: bool = typer.Option(False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."),
@@ -95,7 +99,7 @@ def analyze(
     cache_dir: Optional[Path] = CacheDirOption,
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
     no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
-    qc_limit: list[str] = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False),
+    qc_limit: list[str] = QcLimitOption,
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 

@@ -8,7 +8,7 @@ from typing import List, Optional
 
 import typer
 from rich.table import Table
-from typing_extensions import Annotated
+from typing import Annotated
 
 from comfortkit.commands.options import parse_numbers
 from comfortkit.console import console, listing, print_error, progress_bar

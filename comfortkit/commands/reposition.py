@@ -150,9 +150,12 @@ def _shot_table(rows: list[dict], title: str) -> Table:
     table = Table(title=title)
     for column in ("shot", "frames", "Δ %W", "max speed %W/s", "p1..p99 before %W", "p1..p99 after %W", "before", "after"):
         table.add_column(column)
+
+    def status(verdict: str) -> str:
+        return f"[{STATUS_STYLES.get(verdict, 'white')}]{verdict}[/]"
+
     for r in rows:
-        status = lambda key: f"[{STATUS_STYLES.get(r[key], 'white')}]{r[key]}[/]"  # noqa: E731
         table.add_row(str(r["shot"]), f"{r['start_frame']}–{r['end_frame']}", f"{r['shift_min_pct']:+.2f}..{r['shift_max_pct']:+.2f}",
                       f"{r['max_speed_pct_per_s']:.2f}", f"{r['disp_p1_pct_before']:+.2f}..{r['disp_p99_pct_before']:+.2f}",
-                      f"{r['disp_p1_pct_after']:+.2f}..{r['disp_p99_pct_after']:+.2f}", status("status_before"), status("status_after"))
+                      f"{r['disp_p1_pct_after']:+.2f}..{r['disp_p99_pct_after']:+.2f}", status(r["status_before"]), status(r["status_after"]))
     return table

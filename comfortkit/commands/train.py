@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import List, Optional
 
 import typer
-from typing_extensions import Annotated
+from typing import Annotated
 
 from comfortkit.commands.options import parse_numbers
 from comfortkit.errors import UserError
