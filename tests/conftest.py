@@ -29,14 +29,16 @@ GROUND_TRUTH_SHOTS = [
 
 @pytest.fixture(scope="session")
 def ground_truth_clip(tmp_path_factory):
-    return generate_clip(tmp_path_factory.mktemp("clips") / "truth_hsbs.mp4", GROUND_TRUTH_SHOTS, eye_width_px=960, eye_height_px=540)
+    return generate_clip(tmp_path_factory.mktemp("clips") / "truth_hsbs.mp4", GROUND_TRUTH_SHOTS,
+                         eye_width_px=960, eye_height_px=540)
 
 
 @pytest.fixture(scope="session")
 def tiny_clip(tmp_path_factory):
     """A 24-frame 320x180-per-eye half-SBS clip (two shots, cut at frame 12): quick to analyse."""
     return generate_clip(tmp_path_factory.mktemp("tiny") / "tiny_hsbs.mp4",
-                         [ShotSpec("tsukuba", 12, 10.0), ShotSpec("venus", 12, 20.0)], eye_width_px=320, eye_height_px=180)
+                         [ShotSpec("tsukuba", 12, 10.0), ShotSpec("venus", 12, 20.0)],
+                         eye_width_px=320, eye_height_px=180)
 
 
 @pytest.fixture(scope="session")

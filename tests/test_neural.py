@@ -64,7 +64,8 @@ def _original_layout(model: RaftStereo) -> dict:
 
 def test_raft_stereo_checkpoint_keys_land_in_the_right_parameters(tmp_path):
     torch.manual_seed(1)
-    state = {key: torch.randn_like(value.float()).to(value.dtype) for key, value in _original_layout(tiny_model()).items()}
+    state = {key: torch.randn_like(value.float()).to(value.dtype)
+             for key, value in _original_layout(tiny_model()).items()}
     torch.save(state, tmp_path / "raftstereo-test.pth")
     model, _ = load_model(tmp_path / "raftstereo-test.pth")
     assert model.config == TINY  # architecture read off the shapes
@@ -124,7 +125,8 @@ def test_signed_batches_shift_the_right_view_and_relabel(venus):
     assert list(batch.delta_px) == [0, 0, delta_px, delta_px]
     moved = shift_image_x(venus.right, delta_px)
     for left, right, truth, delta in zip(batch.left, batch.right, batch.disparity_px, batch.delta_px):
-        y, x = np.argwhere(np.all(venus.left == left[0, 0], axis=-1) & np.all(np.roll(venus.left, -1, 1) == left[0, 1], axis=-1))[0]
+        y, x = np.argwhere(np.all(venus.left == left[0, 0], axis=-1)
+                           & np.all(np.roll(venus.left, -1, 1) == left[0, 1], axis=-1))[0]
         window = np.s_[y:y + 64, x:x + 96]
         np.testing.assert_array_equal(left, venus.left[window])
         np.testing.assert_array_equal(truth, venus.disparity_px[window] - delta)  # d' = d - Δ
@@ -139,7 +141,8 @@ def test_supervision_skips_matches_outside_the_right_view():
 
 def test_a_few_training_steps_lower_the_loss(tmp_path, venus):
     model = tiny_model()
-    settings = TrainSettings(steps=12, batch_size=2, crop_hw_px=(32, 64), lr_peak=3e-3, iterations=3, checkpoint_every=6)
+    settings = TrainSettings(steps=12, batch_size=2, crop_hw_px=(32, 64), lr_peak=3e-3, iterations=3,
+                             checkpoint_every=6)
     probe = SignedCropSampler([venus], (32, 64)).batch(4, np.random.default_rng(99))
     left, right, truth, valid = _tensors(probe, "cpu")
 

@@ -74,7 +74,8 @@ def test_cut_jump_is_limited_when_the_bounds_allow():
     jump = plan.median_after_px[cut + 1] - plan.median_after_px[cut]
     assert abs(jump) <= 1.0 * PCT + 1e-6
     assert plan.violation_px.max() < 1e-6
-    unlimited = plan_trajectory(clip([5.0, -15.0], spans=(-3.0, 3.0)), TrajectorySettings(**SKY, max_cut_jump_pct=np.inf))
+    unlimited = plan_trajectory(clip([5.0, -15.0], spans=(-3.0, 3.0)),
+                                TrajectorySettings(**SKY, max_cut_jump_pct=np.inf))
     assert abs(unlimited.median_after_px[cut + 1] - unlimited.median_after_px[cut]) > 19.0
 
 

@@ -55,7 +55,8 @@ def find_pairs(roots: Sequence[str | Path]) -> LazyPairs:
             raise UserError(f"Training data folder '{root}' does not exist.")
         found = _sceneflow(root) or _kitti(root) or _pair_folders(root)
         if not found:
-            raise UserError(f"No stereo pairs with ground truth under '{root}' (see `comfort train --help` for the layouts).")
+            raise UserError(f"No stereo pairs with ground truth under '{root}' "
+                            "(see `comfort train --help` for the layouts).")
         files += found
     return LazyPairs(files)
 

@@ -110,4 +110,5 @@ class ContextEncoder(_Trunk):
         x08 = self.trunk(x)
         x16 = self.layer4(x08)
         x32 = self.layer5(x16)
-        return [[head(x) for head in heads] for x, heads in ((x08, self.outputs08), (x16, self.outputs16), (x32, self.outputs32))]
+        levels = ((x08, self.outputs08), (x16, self.outputs16), (x32, self.outputs32))
+        return [[head(x) for head in heads] for x, heads in levels]

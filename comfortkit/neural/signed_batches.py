@@ -32,7 +32,8 @@ def supervised(disparity_px: np.ndarray) -> np.ndarray:
     width = disparity_px.shape[1]
     with np.errstate(invalid="ignore"):
         target = np.arange(width, dtype=np.float32)[None, :] - disparity_px
-        return np.isfinite(disparity_px) & (target >= 0) & (target <= width - 1) & (np.abs(disparity_px) < MAX_SUPERVISED_PX)
+        return (np.isfinite(disparity_px) & (target >= 0) & (target <= width - 1)
+                & (np.abs(disparity_px) < MAX_SUPERVISED_PX))
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,8 @@ class SignedCropSampler:
         moved = shift_zdp(pair, delta_px) if delta_px else pair
         height, width = self.crop_hw_px
         if pair.left.shape[0] < height or pair.left.shape[1] < width:
-            raise UserError(f"Pair '{pair.name}' ({pair.left.shape[1]}x{pair.left.shape[0]}) is smaller than the {width}x{height} crop.")
+            raise UserError(f"Pair '{pair.name}' ({pair.left.shape[1]}x{pair.left.shape[0]}) is smaller than "
+                            f"the {width}x{height} crop.")
         y = int(rng.integers(pair.left.shape[0] - height + 1))
         x = int(rng.integers(pair.left.shape[1] - width + 1))
         window = np.s_[y:y + height, x:x + width]

@@ -98,7 +98,8 @@ def train(model: RaftStereo, pairs: Sequence[StereoPair], settings: TrainSetting
     if saved is not None:
         settings = TrainSettings.from_dict(saved["settings"])
     elif checkpoint_path.exists():
-        raise UserError(f"'{checkpoint_path}' exists; pass --resume to continue that run or choose another output folder.")
+        raise UserError(f"'{checkpoint_path}' exists; pass --resume to continue that run "
+                        "or choose another output folder.")
     sampler = SignedCropSampler(pairs, settings.crop_hw_px, settings.deltas_px_at_960, settings.unshifted_fraction)
     device = next(model.parameters()).device
     freeze(model, settings.freeze)
