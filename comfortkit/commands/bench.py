@@ -8,7 +8,7 @@ from typing import List, Optional
 
 import typer
 from rich.table import Table
-from typing_extensions import Annotated
+from typing import Annotated
 
 from comfortkit.commands.options import parse_numbers
 from comfortkit.console import console, listing, print_error, progress_bar
@@ -80,7 +80,7 @@ def bench(
                                progress=lambda text: bar.update(task, advance=1, description=text))
     except UserError as error:
         print_error(str(error))
-        raise typer.Exit(2)
+        raise typer.Exit(2) from None
     listing.print(_summary(report))  # the result on stdout, progress and messages on stderr
     if json_path:
         write_json(report, json_path)
