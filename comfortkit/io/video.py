@@ -210,13 +210,23 @@ def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | N
     here: swscale's direct 10-bit to rgb24 path drops about one level in seven (measured: 201 of
     234 green levels survive on a Main10 clip), which is banding the matcher would see.
     """
-    deep = frame.format.components[0].bits > 8
+    deep = is_deep(frame)
     target = "rgb48le" if deep else "rgb24"
     if width is None:
         rgb = frame.to_ndarray(format=target)
     else:
         rgb = frame.reformat(width=width, height=height, format=target, interpolation=interpolation).to_ndarray()
-    return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8) if deep else rgb
+    return rgb48_to_rgb24(rgb) if deep else rgb
+
+
+def is_deep(frame: av.VideoFrame) -> bool:
+    """Whether the frame's samples have more than 8 bits (HEVC Main10, PQ/HLG)."""
+    return frame.format.components[0].bits > 8
+
+
+def rgb48_to_rgb24(rgb: np.ndarray) -> np.ndarray:
+    """16-bit RGB rounded to 8 bits (v * 255 / 65535, to nearest)."""
+    return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8)
 
 
 def frame_thumbnail_bgr(frame: av.VideoFrame, max_width: int) -> np.ndarray:

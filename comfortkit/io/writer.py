@@ -6,6 +6,21 @@ Every setting (encoder, options, sizes, container, carried streams) can be check
 The output keeps the input's video time base and every frame's timestamp, and copies the packets
 of the input's audio and subtitle streams unchanged (no re-encode), interleaved by time. The file
 appears only when complete (comfortkit.writing.atomic_path).
+
+What players need to show it right:
+
+- **depth and colour**: input deeper than 8 bits (HEVC Main10, PQ/HLG) is written as yuv420p10le
+  (libx264: High 10; libx265: Main 10) from 16-bit RGB frames, and the input's colour tags
+  (primaries, transfer, matrix, range) go on the encoder, which writes them into the bitstream's
+  VUI and the muxer into Matroska ``Colour`` / mp4 ``colr``;
+- **packing**: a packed stereo output carries Matroska ``StereoMode`` (.mkv, from the stream's
+  ``stereo_mode`` tag: libavformat/matroskaenc.c) and, with libx264, a frame-packing arrangement
+  SEI (x264's ``frame-packing``: 3 side by side, 4 top-bottom; left view first) that decoders
+  export as AVStereo3D side data, in either container. PyAV 18 cannot attach stream side data
+  other than a display matrix, so the mp4 ``st3d`` box and the ``sv3d`` spherical box (written by
+  libavformat/movenc.c from AV_PKT_DATA_STEREO3D / AV_PKT_DATA_SPHERICAL) cannot be set, and
+  libx265 writes no frame-packing SEI: an mp4 encoded with libx265 carries no stereo tag
+  (``stereo_tag_warning`` says so).
 """
 
 from __future__ import annotations
@@ -21,6 +36,7 @@ import av
 import numpy as np
 
 from comfortkit.errors import UserError
+from comfortkit.io.layout import Layout
 from comfortkit.writing import atomic_path
 
 INTERLEAVE_AHEAD_S = 0.5
@@ -29,6 +45,13 @@ INTERLEAVE_AHEAD_S = 0.5
 
 CONTAINERS = {"mp4": "mp4", "mkv": "matroska"}
 """Output containers by file extension: their FFmpeg muxer names."""
+
+DEEP_PIX_FMT = "yuv420p10le"
+"""Pixel format of the output of an input deeper than 8 bits."""
+_MKV_STEREO_MODE = {"sbs": "left_right", "tab": "top_bottom"}
+"""Matroska StereoMode tag values (left view first) by packing."""
+_X264_FRAME_PACKING = {"sbs": 3, "tab": 4}
+"""x264 ``frame-packing`` values (H.264 frame_packing_arrangement_type) by packing."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +85,49 @@ class OutputSettings:
             raise UserError(f"--container must be {' or '.join(CONTAINERS)}, not '{self.container}'.")
 
 
+@dataclass(frozen=True)
+class PictureFormat:
+    """How the output's samples are coded: its pixel format and the input's colour tags (FFmpeg enum values)."""
+
+    pix_fmt: str = "yuv420p"
+    color_primaries: int = 2  # 2 = unspecified
+    color_trc: int = 2
+    colorspace: int = 2
+    color_range: int = 0  # 0 = unspecified
+
+    @property
+    def deep(self) -> bool:
+        """Frames go in as 16-bit RGB (``rgb48le``) rather than ``rgb24``."""
+        return self.pix_fmt != "yuv420p"
+
+
+def picture_format(template: str | Path, settings: EncodeSettings) -> PictureFormat:
+    """The input's colour tags, and yuv420p10le for an input deeper than 8 bits (else yuv420p).
+
+    Raises a UserError when the input is deeper than 8 bits and the encoder cannot write 10 bits.
+    """
+    with av.open(str(template)) as source:
+        context = source.streams.video[0].codec_context
+        tags = dict(color_primaries=int(context.color_primaries), color_trc=int(context.color_trc),
+                    colorspace=int(context.colorspace), color_range=int(context.color_range))
+        bits = context.format.components[0].bits if context.format is not None else 8
+    if bits <= 8:
+        return PictureFormat(**tags)
+    formats = {f.name for f in av.codec.Codec(settings.codec, "w").video_formats or ()}
+    if DEEP_PIX_FMT not in formats:
+        raise UserError(f"The input has {bits}-bit samples, but encoder '{settings.codec}' cannot write {DEEP_PIX_FMT}; "
+                        "use --codec libx264 (High 10) or libx265 (Main 10) to keep them.")
+    return PictureFormat(DEEP_PIX_FMT, **tags)
+
+
+def stereo_tag_warning(settings: EncodeSettings, output: OutputSettings) -> str | None:
+    """A sentence when the packed output will carry no stereo tag a player can read (mp4 not encoded by libx264)."""
+    if output.container == "mp4" and settings.codec != "libx264":
+        return (f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes the "
+                "frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv")
+    return None
+
+
 def default_container(template: str | Path) -> str:
     """``mkv`` for a Matroska or WebM input (it may hold what mp4 cannot: SRT/ASS subtitles, PCM audio), else ``mp4``."""
     with av.open(str(template)) as source:
@@ -80,20 +146,21 @@ def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: E
     """Open the encoder and the muxer with every setting, for each frame size, before any frame is decoded.
 
     Raises a one-sentence UserError for an odd size, an encoder that refuses its options or the
-    pixel format, or an input stream the container cannot hold.
+    pixel format (10 bits for a deeper input), or an input stream the container cannot hold.
     """
+    picture = picture_format(template, settings)
     with av.open(str(template)) as source:
         for width, height in sizes:
             for carry in (False, True):  # the encoder alone first, so a failure is blamed on the right part
                 with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container]) as container:
-                    _add_streams(container, source, width, height, settings, output, carry)
+                    _add_streams(container, source, width, height, settings, output, picture, carry=carry)
                     try:
                         container.start_encoding()
                     except (ValueError, av.error.FFmpegError) as error:
                         if carry:
                             raise UserError(f"The input's audio or subtitle streams cannot go into an {output.container} "
                                             f"file ({_reason(error)}); write Matroska with --container mkv.") from None
-                        raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} yuv420p video into "
+                        raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} {picture.pix_fmt} video into "
                                         f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
                                         f"({_reason(error)}); try --codec libx264 --preset medium.") from None
 
@@ -103,19 +170,29 @@ def _reason(error: Exception) -> str:
 
 
 def _add_streams(container, source, width: int, height: int, settings: EncodeSettings, output: OutputSettings,
-                 carry: bool = True):
-    """The encoded video stream (``source``'s rate and time base) and, if ``carry``, the carried audio/subtitle streams."""
+                 picture: PictureFormat, packing: Layout | None = None, carry: bool = True):
+    """The encoded video stream (``source``'s rate and time base, ``picture``'s format and colour tags,
+    ``packing``'s stereo tags) and, if ``carry``, the carried audio/subtitle streams."""
     if width % 2 or height % 2:
         raise UserError(f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even.")
     source_video = source.streams.video[0]
     rate = source_video.average_rate or source_video.guessed_rate or Fraction(25)
     video = container.add_stream(settings.codec, rate=rate)
-    video.width, video.height, video.pix_fmt = width, height, "yuv420p"
+    video.width, video.height, video.pix_fmt = width, height, picture.pix_fmt
     video.time_base = source_video.time_base
-    video.codec_context.time_base = source_video.time_base
+    context = video.codec_context
+    context.time_base = source_video.time_base
+    context.color_primaries, context.color_trc = picture.color_primaries, picture.color_trc
+    context.colorspace, context.color_range = picture.colorspace, picture.color_range
     video.options = {"crf": str(settings.crf), "preset": settings.preset}
     if settings.codec == "libx265":
         video.options["x265-params"] = "log-level=error"  # x265 prints its banner and settings to stderr
+    if packing is not None:
+        kind = "sbs" if packing.columns == 2 else "tab"
+        if output.container == "mkv":
+            video.metadata["stereo_mode"] = _MKV_STEREO_MODE[kind]
+        if settings.codec == "libx264":
+            video.options["x264-params"] = f"frame-packing={_X264_FRAME_PACKING[kind]}"
     kinds = () if not carry else ("audio", "subtitle") if output.subtitles else ("audio",)
     carried = {}
     for stream in (s for s in source.streams if s.type in kinds):
@@ -131,16 +208,24 @@ def _add_streams(container, source, width: int, height: int, settings: EncodeSet
 class VideoWriter:
     """Frames go in as RGB arrays with their input timestamps; other streams follow along."""
 
-    def __init__(self, container, video, carried: list, packets: Iterator, input_time_base: Fraction) -> None:
+    def __init__(self, container, video, carried: list, packets: Iterator, input_time_base: Fraction,
+                 picture: PictureFormat) -> None:
         self._container, self._video, self._carried, self._packets = container, video, carried, packets
         self._time_base = input_time_base
         self._pending = None
+        self.picture = picture
         self.frames_written = 0
 
     def write(self, rgb: np.ndarray, pts: int | None) -> None:
-        """Encode one HxWx3 uint8 frame shown at ``pts`` (in the input video stream's time base)."""
-        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        """Encode one HxWx3 frame (uint8, or uint16 for a deep ``picture``) shown at ``pts`` (input video time base)."""
+        picture = self.picture
+        rgb_frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb48le" if rgb.dtype == np.uint16 else "rgb24")
+        # converted here, with the matrix and range the tags state (the encoder's own conversion assumes limited range)
+        frame = rgb_frame.reformat(format=picture.pix_fmt, dst_colorspace=picture.colorspace or None,
+                                   dst_color_range=picture.color_range or None)
         frame.pts, frame.time_base = pts, self._time_base
+        frame.color_primaries, frame.color_trc = picture.color_primaries, picture.color_trc
+        frame.colorspace, frame.color_range = picture.colorspace, picture.color_range
         for packet in self._video.encode(frame):
             self._container.mux(packet)
         self.frames_written += 1
@@ -170,21 +255,22 @@ class VideoWriter:
 
 @contextlib.contextmanager
 def video_writer(target: str | Path, template: str | Path, width: int, height: int, settings: EncodeSettings,
-                 output: OutputSettings = OutputSettings()) -> Iterator[VideoWriter]:
-    """A writer for ``target`` (in ``output.container``) with the frame rate and time base of
-    ``template``'s first video stream, carrying ``template``'s audio (and subtitle, unless
-    ``output.subtitles`` is off) streams.
+                 output: OutputSettings = OutputSettings(), packing: Layout | None = None) -> Iterator[VideoWriter]:
+    """A writer for ``target`` (in ``output.container``) with the frame rate, time base, bit depth and
+    colour tags of ``template``'s first video stream, carrying ``template``'s audio (and subtitle,
+    unless ``output.subtitles`` is off) streams; ``packing`` (a two-view layout) tags it as stereo.
 
     ``target`` must differ from ``template``: inputs are never overwritten.
     """
     target, template = Path(target), Path(template)
     if target.resolve() == template.resolve():
         raise UserError(f"The output '{target}' is the input file; choose another --out.")
+    picture = picture_format(template, settings)
     with av.open(str(template)) as source, atomic_path(target) as temporary:
         with av.open(str(temporary), "w", format=CONTAINERS[output.container]) as container:
-            video, carried = _add_streams(container, source, width, height, settings, output)
+            video, carried = _add_streams(container, source, width, height, settings, output, picture, packing)
             others = [source.streams[i] for i in carried]
             packets = iter(source.demux(others)) if others else iter(())
-            writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base)
+            writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base, picture)
             yield writer
             writer._finish()

@@ -16,7 +16,7 @@ import numpy as np
 
 from comfortkit.errors import UserError
 from comfortkit.io.layout import Layout
-from comfortkit.io.video import DecodeLog, StereoSource
+from comfortkit.io.video import DecodeLog, StereoSource, is_deep, rgb48_to_rgb24
 from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.hit import shift_views
@@ -53,11 +53,13 @@ class RenderResult:
 
 
 def stored_views(source: StereoSource, decoded) -> tuple[np.ndarray, np.ndarray]:
-    """(left, right) RGB views as coded in the file (squeezed views stay squeezed)."""
+    """(left, right) RGB views as coded in the file (squeezed views stay squeezed): uint8, or uint16
+    (``rgb48le``) for samples deeper than 8 bits, which the packed output keeps."""
+    rgb = "rgb48le" if is_deep(decoded.frame) else "rgb24"
     if decoded.right_frame is not None:
-        first, second = decoded.frame.to_ndarray(format="rgb24"), decoded.right_frame.to_ndarray(format="rgb24")
+        first, second = decoded.frame.to_ndarray(format=rgb), decoded.right_frame.to_ndarray(format=rgb)
     else:
-        first, second = source.layout.split(decoded.frame.to_ndarray(format="rgb24"))
+        first, second = source.layout.split(decoded.frame.to_ndarray(format=rgb))
     return (second, first) if source.swap_eyes else (first, second)
 
 
@@ -102,12 +104,14 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
     with contextlib.ExitStack() as stack:
         packed_out = anaglyph_out = None
         if packed_path is not None:
-            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output))
+            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output,
+                                                          packing=packed_layout))
             result.outputs.append(packed_path)
         if anaglyph_path is not None:
             anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode, output))
             result.outputs.append(anaglyph_path)
-        packed_frame = np.empty((packed_size[1], packed_size[0], 3), np.uint8) if packed_out else None
+        depth = np.uint16 if packed_out and packed_out.picture.deep else np.uint8
+        packed_frame = np.empty((packed_size[1], packed_size[0], 3), depth) if packed_out else None
         halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
         for decoded in source.frames(log):
             left, right = stored_views(source, decoded)
@@ -116,8 +120,10 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
                 packed_out.write(packed_frame, decoded.frame.pts)
             if anaglyph_out is not None:
-                anaglyph_out.write(anaglyph(*wide_views(left, right, halves, eye_size, settings),
-                                            anaglyph_method), decoded.frame.pts)
+                wide = wide_views(left, right, halves, eye_size, settings)
+                if wide[0].dtype == np.uint16:  # the anaglyph is 8-bit: a viewing aid, not a master
+                    wide = tuple(rgb48_to_rgb24(view) for view in wide)
+                anaglyph_out.write(anaglyph(*wide, anaglyph_method), decoded.frame.pts)
             result.frames += 1
             if on_frame:
                 on_frame(result.frames)

@@ -1,0 +1,97 @@
+"""What `comfort reposition` writes for players: 10-bit samples and colour tags kept, stereo packing tagged."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import av
+import numpy as np
+import pytest
+
+from comfortkit.synth import ShotSpec, generate_clip
+
+from test_cli_analyze import comfort
+
+EYE_W, EYE_H = 320, 180
+HDR_TAGS = dict(color_primaries=9, color_trc=16, colorspace=9, color_range=1)
+"""BT.2020 primaries, SMPTE ST 2084 (PQ) transfer, BT.2020 non-constant-luminance matrix, limited range."""
+
+
+@pytest.fixture(scope="module")
+def sbs_clip(tmp_path_factory):
+    """A 12-frame full-SBS H.264 clip, 320x180 per eye, one still shot."""
+    return generate_clip(tmp_path_factory.mktemp("sbs") / "still_sbs.mp4", [ShotSpec("tsukuba", 12, 10.0)],
+                         eye_width_px=EYE_W, eye_height_px=EYE_H, layout="sbs")
+
+
+def main10_copy(clip: Path, target: Path) -> Path:
+    """``clip`` re-encoded as HEVC Main10 (libx265, yuv420p10le) tagged BT.2020/PQ, limited range.
+
+    A smooth ramp of under one 8-bit level (0..255 in 16-bit units, down the rows) is added so the
+    luma holds more than 256 distinct levels, which an 8-bit path could not keep.
+    """
+    ramp = np.linspace(0, 255, EYE_H, dtype=np.float64)[:, None, None]
+    with av.open(str(clip)) as source, av.open(str(target), "w") as container:
+        stream = container.add_stream("libx265", rate=24)
+        stream.width, stream.height, stream.pix_fmt = 2 * EYE_W, EYE_H, "yuv420p10le"
+        stream.options = {"crf": "10", "preset": "veryfast", "x265-params": "log-level=error"}
+        for name, value in HDR_TAGS.items():
+            setattr(stream.codec_context, name, value)
+        for index, frame in enumerate(source.decode(video=0)):
+            rgb16 = np.clip(frame.to_ndarray(format="rgb24").astype(np.float64) * 257 + ramp, 0, 65535).astype(np.uint16)
+            deep = av.VideoFrame.from_ndarray(rgb16, format="rgb48le")
+            for name, value in HDR_TAGS.items():
+                setattr(deep, name, value)
+            deep = deep.reformat(format="yuv420p10le", dst_colorspace=9, dst_color_range=1)
+            deep.pts = index
+            container.mux(stream.encode(deep))
+        container.mux(stream.encode())
+    return target
+
+
+def luma_and_tags(path: Path) -> tuple[np.ndarray, dict, str]:
+    """The first frame's 16-bit luma plane, the stream's colour tags and its pixel format."""
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        frame = next(container.decode(stream))
+        plane = frame.planes[0]
+        luma = np.frombuffer(plane, np.uint16).reshape(plane.height, -1)[:, : plane.width]
+        tags = {name: int(getattr(stream.codec_context, name)) for name in HDR_TAGS}
+        return luma.copy(), tags, stream.codec_context.pix_fmt
+
+
+def test_main10_input_repositions_to_10_bits_with_its_colour_tags(sbs_clip, tmp_path, cache_dir):
+    clip = main10_copy(sbs_clip.path, tmp_path / "hdr_sbs.mkv")
+    luma_in, tags_in, _ = luma_and_tags(clip)
+    assert tags_in == HDR_TAGS and len(np.unique(luma_in)) > 256
+    out = tmp_path / "moved"
+    result = comfort("reposition", str(clip), "-o", str(out), "--layout", "sbs", "--width", str(EYE_W),
+                     "--preset", "veryfast", cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    luma_out, tags_out, pix_fmt = luma_and_tags(out / "hdr_sbs.sbs.mkv")
+    assert pix_fmt == "yuv420p10le" and tags_out == HDR_TAGS
+    levels_in, levels_out = len(np.unique(luma_in)), len(np.unique(luma_out))
+    assert levels_out > 256 and levels_out >= 0.8 * levels_in, (levels_in, levels_out)
+    core = np.s_[8:-8, 40:EYE_W - 40]  # away from the shifted-in black edges
+    # same matrix and range on the way in and out: no level shift (a range or depth slip moves it by 10 %+)
+    assert abs(float(luma_out[core].mean()) - float(luma_in[core].mean())) < 0.02 * float(luma_in[core].mean())
+    assert (out / "hdr_sbs.anaglyph.mkv").is_file()
+
+
+@pytest.mark.parametrize("container, out_layout, origin", [("mkv", "sbs", "stereo_mode=left_right"),
+                                                           ("mp4", "sbs", "Stereo3D side data"),
+                                                           ("mp4", "tab", "Stereo3D side data")])
+def test_repositioned_output_is_recognised_as_stereo_from_its_metadata(sbs_clip, tmp_path, cache_dir, container,
+                                                                       out_layout, origin):
+    out = tmp_path / "moved"
+    result = comfort("reposition", str(sbs_clip.path), "-o", str(out), "--layout", "sbs", "--out-layout", out_layout,
+                     "--container", container, "--anaglyph", "none", "--width", str(EYE_W), "--preset", "veryfast",
+                     cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    report = tmp_path / "report"
+    result = comfort("analyze", str(out / f"still_sbs.sbs.{container}"), "-o", str(report), "--layout", "auto",
+                     "--width", str(EYE_W), cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    layout = json.loads((report / "summary.json").read_text())["layout"]
+    assert layout["name"] == out_layout and layout["how"].startswith(f"container metadata ({origin}")
