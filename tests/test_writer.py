@@ -95,3 +95,39 @@ def test_repositioned_output_is_recognised_as_stereo_from_its_metadata(sbs_clip,
     assert result.returncode == 0, result.stderr
     layout = json.loads((report / "summary.json").read_text())["layout"]
     assert layout["name"] == out_layout and layout["how"].startswith(f"container metadata ({origin}")
+
+
+def first_frames(path: Path, target: Path, frames: int) -> Path:
+    """The first ``frames`` video packets of ``path`` copied (no re-encode) with the stream's side data."""
+    with av.open(str(path)) as source, av.open(str(target), "w", options={"strict": "unofficial"}) as container:
+        stream = container.add_stream_from_template(source.streams.video[0])
+        for count, packet in enumerate(source.demux(source.streams.video[0])):
+            if count == frames or packet.dts is None:
+                break
+            packet.stream = stream
+            container.mux(packet)
+    return target
+
+
+def spherical_side_data(path: Path) -> dict:
+    """The first frame's spherical mapping and Stereo3D side data, as bytes."""
+    with av.open(str(path)) as container:
+        frame = next(container.decode(video=0))
+        return {kind.name: bytes(frame.side_data.get(kind)) for kind in (av.sidedata.sidedata.Type.SPHERICAL, av.sidedata.sidedata.Type.STEREO3D)
+                if frame.side_data.get(kind) is not None}
+
+
+def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_path, cache_dir):
+    clip = first_frames(congo_tb, tmp_path / "congo.mp4", 12)
+    before = spherical_side_data(clip)
+    assert set(before) == {"SPHERICAL", "STEREO3D"}
+    kept, flat = tmp_path / "kept", tmp_path / "flat"
+    for out, extra in ((kept, []), (flat, ["--out-layout", "sbs"])):
+        result = comfort("reposition", str(clip), "-o", str(out), "--width", "480", "--anaglyph", "none",
+                         "--preset", "ultrafast", *extra, cache=cache_dir)
+        assert result.returncode == 0, result.stderr
+    after = spherical_side_data(kept / "congo.sbs.mp4")
+    assert after["SPHERICAL"] == before["SPHERICAL"] and b"sv3d" in (kept / "congo.sbs.mp4").read_bytes()
+    assert after["STEREO3D"][:4] == (2).to_bytes(4, "little")  # AV_STEREO3D_TOPBOTTOM, as the input's packing
+    assert "metadata is not kept" in " ".join(result.stderr.split())  # the second run changed the packing
+    assert "SPHERICAL" not in spherical_side_data(flat / "congo.sbs.mp4")

@@ -58,7 +58,7 @@ def reposition(
     from comfortkit.io.layout import LAYOUTS, layout_by_name
     from comfortkit.io.photos import PhotoSource
     from comfortkit.io.video import open_stereo
-    from comfortkit.io.writer import CONTAINERS, OutputSettings, check_output, default_container, dropped_subtitles
+    from comfortkit.io.writer import CONTAINERS, OutputSettings, check_output, default_container, dropped_subtitles, output_warnings
     from comfortkit.pipeline import AnalysisSettings
     from comfortkit.recipe import load_recipe
     from comfortkit.render.anaglyph import METHODS
@@ -103,6 +103,8 @@ def reposition(
         stem, suffix = input.stem, f".{output.container}"
         if dropped := dropped_subtitles(input, output):
             console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
+        for warning in output_warnings(input, encode, output, same_packing=packed == source.layout):
+            console.print(f"[yellow]warning:[/] {warning}")
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
             result = rerender(source, frame_plan, out_dir / f"{stem}.sbs{suffix}", packed,

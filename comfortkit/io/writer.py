@@ -17,10 +17,14 @@ What players need to show it right:
   ``stereo_mode`` tag: libavformat/matroskaenc.c) and, with libx264, a frame-packing arrangement
   SEI (x264's ``frame-packing``: 3 side by side, 4 top-bottom; left view first) that decoders
   export as AVStereo3D side data, in either container. PyAV 18 cannot attach stream side data
-  other than a display matrix, so the mp4 ``st3d`` box and the ``sv3d`` spherical box (written by
-  libavformat/movenc.c from AV_PKT_DATA_STEREO3D / AV_PKT_DATA_SPHERICAL) cannot be set, and
-  libx265 writes no frame-packing SEI: an mp4 encoded with libx265 carries no stereo tag
-  (``stereo_tag_warning`` says so).
+  other than a display matrix, so an mp4 ``st3d`` box cannot be made from nothing, and libx265
+  writes no frame-packing SEI: an mp4 encoded with libx265 carries no stereo tag;
+- **spherical metadata** (VR180/360 input): the input stream's own side data (AV_PKT_DATA_SPHERICAL
+  and STEREO3D, which movenc.c writes as ``sv3d``/``st3d`` and matroskaenc.c as ``Projection`` and
+  ``StereoMode``) is carried by building the video stream from the input's stream
+  (``add_stream_from_template``, which copies its codec parameters and their side data). That
+  ties the encoder to the input's codec (libx264 for H.264, libx265 for HEVC) and holds only when
+  the output keeps the input's packing; ``output_warnings`` says when it cannot be kept.
 """
 
 from __future__ import annotations
@@ -120,12 +124,37 @@ def picture_format(template: str | Path, settings: EncodeSettings) -> PictureFor
     return PictureFormat(DEEP_PIX_FMT, **tags)
 
 
-def stereo_tag_warning(settings: EncodeSettings, output: OutputSettings) -> str | None:
-    """A sentence when the packed output will carry no stereo tag a player can read (mp4 not encoded by libx264)."""
-    if output.container == "mp4" and settings.codec != "libx264":
-        return (f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes the "
-                "frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv")
-    return None
+def output_warnings(template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool) -> list[str]:
+    """Sentences for what the packed output cannot carry: its stereo tag (an mp4 not encoded by libx264,
+    unless the input's own tags are kept) and the input's spherical metadata (another encoder or packing)."""
+    warnings = []
+    spherical = _spherical_input(template)
+    kept = spherical is not None and same_packing and spherical == settings.codec
+    if output.container == "mp4" and settings.codec != "libx264" and not kept:
+        warnings.append(f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes "
+                        "the frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv")
+    if spherical is not None and not kept:
+        why = "a different packing" if not same_packing else f"--codec {settings.codec}"
+        warnings.append(f"the input's spherical (VR) metadata is not kept with {why}: it is carried only by {spherical} "
+                        "into the input's packing; players will show the output as flat video")
+    return warnings
+
+
+def _spherical_input(template: str | Path) -> str | None:
+    """The encoder that can carry ``template``'s spherical side data (its codec's libx264/libx265), or None when it has none."""
+    with av.open(str(template)) as source:
+        stream = source.streams.video[0]
+        try:
+            frame = next(source.decode(stream))
+        except (StopIteration, av.error.FFmpegError):
+            return None
+        if frame.side_data.get(av.sidedata.sidedata.Type.SPHERICAL) is None:
+            return None
+        return _PROFILES.get(stream.codec_context.name) and av.codec.Codec(stream.codec_context.name, "w").name
+
+
+_PROFILES = {"h264": ("High", "High 10"), "hevc": ("Main", "Main 10")}
+"""Profiles (8-bit, 10-bit) set on a video stream built from an input's stream, whose own profile it copies."""
 
 
 def default_container(template: str | Path) -> str:
@@ -170,14 +199,21 @@ def _reason(error: Exception) -> str:
 
 
 def _add_streams(container, source, width: int, height: int, settings: EncodeSettings, output: OutputSettings,
-                 picture: PictureFormat, packing: Layout | None = None, carry: bool = True):
+                 picture: PictureFormat, packing: Layout | None = None, spherical: bool = False, carry: bool = True):
     """The encoded video stream (``source``'s rate and time base, ``picture``'s format and colour tags,
-    ``packing``'s stereo tags) and, if ``carry``, the carried audio/subtitle streams."""
+    ``packing``'s stereo tags; with ``spherical``, built from ``source``'s stream to keep its side
+    data) and, if ``carry``, the carried audio/subtitle streams."""
     if width % 2 or height % 2:
         raise UserError(f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even.")
     source_video = source.streams.video[0]
     rate = source_video.average_rate or source_video.guessed_rate or Fraction(25)
-    video = container.add_stream(settings.codec, rate=rate)
+    if spherical:
+        video = container.add_stream_from_template(source_video)
+        context = video.codec_context
+        context.extradata, context.bit_rate, context.framerate = None, 0, rate  # the encoder's own, CRF rate control
+        context.profile = _PROFILES[source_video.codec_context.name][picture.deep]
+    else:
+        video = container.add_stream(settings.codec, rate=rate)
     video.width, video.height, video.pix_fmt = width, height, picture.pix_fmt
     video.time_base = source_video.time_base
     context = video.codec_context
@@ -255,10 +291,12 @@ class VideoWriter:
 
 @contextlib.contextmanager
 def video_writer(target: str | Path, template: str | Path, width: int, height: int, settings: EncodeSettings,
-                 output: OutputSettings = OutputSettings(), packing: Layout | None = None) -> Iterator[VideoWriter]:
+                 output: OutputSettings = OutputSettings(), packing: Layout | None = None,
+                 same_packing: bool = False) -> Iterator[VideoWriter]:
     """A writer for ``target`` (in ``output.container``) with the frame rate, time base, bit depth and
     colour tags of ``template``'s first video stream, carrying ``template``'s audio (and subtitle,
-    unless ``output.subtitles`` is off) streams; ``packing`` (a two-view layout) tags it as stereo.
+    unless ``output.subtitles`` is off) streams; ``packing`` (a two-view layout) tags it as stereo,
+    and ``same_packing`` (it is the input's) lets it keep the input's spherical metadata.
 
     ``target`` must differ from ``template``: inputs are never overwritten.
     """
@@ -266,9 +304,11 @@ def video_writer(target: str | Path, template: str | Path, width: int, height: i
     if target.resolve() == template.resolve():
         raise UserError(f"The output '{target}' is the input file; choose another --out.")
     picture = picture_format(template, settings)
+    spherical = same_packing and _spherical_input(template) == settings.codec
+    options = {"strict": "unofficial"} if spherical and output.container == "mp4" else {}  # movenc writes sv3d/st3d only then
     with av.open(str(template)) as source, atomic_path(target) as temporary:
-        with av.open(str(temporary), "w", format=CONTAINERS[output.container]) as container:
-            video, carried = _add_streams(container, source, width, height, settings, output, picture, packing)
+        with av.open(str(temporary), "w", format=CONTAINERS[output.container], options=options) as container:
+            video, carried = _add_streams(container, source, width, height, settings, output, picture, packing, spherical)
             others = [source.streams[i] for i in carried]
             packets = iter(source.demux(others)) if others else iter(())
             writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base, picture)

@@ -105,7 +105,7 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         packed_out = anaglyph_out = None
         if packed_path is not None:
             packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output,
-                                                          packing=packed_layout))
+                                                          packing=packed_layout, same_packing=packed_layout == source.layout))
             result.outputs.append(packed_path)
         if anaglyph_path is not None:
             anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode, output))
