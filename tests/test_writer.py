@@ -11,6 +11,7 @@ import pytest
 
 from comfortkit.synth import ShotSpec, generate_clip
 
+from conftest import shared_data
 from test_cli_analyze import comfort
 
 EYE_W, EYE_H = 320, 180
@@ -61,8 +62,13 @@ def luma_and_tags(path: Path) -> tuple[np.ndarray, dict, str]:
         return luma.copy(), tags, stream.codec_context.pix_fmt
 
 
-def test_main10_input_repositions_to_10_bits_with_its_colour_tags(sbs_clip, tmp_path, cache_dir):
-    clip = main10_copy(sbs_clip.path, tmp_path / "hdr_sbs.mkv")
+@pytest.fixture(scope="module")
+def main10_clip(sbs_clip, tmp_path_factory) -> Path:
+    return main10_copy(sbs_clip.path, tmp_path_factory.mktemp("main10") / "hdr_sbs.mkv")
+
+
+def test_main10_input_repositions_to_10_bits_with_its_colour_tags(main10_clip, tmp_path, cache_dir):
+    clip = main10_clip
     luma_in, tags_in, _ = luma_and_tags(clip)
     assert tags_in == HDR_TAGS and len(np.unique(luma_in)) > 256
     out = tmp_path / "moved"
@@ -77,6 +83,13 @@ def test_main10_input_repositions_to_10_bits_with_its_colour_tags(sbs_clip, tmp_
     # same matrix and range on the way in and out: no level shift (a range or depth slip moves it by 10 %+)
     assert abs(float(luma_out[core].mean()) - float(luma_in[core].mean())) < 0.02 * float(luma_in[core].mean())
     assert (out / "hdr_sbs.anaglyph.mkv").is_file()
+
+
+def test_an_encoder_without_10_bits_is_refused_for_main10_input_before_decoding(main10_clip, tmp_path, cache_dir):
+    out = tmp_path / "moved"
+    result = comfort("reposition", str(main10_clip), "-o", str(out), "--layout", "sbs", "--codec", "mpeg4", cache=cache_dir)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "cannot write yuv420p10le" in " ".join(result.stderr.split()) and not out.exists()
 
 
 @pytest.mark.parametrize("container, out_layout, origin", [("mkv", "sbs", "stereo_mode=left_right"),
@@ -131,3 +144,17 @@ def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_
     assert after["STEREO3D"][:4] == (2).to_bytes(4, "little")  # AV_STEREO3D_TOPBOTTOM, as the input's packing
     assert "metadata is not kept" in " ".join(result.stderr.split())  # the second run changed the packing
     assert "SPHERICAL" not in spherical_side_data(flat / "congo.sbs.mp4")
+
+
+def test_spatial_video_is_written_full_side_by_side_and_tagged(tmp_path, cache_dir):
+    clip = shared_data("video", "mvhevc_spatial_160x120.mp4")  # two 160x120 HEVC layers
+    out = tmp_path / "moved"
+    result = comfort("reposition", str(clip), "-o", str(out), "--anaglyph", "none", "--preset", "ultrafast", cache=cache_dir)
+    assert result.returncode == 0, result.stderr
+    written = out / "mvhevc_spatial_160x120.sbs.mp4"
+    with av.open(str(written)) as container:
+        assert (container.streams.video[0].width, container.streams.video[0].height) == (320, 120)  # each eye at full width
+    report = tmp_path / "report"
+    assert comfort("analyze", str(written), "-o", str(report), cache=cache_dir).returncode == 0
+    layout = json.loads((report / "summary.json").read_text())["layout"]
+    assert layout["name"] == "sbs" and layout["how"] == "container metadata (Stereo3D side data)"
