@@ -77,7 +77,8 @@ def reposition(
     output = OutputSettings(container or default_container(input), subtitles=not no_subtitles)
     if not dry_run and not isinstance(source, PhotoSource):
         packed_size, anaglyph_size = output_sizes(source, packed)
-        check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output)
+        check_output(input, [packed_size] if method == "none" else [packed_size, anaglyph_size], encode, output,
+                     packing=packed, same_packing=packed == source.layout)
     settings = AnalysisSettings(display=chosen.display, budget=chosen["budget.rule"], matcher=matcher, matcher_weights=weights,
                                 layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
                                 matching_width_px=width, cut_frames=read_cuts(cuts, source), cut_threshold=cut_threshold, cache_root=cache_dir,

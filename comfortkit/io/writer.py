@@ -20,11 +20,12 @@ What players need to show it right:
   other than a display matrix, so an mp4 ``st3d`` box cannot be made from nothing, and libx265
   writes no frame-packing SEI: an mp4 encoded with libx265 carries no stereo tag;
 - **spherical metadata** (VR180/360 input): the input stream's own side data (AV_PKT_DATA_SPHERICAL
-  and STEREO3D, which movenc.c writes as ``sv3d``/``st3d`` and matroskaenc.c as ``Projection`` and
-  ``StereoMode``) is carried by building the video stream from the input's stream
-  (``add_stream_from_template``, which copies its codec parameters and their side data). That
-  ties the encoder to the input's codec (libx264 for H.264, libx265 for HEVC) and holds only when
-  the output keeps the input's packing; ``output_warnings`` says when it cannot be kept.
+  and STEREO3D, which movenc.c writes as ``sv3d``/``st3d``) is carried by building the video stream
+  from the input's stream (``add_stream_from_template``, which copies its codec parameters and
+  their side data). That ties the encoder to the input's codec (libx264 for H.264, libx265 for
+  HEVC), holds only when the output keeps the input's packing, and only in mp4: a stream built so
+  loses the global-header flag, and the Matroska muxer then finds no parameter sets when its
+  header is written. ``output_warnings`` says when the metadata cannot be kept.
 """
 
 from __future__ import annotations
@@ -129,14 +130,15 @@ def output_warnings(template: str | Path, settings: EncodeSettings, output: Outp
     unless the input's own tags are kept) and the input's spherical metadata (another encoder or packing)."""
     warnings = []
     spherical = _spherical_input(template)
-    kept = spherical is not None and same_packing and spherical == settings.codec
+    kept = _spherical_setup(template, settings, output, same_packing)[0]
     if output.container == "mp4" and settings.codec != "libx264" and not kept:
         warnings.append(f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes "
                         "the frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv")
     if spherical is not None and not kept:
-        why = "a different packing" if not same_packing else f"--codec {settings.codec}"
-        warnings.append(f"the input's spherical (VR) metadata is not kept with {why}: it is carried only by {spherical} "
-                        "into the input's packing; players will show the output as flat video")
+        why = ("Matroska output" if output.container == "mkv" else "a different packing" if not same_packing
+               else f"--codec {settings.codec}")
+        warnings.append(f"the input's spherical (VR) metadata is not kept with {why}: it is carried only into an mp4 "
+                        f"file encoded by {spherical} in the input's packing; players will show the output as flat video")
     return warnings
 
 
@@ -171,18 +173,22 @@ def dropped_subtitles(template: str | Path, output: OutputSettings) -> int:
         return len(source.streams.subtitles)
 
 
-def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: EncodeSettings, output: OutputSettings) -> None:
-    """Open the encoder and the muxer with every setting, for each frame size, before any frame is decoded.
+def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: EncodeSettings, output: OutputSettings,
+                 packing: Layout | None = None, same_packing: bool = False) -> None:
+    """Open the encoder and the muxer with every setting, for each frame size, before any frame is decoded;
+    the first size is the packed output's, opened with ``video_writer``'s ``packing`` and ``same_packing``.
 
     Raises a one-sentence UserError for an odd size, an encoder that refuses its options or the
     pixel format (10 bits for a deeper input), or an input stream the container cannot hold.
     """
     picture = picture_format(template, settings)
+    spherical, options = _spherical_setup(template, settings, output, same_packing)
     with av.open(str(template)) as source:
-        for width, height in sizes:
+        for index, (width, height) in enumerate(sizes):
+            tags = (packing, spherical) if index == 0 else (None, False)
             for carry in (False, True):  # the encoder alone first, so a failure is blamed on the right part
-                with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container]) as container:
-                    _add_streams(container, source, width, height, settings, output, picture, carry=carry)
+                with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container], options=options if index == 0 else {}) as container:
+                    _add_streams(container, source, width, height, settings, output, picture, *tags, carry=carry)
                     try:
                         container.start_encoding()
                     except (ValueError, av.error.FFmpegError) as error:
@@ -192,6 +198,12 @@ def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: E
                         raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} {picture.pix_fmt} video into "
                                         f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
                                         f"({_reason(error)}); try --codec libx264 --preset medium.") from None
+
+
+def _spherical_setup(template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool) -> tuple[bool, dict]:
+    """Whether the packed output keeps the input's spherical side data (mp4 only), and the muxer options that takes."""
+    spherical = output.container == "mp4" and same_packing and _spherical_input(template) == settings.codec
+    return spherical, {"strict": "unofficial"} if spherical else {}  # movenc writes sv3d/st3d only then
 
 
 def _reason(error: Exception) -> str:
@@ -304,8 +316,7 @@ def video_writer(target: str | Path, template: str | Path, width: int, height: i
     if target.resolve() == template.resolve():
         raise UserError(f"The output '{target}' is the input file; choose another --out.")
     picture = picture_format(template, settings)
-    spherical = same_packing and _spherical_input(template) == settings.codec
-    options = {"strict": "unofficial"} if spherical and output.container == "mp4" else {}  # movenc writes sv3d/st3d only then
+    spherical, options = _spherical_setup(template, settings, output, same_packing)
     with av.open(str(template)) as source, atomic_path(target) as temporary:
         with av.open(str(temporary), "w", format=CONTAINERS[output.container], options=options) as container:
             video, carried = _add_streams(container, source, width, height, settings, output, picture, packing, spherical)

@@ -1,7 +1,8 @@
 """Re-rendering a stereo video with its ZDP trajectory: one decode, HIT per frame, packed and anaglyph outputs.
 
 Views are shifted at the size they are written at (a half-SBS output at its stored N/2 width,
-the anaglyph at the unsqueezed N x H), never shifted and then rescaled, so Δ stays exact.
+the anaglyph at the unsqueezed N x H), never shifted and then rescaled, so Δ stays exact. Input
+deeper than 8 bits is shifted as 16-bit RGB into a 10-bit packed output; the anaglyph is 8-bit.
 """
 
 from __future__ import annotations
