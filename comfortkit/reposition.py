@@ -236,7 +236,8 @@ def prepare_reposition(
     output = OutputSettings(container or ("mp4" if photos else default_container(input)), subtitles=subtitles)
     if not dry_run and not photos:
         packed_size, anaglyph_size = output_sizes(source, packed)
-        check_output(input, [packed_size] if method == NO_ANAGLYPH else [packed_size, anaglyph_size], encode, output)
+        check_output(input, [packed_size] if method == NO_ANAGLYPH else [packed_size, anaglyph_size], encode, output,
+                     packing=packed, same_packing=packed == source.layout)
     analysis_settings = AnalysisSettings(
         display=chosen.display,
         budget=chosen["budget.rule"],

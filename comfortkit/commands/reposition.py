@@ -53,7 +53,7 @@ def reposition(
     report/zdp_nuke.csv and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
-    from comfortkit.io.writer import dropped_subtitles  # numpy, OpenCV, PyAV: loaded only when the command runs
+    from comfortkit.io.writer import dropped_subtitles, output_warnings  # numpy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.reposition import prepare_reposition
 
     job = prepare_reposition(input, recipe, out, dry_run=dry_run, out_layout=out_layout, codec=codec, crf=crf, preset=preset,
@@ -71,6 +71,8 @@ def reposition(
     if job.writes_video:
         if dropped := dropped_subtitles(input, job.output):
             console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
+        for warning in output_warnings(input, job.encode, job.output, same_packing=job.packed_layout == job.source.layout):
+            console.print(f"[yellow]warning:[/] {warning}")
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
             rendered, result = job.render(plan, on_frame=lambda done: bar.update(task, completed=done))

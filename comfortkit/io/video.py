@@ -207,13 +207,23 @@ def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | N
     here: swscale's direct 10-bit to rgb24 path drops about one level in seven (measured: 201 of
     234 green levels survive on a Main10 clip), which is banding the matcher would see.
     """
-    deep = frame.format.components[0].bits > 8
+    deep = is_deep(frame)
     target = "rgb48le" if deep else "rgb24"
     if width is None:
         rgb = frame.to_ndarray(format=target)
     else:
         rgb = frame.reformat(width=width, height=height, format=target, interpolation=interpolation).to_ndarray()
-    return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8) if deep else rgb
+    return rgb48_to_rgb24(rgb) if deep else rgb
+
+
+def is_deep(frame: av.VideoFrame) -> bool:
+    """Whether the frame's samples have more than 8 bits (HEVC Main10, PQ/HLG)."""
+    return frame.format.components[0].bits > 8
+
+
+def rgb48_to_rgb24(rgb: np.ndarray) -> np.ndarray:
+    """16-bit RGB rounded to 8 bits (v * 255 / 65535, to nearest)."""
+    return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8)
 
 
 def frame_thumbnail_bgr(frame: av.VideoFrame, max_width: int) -> np.ndarray:
@@ -305,11 +315,13 @@ class StereoSource:
         return self.eyes(first, second)
 
     def stored_views(self, decoded: DecodedFrame) -> tuple[np.ndarray, np.ndarray]:
-        """(left, right) RGB views as coded in the file (squeezed views stay squeezed)."""
+        """(left, right) RGB views as coded in the file (squeezed views stay squeezed): uint8, or uint16
+        (``rgb48le``) for samples deeper than 8 bits, which the packed output keeps."""
+        rgb = "rgb48le" if is_deep(decoded.frame) else "rgb24"
         if decoded.right_frame is not None:
-            first, second = decoded.frame.to_ndarray(format="rgb24"), decoded.right_frame.to_ndarray(format="rgb24")
+            first, second = decoded.frame.to_ndarray(format=rgb), decoded.right_frame.to_ndarray(format=rgb)
         else:
-            first, second = self.layout.split(decoded.frame.to_ndarray(format="rgb24"))
+            first, second = self.layout.split(decoded.frame.to_ndarray(format=rgb))
         return self.eyes(first, second)
 
     def eyes(self, first, second) -> tuple:

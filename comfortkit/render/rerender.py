@@ -1,7 +1,8 @@
 """Re-rendering a stereo video with its ZDP trajectory: one decode, HIT per frame, packed and anaglyph outputs.
 
 Views are shifted at the size they are written at (a half-SBS output at its stored N/2 width,
-the anaglyph at the unsqueezed N x H), never shifted and then rescaled, so Δ stays exact.
+the anaglyph at the unsqueezed N x H), never shifted and then rescaled, so Δ stays exact. Input
+deeper than 8 bits is shifted as 16-bit RGB into a 10-bit packed output; the anaglyph is 8-bit.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import cv2
 import numpy as np
 
 from comfortkit.io.layout import Layout
-from comfortkit.io.video import DecodeLog, StereoSource
+from comfortkit.io.video import DecodeLog, StereoSource, is_deep, rgb48_to_rgb24
 from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.hit import shift_views
@@ -92,12 +93,14 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
     with contextlib.ExitStack() as stack:
         packed_out = anaglyph_out = None
         if packed_path is not None:
-            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output))
+            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output,
+                                                          packing=packed_layout, same_packing=packed_layout == source.layout))
             result.outputs.append(packed_path)
         if anaglyph_path is not None:
             anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode, output))
             result.outputs.append(anaglyph_path)
-        packed_frame = np.empty((packed_size[1], packed_size[0], 3), np.uint8) if packed_out else None
+        depth = np.uint16 if packed_out and packed_out.picture.deep else np.uint8
+        packed_frame = np.empty((packed_size[1], packed_size[0], 3), depth) if packed_out else None
         halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
         for decoded in source.frames(log):
             left, right = source.stored_views(decoded)
@@ -106,8 +109,10 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
                 packed_out.write(packed_frame, decoded.frame.pts)
             if anaglyph_out is not None:
-                anaglyph_out.write(anaglyph(*wide_views(left, right, halves, eye_size, settings),
-                                            anaglyph_method), decoded.frame.pts)
+                wide = wide_views(left, right, halves, eye_size, settings)
+                if wide[0].dtype == np.uint16:  # the anaglyph is 8-bit: a viewing aid, not a master
+                    wide = tuple(rgb48_to_rgb24(view) for view in wide)
+                anaglyph_out.write(anaglyph(*wide, anaglyph_method), decoded.frame.pts)
             result.frames += 1
             if on_frame:
                 on_frame(result.frames)
