@@ -26,6 +26,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from comfortkit.decode_record import DecodeRecord
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.segments import SegmentedDecode
 from comfortkit.synth import ShotSpec, generate_clip
@@ -42,7 +43,7 @@ def make_film(shots: int) -> Path:
     return path
 
 
-def timed_run(film: Path, cache: Path, decode_pass=None) -> tuple[float, dict, list]:
+def timed_run(film: Path, cache: Path, decode_pass=None) -> tuple[float, DecodeRecord, list]:
     start = time.perf_counter()
     result = analyze(film, AnalysisSettings(cache_root=cache), decode_pass=decode_pass)
     return time.perf_counter() - start, result.cache.load_decode(), [(s.start_frame, s.end_frame, s.verdict) for s in result.shots]
@@ -107,7 +108,7 @@ def main() -> None:
         shutil.rmtree(scratch, ignore_errors=True)
     assert pool_decode == single_decode and dask_decode == single_decode, "segments differ from the single pass"
     assert pool_shots == single_shots and dask_shots == single_shots
-    frames = single_decode["frame_count"]
+    frames = single_decode.frame_count
     numbers = {
         "film": film.name, "frames": frames, "duration_s": frames / 24.0, "shots_found": len(single_shots),
         "segments_for_2_workers": 6, "single_pass_s": round(single_s, 2), "workers_2_s": round(pool_s, 2),

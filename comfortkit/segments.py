@@ -25,6 +25,7 @@ import numpy as np
 
 from comfortkit import __version__
 from comfortkit.comfort.frame_stats import FrameStats
+from comfortkit.decode_record import DecodeRecord
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
 from comfortkit.io.video import ON_GRID_TOLERANCE, DecodedFrame, DecodeLog, StereoSource, VideoInfo, _log_missing_tail
@@ -71,7 +72,7 @@ class SegmentTask:
 
 @dataclass
 class SegmentRecord:
-    """A segment's share of the decode record (JSON-ready) and the frames it matched."""
+    """A segment's share of the decode record (JSON-ready, cached as is) and the frames it matched."""
 
     decode: dict
     matched: list[tuple[FrameStats, np.ndarray, np.ndarray, FrameQC | None]] = field(default_factory=list)
@@ -182,7 +183,7 @@ def _segment_frames(info: VideoInfo, segment: Segment, errors: list[str]) -> Ite
         errors.append(f"segment at frame {segment.first_frame} decoded {found} of its {len(segment.pts)} frames")
 
 
-def merge_segments(records: list[dict], info: VideoInfo, cut_threshold: float) -> dict | None:
+def merge_segments(records: list[dict], info: VideoInfo) -> DecodeRecord | None:
     """The single pass's decode record from the segments' (None if one met a decode error)."""
     records = sorted(records, key=lambda r: r["first_frame"])
     if any(r["errors"] for r in records):
@@ -203,8 +204,9 @@ def merge_segments(records: list[dict], info: VideoInfo, cut_threshold: float) -
     log = DecodeLog()
     step_s = 1.0 / info.fps
     _log_missing_tail(info, len(times_s), records[-1]["last_time_s"] + step_s, step_s, log)
-    return {"frame_count": len(times_s), "frame_times_s": times_s, "cut_frames": cuts_from_changes(info.fps, frames, changed),
-            "errors": log.errors, "missing_frames": log.missing_frames, "comfortkit": __version__, "eye_signals": signals}
+    return DecodeRecord(frame_count=len(times_s), frame_times_s=times_s, cut_frames=cuts_from_changes(info.fps, frames, changed),
+                        errors=log.errors, missing_frames=[tuple(run) for run in log.missing_frames], comfortkit=__version__,
+                        eye_signals=signals)
 
 
 @dataclass(frozen=True)
@@ -220,20 +222,20 @@ class SegmentedDecode:
         if not (isinstance(self.workers, int) and self.workers >= 1):
             raise UserError(f"--workers must be a whole number of processes >= 1, not {self.workers}.")
 
-    def __call__(self, source: StereoSource, settings, matcher, search: SearchRange, cache, stats: dict[int, FrameStats],
-                 on_frame: Callable[[int, int], None] | None) -> dict:
+    def __call__(self, source: StereoSource, settings, matcher, search: SearchRange, cache,
+                 measured: dict[int, tuple[FrameStats, FrameQC | None]], on_frame: Callable[[int, int], None] | None) -> DecodeRecord:
         from comfortkit.pipeline import _decode_and_match, analysed_frame
 
         plan = plan_segments(source, segment_count(source, self.workers), self.starts)
         if plan is None or len(plan) == 1 and self.starts is None:
-            return _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
+            return _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
         fps, total = source.info.fps, sum(s.frame_count for s in plan)
         records, tasks = [], []
         for segment in plan:
             analysed = [i for i in range(segment.first_frame, segment.first_frame + segment.frame_count)
                         if analysed_frame(i, fps, settings.analysis_fps)]
-            cached = {i: entry for i in analysed if (entry := cache.load_frame(i)) is not None}
-            stats.update(cached)
+            cached = {i: entry for i in analysed if (entry := cache.load_frame(i, settings.qc)) is not None}
+            measured.update(cached)
             record = cache.load_segment(segment.name)
             if record is not None and len(cached) == len(analysed):
                 records.append(record)  # finished by an earlier run
@@ -243,14 +245,14 @@ class SegmentedDecode:
         for result in self._run(tasks):
             for stats_, thumbnail, disparity_pct, frame_qc in result.matched:
                 cache.store_frame(stats_, thumbnail, disparity_pct, frame_qc)
-                stats[stats_.frame] = stats_
+                measured[stats_.frame] = (stats_, frame_qc)
             cache.store_segment(f"segment_{result.decode['first_frame']:07d}_{result.decode['frame_count']:07d}", result.decode)
             records.append(result.decode)
             done += result.decode["frame_count"]
             if on_frame:
                 on_frame(done, total)
-        merged = merge_segments(records, source.info, settings.cut_threshold)
-        return merged if merged is not None else _decode_and_match(source, settings, matcher, search, cache, stats, on_frame)
+        merged = merge_segments(records, source.info)
+        return merged if merged is not None else _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
 
     def _run(self, tasks: list[SegmentTask]) -> Iterator[SegmentRecord]:
         """Records as the tasks finish (in any order)."""

@@ -10,6 +10,7 @@ from scenedetect import ContentDetector
 from scenedetect.detector import FlashFilter
 from scenedetect.common import FrameTimecode
 
+from comfortkit.constants import CUT_THRESHOLD
 from comfortkit.editorial import EDIT_SUFFIXES, read_edit_cuts
 from comfortkit.errors import UserError
 from comfortkit.timecode import Clock
@@ -38,7 +39,7 @@ class CutDetector:
     ``threshold`` and ``min_shot_frames`` are ContentDetector's ``threshold`` and ``min_scene_len``.
     """
 
-    def __init__(self, fps: float, threshold: float = 27.0, min_shot_frames: int = MIN_SHOT_FRAMES):
+    def __init__(self, fps: float, threshold: float = CUT_THRESHOLD, min_shot_frames: int = MIN_SHOT_FRAMES):
         self.fps = fps
         self._detector = ContentDetector(threshold=threshold, min_scene_len=min_shot_frames, filter_mode=FlashFilter.Mode.MERGE)
         self.cut_frames: list[int] = []
@@ -49,7 +50,7 @@ class CutDetector:
         self.cut_frames.extend(int(c.frame_num) for c in cuts if int(c.frame_num) > 0)
 
     @classmethod
-    def changes(cls, fps: float, threshold: float = 27.0) -> "CutDetector":
+    def changes(cls, fps: float, threshold: float = CUT_THRESHOLD) -> "CutDetector":
         """A detector without a shortest shot: ``cut_frames`` lists every frame whose change from the
         previous fed frame reaches ``threshold`` (what ``cuts_from_changes`` turns into cuts)."""
         return cls(fps, threshold, min_shot_frames=0)

@@ -13,11 +13,15 @@ from pathlib import Path
 
 import pytest
 
+from comfortkit.comfort import BUDGET_RULES
+from comfortkit.geometry import DISPLAY_PRESETS
+from comfortkit.matchers import MATCHERS
 from comfortkit.synth import ShotSpec, generate_clip
 
 
-FRAME_COLUMNS = ["frame", "time_s", "shot", "disp_p1_pct", "disp_p50_pct", "disp_p99_pct", "behind_share", "valid_share",
-                 "angle_p1_deg", "angle_p99_deg"]
+FRAME_COLUMNS = ["frame", "time_s", "timecode", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct",
+                 "disp_p99_pct", "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg"]
+"""The first columns of frames.csv, in the README's order."""
 SHOT_COLUMNS = ["shot", "start_frame", "end_frame", "start_s", "end_s", "disp_p1_pct", "disp_p50_pct", "disp_p99_pct",
                 "behind_share", "jump_pct", "verdict", "reasons"]
 
@@ -43,7 +47,7 @@ def test_outputs_follow_the_contract(two_shot_clip, tmp_path, cache_dir):
     result = comfort("analyze", str(two_shot_clip.path), "-o", str(out), "--analysis-fps", "4", cache=cache_dir)
     assert result.returncode == 0, result.stderr
     frames = rows(out / "frames.csv")
-    assert list(frames[0])[: len(FRAME_COLUMNS)] == FRAME_COLUMNS or set(FRAME_COLUMNS) <= set(frames[0])
+    assert list(frames[0])[: len(FRAME_COLUMNS)] == FRAME_COLUMNS
     assert [int(r["frame"]) for r in frames] == list(range(0, 48, 6))
     shots = rows(out / "shots.csv")
     assert set(SHOT_COLUMNS) <= set(shots[0])
@@ -56,10 +60,23 @@ def test_outputs_follow_the_contract(two_shot_clip, tmp_path, cache_dir):
     assert [s["verdict"] for s in summary["shots"]] == [s["verdict"] for s in shots]
     # venus pushed 30 px (4.7 %W at 640) back: far beyond Sky's 2 %W behind limit.
     assert shots[0]["verdict"] == "fail" and "behind" in shots[0]["reasons"]
-    for name in ("depth_script.png", "shot_001.png", "shot_002.png"):
+    flagged = [f"shot_{int(s['shot']):03d}.png" for s in shots if s["verdict"] != "ok"]
+    assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == flagged
+    for name in ("depth_script.png", "contact_sheet.png", *flagged):
         data = (out / "report" / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
     assert not list(out.rglob("*.part*")), "no temporary file is left behind"
+
+
+def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir):
+    for sheets, expected in (("all", ["shot_001.png", "shot_002.png"]), ("none", [])):
+        out = tmp_path / sheets
+        result = comfort("analyze", str(two_shot_clip.path), "-o", str(out), "--sheets", sheets, cache=cache_dir)
+        assert result.returncode == 0, result.stderr
+        assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == expected
+        assert (out / "report" / "contact_sheet.png").exists()
+    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--sheets", "some", cache=cache_dir),
+                         "--sheets must be")
 
 
 def test_a_rerun_reuses_the_cache_and_a_lost_entry_is_recomputed(two_shot_clip, tmp_path, cache_dir):
@@ -174,11 +191,13 @@ def test_fail_on_sets_the_exit_status(two_shot_clip, tmp_path, cache_dir):
 def test_listings(cache_dir):
     displays = comfort("displays", cache=cache_dir)
     assert displays.returncode == 0
-    for name in ("cinema", "tv-65", "tv-55", "monitor-27", "laptop-15", "phone-6"):
+    for name in DISPLAY_PRESETS:  # the headset too (it is listed differently: its width comes from the content)
         assert name in displays.stdout
     assert "1.439" in displays.stdout  # 65" 16:9 is 1.439 m wide
     budgets = comfort("budgets", "--display", "tv-65", cache=cache_dir)
-    assert budgets.returncode == 0 and "zone-of-comfort" in budgets.stdout and "3.03" in budgets.stdout
+    assert budgets.returncode == 0 and all(name in budgets.stdout for name in BUDGET_RULES) and "3.03" in budgets.stdout
+    matchers = comfort("matchers", cache=cache_dir)
+    assert matchers.returncode == 0 and all(name in matchers.stdout for name in MATCHERS)
 
 
 def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_shot_clip, tmp_path, cache_dir):

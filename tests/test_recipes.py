@@ -1,6 +1,7 @@
 """Recipes: shipped ones load, every key is validated by name, unknown keys are errors; `comfort recipes`."""
 
 import math
+from pathlib import Path
 
 import pytest
 import typer
@@ -10,10 +11,21 @@ from comfortkit.commands.recipes import recipes_app
 from comfortkit.errors import UserError
 from comfortkit.recipe import SCHEMA, load_recipe, parse_recipe, shipped_recipe_names
 
-SHIPPED = ["behind-screen", "cinema", "one-degree", "pop-out", "tv-sky"]
+SHIPPED = sorted(path.stem for path in (Path(__file__).resolve().parents[1] / "recipes").glob("*.toml"))
+"""The checkout's recipes/*.toml: a new recipe is tested without editing this file."""
 
 
-def test_every_shipped_recipe_loads_with_its_intent():
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_recipe_loads_with_sane_limits_and_settings(name):
+    recipe = load_recipe(name)
+    assert recipe.name == name and recipe["description"]
+    limits = recipe.limits
+    assert 0 <= limits.front_max_pct and 0 < limits.behind_max_pct <= recipe.display.divergence_pct + 1e-9
+    assert recipe.trajectory_settings().behind_max_pct == limits.behind_max_pct
+    assert recipe.encode_settings().codec == recipe["render.codec"]
+
+
+def test_shipped_recipes_are_found_and_keep_their_intent():
     assert shipped_recipe_names() == SHIPPED
     sky = load_recipe("tv-sky")
     assert (sky.limits.front_max_pct, sky.limits.behind_max_pct, sky.limits.total_max_pct) == (1.0, 2.0, 3.0)
@@ -73,9 +85,9 @@ def test_schema_documents_every_key():
 
 
 def test_recipes_command_lists_and_shows(monkeypatch):
-    from comfortkit.console import console
+    from comfortkit.console import listing
 
-    monkeypatch.setattr(console, "width", 200)  # no wrapping of the table cells
+    monkeypatch.setattr(listing, "width", 200)  # the listings' console (stdout): no wrapping of the table cells
     app = typer.Typer()
     app.add_typer(recipes_app, name="recipes")
     runner = CliRunner()
@@ -89,3 +101,16 @@ def test_recipes_command_lists_and_shows(monkeypatch):
     assert "budget.behind_max_pct" in shown.output and "one-degree" in shown.output
     bad = runner.invoke(app, ["recipes", "show", "nope"])
     assert isinstance(bad.exception, UserError)
+
+
+def test_a_bad_anaglyph_method_is_an_error_naming_the_key_when_the_recipe_is_used():
+    # recipe.py imports nothing of render/: the method is checked by reposition.py, before any frame is decoded
+    from comfortkit.reposition import anaglyph_method
+
+    recipe = parse_recipe('[render]\nanaglyph = "purple"\n', "bad", "test")
+    with pytest.raises(UserError, match=r"render\.anaglyph.*'purple'"):
+        anaglyph_method(recipe)
+    assert anaglyph_method(recipe, "gray") == "gray"  # --anaglyph overrides the recipe's
+    assert anaglyph_method(parse_recipe("", "plain", "test")) == "dubois"
+    with pytest.raises(UserError, match="Unknown anaglyph method 'purple'"):
+        anaglyph_method(recipe, "purple")

@@ -50,7 +50,7 @@ def single_pass(intra_clip, tmp_path_factory):
                          ids=["on-cuts", "before-cuts", "after-cuts", "mid-shot", "first-and-last-frame"])
 def test_segment_boundaries_give_the_single_pass(intra_clip, single_pass, tmp_path, starts):
     segmented = outputs(intra_clip.path, tmp_path / "cache", tmp_path / "out", SegmentedDecode(starts=starts))
-    assert segmented["decode"]["cut_frames"] == single_pass["decode"]["cut_frames"] and 16 in single_pass["decode"]["cut_frames"]
+    assert segmented["decode"].cut_frames == single_pass["decode"].cut_frames and 16 in single_pass["decode"].cut_frames
     assert segmented == single_pass
 
 

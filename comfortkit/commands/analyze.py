@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
@@ -12,12 +11,16 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from comfortkit import constants
+from comfortkit.commands.common import analyze_with_progress, read_cuts, warn_about_input
 from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
                                          DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
                                          ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.qc.limits import QCLimits
+from comfortkit.report import SHEETS
+from comfortkit.writing import ensure_writable_folder
 
 if TYPE_CHECKING:
     from comfortkit.io.video import StereoSource
@@ -26,53 +29,8 @@ if TYPE_CHECKING:
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
 
-def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
-    """Create ``folder`` if needed and prove a file can be written there, or say why not (naming ``option``)."""
-    if folder.exists() and not folder.is_dir():
-        raise UserError(f"The output folder '{folder}' is a file; choose another with {option}.")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
-            pass
-    except OSError as error:
-        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
-
-
-def read_cuts(path: Optional[Path], source: StereoSource | None) -> Optional[tuple[int, ...]]:
-    """The --cuts file's cut frames, read before anything is decoded (an edit's timecodes mapped with the
-    opened ``source``'s rate and start timecode); None without --cuts."""
-    from comfortkit.shots import read_cut_list
-    from comfortkit.timecode import Clock
-
-    if path is None:
-        return None
-    clock = Clock.of_file(source.info.fps, source.info.timecode) if source is not None else None
-    return tuple(read_cut_list(path, clock))
-
-
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None,
-                          decode_pass=None) -> Analysis:
-    """``pipeline.analyze`` (of the opened ``source`` if given; ``decode_pass``: segments.SegmentedDecode) with a task on the rich progress ``bar``."""
-    from comfortkit.pipeline import analyze as run_analysis
-
-    task = bar.add_task("analysing", total=None)
-    return run_analysis(input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source,
-                        decode_pass=decode_pass)
-
-
-def warn_about_input(analysis: Analysis) -> None:
-    """Warnings on the input: stereo metadata the pictures contradict, decode errors, missing frames, cut-list problems."""
-    if analysis.source.layout_warning:
-        console.print(f"[yellow]warning:[/] {escape(analysis.source.layout_warning)}")
-    warn_decode_problems(analysis.decode_errors + analysis.warnings, analysis.missing_frames)
-
-
-def warn_decode_problems(errors: list[str], missing_frames: list[tuple[int, int]]) -> None:
-    """Decode errors and the frame ranges that never decoded, as warnings."""
-    for error in errors:
-        console.print(f"[yellow]warning:[/] {escape(error)}")
-    for first, last in missing_frames:
-        console.print(f"[yellow]warning:[/] frames {first}–{last} could not be decoded and are missing from the analysis")
+QcLimitOption = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False)
+"""Declared once, outside the signature: its help lists the QC limits' names."""
 
 
 def analyze(
@@ -93,20 +51,23 @@ def analyze(
     width: int = WidthOption,
     cuts: Optional[Path] = CutsOption,
     cut_threshold: float = CutThresholdOption,
-    max_jump_pct: float = typer.Option(2.0, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
+    max_jump_pct: float = typer.Option(constants.MAX_JUMP_PCT, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
     cache_dir: Optional[Path] = CacheDirOption,
+    sheets: str = typer.Option("flagged", "--sheets", help="Full shot sheets (report/shot_NNN.png) for: flagged (warn/fail) shots, all or none; "
+                                                             "report/contact_sheet.png always shows every shot."),
     fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
     no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
     workers: int = typer.Option(1, "--workers", help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler (tcp://host:port) to send the segments to; the input must be readable at the same path on every worker. Needs comfortkit[cluster].", show_default=False),
-    qc_limit: list[str] = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler (tcp://host:port) to send the segments to; the input must be readable at the same path on every worker. Needs the extra comfortkit\\[cluster].", show_default=False),
+    qc_limit: list[str] = QcLimitOption,
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
 
     Disparity is signed, d = x_L - x_R (+ in front), in %W of the per-eye width; angles in degrees
-    for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png, report/index.html and
-    report/shots.otio + report/markers.edl (for the editor) to --out. A catalogue (several inputs, a folder
-    of videos or a manifest .csv) gets one such folder per title under --out and catalogue.csv.
+    for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png (depth script, contact
+    sheet, shot sheets), report/index.html and report/shots.otio + report/markers.edl (for the editor) to --out.
+    A catalogue (several inputs, a folder of videos or a manifest .csv) gets one such folder per title under
+    --out and catalogue.csv.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.catalogue import read_titles
@@ -117,6 +78,8 @@ def analyze(
 
     if fail_on not in ("never", "warn", "fail"):
         raise UserError(f"--fail-on must be warn, fail or never, not '{fail_on}'.")
+    if sheets not in SHEETS:
+        raise UserError(f"--sheets must be {', '.join(SHEETS)}, not '{sheets}'.")
     if sample == bool(inputs):
         raise UserError("Give an input video (or a catalogue), or --sample for the built-in clip.")
     titles = read_titles(inputs or [])
@@ -129,7 +92,7 @@ def analyze(
                                 analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
     if titles is not None:
-        worst = _analyze_catalogue(titles, settings, out or Path("catalogue.comfort"), decode_pass,
+        worst = _analyze_catalogue(titles, settings, out or Path("catalogue.comfort"), sheets, decode_pass,
                                    lambda name: display_from_options(name, screen_width_m, viewing_distance_m, eye_separation_m))
         _exit_for(worst, fail_on)
         return
@@ -138,14 +101,14 @@ def analyze(
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     settings = replace(settings, cut_frames=read_cuts(cuts, source))
-    prepare_cache_root(settings.cache_root)
+    prepare_cache_root(settings.cache_root)  # once the cut list is read: a missing one leaves nothing behind
     ensure_writable_folder(out_dir)
     from comfortkit.synth import SAMPLE_SHOTS, generate_clip
 
     if sample:
         console.print("Rendering the sample clip (tsukuba, venus, teddy; exact ground truth)…")
         input = generate_clip(out_dir / "sample_hsbs.mp4", SAMPLE_SHOTS).path
-    result = _analyze_title(input, settings, source, out_dir, decode_pass)
+    result = _analyze_title(input, settings, source, out_dir, sheets, decode_pass)
     _exit_for(worst_verdict(s.verdict for s in result.shots), fail_on)
 
 
@@ -157,11 +120,12 @@ def _exit_for(worst: str, fail_on: str) -> None:
         raise typer.Exit(3)
 
 
-def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource | None, out_dir: Path, decode_pass) -> Analysis:
-    """Analyse one title and write its outputs to ``out_dir`` (summary.json last), listing its shots."""
+def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource | None, out_dir: Path, sheets: str,
+                   decode_pass) -> Analysis:
+    """Analyse one title and write its outputs to ``out_dir`` (summary.json last; shot sheets per ``sheets``), listing its shots."""
     from comfortkit.editorial import write_editorial
     from comfortkit.report.html import write_html_report
-    from comfortkit.report.plots import write_plots  # matplotlib: once every setting has been checked
+    from comfortkit.report.plots import sheet_shots, write_plots  # matplotlib: once every setting has been checked
     from comfortkit.report.tables import write_summary, write_tables
 
     with progress_bar() as bar:
@@ -169,10 +133,10 @@ def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource
         source = result.source
         console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
                       f"eye {source.eye_width_px}x{source.eye_height_px} px")
-        plots = bar.add_task("writing report", total=len(result.shots) + 1)
+        plots = bar.add_task("writing report", total=len(sheet_shots(result, sheets)) + 1)
         written = write_tables(result, out_dir)
         bar.advance(plots)
-        written += write_plots(result, out_dir / "report", on_shot=lambda: bar.advance(plots))
+        written += write_plots(result, out_dir / "report", sheets, on_shot=lambda: bar.advance(plots))
         written += write_html_report(result, out_dir / "report") + write_editorial(result, out_dir / "report")
         written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
     warn_about_input(result)
@@ -184,7 +148,7 @@ def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource
     return result
 
 
-def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, decode_pass, display_named) -> str:
+def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, sheets: str, decode_pass, display_named) -> str:
     """Every unfinished title into its own folder under ``out_root``, then catalogue.csv; the worst verdict.
 
     All titles are opened and their settings checked before the first frame of any is decoded.
@@ -213,7 +177,7 @@ def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, decod
             console.print(f"{title.name}: finished by an earlier run ({folder / 'summary.json'}), skipped")
             continue
         ensure_writable_folder(folder)
-        _analyze_title(title.path, own, source, folder, decode_pass)
+        _analyze_title(title.path, own, source, folder, sheets, decode_pass)
     rows = [catalogue_row(title, finished_summary(out_root / title.name)) for title, _, _ in planned]
     console.print(f"Wrote {write_catalogue(rows, out_root)} ({len(rows)} titles)")
     return worst_verdict(row["verdict"] for row in rows)

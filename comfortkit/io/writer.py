@@ -6,6 +6,26 @@ Every setting (encoder, options, sizes, container, carried streams) can be check
 The output keeps the input's video time base and every frame's timestamp, and copies the packets
 of the input's audio and subtitle streams unchanged (no re-encode), interleaved by time. The file
 appears only when complete (comfortkit.writing.atomic_path).
+
+What players need to show it right:
+
+- **depth and colour**: input deeper than 8 bits (HEVC Main10, PQ/HLG) is written as yuv420p10le
+  (libx264: High 10; libx265: Main 10) from 16-bit RGB frames, and the input's colour tags
+  (primaries, transfer, matrix, range) go on the encoder, which writes them into the bitstream's
+  VUI and the muxer into Matroska ``Colour`` / mp4 ``colr``;
+- **packing**: a packed stereo output carries Matroska ``StereoMode`` (.mkv, from the stream's
+  ``stereo_mode`` tag: libavformat/matroskaenc.c) and, with libx264, a frame-packing arrangement
+  SEI (x264's ``frame-packing``: 3 side by side, 4 top-bottom; left view first) that decoders
+  export as AVStereo3D side data, in either container. PyAV 18 cannot attach stream side data
+  other than a display matrix, so an mp4 ``st3d`` box cannot be made from nothing, and libx265
+  writes no frame-packing SEI: an mp4 encoded with libx265 carries no stereo tag;
+- **spherical metadata** (VR180/360 input): the input stream's own side data (AV_PKT_DATA_SPHERICAL
+  and STEREO3D, which movenc.c writes as ``sv3d``/``st3d``) is carried by building the video stream
+  from the input's stream (``add_stream_from_template``, which copies its codec parameters and
+  their side data). That ties the encoder to the input's codec (libx264 for H.264, libx265 for
+  HEVC), holds only when the output keeps the input's packing, and only in mp4: a stream built so
+  loses the global-header flag, and the Matroska muxer then finds no parameter sets when its
+  header is written. ``output_warnings`` says when the metadata cannot be kept.
 """
 
 from __future__ import annotations
@@ -21,7 +41,8 @@ import av
 import numpy as np
 
 from comfortkit.errors import UserError
-from comfortkit.writing import atomic_path
+from comfortkit.io.layout import Layout
+from comfortkit.writing import atomic_path, refuse_input_as_output
 
 INTERLEAVE_AHEAD_S = 0.5
 """Audio/subtitle packets are muxed up to this far ahead of the last video frame written."""
@@ -29,6 +50,13 @@ INTERLEAVE_AHEAD_S = 0.5
 
 CONTAINERS = {"mp4": "mp4", "mkv": "matroska"}
 """Output containers by file extension: their FFmpeg muxer names."""
+
+DEEP_PIX_FMT = "yuv420p10le"
+"""Pixel format of the output of an input deeper than 8 bits."""
+_MKV_STEREO_MODE = {"sbs": "left_right", "tab": "top_bottom"}
+"""Matroska StereoMode tag values (left view first) by packing."""
+_X264_FRAME_PACKING = {"sbs": 3, "tab": 4}
+"""x264 ``frame-packing`` values (H.264 frame_packing_arrangement_type) by packing."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +90,75 @@ class OutputSettings:
             raise UserError(f"--container must be {' or '.join(CONTAINERS)}, not '{self.container}'.")
 
 
+@dataclass(frozen=True)
+class PictureFormat:
+    """How the output's samples are coded: its pixel format and the input's colour tags (FFmpeg enum values)."""
+
+    pix_fmt: str = "yuv420p"
+    color_primaries: int = 2  # 2 = unspecified
+    color_trc: int = 2
+    colorspace: int = 2
+    color_range: int = 0  # 0 = unspecified
+
+    @property
+    def deep(self) -> bool:
+        """Frames go in as 16-bit RGB (``rgb48le``) rather than ``rgb24``."""
+        return self.pix_fmt != "yuv420p"
+
+
+def picture_format(template: str | Path, settings: EncodeSettings) -> PictureFormat:
+    """The input's colour tags, and yuv420p10le for an input deeper than 8 bits (else yuv420p).
+
+    Raises a UserError when the input is deeper than 8 bits and the encoder cannot write 10 bits.
+    """
+    with av.open(str(template)) as source:
+        context = source.streams.video[0].codec_context
+        tags = dict(color_primaries=int(context.color_primaries), color_trc=int(context.color_trc),
+                    colorspace=int(context.colorspace), color_range=int(context.color_range))
+        bits = context.format.components[0].bits if context.format is not None else 8
+    if bits <= 8:
+        return PictureFormat(**tags)
+    formats = {f.name for f in av.codec.Codec(settings.codec, "w").video_formats or ()}
+    if DEEP_PIX_FMT not in formats:
+        raise UserError(f"The input has {bits}-bit samples, but encoder '{settings.codec}' cannot write {DEEP_PIX_FMT}; "
+                        "use --codec libx264 (High 10) or libx265 (Main 10) to keep them.")
+    return PictureFormat(DEEP_PIX_FMT, **tags)
+
+
+def output_warnings(template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool) -> list[str]:
+    """Sentences for what the packed output cannot carry: its stereo tag (an mp4 not encoded by libx264,
+    unless the input's own tags are kept) and the input's spherical metadata (another encoder or packing)."""
+    warnings = []
+    spherical = _spherical_input(template)
+    kept = _spherical_setup(template, settings, output, same_packing)[0]
+    if output.container == "mp4" and settings.codec != "libx264" and not kept:
+        warnings.append(f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes "
+                        "the frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv")
+    if spherical is not None and not kept:
+        why = ("Matroska output" if output.container == "mkv" else "a different packing" if not same_packing
+               else f"--codec {settings.codec}")
+        warnings.append(f"the input's spherical (VR) metadata is not kept with {why}: it is carried only into an mp4 "
+                        f"file encoded by {spherical} in the input's packing; players will show the output as flat video")
+    return warnings
+
+
+def _spherical_input(template: str | Path) -> str | None:
+    """The encoder that can carry ``template``'s spherical side data (its codec's libx264/libx265), or None when it has none."""
+    with av.open(str(template)) as source:
+        stream = source.streams.video[0]
+        try:
+            frame = next(source.decode(stream))
+        except (StopIteration, av.error.FFmpegError):
+            return None
+        if frame.side_data.get(av.sidedata.sidedata.Type.SPHERICAL) is None:
+            return None
+        return _PROFILES.get(stream.codec_context.name) and av.codec.Codec(stream.codec_context.name, "w").name
+
+
+_PROFILES = {"h264": ("High", "High 10"), "hevc": ("Main", "Main 10")}
+"""Profiles (8-bit, 10-bit) set on a video stream built from an input's stream, whose own profile it copies."""
+
+
 def default_container(template: str | Path) -> str:
     """``mkv`` for a Matroska or WebM input (it may hold what mp4 cannot: SRT/ASS subtitles, PCM audio), else ``mp4``."""
     with av.open(str(template)) as source:
@@ -76,26 +173,37 @@ def dropped_subtitles(template: str | Path, output: OutputSettings) -> int:
         return len(source.streams.subtitles)
 
 
-def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: EncodeSettings, output: OutputSettings) -> None:
-    """Open the encoder and the muxer with every setting, for each frame size, before any frame is decoded.
+def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: EncodeSettings, output: OutputSettings,
+                 packing: Layout | None = None, same_packing: bool = False) -> None:
+    """Open the encoder and the muxer with every setting, for each frame size, before any frame is decoded;
+    the first size is the packed output's, opened with ``video_writer``'s ``packing`` and ``same_packing``.
 
     Raises a one-sentence UserError for an odd size, an encoder that refuses its options or the
-    pixel format, or an input stream the container cannot hold.
+    pixel format (10 bits for a deeper input), or an input stream the container cannot hold.
     """
+    picture = picture_format(template, settings)
+    spherical, options = _spherical_setup(template, settings, output, same_packing)
     with av.open(str(template)) as source:
-        for width, height in sizes:
+        for index, (width, height) in enumerate(sizes):
+            tags = (packing, spherical) if index == 0 else (None, False)
             for carry in (False, True):  # the encoder alone first, so a failure is blamed on the right part
-                with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container]) as container:
-                    _add_streams(container, source, width, height, settings, output, carry)
+                with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container], options=options if index == 0 else {}) as container:
+                    _add_streams(container, source, width, height, settings, output, picture, *tags, carry=carry)
                     try:
                         container.start_encoding()
                     except (ValueError, av.error.FFmpegError) as error:
                         if carry:
                             raise UserError(f"The input's audio or subtitle streams cannot go into an {output.container} "
                                             f"file ({_reason(error)}); write Matroska with --container mkv.") from None
-                        raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} yuv420p video into "
+                        raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} {picture.pix_fmt} video into "
                                         f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
                                         f"({_reason(error)}); try --codec libx264 --preset medium.") from None
+
+
+def _spherical_setup(template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool) -> tuple[bool, dict]:
+    """Whether the packed output keeps the input's spherical side data (mp4 only), and the muxer options that takes."""
+    spherical = output.container == "mp4" and same_packing and _spherical_input(template) == settings.codec
+    return spherical, {"strict": "unofficial"} if spherical else {}  # movenc writes sv3d/st3d only then
 
 
 def _reason(error: Exception) -> str:
@@ -103,19 +211,36 @@ def _reason(error: Exception) -> str:
 
 
 def _add_streams(container, source, width: int, height: int, settings: EncodeSettings, output: OutputSettings,
-                 carry: bool = True):
-    """The encoded video stream (``source``'s rate and time base) and, if ``carry``, the carried audio/subtitle streams."""
+                 picture: PictureFormat, packing: Layout | None = None, spherical: bool = False, carry: bool = True):
+    """The encoded video stream (``source``'s rate and time base, ``picture``'s format and colour tags,
+    ``packing``'s stereo tags; with ``spherical``, built from ``source``'s stream to keep its side
+    data) and, if ``carry``, the carried audio/subtitle streams."""
     if width % 2 or height % 2:
         raise UserError(f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even.")
     source_video = source.streams.video[0]
     rate = source_video.average_rate or source_video.guessed_rate or Fraction(25)
-    video = container.add_stream(settings.codec, rate=rate)
-    video.width, video.height, video.pix_fmt = width, height, "yuv420p"
+    if spherical:
+        video = container.add_stream_from_template(source_video)
+        context = video.codec_context
+        context.extradata, context.bit_rate, context.framerate = None, 0, rate  # the encoder's own, CRF rate control
+        context.profile = _PROFILES[source_video.codec_context.name][picture.deep]
+    else:
+        video = container.add_stream(settings.codec, rate=rate)
+    video.width, video.height, video.pix_fmt = width, height, picture.pix_fmt
     video.time_base = source_video.time_base
-    video.codec_context.time_base = source_video.time_base
+    context = video.codec_context
+    context.time_base = source_video.time_base
+    context.color_primaries, context.color_trc = picture.color_primaries, picture.color_trc
+    context.colorspace, context.color_range = picture.colorspace, picture.color_range
     video.options = {"crf": str(settings.crf), "preset": settings.preset}
     if settings.codec == "libx265":
         video.options["x265-params"] = "log-level=error"  # x265 prints its banner and settings to stderr
+    if packing is not None:
+        kind = "sbs" if packing.columns == 2 else "tab"
+        if output.container == "mkv":
+            video.metadata["stereo_mode"] = _MKV_STEREO_MODE[kind]
+        if settings.codec == "libx264":
+            video.options["x264-params"] = f"frame-packing={_X264_FRAME_PACKING[kind]}"
     kinds = () if not carry else ("audio", "subtitle") if output.subtitles else ("audio",)
     carried = {}
     for stream in (s for s in source.streams if s.type in kinds):
@@ -131,19 +256,25 @@ def _add_streams(container, source, width: int, height: int, settings: EncodeSet
 class VideoWriter:
     """Frames go in as RGB arrays with their input timestamps; other streams follow along."""
 
-    def __init__(self, container, video, carried: list, packets: Iterator, input_time_base: Fraction) -> None:
+    def __init__(self, container, video, carried: list, packets: Iterator, input_time_base: Fraction,
+                 picture: PictureFormat) -> None:
         self._container, self._video, self._carried, self._packets = container, video, carried, packets
         self._time_base = input_time_base
         self._pending = None
-        self.frames_written = 0
+        self.picture = picture
 
     def write(self, rgb: np.ndarray, pts: int | None) -> None:
-        """Encode one HxWx3 uint8 frame shown at ``pts`` (in the input video stream's time base)."""
-        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        """Encode one HxWx3 frame (uint8, or uint16 for a deep ``picture``) shown at ``pts`` (input video time base)."""
+        picture = self.picture
+        rgb_frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb48le" if rgb.dtype == np.uint16 else "rgb24")
+        # converted here, with the matrix and range the tags state (the encoder's own conversion assumes limited range)
+        frame = rgb_frame.reformat(format=picture.pix_fmt, dst_colorspace=picture.colorspace or None,
+                                   dst_color_range=picture.color_range or None)
         frame.pts, frame.time_base = pts, self._time_base
+        frame.color_primaries, frame.color_trc = picture.color_primaries, picture.color_trc
+        frame.colorspace, frame.color_range = picture.colorspace, picture.color_range
         for packet in self._video.encode(frame):
             self._container.mux(packet)
-        self.frames_written += 1
         if pts is not None:
             self._mux_carried_until(float(pts * self._time_base) + INTERLEAVE_AHEAD_S)
 
@@ -170,21 +301,24 @@ class VideoWriter:
 
 @contextlib.contextmanager
 def video_writer(target: str | Path, template: str | Path, width: int, height: int, settings: EncodeSettings,
-                 output: OutputSettings = OutputSettings()) -> Iterator[VideoWriter]:
-    """A writer for ``target`` (in ``output.container``) with the frame rate and time base of
-    ``template``'s first video stream, carrying ``template``'s audio (and subtitle, unless
-    ``output.subtitles`` is off) streams.
+                 output: OutputSettings = OutputSettings(), packing: Layout | None = None,
+                 same_packing: bool = False) -> Iterator[VideoWriter]:
+    """A writer for ``target`` (in ``output.container``) with the frame rate, time base, bit depth and
+    colour tags of ``template``'s first video stream, carrying ``template``'s audio (and subtitle,
+    unless ``output.subtitles`` is off) streams; ``packing`` (a two-view layout) tags it as stereo,
+    and ``same_packing`` (it is the input's) lets it keep the input's spherical metadata.
 
     ``target`` must differ from ``template``: inputs are never overwritten.
     """
     target, template = Path(target), Path(template)
-    if target.resolve() == template.resolve():
-        raise UserError(f"The output '{target}' is the input file; choose another --out.")
+    refuse_input_as_output(target, [template], "--out")
+    picture = picture_format(template, settings)
+    spherical, options = _spherical_setup(template, settings, output, same_packing)
     with av.open(str(template)) as source, atomic_path(target) as temporary:
-        with av.open(str(temporary), "w", format=CONTAINERS[output.container]) as container:
-            video, carried = _add_streams(container, source, width, height, settings, output)
+        with av.open(str(temporary), "w", format=CONTAINERS[output.container], options=options) as container:
+            video, carried = _add_streams(container, source, width, height, settings, output, picture, packing, spherical)
             others = [source.streams[i] for i in carried]
             packets = iter(source.demux(others)) if others else iter(())
-            writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base)
+            writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base, picture)
             yield writer
             writer._finish()

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from comfortkit.disparity import Disparity, SearchRange
+from comfortkit.constants import REPOSITION_PCT
+from comfortkit.disparity import Disparity, SearchRange, lands_in_right_view, right_view_x
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import shift_image_x
-from comfortkit.matchers.registry import register
 
 
-@register("raft", "RAFT-Stereo (range-free, signed), weights from --weights PATH; left-right checked")
 class RaftMatcher:
     """Iterative RAFT-Stereo on the given pair; px at the pair's width.
 
@@ -47,7 +46,6 @@ class RaftMatcher:
         return Disparity(px=forward, valid=_consistent(forward, backward, self.lr_tolerance_px) & _inside(forward, search))
 
 
-@register("raft-reposition", "RAFT-Stereo on the pair re-positioned by a fixed budget (default 2.9 %W), budget subtracted")
 class RaftRepositionMatcher:
     """The practitioner's baseline for one-sided checkpoints (seed paper, supplementary "re-position").
 
@@ -56,7 +54,7 @@ class RaftRepositionMatcher:
     Default 2.9 %W: 1° at three screen heights on 16:9 (3DC guideline, seed paper).
     """
 
-    def __init__(self, budget_pct: float = 2.9, **raft_options):
+    def __init__(self, budget_pct: float = REPOSITION_PCT, **raft_options):
         self.raft = RaftMatcher(**raft_options)
         self.budget_pct = budget_pct
 
@@ -69,11 +67,9 @@ class RaftRepositionMatcher:
 def _consistent(forward: np.ndarray, backward: np.ndarray, tolerance_px: float) -> np.ndarray:
     """Left pixels whose match ``x - d`` is inside the right view and whose right-view disparity agrees."""
     width = forward.shape[1]
-    target = np.arange(width, dtype=np.float32)[None, :] - forward
-    inside = (target >= 0) & (target <= width - 1)
-    columns = np.clip(np.rint(target), 0, width - 1).astype(np.intp)
+    columns = np.clip(np.rint(right_view_x(forward)), 0, width - 1).astype(np.intp)
     seen = np.take_along_axis(backward, columns, axis=1)
-    return inside & (np.abs(forward - seen) <= tolerance_px)
+    return lands_in_right_view(forward) & (np.abs(forward - seen) <= tolerance_px)
 
 
 def _inside(disparity: np.ndarray, search: SearchRange) -> np.ndarray:

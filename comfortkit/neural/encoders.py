@@ -98,7 +98,9 @@ class ContextEncoder(_Trunk):
         width = dims[2]
         self.layer4 = _stage(width, width, norm, 2)
         self.layer5 = _stage(width, width, norm, 2)
-        residual_head = lambda: nn.Sequential(ResidualBlock(width, width, norm), nn.Conv2d(width, hidden_dim, 3, padding=1))
+        def residual_head() -> nn.Sequential:
+            return nn.Sequential(ResidualBlock(width, width, norm), nn.Conv2d(width, hidden_dim, 3, padding=1))
+
         self.outputs08 = nn.ModuleList(residual_head() for _ in range(2))
         self.outputs16 = nn.ModuleList(residual_head() for _ in range(2))
         self.outputs32 = nn.ModuleList(nn.Conv2d(width, hidden_dim, 3, padding=1) for _ in range(2))
@@ -108,4 +110,5 @@ class ContextEncoder(_Trunk):
         x08 = self.trunk(x)
         x16 = self.layer4(x08)
         x32 = self.layer5(x16)
-        return [[head(x) for head in heads] for x, heads in ((x08, self.outputs08), (x16, self.outputs16), (x32, self.outputs32))]
+        levels = ((x08, self.outputs08), (x16, self.outputs16), (x32, self.outputs32))
+        return [[head(x) for head in heads] for x, heads in levels]

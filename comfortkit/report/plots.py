@@ -1,4 +1,7 @@
-"""Report pictures (matplotlib, Agg): the whole-video depth script and one sheet per shot.
+"""Report pictures: the whole-video depth script, a contact sheet of every shot and shot sheets.
+
+The depth script and shot sheets are drawn with matplotlib (Agg); the contact sheet is composed
+from the cached thumbnails with OpenCV, so it costs about a millisecond a shot.
 
 Colours: red = in front of the screen (d > 0), blue = behind (d < 0), as in depth scripts.
 """
@@ -18,11 +21,21 @@ from matplotlib.colors import TwoSlopeNorm  # noqa: E402
 from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT  # noqa: E402
 from comfortkit.comfort.scoring import ShotScore  # noqa: E402
 from comfortkit.pipeline import Analysis  # noqa: E402
+from comfortkit.report import SHEETS  # noqa: E402
 from comfortkit.report.qc_plots import draw_qc_panel, draw_qc_strip, sheet_figure  # noqa: E402
 from comfortkit.writing import atomic_path, remove_stale_temporaries  # noqa: E402
 
 FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
+MAX_LABELLED_SHOTS = 40
+"""The depth script names its shots only up to this many (beyond, the labels would overlap)."""
+SHEET_AXES = ((0.045, 0.12, 0.26, 0.62), (0.35, 0.12, 0.27, 0.62), (0.625, 0.12, 0.008, 0.62), (0.715, 0.12, 0.275, 0.62))
+"""Shot-sheet boxes (figure fractions): histogram, worst frame, its colour bar, angle over time. Fixed
+rather than constrained layout, which took a third of a sheet's time."""
+CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
+"""Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
+CONTACT_CAPTION_PX = 22
+"""Height of the verdict-coloured caption strip above each contact-sheet thumbnail."""
 
 
 def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
@@ -50,7 +63,7 @@ def _budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
 
 def _save(figure, path: Path) -> Path:
     with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=110, format="png")
+        figure.savefig(temporary, dpi=110, format="png", pil_kwargs={"compress_level": 1})  # 3x faster than level 6, ~15 % larger
     plt.close(figure)
     return path
 
@@ -65,12 +78,16 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     for n, (first, last) in enumerate(analysis.missing_frames):
         ax.axvspan(first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable")
     _budget_lines(ax, analysis)
-    top = ax.get_ylim()[1]
-    for shot in analysis.shots:
-        if shot.shot > 1:
-            ax.axvline(shot.start_frame / fps, color="gray", linewidth=0.8)
-        ax.axvspan(shot.start_s, shot.end_s, ymin=0.97, ymax=1.0, color=VERDICT_COLOURS[shot.verdict])
-        ax.text((shot.start_s + shot.end_s) / 2, top, f"shot {shot.shot}", ha="center", va="top", fontsize=7)
+    shots = analysis.shots
+    ax.vlines([s.start_frame / fps for s in shots[1:]], 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8)
+    for verdict, colour in VERDICT_COLOURS.items():  # one collection per verdict: fast for thousands of shots
+        spans = [(s.start_s, s.end_s - s.start_s) for s in shots if s.verdict == verdict]
+        if spans:
+            ax.broken_barh(spans, (0.97, 0.03), transform=ax.get_xaxis_transform(), color=colour)
+    if len(shots) <= MAX_LABELLED_SHOTS:
+        top = ax.get_ylim()[1]
+        for shot in shots:
+            ax.text((shot.start_s + shot.end_s) / 2, top, f"shot {shot.shot}", ha="center", va="top", fontsize=7)
     ax.set_xlim(0, end_s)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
@@ -83,11 +100,11 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
 
 def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     """Histogram against the budget, the worst frame with a signed disparity map, parallax over time."""
-    figure, (hist_ax, image_ax, time_ax), qc_cell = sheet_figure(analysis)
-    stats = [s for s in analysis.frame_stats if shot.start_frame <= s.frame <= shot.end_frame]
+    figure, (hist_ax, image_ax, colour_ax, time_ax), qc_cell = sheet_figure(analysis, SHEET_AXES)
+    frames = analysis.frames.rows(shot.start_frame, shot.end_frame)
     centres = (HISTOGRAM_EDGES_PCT[:-1] + HISTOGRAM_EDGES_PCT[1:]) / 2
-    if stats:
-        counts = np.sum([s.histogram for s in stats], axis=0).astype(np.float64)
+    if len(frames):
+        counts = np.sum(frames.histograms, axis=0).astype(np.float64)
         # Pool the 0.02 %W bins into 0.1 %W bars for readability.
         coarse = counts.reshape(-1, 5).sum(axis=1)
         x = centres.reshape(-1, 5).mean(axis=1)
@@ -115,15 +132,16 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
         finite = np.abs(disparity[np.isfinite(disparity)])
         limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
         overlay = image_ax.imshow(np.ma.masked_invalid(disparity), cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), alpha=0.6)
-        figure.colorbar(overlay, ax=image_ax, fraction=0.035, label="disparity (%W)")
+        figure.colorbar(overlay, cax=colour_ax, label="disparity (%W)")
+    else:
+        colour_ax.axis("off")
     image_ax.set_title(f"worst frame {shot.worst_frame} (red in front, blue behind)", fontsize=9)
     image_ax.axis("off")
 
-    if stats:
-        times = [s.time_s for s in stats]
+    if len(frames):
         display = analysis.display
-        time_ax.plot(times, display.parallax_angle_deg([s.disp_p99_pct for s in stats]), color=FRONT_COLOUR, marker=".", label="p99 angle")
-        time_ax.plot(times, display.parallax_angle_deg([s.disp_p1_pct for s in stats]), color=BEHIND_COLOUR, marker=".", label="p1 angle")
+        time_ax.plot(frames.time_s, frames.angle_p99_deg, color=FRONT_COLOUR, marker=".", label="p99 angle")
+        time_ax.plot(frames.time_s, frames.angle_p1_deg, color=BEHIND_COLOUR, marker=".", label="p1 angle")
         limits = analysis.limits
         for pct, colour in ((limits.front_max_pct, FRONT_COLOUR), (-limits.behind_max_pct, BEHIND_COLOUR)):
             if math.isfinite(pct):
@@ -135,16 +153,72 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     time_ax.legend(fontsize=7)
     time_ax.grid(alpha=0.3)
     reasons = "\n".join(shot.reasons) if shot.reasons else "within budget"
-    figure.suptitle(reasons, fontsize=8, x=0.01, ha="left")
+    figure.suptitle(reasons, fontsize=7, x=0.01, y=0.99, ha="left", va="top")
     if qc_cell is not None:
         draw_qc_panel(figure, qc_cell, analysis, shot)
     return _save(figure, path)
 
 
-def write_plots(analysis: Analysis, report_dir: Path, on_shot=None) -> list[Path]:
-    """depth_script.png and one shot_NNN.png per shot; shot sheets of an earlier run beyond them are removed."""
-    paths = [depth_script(analysis, report_dir / "depth_script.png")]
-    for shot in analysis.shots:
+def _contact_tile(analysis: Analysis, shot: ShotScore, width: int, height: int) -> np.ndarray:
+    """The shot's worst frame (RGB) under a verdict-coloured strip with its number, verdict and p1..p99."""
+    import cv2
+
+    caption_px = CONTACT_CAPTION_PX
+    tile = np.full((height + caption_px, width, 3), 255, dtype=np.uint8)
+    preview = analysis.cache.load_preview(shot.worst_frame)
+    if preview is not None:
+        tile[caption_px:] = cv2.resize(preview[0], (width, height), interpolation=cv2.INTER_AREA)
+    colour = tuple(int(VERDICT_COLOURS[shot.verdict][i : i + 2], 16) for i in (1, 3, 5))
+    tile[:caption_px] = colour
+    extremes = f" {shot.disp_p1_pct:+.1f}..{shot.disp_p99_pct:+.1f}%W" if math.isfinite(shot.disp_p1_pct) else ""
+    cv2.putText(tile, f"{shot.shot} {shot.verdict.upper()}{extremes}", (4, caption_px - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                (255, 255, 255), 1, cv2.LINE_AA)
+    return tile
+
+
+def contact_sheets(analysis: Analysis, report_dir: Path, columns: int = CONTACT_COLUMNS, rows: int = CONTACT_ROWS) -> list[Path]:
+    """Every shot's worst frame as a thumbnail with shot number, verdict colour and p1..p99 (%W), in
+    pages of ``columns`` x ``rows``: contact_sheet.png, then contact_sheet_2.png, ..."""
+    import cv2
+
+    from comfortkit.pipeline import PREVIEW_WIDTH_PX
+
+    width = PREVIEW_WIDTH_PX
+    height = max(2, int(round(width * analysis.source.eye_height_px / analysis.source.eye_width_px)))
+    per_page = columns * rows
+    gap = 4
+    paths = []
+    for page, first in enumerate(range(0, max(1, len(analysis.shots)), per_page), start=1):
+        tiles = [_contact_tile(analysis, shot, width, height) for shot in analysis.shots[first : first + per_page]]
+        across = min(columns, max(1, len(tiles)))
+        down = max(1, math.ceil(len(tiles) / across))
+        tile_h, tile_w = tiles[0].shape[:2] if tiles else (height, width)
+        sheet = np.full((down * (tile_h + gap) + gap, across * (tile_w + gap) + gap, 3), 255, dtype=np.uint8)
+        for n, tile in enumerate(tiles):
+            y, x = gap + (n // across) * (tile_h + gap), gap + (n % across) * (tile_w + gap)
+            sheet[y : y + tile_h, x : x + tile_w] = tile
+        path = report_dir / ("contact_sheet.png" if page == 1 else f"contact_sheet_{page}.png")
+        with atomic_path(path) as temporary:
+            ok, data = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+            Path(temporary).write_bytes(data.tobytes())
+        paths.append(path)
+    return paths
+
+
+def sheet_shots(analysis: Analysis, sheets: str) -> list[ShotScore]:
+    """The shots that get a full sheet under ``--sheets`` (flagged = warn or fail)."""
+    if sheets not in SHEETS:
+        raise ValueError(f"sheets must be one of {SHEETS}, not {sheets!r}")
+    if sheets == "none":
+        return []
+    return [s for s in analysis.shots if sheets == "all" or s.verdict != "ok"]
+
+
+def write_plots(analysis: Analysis, report_dir: Path, sheets: str = "flagged", on_shot=None) -> list[Path]:
+    """depth_script.png, the contact sheet(s) and the shot sheets ``sheets`` selects; ``on_shot()`` after each sheet."""
+    report_dir.mkdir(parents=True, exist_ok=True)
+    paths = [depth_script(analysis, report_dir / "depth_script.png"), *contact_sheets(analysis, report_dir)]
+    for shot in sheet_shots(analysis, sheets):
         paths.append(shot_sheet(analysis, shot, report_dir / f"shot_{shot.shot:03d}.png"))
         if on_shot:
             on_shot()
