@@ -22,8 +22,9 @@ from comfortkit.errors import UserError
 from comfortkit.qc.frame import FrameQC
 from comfortkit.writing import atomic_path, write_text_atomic
 
-CACHE_FORMAT = 3
-"""3: frames carry the between-the-eyes QC measures (qc/frame.py), the decode record the eye signals."""
+CACHE_FORMAT = 4
+"""3: frames carry the between-the-eyes QC measures (qc/frame.py), the decode record the eye signals;
+4: the QC measures carry the per-channel colour fit (qc/colour.py) that ``correct.colour`` applies."""
 
 
 def default_cache_root() -> Path:

@@ -1,4 +1,4 @@
-"""Recipes: a display, a comfort budget, a placement goal, optimiser and render settings, in one TOML file.
+"""Recipes: a display, a comfort budget, a placement goal, optimiser, render settings and eye corrections, in one TOML file.
 
 Shipped recipes live in ``recipes/*.toml`` (installed as ``comfortkit/recipes`` package data, found
 beside the package in a checkout). Every key is checked against :data:`SCHEMA`: a wrong
@@ -108,6 +108,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "crf": Key(int, 18, "Constant rate factor (lower = better quality, larger files).", lambda value: 0 <= value <= 63,
                    "an integer from 0 to 63"),
         "preset": Key(str, "medium", "Encoder speed preset (x264/x265 names: ultrafast ... veryslow)."),
+    },
+    "correct": {  # comfortkit/corrections.py; off by default: a reposition changes only the depth unless asked
+        "vertical": Key(bool, False, "Remove the right eye's vertical offset (QC vertical_px), per shot, in the HIT's warp."),
+        "roll": Key(bool, False, "Remove the right eye's roll about the frame centre (QC roll_deg), per shot, in the HIT's warp."),
+        "scale": Key(bool, False, "Remove the right eye's magnification (QC scale_pct), per shot, in the HIT's warp."),
+        "colour": Key(bool, False, "Match the right eye's colour to the left per shot: gain and offset per channel in linear "
+                      "light, fitted on matched pixels."),
+        "swap": Key(bool, False, "Swap back the eyes of shots the QC finds swapped (eyes_swapped)."),
+        "delay": Key(bool, False, "Delay the early eye by the QC's eye delay in whole frames (the shot's first frame is "
+                     "repeated; reported)."),
     },
 }
 

@@ -62,6 +62,7 @@ def reposition(
     from comfortkit.pipeline import AnalysisSettings
     from comfortkit.recipe import load_recipe
     from comfortkit.render.anaglyph import METHODS
+    from comfortkit.render.eye_corrections import EyeCorrections
     from comfortkit.render.rerender import output_sizes, rerender
 
     chosen = load_recipe(recipe)
@@ -84,6 +85,7 @@ def reposition(
                                 qc_limits=chosen.qc_limits)
     prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_dir)
+    from comfortkit.corrections import enabled_corrections, plan_corrections, swapped_shots
     from comfortkit.render.plan import render_plan  # matplotlib and the renderer: once every setting has been checked
     from comfortkit.editorial import write_editorial
     from comfortkit.report.html import write_html_report
@@ -92,10 +94,11 @@ def reposition(
     with progress_bar() as bar:
         analysis = analyze_with_progress(input, settings, bar, source)
     warn_about_input(analysis)
-    plan, frame_plan, _ = render_plan(analysis, chosen)
+    corrections = plan_corrections(analysis, enabled_corrections(chosen))
+    plan, frame_plan, _ = render_plan(analysis, chosen, swapped_shots(corrections))
     limits = chosen.limits
     title = f"ZDP plan: {source.info.path.name} · recipe {chosen.name} · {chosen.display.describe()} · budget {limits.rule}"
-    written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s)
+    written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s, corrections)
     written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
     if not dry_run and isinstance(source, PhotoSource):
         written += _reposition_photos(source, frame_plan, out_dir, method)
@@ -107,7 +110,8 @@ def reposition(
             task = bar.add_task("rendering", total=analysis.frame_count)
             result = rerender(source, frame_plan, out_dir / f"{stem}.sbs{suffix}", packed,
                               None if method == "none" else out_dir / f"{stem}.anaglyph{suffix}", method, encode, output,
-                              on_frame=lambda done: bar.update(task, completed=done))
+                              on_frame=lambda done: bar.update(task, completed=done),
+                              corrections=EyeCorrections(corrections, source.eye_width_px, source.eye_height_px) if corrections else None)
         written += result.outputs
         for kind in ("sbs", "anaglyph"):  # videos of an earlier run this one replaced (other container, no anaglyph)
             for stale in {out_dir / f"{stem}.{kind}.{ext}" for ext in CONTAINERS} - set(result.outputs):

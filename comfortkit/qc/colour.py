@@ -31,6 +31,10 @@ class ColourMatch:
     colour_delta_e2000: float
     sharpness_ratio: float
     reason: str = ""
+    colour_fit: tuple[float, ...] = ()
+    """Orthogonal-regression fit, per channel in linear light, of the left eye from the right on the matched
+    pixels: ``left = gain * right + offset``; (gain R, G, B, offset R, G, B), empty when not measured.
+    What ``correct.colour`` applies to the right eye."""
 
 
 def warped_right(right_rgb: np.ndarray, disparity: Disparity, interpolation: int = cv2.INTER_LINEAR) -> tuple[np.ndarray, np.ndarray]:
@@ -59,7 +63,26 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
     luma_ratio = float((right_linear @ BT709_LUMA).mean() / max(1e-9, (left_linear @ BT709_LUMA).mean()))
     lab = [colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)]
     delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
-    return ColourMatch(luma_ratio, delta_e, sharpness_ratio(left_rgb, right_rgb, disparity, matched))
+    return ColourMatch(luma_ratio, delta_e, sharpness_ratio(left_rgb, right_rgb, disparity, matched),
+                       colour_fit=gain_offset_fit(left_linear, right_linear))
+
+
+def gain_offset_fit(left_linear: np.ndarray, right_linear: np.ndarray) -> tuple[float, ...]:
+    """(gain R, G, B, offset R, G, B) of ``left = gain * right + offset`` per channel (values 0..1).
+
+    Orthogonal (total least squares) regression: both eyes carry grain and warp errors, which
+    would bias an ordinary least-squares gain towards 0 (regression dilution).
+    """
+    gains, offsets = [], []
+    for channel in range(3):
+        x, y = right_linear[:, channel], left_linear[:, channel]
+        covariance = np.cov(x, y)
+        eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+        direction = eigenvectors[:, int(np.argmax(eigenvalues))]
+        gain = float(direction[1] / direction[0]) if abs(direction[0]) > 1e-12 else float("nan")
+        gains.append(gain)
+        offsets.append(float(y.mean() - gain * x.mean()))
+    return tuple(gains + offsets)
 
 
 def sharpness_ratio(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, matched: np.ndarray) -> float:

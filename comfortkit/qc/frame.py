@@ -32,13 +32,15 @@ class FrameQC:
     order_votes_in: int
     order_votes_swapped: int
     reason: str = ""
+    colour_fit: tuple[float, ...] = ()
+    """ColourMatch.colour_fit (6 numbers; not a frames.csv column)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def columns(cls) -> list[str]:
-        return [f.name for f in fields(cls) if f.name not in ("frame", "reason")]
+        return [f.name for f in fields(cls) if f.name not in ("frame", "reason", "colour_fit")]
 
 
 def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, eye_height_px: int) -> FrameQC:
@@ -50,4 +52,5 @@ def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity:
     votes = order_votes(left_rgb, disparity)
     reason = "; ".join(r for r in (geometry.reason, colour.reason) if r)
     return FrameQC(frame, geometry.vertical_px, geometry.vertical_p95_px, geometry.roll_deg, geometry.scale_pct, geometry.keystone,
-                   geometry.inliers, colour.luma_ratio, colour.colour_delta_e2000, colour.sharpness_ratio, *votes, reason)
+                   geometry.inliers, colour.luma_ratio, colour.colour_delta_e2000, colour.sharpness_ratio, *votes, reason,
+                   colour.colour_fit)

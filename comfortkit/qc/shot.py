@@ -62,7 +62,10 @@ def shot_qc(shot: Shot, frames: list[FrameQC], signals: dict[str, np.ndarray] | 
         for name in ("dy_left_px", "dy_right_px", "change_left", "change_right"):
             shot_signals[name] = np.where(first, np.nan, shot_signals[name])
         if inside.any():
-            not_3d_share = float(not_3d_frames(shot_signals)["not_3d"].mean())
+            faults = not_3d_frames(shot_signals)
+            not_3d_share = float(faults["not_3d"].mean())
+            for name in ("dy_left_px", "dy_right_px"):  # a frozen eye's frame (e.g. one a delay correction repeats) has no timing
+                shot_signals[name] = np.where(faults["frozen"], np.nan, shot_signals[name])
         delay, why = eye_delay_frames(shot_signals["dy_left_px"], shot_signals["dy_right_px"])
         if why:
             missing.append(f"eye delay: {why}")

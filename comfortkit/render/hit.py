@@ -19,6 +19,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from comfortkit.render.align import corrected_hit_affine
+
 
 def hit_affine(translation_px: float, crop_px: float, eye_width_px: int, eye_height_px: int,
                source_size: tuple[int, int], output_size: tuple[int, int]) -> np.ndarray:
@@ -40,7 +42,8 @@ def hit_affine(translation_px: float, crop_px: float, eye_width_px: int, eye_hei
 def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_px: int, eye_height_px: int,
                 crop_px: float = 0.0, output_size: tuple[int, int] | None = None,
                 window_left_px: float = 0.0, window_right_px: float = 0.0,
-                out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+                out: tuple[np.ndarray, np.ndarray] | None = None,
+                right_correction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Both views after HIT by Δ = ``shift_px`` (px at N), optional crop and floating window.
 
     ``output_size`` is (width, height) of each output view (default: the input view's size);
@@ -48,14 +51,20 @@ def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_
     the right eye's right edge; ``out``: two arrays of that size to write into (e.g. the halves of
     a packed frame, from Layout.split). Without a crop the views are resized (if asked) and
     translated by a 6-tap Lanczos-3 filter; with one, a single cubic affine warp does it all.
+    ``right_correction``: the right eye's alignment (render/align.py, 3x3); with it each eye is
+    one Lanczos-4 affine warp that also does the shift, crop and resize (still one resampling).
     """
     size = output_size or (left.shape[1], left.shape[0])
     targets = out or (None, None)
     shifted = []
-    for view, translation, target in ((left, -shift_px / 2.0, targets[0]), (right, shift_px / 2.0, targets[1])):
-        if crop_px:
+    interpolation = cv2.INTER_CUBIC if right_correction is None else cv2.INTER_LANCZOS4
+    for view, translation, target, correction in ((left, -shift_px / 2.0, targets[0], None),
+                                                  (right, shift_px / 2.0, targets[1], right_correction)):
+        if crop_px or right_correction is not None:
             matrix = hit_affine(translation, crop_px, eye_width_px, eye_height_px, (view.shape[1], view.shape[0]), size)
-            warped = cv2.warpAffine(view, matrix, size, flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP,
+            if correction is not None:
+                matrix = corrected_hit_affine(matrix, correction, (view.shape[1], view.shape[0]), eye_width_px, eye_height_px)
+            warped = cv2.warpAffine(view, matrix, size, flags=interpolation | cv2.WARP_INVERSE_MAP,
                                     borderMode=cv2.BORDER_CONSTANT, borderValue=0)
             if target is not None:
                 np.copyto(target, warped)

@@ -11,26 +11,32 @@ from comfortkit.render.rerender import FramePlan
 from comfortkit.zdp import Trajectory, TrajectoryInput, plan_trajectory
 
 
-def trajectory_input(analysis: Analysis, recipe: Recipe) -> tuple[TrajectoryInput, np.ndarray]:
+def trajectory_input(analysis: Analysis, recipe: Recipe, swapped: frozenset[int] = frozenset()) -> tuple[TrajectoryInput, np.ndarray]:
     """The analysed frames with statistics (frames with too few valid pixels are left out) in px at N.
 
-    Returns the input and the mask of the analysis rows it kept.
+    ``swapped``: shots whose eyes the render swaps back (comfortkit.corrections): their disparity
+    is negated (p1 <-> -p99). Returns the input and the mask of the analysis rows it kept.
     """
     table = analysis.frames
     n = analysis.source.eye_width_px
     keep = np.isfinite(table.disp_p1_pct) & np.isfinite(table.disp_p99_pct) & np.isfinite(table.disp_p50_pct)
-    px = lambda column: np.asarray(column, dtype=np.float64)[keep] * n / 100.0  # noqa: E731
-    target = px(getattr(table, f"disp_p{recipe['placement.percentile']}_pct"))
-    data = TrajectoryInput(frame=table.frame[keep], shot=table.shot[keep], lo_px=px(table.disp_p1_pct),
-                           hi_px=px(table.disp_p99_pct), median_px=px(table.disp_p50_pct),
+    flip = np.isin(table.shot, list(swapped))
+
+    def px(percentile: int) -> np.ndarray:
+        column = lambda p: np.asarray(getattr(table, f"disp_p{p}_pct"), dtype=np.float64)  # noqa: E731
+        return np.where(flip, -column(100 - percentile), column(percentile))[keep] * n / 100.0
+
+    target = px(recipe["placement.percentile"])
+    data = TrajectoryInput(frame=table.frame[keep], shot=table.shot[keep], lo_px=px(1),
+                           hi_px=px(99), median_px=px(50),
                            frame_count=analysis.frame_count, fps=analysis.source.info.fps, eye_width_px=n,
                            target_px=target, shot_start_frames=np.array([s.start_frame for s in analysis.shots]))
     return data, keep
 
 
-def render_plan(analysis: Analysis, recipe: Recipe) -> tuple[Trajectory, FramePlan, np.ndarray]:
+def render_plan(analysis: Analysis, recipe: Recipe, swapped: frozenset[int] = frozenset()) -> tuple[Trajectory, FramePlan, np.ndarray]:
     """The trajectory, the per-frame plan (with floating windows if the recipe asks) and the kept-rows mask."""
-    data, keep = trajectory_input(analysis, recipe)
+    data, keep = trajectory_input(analysis, recipe, swapped)
     trajectory = plan_trajectory(data, recipe.trajectory_settings())
     windows = np.zeros((2, analysis.frame_count))
     if recipe["render.floating_window"]:

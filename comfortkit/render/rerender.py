@@ -19,6 +19,7 @@ from comfortkit.io.layout import Layout
 from comfortkit.io.video import DecodeLog, StereoSource
 from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
+from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import shift_views
 
 
@@ -85,10 +86,12 @@ def wide_views(left: np.ndarray, right: np.ndarray, packed: tuple[np.ndarray, np
 
 def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, packed_layout: Layout,
              anaglyph_path: Path | None, anaglyph_method: str, encode: EncodeSettings,
-             output: OutputSettings = OutputSettings(), on_frame: Callable[[int], None] | None = None) -> RenderResult:
+             output: OutputSettings = OutputSettings(), on_frame: Callable[[int], None] | None = None,
+             corrections: EyeCorrections | None = None) -> RenderResult:
     """Write the shifted video as ``packed_layout`` and/or as an anaglyph (``FramePlan.unshifted``: re-encode only).
 
     Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
+    ``corrections``: the shots' eye corrections (swap, delay, colour, alignment), applied per frame.
     """
     inputs = {source.info.path.resolve()} | ({source.right_info.path.resolve()} if source.right_info else set())
     for path in (packed_path, anaglyph_path):
@@ -112,6 +115,9 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
         for decoded in source.frames(log):
             left, right = stored_views(source, decoded)
             settings = plan.frame_settings(decoded.index, n, h)
+            if corrections is not None:
+                left, right = corrections.views(decoded.index, left, right)
+                settings["right_correction"] = corrections.right_correction(decoded.index)
             if packed_out is not None:
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
                 packed_out.write(packed_frame, decoded.frame.pts)

@@ -123,11 +123,23 @@ def depth_script_before_after(plan: Trajectory, limits: BudgetLimits, title: str
     return path
 
 
-def write_zdp_outputs(plan: Trajectory, limits: BudgetLimits, title: str, out_dir: Path, frame_times_s: np.ndarray) -> list[Path]:
-    """zdp.csv in ``out_dir``, the per-shot table and the before/after picture in ``out_dir/report``."""
+def write_zdp_outputs(plan: Trajectory, limits: BudgetLimits, title: str, out_dir: Path, frame_times_s: np.ndarray,
+                      corrections: list | None = None) -> list[Path]:
+    """zdp.csv in ``out_dir``, the per-shot table and the before/after picture in ``out_dir/report``.
+
+    ``corrections`` (comfortkit.corrections.ShotCorrection per shot, when the recipe has any) add
+    their columns to the per-shot table.
+    """
+    from comfortkit.corrections import COLUMNS as CORRECTION_COLUMNS
+
     report = out_dir / "report"
     written = [out_dir / "zdp.csv", report / "zdp_shots.csv", report / "zdp_depth_script.png"]
     write_text_atomic(written[0], zdp_csv(plan, frame_times_s))
-    write_text_atomic(written[1], csv_text(SHOT_COLUMNS, [list(r.values()) for r in shot_rows(plan, limits)]))
+    rows = shot_rows(plan, limits)
+    if corrections:
+        by_shot = {c.shot: c.row() for c in corrections}
+        rows = [r | by_shot[r["shot"]] for r in rows]
+    write_text_atomic(written[1], csv_text(SHOT_COLUMNS + (list(CORRECTION_COLUMNS) if corrections else []),
+                                           [list(r.values()) for r in rows]))
     depth_script_before_after(plan, limits, title, written[2])
     return written
