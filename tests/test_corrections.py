@@ -42,8 +42,9 @@ TOLERANCE_PCT = 0.2
 @pytest.fixture(scope="module")
 def corrected(tmp_path_factory):
     """The generated clip, its repositioned output (recipe qc-fix), the plan's tables and the output's analysis."""
-    from comfortkit.commands.reposition import reposition
     import typer
+
+    from comfortkit.commands.reposition import reposition
 
     folder = tmp_path_factory.mktemp("corrections")
     clip = generate_clip(folder / "rig.mp4", list(SHOTS.values()), eye_width_px=EYE_W, eye_height_px=EYE_H, grain_sigma=2.0,
@@ -51,10 +52,9 @@ def corrected(tmp_path_factory):
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
     app = typer.Typer()
-    app.command("reposition")(reposition)
-    app.command("unused")(lambda: None)
+    app.command()(reposition)
     out = folder / "out"
-    result = CliRunner().invoke(app, ["reposition", str(clip.path), "--recipe", "qc-fix", "--out", str(out), "--cache-dir",
+    result = CliRunner().invoke(app, [str(clip.path), "--recipe", "qc-fix", "--out", str(out), "--cache-dir",
                                       str(folder / "cache"), "--width", str(EYE_W), "--analysis-fps", "4", "--cuts", str(cuts),
                                       "--preset", "veryfast", "--crf", "12", "--anaglyph", "none"])
     assert result.exit_code == 0, result.output + repr(result.exception)

@@ -101,6 +101,8 @@ def reposition(
     written = write_zdp_outputs(plan, limits, title, out_dir, analysis.frame_times_s, corrections)
     written += write_html_report(analysis, out_dir / "report", title, plan, limits) + write_editorial(analysis, out_dir / "report", plan)
     if not dry_run and isinstance(source, PhotoSource):
+        if corrections:
+            console.print("[yellow]warning:[/] the recipe's eye corrections (correct.*) are applied to videos only, not to photos")
         written += _reposition_photos(source, frame_plan, out_dir, method)
     elif not dry_run:
         stem, suffix = input.stem, f".{output.container}"
