@@ -36,7 +36,7 @@ def qc_run(tmp_path_factory):
                          disocclusion="mirror")
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
-    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cuts_file=cuts, cache_root=folder / "cache")
+    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
     return clip, analyze(clip.path, settings)
 
 
@@ -99,7 +99,7 @@ def csv_row(qc_run, name: str) -> dict:
     from comfortkit.report.tables import shots_csv
 
     _, result = qc_run
-    rows = list(csv.DictReader(shots_csv(result.shots, result.qc_shots).splitlines()))
+    rows = list(csv.DictReader(shots_csv(result).splitlines()))
     return rows[SHOT_OF[name] - 1]
 
 
@@ -115,7 +115,7 @@ def test_columns_and_limits_reach_the_tables(qc_run, tmp_path):
     for column in ("eyes_swapped", "eyes_swapped_confidence", "not_3d_share"):
         assert column in row
     # a tighter roll limit turns the geometry shot's 0.4 deg into a failure
-    judged = analyze(result.source.info.path, AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cuts_file=result.settings.cuts_file,
+    judged = analyze(result.source.info.path, AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=result.settings.cut_frames,
                                                                cache_root=result.settings.cache_root,
                                                                qc_limits=QCLimits().overridden(["roll_max_deg=0.15"])))
     assert any(r.startswith("fail: roll +0.4") and "0.15 deg" in r for r in judged.shots[SHOT_OF["geometry"] - 1].reasons)

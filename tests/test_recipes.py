@@ -10,7 +10,7 @@ from comfortkit.commands.recipes import recipes_app
 from comfortkit.errors import UserError
 from comfortkit.recipe import SCHEMA, load_recipe, parse_recipe, shipped_recipe_names
 
-SHIPPED = ["behind-screen", "cinema", "one-degree", "pop-out", "tv-sky"]
+SHIPPED = ["behind-screen", "cinema", "one-degree", "pop-out", "qc-fix", "tv-sky"]
 
 
 def test_every_shipped_recipe_loads_with_its_intent():
