@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from collections import deque
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from comfortkit.corrections import ShotCorrection
 from comfortkit.render.align import correction_matrix
 from comfortkit.render.colour_match import apply_lut, colour_lut
+
+if TYPE_CHECKING:
+    from comfortkit.corrections import ShotCorrection
 
 
 class EyeCorrections:
