@@ -34,9 +34,8 @@ def qc_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("qc")
     clip = generate_clip(folder / "defects_hsbs.mp4", list(SHOTS.values()), eye_width_px=EYE_W, eye_height_px=EYE_H, grain_sigma=2.0,
                          disocclusion="mirror")
-    cuts = folder / "cuts.txt"
-    cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
-    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
+    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=tuple(clip.cut_frames),
+                                cache_root=folder / "cache")
     return clip, analyze(clip.path, settings)
 
 

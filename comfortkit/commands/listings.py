@@ -14,7 +14,7 @@ from comfortkit.console import listing
 
 def displays() -> None:
     """Display presets: screen width (m), viewing distance (m), eye separation (m), and what 1° and divergence are in %W."""
-    from comfortkit.geometry import DISPLAY_PRESETS
+    from comfortkit.geometry import DISPLAY_PRESETS, HeadsetDisplay
 
     table = Table(title="Display presets (override any number with --screen-width-m, --viewing-distance-m, --eye-separation-m)")
     for column in ("name", "screen_width_m", "viewing_distance_m", "eye_separation_m", "one_degree_front_pct", "divergence_pct"):
