@@ -118,11 +118,11 @@ def analyze(
     settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
                                 analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
                                 max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
-    prepare_cache_root(settings.cache_root)
     stem = "sample" if sample else input.stem
     out_dir = out or Path(f"{stem}.comfort")
     source = None if sample else open_stereo(input, layout, right, swap_eyes)  # before the output folder exists
     settings = replace(settings, cut_frames=read_cuts(cuts, source))
+    prepare_cache_root(settings.cache_root)
     ensure_writable_folder(out_dir)
     from comfortkit.editorial import write_editorial
     from comfortkit.report.html import write_html_report
