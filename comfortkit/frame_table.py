@@ -54,6 +54,8 @@ class FrameTable:
                 columns[statistic.name] = np.asarray(DERIVED[statistic.name](columns, histograms, display), dtype=np.float64)
         if qc is not None:
             assert [q.frame for q in qc] == list(frame), "QC measures for other frames than the depth statistics"
+            columns["qc_colour_fit"] = np.empty(len(qc), dtype=object)  # not a statistic: what correct.colour applies
+            columns["qc_colour_fit"][:] = [q.colour_fit for q in qc]
         return cls(columns, histograms, tuple(q.reason for q in qc) if qc is not None else None)
 
     def __getattr__(self, name: str) -> np.ndarray:

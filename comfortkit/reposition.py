@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from comfortkit.cache import prepare_cache_root
+from comfortkit.corrections import ShotCorrection, enabled_corrections, plan_corrections, swapped_shots
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, PACKINGS, Layout, layout_by_name
 from comfortkit.io.photos import (
@@ -40,6 +41,7 @@ from comfortkit.recipe import Recipe, load_recipe
 from comfortkit.registry import lookup, spelled_out
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
+from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import floating_window_px, shift_views
 from comfortkit.render.rerender import FramePlan, RenderResult, output_sizes, rerender
 from comfortkit.writing import atomic_path, ensure_writable_folder
@@ -49,34 +51,43 @@ NO_ANAGLYPH = "none"
 """The anaglyph method that writes no anaglyph."""
 
 
-def trajectory_input(analysis: Analysis, recipe: Recipe) -> tuple[TrajectoryInput, np.ndarray]:
+def trajectory_input(analysis: Analysis, recipe: Recipe, swapped: frozenset[int] = frozenset()) -> tuple[TrajectoryInput, np.ndarray]:
     """The analysed frames with statistics (frames with too few valid pixels are left out) in px at N.
 
-    Returns the input and the mask of the analysis rows it kept.
+    ``swapped``: shots whose eyes the render swaps back (comfortkit.corrections): their disparity
+    is negated (p1 <-> -p99). Returns the input and the mask of the analysis rows it kept.
     """
     table = analysis.frames
     n = analysis.source.eye_width_px
     keep = np.isfinite(table.disp_p1_pct) & np.isfinite(table.disp_p99_pct) & np.isfinite(table.disp_p50_pct)
-    px = lambda column: np.asarray(column, dtype=np.float64)[keep] * n / 100.0  # noqa: E731
-    target = px(getattr(table, f"disp_p{recipe['placement.percentile']}_pct"))
+    flip = np.isin(table.shot, list(swapped))
+
+    def px(percentile: int) -> np.ndarray:
+        def column(p: int) -> np.ndarray:
+            return np.asarray(getattr(table, f"disp_p{p}_pct"), dtype=np.float64)
+
+        return np.where(flip, -column(100 - percentile), column(percentile))[keep] * n / 100.0
+
     data = TrajectoryInput(
         frame=table.frame[keep],
         shot=table.shot[keep],
-        lo_px=px(table.disp_p1_pct),
-        hi_px=px(table.disp_p99_pct),
-        median_px=px(table.disp_p50_pct),
+        lo_px=px(1),
+        hi_px=px(99),
+        median_px=px(50),
         frame_count=analysis.frame_count,
         fps=analysis.source.info.fps,
         eye_width_px=n,
-        target_px=target,
+        target_px=px(recipe["placement.percentile"]),
         shot_start_frames=np.array([s.start_frame for s in analysis.shots]),
     )
     return data, keep
 
 
-def render_plan(analysis: Analysis, recipe: Recipe) -> tuple[Trajectory, FramePlan, np.ndarray]:
-    """The trajectory, the per-frame plan (with floating windows if the recipe asks) and the kept-rows mask."""
-    data, keep = trajectory_input(analysis, recipe)
+def render_plan(analysis: Analysis, recipe: Recipe,
+                swapped: frozenset[int] = frozenset()) -> tuple[Trajectory, FramePlan, np.ndarray]:
+    """The trajectory, the per-frame plan (with floating windows if the recipe asks) and the kept-rows mask;
+    ``swapped``: shots whose eyes are swapped back (their disparity negated)."""
+    data, keep = trajectory_input(analysis, recipe, swapped)
     trajectory = plan_trajectory(data, recipe.trajectory_settings())
     windows = np.zeros((2, analysis.frame_count))
     if recipe["render.floating_window"]:
@@ -117,6 +128,8 @@ class PlanResult:
     frame_plan: FramePlan
     title: str
     written: list[Path] = field(default_factory=list)
+    corrections: list[ShotCorrection] = field(default_factory=list)
+    """The right eye's per-shot corrections the recipe's ``correct.*`` keys ask for (comfortkit/corrections.py)."""
 
 
 @dataclass
@@ -159,16 +172,17 @@ class Reposition:
         from comfortkit.report.html import write_html_report
         from comfortkit.report.reposition import write_zdp_outputs
 
-        trajectory, frame_plan, _ = render_plan(analysis, self.recipe)
+        corrections = plan_corrections(analysis, enabled_corrections(self.recipe))
+        trajectory, frame_plan, _ = render_plan(analysis, self.recipe, swapped_shots(corrections))
         limits = self.recipe.limits
         title = (
             f"ZDP plan: {self.source.info.path.name} · recipe {self.recipe.name} · {self.recipe.display.describe()} "
             f"· budget {limits.rule}"
         )
-        written = write_zdp_outputs(trajectory, limits, title, self.out_dir, analysis.frame_times_s)
+        written = write_zdp_outputs(trajectory, limits, title, self.out_dir, analysis.frame_times_s, corrections)
         written += write_html_report(analysis, self.out_dir / "report", title, trajectory, limits)
         written += write_editorial(analysis, self.out_dir / "report", trajectory)
-        return PlanResult(trajectory, frame_plan, title, written)
+        return PlanResult(trajectory, frame_plan, title, written, corrections)
 
     def render(
         self, plan: PlanResult, on_frame: Callable[[int], None] | None = None
@@ -190,6 +204,8 @@ class Reposition:
             self.encode,
             self.output,
             on_frame=on_frame,
+            corrections=(EyeCorrections(plan.corrections, self.source.eye_width_px, self.source.eye_height_px)
+                         if plan.corrections else None),
         )
         for kind in ("sbs", "anaglyph"):  # videos of an earlier run this one replaced (other container, no anaglyph)
             for stale in {self.out_dir / f"{stem}.{kind}.{ext}" for ext in CONTAINERS} - set(result.outputs):

@@ -32,14 +32,6 @@ LAYERS = {
 }
 """Package (or module) -> the modules (and everything under them) it must not import."""
 
-KNOWN_UPWARD = {
-    "comfortkit.render": "render/plan.py imports comfortkit.pipeline and comfortkit.recipe (issue 9 item 3 moves it "
-                         "to comfortkit/reposition.py)",
-    "comfortkit.recipe": "recipe.py imports comfortkit.render (issue 9 item 3)",
-}
-"""Layering rules the code breaks today, expected to pass once issue 9 item 3 (i9-api) is merged."""
-
-
 def module_name(path: Path) -> str:
     parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
@@ -141,8 +133,7 @@ def test_the_import_graph_has_no_cycle():
             visit(module, [])
 
 
-@pytest.mark.parametrize("lower", [pytest.param(name, marks=pytest.mark.xfail(reason=KNOWN_UPWARD[name], strict=False))
-                                   if name in KNOWN_UPWARD else name for name in LAYERS])
+@pytest.mark.parametrize("lower", list(LAYERS))
 def test_nothing_imports_upward(lower):
     upward = sorted(f"{m} imports {t}" for m, p in MODULES.items() if _under(m, lower)
                     for t in imports(p, top_level_only=False) if any(_under(t, top) for top in LAYERS[lower]))

@@ -77,6 +77,8 @@ def reposition(
             task = bar.add_task("rendering", total=analysis.frame_count)
             rendered, result = job.render(plan, on_frame=lambda done: bar.update(task, completed=done))
     else:
+        if plan.corrections and not job.dry_run:
+            console.print("[yellow]warning:[/] the recipe's eye corrections (correct.*) are applied to videos only, not to photos")
         rendered, result = job.render(plan)
     written = plan.written + rendered
     if result is not None and (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):

@@ -18,7 +18,8 @@ COLOUR_STEP = 2
 
 FrameQC = record_class("FrameQC", __name__, "qc", "Measures of the right eye relative to the left (comfortkit/statistics.py; see "
                        "geometry.py, colour.py, eye_order.py); NaN = not measured, ``reason``: why not.",
-                       (("reason", str, field(default="")),))
+                       (("reason", str, field(default="")),
+                        ("colour_fit", tuple, field(default=()))))  # ColourMatch.colour_fit: 6 numbers, not a frames.csv column
 
 
 def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, eye_height_px: int) -> FrameQC:
@@ -32,4 +33,5 @@ def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity:
     return FrameQC(frame=frame, vertical_px=geometry.vertical_px, vertical_p95_px=geometry.vertical_p95_px, roll_deg=geometry.roll_deg,
                    scale_pct=geometry.scale_pct, keystone=geometry.keystone, luma_ratio=colour.luma_ratio,
                    colour_delta_e2000=colour.colour_delta_e2000, sharpness_ratio=colour.sharpness_ratio,
-                   feature_matches=geometry.inliers, order_votes_in=votes[0], order_votes_swapped=votes[1], reason=reason)
+                   feature_matches=geometry.inliers, order_votes_in=votes[0], order_votes_swapped=votes[1], reason=reason,
+                   colour_fit=colour.colour_fit)
