@@ -41,10 +41,22 @@ def make_clip(seconds: float) -> Path:
     if path.exists():
         return path
     frames = int(round(seconds * 24 / 4))
-    shots = [ShotSpec("teddy", frames, 45.0), ShotSpec("motorcycle", frames, 20.0), ShotSpec("venus", frames, 60.0),
-             ShotSpec("tsukuba", frames, 40.0)]
-    generate_clip(path, shots, eye_width_px=1920, eye_height_px=1080, layout="hsbs", crf=17, grain_sigma=3.0,
-                  pairs={"motorcycle": motorcycle()})
+    shots = [
+        ShotSpec("teddy", frames, 45.0),
+        ShotSpec("motorcycle", frames, 20.0),
+        ShotSpec("venus", frames, 60.0),
+        ShotSpec("tsukuba", frames, 40.0),
+    ]
+    generate_clip(
+        path,
+        shots,
+        eye_width_px=1920,
+        eye_height_px=1080,
+        layout="hsbs",
+        crf=17,
+        grain_sigma=3.0,
+        pairs={"motorcycle": motorcycle()},
+    )
     return path
 
 
@@ -94,35 +106,55 @@ def main() -> None:
         shutil.rmtree(out, ignore_errors=True)
     duration_s = frames / 24.0
     numbers = {
-        "clip": clip.name, "frame_width_px": width, "frame_height_px": height, "frames": frames, "duration_s": duration_s,
-        "bitrate_mbps": round(bitrate_mbps, 2), "matcher": settings.matcher, "analysis_fps": settings.analysis_fps,
-        "matching_width_px": settings.matching_width_px, "analysed_frames": len(result.frames), "shots_found": len(result.shots),
-        "decode_only_s": round(decode_s, 2), "decode_rgb_s": round(decode_rgb_s, 2), "analyze_s": round(analyze_s, 2),
-        "report_s": round(report_s, 2), "analyze_no_qc_s": round(no_qc_s, 2), "qc_over_no_qc": round(analyze_s / no_qc_s, 3),
-        "load_average_1_5_15": load_before + "/" + " ".join(open("/proc/loadavg").read().split()[:3]), "analyze_over_decode_only": round(analyze_s / decode_s, 2),
-        "analyze_over_decode_rgb": round(analyze_s / decode_rgb_s, 2), "realtime_factor": round(duration_s / analyze_s, 2),
-        "decode_fps": round(frames / decode_s, 1), "analyze_fps": round(frames / analyze_s, 1),
+        "clip": clip.name,
+        "frame_width_px": width,
+        "frame_height_px": height,
+        "frames": frames,
+        "duration_s": duration_s,
+        "bitrate_mbps": round(bitrate_mbps, 2),
+        "matcher": settings.matcher,
+        "analysis_fps": settings.analysis_fps,
+        "matching_width_px": settings.matching_width_px,
+        "analysed_frames": len(result.frames),
+        "shots_found": len(result.shots),
+        "decode_only_s": round(decode_s, 2),
+        "decode_rgb_s": round(decode_rgb_s, 2),
+        "analyze_s": round(analyze_s, 2),
+        "report_s": round(report_s, 2),
+        "analyze_no_qc_s": round(no_qc_s, 2),
+        "qc_over_no_qc": round(analyze_s / no_qc_s, 3),
+        "load_average_1_5_15": load_before + "/" + " ".join(open("/proc/loadavg").read().split()[:3]),
+        "analyze_over_decode_only": round(analyze_s / decode_s, 2),
+        "analyze_over_decode_rgb": round(analyze_s / decode_rgb_s, 2),
+        "realtime_factor": round(duration_s / analyze_s, 2),
+        "decode_fps": round(frames / decode_s, 1),
+        "analyze_fps": round(frames / analyze_s, 1),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU",
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "analyze_speed.json").write_text(json.dumps(numbers, indent=2) + "\n")
     lines = [
-        "# Analysis speed (benchmarks/analyze_speed.py)", "",
+        "# Analysis speed (benchmarks/analyze_speed.py)",
+        "",
         f"Clip: {numbers['clip']}, {width}x{height} half-SBS H.264, {frames} frames ({duration_s:.1f} s at 24 fps), "
         f"{numbers['bitrate_mbps']} Mbit/s with film grain; {numbers['shots_found']} shots found (4 rendered).",
         f"Settings: defaults (matcher {settings.matcher}, {settings.analysis_fps:g} analysed frames/s, matching width "
-        f"{settings.matching_width_px} px; {numbers['analysed_frames']} frames matched). Machine: {numbers['machine']}.", "",
-        "| step | seconds | frames/s |", "|---|---|---|",
+        f"{settings.matching_width_px} px; {numbers['analysed_frames']} frames matched). Machine: {numbers['machine']}.",
+        "",
+        "| step | seconds | frames/s |",
+        "|---|---|---|",
         f"| decode only | {decode_s:.2f} | {frames / decode_s:.0f} |",
         f"| decode + RGB conversion | {decode_rgb_s:.2f} | {frames / decode_rgb_s:.0f} |",
         f"| analyze (default settings, empty cache) | {analyze_s:.2f} | {frames / analyze_s:.0f} |",
         f"| analyze --no-qc (same, QC off) | {no_qc_s:.2f} | {frames / no_qc_s:.0f} |",
-        f"| report (CSV, JSON, PNG) | {report_s:.2f} | |", "",
+        f"| report (CSV, JSON, PNG) | {report_s:.2f} | |",
+        "",
         f"- QC on / QC off: **{numbers['qc_over_no_qc']}** (target <= 1.25)",
         f"- load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}",
         f"- analyze / decode-only: **{numbers['analyze_over_decode_only']}** (target <= 2.0)",
         f"- analyze / decode+RGB: {numbers['analyze_over_decode_rgb']}",
-        f"- real-time factor: **{numbers['realtime_factor']}x** (target >= 4x at 24 fps)", "",
+        f"- real-time factor: **{numbers['realtime_factor']}x** (target >= 4x at 24 fps)",
+        "",
     ]
     (args.out / "analyze_speed.md").write_text("\n".join(lines))
     print("\n".join(lines))

@@ -51,8 +51,17 @@ def segment() -> Path:
     path = HERE / ".clips" / "film_hsbs_1080p_36s.mp4"
     if not path.exists():
         frames = int(SHOT_S * FPS)
-        generate_clip(path, [ShotSpec(name, frames, shift) for name, shift in SHOTS], eye_width_px=1920, eye_height_px=1080,
-                      layout="hsbs", fps=FPS, crf=17, grain_sigma=3.0, pairs={"motorcycle": motorcycle()})
+        generate_clip(
+            path,
+            [ShotSpec(name, frames, shift) for name, shift in SHOTS],
+            eye_width_px=1920,
+            eye_height_px=1080,
+            layout="hsbs",
+            fps=FPS,
+            crf=17,
+            grain_sigma=3.0,
+            pairs={"motorcycle": motorcycle()},
+        )
     return path
 
 
@@ -115,8 +124,18 @@ def measure(film: Path, extra: list[str]) -> dict:
     try:
         load_before = load()
         decode_s, frames = decode_to_rgb(film)
-        command = [sys.executable, "-m", "comfortkit", "analyze", str(film), "--cache-dir", str(work / "cache"),
-                   "-o", str(work / "out"), *extra]
+        command = [
+            sys.executable,
+            "-m",
+            "comfortkit",
+            "analyze",
+            str(film),
+            "--cache-dir",
+            str(work / "cache"),
+            "-o",
+            str(work / "out"),
+            *extra,
+        ]
         analyze_s, rss_mib, _ = run_command(command)
         rerun_s, _, _ = run_command(command)
         summary = json.loads((work / "out" / "summary.json").read_text())
@@ -124,11 +143,23 @@ def measure(film: Path, extra: list[str]) -> dict:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     verdicts = [s["verdict"] for s in summary["shots"]]
-    return {"film": film.name, "frames": frames, "duration_s": round(frames / FPS, 1), "bitrate_mbps": round(bitrate, 2),
-            "shots": len(verdicts), "flagged_shots": sum(v != "ok" for v in verdicts), "report_pngs": report_files,
-            "decode_rgb_s": round(decode_s, 2), "analyze_s": round(analyze_s, 2), "rerun_s": round(rerun_s, 2),
-            "analyze_over_decode_rgb": round(analyze_s / decode_s, 2), "realtime_factor": round(frames / FPS / analyze_s, 2),
-            "peak_rss_mib": round(rss_mib, 1), "load_before": load_before, "load_after": load()}
+    return {
+        "film": film.name,
+        "frames": frames,
+        "duration_s": round(frames / FPS, 1),
+        "bitrate_mbps": round(bitrate, 2),
+        "shots": len(verdicts),
+        "flagged_shots": sum(v != "ok" for v in verdicts),
+        "report_pngs": report_files,
+        "decode_rgb_s": round(decode_s, 2),
+        "analyze_s": round(analyze_s, 2),
+        "rerun_s": round(rerun_s, 2),
+        "analyze_over_decode_rgb": round(analyze_s / decode_s, 2),
+        "realtime_factor": round(frames / FPS / analyze_s, 2),
+        "peak_rss_mib": round(rss_mib, 1),
+        "load_before": load_before,
+        "load_after": load(),
+    }
 
 
 def accuracy_by_width(widths: list[int], out: Path) -> None:
@@ -142,22 +173,33 @@ def accuracy_by_width(widths: list[int], out: Path) -> None:
     from comfortkit.synth import generate_clip
 
     work = Path(tempfile.mkdtemp(prefix="comfortkit-width-"))
-    lines = ["# Matching width vs accuracy (benchmarks/film_speed.py --widths)", "",
-             "Ground-truth clip of tests/test_analyze_accuracy.py (tsukuba, venus drifting, teddy; 960x540 half-SBS, 8 analysed "
-             f"frames/s). Median |measured - true| in %W. Load average before: {load()}.", "",
-             "| width px | p1 all | p1 per shot | p99 all | p99 per shot | cuts | analyse s |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Matching width vs accuracy (benchmarks/film_speed.py --widths)",
+        "",
+        "Ground-truth clip of tests/test_analyze_accuracy.py (tsukuba, venus drifting, teddy; 960x540 half-SBS, 8 analysed "
+        f"frames/s). Median |measured - true| in %W. Load average before: {load()}.",
+        "",
+        "| width px | p1 all | p1 per shot | p99 all | p99 per shot | cuts | analyse s |",
+        "|---|---|---|---|---|---|---|",
+    ]
     try:
         clip = generate_clip(work / "truth.mp4", GROUND_TRUTH_SHOTS, eye_width_px=960, eye_height_px=540)
         for width in widths:
             start = time.perf_counter()
-            result = analyze(clip.path, AnalysisSettings(analysis_fps=8.0, matching_width_px=width, cache_root=work / f"cache{width}"))
+            result = analyze(
+                clip.path,
+                AnalysisSettings(analysis_fps=8.0, matching_width_px=width, cache_root=work / f"cache{width}"),
+            )
             seconds = time.perf_counter() - start
             cells = []
             for column in ("disp_p1_pct", "disp_p99_pct"):
                 truth = {t.frame: getattr(t, column) for t in clip.truth}
                 error = np.abs(getattr(result.frames, column) - np.array([truth[int(f)] for f in result.frames.frame]))
                 shots = result.frames.shot
-                cells += [f"{np.median(error):.3f}", " / ".join(f"{np.median(error[shots == s]):.3f}" for s in sorted(set(shots)))]
+                cells += [
+                    f"{np.median(error):.3f}",
+                    " / ".join(f"{np.median(error[shots == s]):.3f}" for s in sorted(set(shots))),
+                ]
             cuts = "exact" if [s.start_frame for s in result.shots[1:]] == clip.cut_frames else "differ"
             lines.append(f"| {width} | {' | '.join(cells)} | {cuts} | {seconds:.1f} |")
     finally:
@@ -184,29 +226,40 @@ def main() -> None:
     rows = [measure(short, extra), measure(long, extra)]
     a, b = rows
     per_shot_ms = 1000 * (b["rerun_s"] - a["rerun_s"]) / max(1, b["shots"] - a["shots"])
-    numbers = {"rows": rows, "report_ms_per_shot": round(per_shot_ms, 1),
-               "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3), "sheets": args.sheets or "default",
-               "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU"}
+    numbers = {
+        "rows": rows,
+        "report_ms_per_shot": round(per_shot_ms, 1),
+        "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3),
+        "sheets": args.sheets or "default",
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU",
+    }
     name = "film_speed.quick" if args.quick else "film_speed"
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"{name}.json").write_text(json.dumps(numbers, indent=2) + "\n")
     lines = [
-        "# Film speed (benchmarks/film_speed.py)", "",
+        "# Film speed (benchmarks/film_speed.py)",
+        "",
         f"Whole `comfort analyze FILM` (subprocess: start-up, analysis, every report file; default settings"
         f"{', --sheets ' + args.sheets if args.sheets else ''}) against PyAV decoding the same file to RGB, same run. "
         f"1920x1080 half-SBS H.264 with film grain, 24 fps. Machine: {numbers['machine']}; shared with other jobs: "
-        "load average (1/5/15 min) before and after each film is listed.", "",
+        "load average (1/5/15 min) before and after each film is listed.",
+        "",
         "| film | frames | shots (flagged) | Mbit/s | decode to RGB s | analyze s | analyze / decode | real time | rerun (full cache) s | report PNGs | peak RSS MiB | load before → after |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | {r['bitrate_mbps']} | "
-                     f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | **{r['realtime_factor']}x** | "
-                     f"{r['rerun_s']} | {r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |")
-    lines += ["",
-              f"- report growth: **{per_shot_ms:.1f} ms per shot** (rerun with a full cache, long minus short, per extra shot; target <= 20)",
-              f"- peak RSS long / short: **{numbers['rss_long_over_short']}** (target <= 1.10)",
-              "- targets: analyze / decode <= 1.5 and >= 10x real time", ""]
+        lines.append(
+            f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | {r['bitrate_mbps']} | "
+            f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | **{r['realtime_factor']}x** | "
+            f"{r['rerun_s']} | {r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |"
+        )
+    lines += [
+        "",
+        f"- report growth: **{per_shot_ms:.1f} ms per shot** (rerun with a full cache, long minus short, per extra shot; target <= 20)",
+        f"- peak RSS long / short: **{numbers['rss_long_over_short']}** (target <= 1.10)",
+        "- targets: analyze / decode <= 1.5 and >= 10x real time",
+        "",
+    ]
     (args.out / f"{name}.md").write_text("\n".join(lines))
     print("\n".join(lines))
 

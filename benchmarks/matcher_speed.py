@@ -57,13 +57,18 @@ def main() -> None:
             matcher.match(pair.left, pair.right, search)
             wall.append(time.perf_counter() - start)
             cpu.append(time.process_time() - start_cpu)
-        lines.append(f"| {name}{' (default)' if name == DEFAULT_MATCHER else ''} | {min(wall):.3f} | "
-                     f"{float(np.median(wall)):.3f} | {min(cpu):.3f} |")
+        lines.append(
+            f"| {name}{' (default)' if name == DEFAULT_MATCHER else ''} | {min(wall):.3f} | "
+            f"{float(np.median(wall)):.3f} | {min(cpu):.3f} |"
+        )
     header = [
-        "# Matcher speed per 960x648 frame (motorcycle, Δ = 0)", "",
+        "# Matcher speed per 960x648 frame (motorcycle, Δ = 0)",
+        "",
         f"Machine: {machine_description()}; load average {load_at_start} at the start, {load_average()} at the end"
         f"{'' if idle else ' (never idle within the wait: wall times are inflated by other processes)'}. "
-        f"{CALLS} calls each after one warm-up. Reproduce: `python benchmarks/matcher_speed.py`.", ""]
+        f"{CALLS} calls each after one warm-up. Reproduce: `python benchmarks/matcher_speed.py`.",
+        "",
+    ]
     text = "\n".join(header + lines) + "\n"
     write_text_atomic(RESULTS / "matchers.speed.md", text)
     print(text)

@@ -38,7 +38,16 @@ def save(folder: Path, clip: Path) -> None:
     for name, arguments in runs(clip).items():
         with tempfile.TemporaryDirectory(prefix="outputs-unchanged-") as work:
             out = Path(work) / "out"
-            command = [sys.executable, "-m", "comfortkit", *arguments, "-o", str(out), "--cache-dir", str(Path(work) / "cache")]
+            command = [
+                sys.executable,
+                "-m",
+                "comfortkit",
+                *arguments,
+                "-o",
+                str(out),
+                "--cache-dir",
+                str(Path(work) / "cache"),
+            ]
             print(" ".join(command), flush=True)
             subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
             for file in SAVED:

@@ -13,6 +13,7 @@ of the gap is the encoder's work on moving pictures, how much is ours.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import shutil
@@ -21,8 +22,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-import contextlib
 
 import av
 import cv2
@@ -71,7 +70,9 @@ def trimmed(clip: Path, frames: int, target: Path) -> Path:
 
 
 def ffmpeg_run(ffmpeg: str, clip: Path, video_filter: str):
-    return lambda: subprocess.run([ffmpeg, "-v", "error", "-i", str(clip), "-an", "-vf", video_filter, "-f", "null", "-"], check=True)
+    return lambda: subprocess.run(
+        [ffmpeg, "-v", "error", "-i", str(clip), "-an", "-vf", video_filter, "-f", "null", "-"], check=True
+    )
 
 
 def our_anaglyph(source, method: str, convert: list[float]):
@@ -79,6 +80,7 @@ def our_anaglyph(source, method: str, convert: list[float]):
 
     Appends each run's conversion-only time to ``convert``.
     """
+
     def run():
         spent = 0.0
         for decoded in source.frames(DecodeLog()):
@@ -87,6 +89,7 @@ def our_anaglyph(source, method: str, convert: list[float]):
             anaglyph(left, right, method)
             spent += time.perf_counter() - start
         convert.append(spent)
+
     return run
 
 
@@ -101,21 +104,30 @@ def rendered_frames(source, plan: FramePlan, with_anaglyph: bool) -> list[tuple[
         packed = np.empty((eye_size[1] * source.layout.rows, eye_size[0] * source.layout.columns, 3), np.uint8)
         halves = source.layout.split(packed)
         shift_views(left, right, output_size=eye_size, out=halves, **settings)
-        frames.append((packed, anaglyph(*wide_views(left, right, halves, eye_size, settings)) if with_anaglyph else None))
+        frames.append(
+            (packed, anaglyph(*wide_views(left, right, halves, eye_size, settings)) if with_anaglyph else None)
+        )
     return frames
 
 
 def encode_rendered(source, frames, folder: Path, encode: EncodeSettings):
     """Decode the clip (to RGB, as a re-render does) and encode the frames rendered beforehand."""
+
     def run():
         with contextlib.ExitStack() as stack:
             packed, wide = frames[0]
-            writers = [stack.enter_context(video_writer(folder / name, source.info.path, frame.shape[1], frame.shape[0], encode))
-                       for name, frame in (("r.mp4", packed), ("r.ana.mp4", wide)) if frame is not None]
+            writers = [
+                stack.enter_context(
+                    video_writer(folder / name, source.info.path, frame.shape[1], frame.shape[0], encode)
+                )
+                for name, frame in (("r.mp4", packed), ("r.ana.mp4", wide))
+                if frame is not None
+            ]
             for decoded, pictures in zip(source.frames(DecodeLog()), frames):
                 stored_views(source, decoded)
                 for writer, picture in zip(writers, pictures):
                     writer.write(picture, decoded.frame.pts)
+
     return run
 
 
@@ -140,13 +152,19 @@ def rerender_rows(source, count: int, encode: EncodeSettings, folder: Path) -> t
         passes[f"re-render, constant sub-pixel Δ, {outputs}"] = run(constant)
         passes[f"re-render, Δ drifting {slope}, {outputs}"] = run(drift)
         passes[f"encode-only, the drifting re-render's frames (rendered beforehand), {outputs}"] = encode_rendered(
-            source, rendered_frames(source, drift, with_anaglyph), folder, encode)
+            source, rendered_frames(source, drift, with_anaglyph), folder, encode
+        )
     best = best_times(passes)
     times = list(best.values())
-    rows = [f"| {encode.preset} | {name} | {t:.2f} | {count / t:.1f} | {100 * times[4 * (i // 4)] / t:.0f} % |"
-            for i, (name, t) in enumerate(best.items())]
-    ratios = {"constant": (times[0] / times[1], times[4] / times[5]), "drift": (times[0] / times[2], times[4] / times[6]),
-              "drift_vs_same_frames": (times[3] / times[2], times[7] / times[6])}
+    rows = [
+        f"| {encode.preset} | {name} | {t:.2f} | {count / t:.1f} | {100 * times[4 * (i // 4)] / t:.0f} % |"
+        for i, (name, t) in enumerate(best.items())
+    ]
+    ratios = {
+        "constant": (times[0] / times[1], times[4] / times[5]),
+        "drift": (times[0] / times[2], times[4] / times[6]),
+        "drift_vs_same_frames": (times[3] / times[2], times[7] / times[6]),
+    }
     return rows, ratios
 
 
@@ -154,7 +172,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("video", nargs="?", type=Path, default=DEFAULT_CLIP)
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "render_speed.md")
-    parser.add_argument("--presets", default="veryfast,medium", help="x264 presets to compare at (medium: the recipes' default).")
+    parser.add_argument(
+        "--presets", default="veryfast,medium", help="x264 presets to compare at (medium: the recipes' default)."
+    )
     parser.add_argument("--crf", type=int, default=18)
     parser.add_argument("--frames", type=int, default=90, help="Frames of the clip to use.")
     args = parser.parse_args()
@@ -174,13 +194,19 @@ def main() -> None:
     for preset in args.presets.split(","):
         rows, ratios = rerender_rows(source, count, EncodeSettings("libx264", args.crf, preset), folder)
         table += rows
-        verdicts.append(f"{preset}: drifting Δ {percent(ratios['drift'])} "
-                        f"({'met' if min(ratios['drift']) >= 0.9 else 'NOT met'}); constant Δ {percent(ratios['constant'])}; "
-                        f"drifting Δ vs encoding the same frames {percent(ratios['drift_vs_same_frames'])}")
+        verdicts.append(
+            f"{preset}: drifting Δ {percent(ratios['drift'])} "
+            f"({'met' if min(ratios['drift']) >= 0.9 else 'NOT met'}); constant Δ {percent(ratios['constant'])}; "
+            f"drifting Δ vs encoding the same frames {percent(ratios['drift_vs_same_frames'])}"
+        )
     convert: list[float] = []
-    best = best_times({"ffmpeg_decode": ffmpeg_run(ffmpeg, clip, "format=rgb24"),
-                       "ffmpeg_arcd": ffmpeg_run(ffmpeg, clip, f"stereo3d={fmt}:{METHODS['dubois'].ffmpeg_name}"),
-                       "ours_total": our_anaglyph(source, "dubois", convert)})
+    best = best_times(
+        {
+            "ffmpeg_decode": ffmpeg_run(ffmpeg, clip, "format=rgb24"),
+            "ffmpeg_arcd": ffmpeg_run(ffmpeg, clip, f"stereo3d={fmt}:{METHODS['dubois'].ffmpeg_name}"),
+            "ours_total": our_anaglyph(source, "dubois", convert),
+        }
+    )
     shutil.rmtree(folder)
     ffmpeg_arcd, ours_total, ours_convert = best["ffmpeg_arcd"], best["ours_total"], min(convert)
     ffmpeg_convert = max(ffmpeg_arcd - best["ffmpeg_decode"], 1e-9)
@@ -203,7 +229,9 @@ def main() -> None:
         "|---|---|---|---|---|",
         *table,
         "",
-        "Throughput vs encode-only (packed / packed + anaglyph), target ≥ 90 % with Δ drifting: " + "; ".join(verdicts) + ".",
+        "Throughput vs encode-only (packed / packed + anaglyph), target ≥ 90 % with Δ drifting: "
+        + "; ".join(verdicts)
+        + ".",
         "",
         f"## Anaglyph (Dubois red/cyan) vs FFmpeg `stereo3d={fmt}:arcd`, {count} frames",
         "",

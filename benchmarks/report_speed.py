@@ -40,10 +40,14 @@ def build(folder: Path, shots: int) -> Path:
     """The film, analysed (one analysed frame per shot) and its page written, as ``comfort analyze`` does
     (the PNG shot sheets, which the page does not use, are left out to keep the run short)."""
     specs = [ShotSpec(PAIRS[i % 3], FRAMES_PER_SHOT, float(i % 17)) for i in range(shots)]
-    clip = generate_clip(folder / f"film_{shots}.mp4", specs, eye_width_px=320, eye_height_px=180, fps=FPS, timecode="01:00:00:00")
+    clip = generate_clip(
+        folder / f"film_{shots}.mp4", specs, eye_width_px=320, eye_height_px=180, fps=FPS, timecode="01:00:00:00"
+    )
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
-    settings = AnalysisSettings(analysis_fps=FPS / FRAMES_PER_SHOT, matching_width_px=320, cuts_file=cuts, cache_root=folder / "cache")
+    settings = AnalysisSettings(
+        analysis_fps=FPS / FRAMES_PER_SHOT, matching_width_px=320, cuts_file=cuts, cache_root=folder / "cache"
+    )
     return write_html_report(analyze(clip.path, settings), folder / "report")[0]
 
 
@@ -68,8 +72,14 @@ def measure(page: Path, repeats: int) -> dict:
         errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
     finally:
         driver.quit()
-    return {"rows": rows, "load_ms": load, "script_ms": script, "sort_twice_ms": sort, "console_errors": len(errors),
-            "page_bytes": page.stat().st_size}
+    return {
+        "rows": rows,
+        "load_ms": load,
+        "script_ms": script,
+        "sort_twice_ms": sort,
+        "console_errors": len(errors),
+        "page_bytes": page.stat().st_size,
+    }
 
 
 def main() -> None:
@@ -87,18 +97,29 @@ def main() -> None:
             results.append({"shots": shots, **measure(page, args.repeats)})
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else []
     chromium_version = subprocess.run(["chromium", "--version"], capture_output=True, text=True).stdout.strip()
-    record = {"machine": f"{platform.machine()}, {os.cpu_count()} cores", "loadavg_after": load, "chromium": chromium_version,
-              "results": results}
+    record = {
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+        "loadavg_after": load,
+        "chromium": chromium_version,
+        "results": results,
+    }
     out = ROOT / "benchmarks" / "results"
     (out / "report_speed.json").write_text(json.dumps(record, indent=2) + "\n")
-    lines = ["# report/index.html in headless Chromium", "",
-             f"{record['machine']}, {chromium_version}, load average after the run {' '.join(load)} (shared machine).",
-             "Median of the repeats (min–max); load = navigation's load event, script = the page's own JS, sort = two clicks on p99.", "",
-             "| shots | page size | load (ms) | script (ms) | sort twice (ms) | console errors |", "|---|---|---|---|---|---|"]
+    lines = [
+        "# report/index.html in headless Chromium",
+        "",
+        f"{record['machine']}, {chromium_version}, load average after the run {' '.join(load)} (shared machine).",
+        "Median of the repeats (min–max); load = navigation's load event, script = the page's own JS, sort = two clicks on p99.",
+        "",
+        "| shots | page size | load (ms) | script (ms) | sort twice (ms) | console errors |",
+        "|---|---|---|---|---|---|",
+    ]
     span = lambda v: f"{statistics.median(v):.0f} ({min(v):.0f}–{max(v):.0f})"  # noqa: E731
     for r in results:
-        lines.append(f"| {r['shots']} | {r['page_bytes'] / 1e6:.2f} MB | {span(r['load_ms'])} | {span(r['script_ms'])} | "
-                     f"{span(r['sort_twice_ms'])} | {r['console_errors']} |")
+        lines.append(
+            f"| {r['shots']} | {r['page_bytes'] / 1e6:.2f} MB | {span(r['load_ms'])} | {span(r['script_ms'])} | "
+            f"{span(r['sort_twice_ms'])} | {r['console_errors']} |"
+        )
     (out / "report_speed.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

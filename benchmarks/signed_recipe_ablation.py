@@ -106,7 +106,9 @@ def evaluate(name: str, work: Path, reposition: bool = False) -> dict:
     from comfortkit.matchers import create
     from comfortkit.neural.signed_batches import supervised
 
-    matcher = create("raft-reposition" if reposition else "raft", weights=str(work / name / "checkpoint.pt"), device="cpu")
+    matcher = create(
+        "raft-reposition" if reposition else "raft", weights=str(work / name / "checkpoint.pt"), device="cpu"
+    )
     rows = {}
     for delta in EVAL_DELTAS_PX_AT_960:
         epe, bad3, behind, epe_behind = [], [], [], []
@@ -122,9 +124,13 @@ def evaluate(name: str, work: Path, reposition: bool = False) -> dict:
             behind.append(float(is_behind.mean() * 100))
             if is_behind.any():
                 epe_behind.append(float(error[is_behind].mean()))
-        rows[delta] = {"epe_px": float(np.mean(epe)), "bad3_pct": float(np.mean(bad3)), "behind_pct": float(np.mean(behind)),
-                       "epe_behind_px": float(np.mean(epe_behind)) if epe_behind else None,
-                       "epe_px_per_pair": dict(zip([p.name for p in split_pairs()[1]], np.round(epe, 3).tolist()))}
+        rows[delta] = {
+            "epe_px": float(np.mean(epe)),
+            "bad3_pct": float(np.mean(bad3)),
+            "behind_pct": float(np.mean(behind)),
+            "epe_behind_px": float(np.mean(epe_behind)) if epe_behind else None,
+            "epe_px_per_pair": dict(zip([p.name for p in split_pairs()[1]], np.round(epe, 3).tolist())),
+        }
     return rows
 
 
@@ -145,50 +151,77 @@ def run(steps: int, work: Path) -> dict:
 def summary(result: dict, steps: int, wall_s: float) -> dict:
     epe = result["epe"]
     out = {f"epe_delta{d}_{v}": epe[v][d]["epe_px"] for v in ("zero_only", "signed", "frozen") for d in (0, 32)}
-    out.update({
-        "epe_delta32_zero_only_reposition": epe["zero_only_reposition"][32]["epe_px"],
-        **{f"epe_behind_delta32_{v}": epe[v][32]["epe_behind_px"] for v in epe},
-        "ratio_delta32_zero_only_over_signed": out["epe_delta32_zero_only"] / out["epe_delta32_signed"],
-        "delta0_signed_over_zero_only": out["epe_delta0_signed"] / out["epe_delta0_zero_only"],
-        "steps": steps, "train_seconds": result["seconds"], "wall_seconds": wall_s,
-        "machine": f"{multiprocessing.cpu_count()}-core CPU ({platform.processor() or platform.machine()}), torch CPU, no GPU",
-        "per_delta": {v: {str(d): row for d, row in rows.items()} for v, rows in epe.items()},
-    })
-    out["target_met"] = (out["ratio_delta32_zero_only_over_signed"] >= TARGET_RATIO
-                         and out["delta0_signed_over_zero_only"] <= 1 + TARGET_DELTA0_SLACK)
+    out.update(
+        {
+            "epe_delta32_zero_only_reposition": epe["zero_only_reposition"][32]["epe_px"],
+            **{f"epe_behind_delta32_{v}": epe[v][32]["epe_behind_px"] for v in epe},
+            "ratio_delta32_zero_only_over_signed": out["epe_delta32_zero_only"] / out["epe_delta32_signed"],
+            "delta0_signed_over_zero_only": out["epe_delta0_signed"] / out["epe_delta0_zero_only"],
+            "steps": steps,
+            "train_seconds": result["seconds"],
+            "wall_seconds": wall_s,
+            "machine": f"{multiprocessing.cpu_count()}-core CPU ({platform.processor() or platform.machine()}), torch CPU, no GPU",
+            "per_delta": {v: {str(d): row for d, row in rows.items()} for v, rows in epe.items()},
+        }
+    )
+    out["target_met"] = (
+        out["ratio_delta32_zero_only_over_signed"] >= TARGET_RATIO
+        and out["delta0_signed_over_zero_only"] <= 1 + TARGET_DELTA0_SLACK
+    )
     return out
 
 
 def markdown(out: dict) -> str:
-    labels = {"zero_only": "(a) Δ = 0 only", "signed": "(b) signed recipe", "frozen": "(c) signed, (a)'s features frozen",
-              "zero_only_reposition": "(a) + re-position 2.9 %W"}
+    labels = {
+        "zero_only": "(a) Δ = 0 only",
+        "signed": "(b) signed recipe",
+        "frozen": "(c) signed, (a)'s features frozen",
+        "zero_only_reposition": "(a) + re-position 2.9 %W",
+    }
     head = " | ".join(f"Δ={d:+d}" if d else "Δ=0" for d in EVAL_DELTAS_PX_AT_960)
-    lines = ["# Signed recipe ablation (seed paper R1, toy scale)", "",
-             f"Machine: {out['machine']}. {out['steps']} steps per variant; wall time {out['wall_seconds']:.0f} s "
-             f"(train s: " + ", ".join(f"{k} {v:.0f}" for k, v in out["train_seconds"].items()) + ").", "",
-             "EPE px on held-out rows (bottom 25 % of tsukuba, venus, teddy and motorcycle, the last two at half width), "
-             "mean over the four pairs; Δ in px at 960 px width, scaled to each pair's:", "",
-             f"| variant | {head} | bad-3 % at Δ=+32 | EPE behind the screen at Δ=+32 |",
-             "|---" * (len(EVAL_DELTAS_PX_AT_960) + 3) + "|"]
+    lines = [
+        "# Signed recipe ablation (seed paper R1, toy scale)",
+        "",
+        f"Machine: {out['machine']}. {out['steps']} steps per variant; wall time {out['wall_seconds']:.0f} s "
+        f"(train s: " + ", ".join(f"{k} {v:.0f}" for k, v in out["train_seconds"].items()) + ").",
+        "",
+        "EPE px on held-out rows (bottom 25 % of tsukuba, venus, teddy and motorcycle, the last two at half width), "
+        "mean over the four pairs; Δ in px at 960 px width, scaled to each pair's:",
+        "",
+        f"| variant | {head} | bad-3 % at Δ=+32 | EPE behind the screen at Δ=+32 |",
+        "|---" * (len(EVAL_DELTAS_PX_AT_960) + 3) + "|",
+    ]
     for variant, label in labels.items():
         rows = out["per_delta"][variant]
         cells = " | ".join(f"{rows[str(d)]['epe_px']:.2f}" for d in EVAL_DELTAS_PX_AT_960)
         lines.append(f"| {label} | {cells} | {rows['32']['bad3_pct']:.1f} | {rows['32']['epe_behind_px']:.2f} |")
     behind = " / ".join(f"{out['per_delta']['signed'][str(d)]['behind_pct']:.0f}" for d in EVAL_DELTAS_PX_AT_960)
-    per_pair = ", ".join(f"{name} {a:.2f} vs {b:.2f}" for name, a, b in zip(
-        out["per_delta"]["zero_only"]["32"]["epe_px_per_pair"], out["per_delta"]["zero_only"]["32"]["epe_px_per_pair"].values(),
-        out["per_delta"]["signed"]["32"]["epe_px_per_pair"].values()))
-    lines += ["", f"Scored pixels behind the screen (d < -0.5 px), % per Δ: {behind}.",
-              f"EPE at Δ=+32 per pair, (a) vs (b): {per_pair}.", "",
-              f"Target: (a)/(b) EPE at Δ=+32 ≥ {TARGET_RATIO:.0f}: **{out['ratio_delta32_zero_only_over_signed']:.1f}**; "
-              f"(b)/(a) at Δ=0 ≤ {1 + TARGET_DELTA0_SLACK:.1f}: **{out['delta0_signed_over_zero_only']:.2f}** → "
-              f"{'met' if out['target_met'] else 'NOT met'}.", ""]
+    per_pair = ", ".join(
+        f"{name} {a:.2f} vs {b:.2f}"
+        for name, a, b in zip(
+            out["per_delta"]["zero_only"]["32"]["epe_px_per_pair"],
+            out["per_delta"]["zero_only"]["32"]["epe_px_per_pair"].values(),
+            out["per_delta"]["signed"]["32"]["epe_px_per_pair"].values(),
+        )
+    )
+    lines += [
+        "",
+        f"Scored pixels behind the screen (d < -0.5 px), % per Δ: {behind}.",
+        f"EPE at Δ=+32 per pair, (a) vs (b): {per_pair}.",
+        "",
+        f"Target: (a)/(b) EPE at Δ=+32 ≥ {TARGET_RATIO:.0f}: **{out['ratio_delta32_zero_only_over_signed']:.1f}**; "
+        f"(b)/(a) at Δ=0 ≤ {1 + TARGET_DELTA0_SLACK:.1f}: **{out['delta0_signed_over_zero_only']:.2f}** → "
+        f"{'met' if out['target_met'] else 'NOT met'}.",
+        "",
+    ]
     return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help=f"{STEPS['quick']} steps per variant (< 10 min on 2 cores)")
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{STEPS['quick']} steps per variant (< 10 min on 2 cores)"
+    )
     parser.add_argument("--steps", type=int, help="override the number of steps")
     parser.add_argument("--json", type=Path, help="write the figures as JSON here")
     parser.add_argument("--out", type=Path, help="write the Markdown table here (default: results/ unless --quick)")

@@ -18,13 +18,19 @@ import math
 import os
 import platform
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 import numpy as np
 
-from comfortkit.constants import BEHIND_THRESHOLD_PX, PAPER_DELTAS_PX, REFERENCE_WIDTH_PX, SEARCH_RANGE_PX, delta_at_width_px
+from comfortkit.constants import (
+    BEHIND_THRESHOLD_PX,
+    PAPER_DELTAS_PX,
+    REFERENCE_WIDTH_PX,
+    SEARCH_RANGE_PX,
+    delta_at_width_px,
+)
 from comfortkit.disparity import SearchRange, lands_in_right_view
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import StereoPair, resize_pair, shift_zdp, visible_mask
@@ -77,8 +83,10 @@ def check_deltas(deltas_px: Iterable[float]) -> None:
     low, high = -SEARCH_RANGE_PX[1], -SEARCH_RANGE_PX[0]  # d' = d - Δ must stay inside the search range
     for delta in deltas_px:
         if not (math.isfinite(delta) and low <= delta <= high):
-            raise UserError(f"--deltas-px: each Δ must be a number from {low:+.0f} to {high:+.0f} px at 960 px width "
-                            f"(the benchmark's search range), not {delta}.")
+            raise UserError(
+                f"--deltas-px: each Δ must be a number from {low:+.0f} to {high:+.0f} px at 960 px width "
+                f"(the benchmark's search range), not {delta}."
+            )
 
 
 def deltas_at_width(deltas_px: Iterable[float], width_px: int) -> list[int]:
@@ -203,9 +211,16 @@ def buildable_matchers(options: dict[str, dict] | None = None) -> tuple[list[str
     return built, skipped
 
 
-def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int = REFERENCE_WIDTH_PX,
-              deltas_px: Iterable[float] = PAPER_DELTAS_PX, repeats: int = 1, options: dict[str, dict] | None = None,
-              clip_frames: int = 0, progress: Callable[[str], None] | None = None) -> BenchReport:
+def run_bench(
+    pairs: list[StereoPair],
+    matcher_names: list[str],
+    width_px: int = REFERENCE_WIDTH_PX,
+    deltas_px: Iterable[float] = PAPER_DELTAS_PX,
+    repeats: int = 1,
+    options: dict[str, dict] | None = None,
+    clip_frames: int = 0,
+    progress: Callable[[str], None] | None = None,
+) -> BenchReport:
     """Every matcher on every pair at every Δ (stated at 960 px); ``seconds`` is the fastest of ``repeats`` calls.
 
     ``options`` maps a matcher name to its keyword arguments (e.g. ``{"raft": {"weights": "x.pth"}}``).
@@ -244,7 +259,9 @@ def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int =
             predictions = [matcher.match(frame.left, frame.right, search).px for frame in clip]
             truths = [frame.disparity_px for frame in clip]
             epe = np.mean([np.abs(p - t)[m].mean() for p, t, m in zip(predictions, truths, scored)])
-            temporal.append(TemporalResult(name, pair.name, clip_frames, temporal_epe(predictions, truths, scored), float(epe)))
+            temporal.append(
+                TemporalResult(name, pair.name, clip_frames, temporal_epe(predictions, truths, scored), float(epe))
+            )
             if progress:
                 progress(f"{name} on a {clip_frames}-frame clip from {pair.name}: TEPE {temporal[-1].tepe_px:.2f} px")
     machine = f"{machine_description()}; load average {load_at_start} at the start, {load_average()} at the end"
@@ -254,34 +271,50 @@ def run_bench(pairs: list[StereoPair], matcher_names: list[str], width_px: int =
 def markdown(report: BenchReport) -> str:
     """EPE per Δ for every matcher and pair, with bad-3, behind-share error, invalid share and time."""
     deltas = report.deltas_px
-    header = (["matcher", "pair"] + [f"EPE Δ={d:+d} (px)" for d in deltas]
-              + ["EPE spread (px)", "bad-1 (%)", "bad-3 (%)", "behind err (pp)", "invalid (%)", "s/pair", "CPU s/pair"])
-    lines = [f"ZDPShift protocol at {report.width_px} px width, search range "
-             f"[{report.search_range_px[0]:g}, {report.search_range_px[1]:g}] px; errors over known, non-occluded "
-             f"pixels, dense (a pixel a matcher marks invalid counts with the matcher's own fill; 'invalid' is their "
-             f"share); bad-1/bad-3/behind err/invalid are means over Δ; s/pair (wall) and CPU s/pair (all threads) are "
-             f"medians over Δ of the fastest call. Machine: {report.machine}. "
-             f"Default matcher: `{report.default_matcher}`.", "",
-             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    header = (
+        ["matcher", "pair"]
+        + [f"EPE Δ={d:+d} (px)" for d in deltas]
+        + ["EPE spread (px)", "bad-1 (%)", "bad-3 (%)", "behind err (pp)", "invalid (%)", "s/pair", "CPU s/pair"]
+    )
+    lines = [
+        f"ZDPShift protocol at {report.width_px} px width, search range "
+        f"[{report.search_range_px[0]:g}, {report.search_range_px[1]:g}] px; errors over known, non-occluded "
+        f"pixels, dense (a pixel a matcher marks invalid counts with the matcher's own fill; 'invalid' is their "
+        f"share); bad-1/bad-3/behind err/invalid are means over Δ; s/pair (wall) and CPU s/pair (all threads) are "
+        f"medians over Δ of the fastest call. Machine: {report.machine}. "
+        f"Default matcher: `{report.default_matcher}`.",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+    ]
     for matcher in report.matchers():
         for pair in report.pairs():
             rows = [report.find(matcher, pair, d) for d in deltas]
             epe = [r.epe_px for r in rows]
-            cells = [matcher, pair] + [f"{e:.2f}" for e in epe] + [
-                f"{max(epe) - min(epe):.2f}",
-                f"{np.mean([r.bad1_pct for r in rows]):.1f}",
-                f"{np.mean([r.bad3_pct for r in rows]):.1f}",
-                f"{np.mean([r.behind_error_pct for r in rows]):.1f}",
-                f"{np.mean([r.invalid_pct for r in rows]):.1f}",
-                f"{np.median([r.seconds for r in rows]):.3f}",
-                f"{np.median([r.cpu_seconds for r in rows]):.3f}",
-            ]
+            cells = (
+                [matcher, pair]
+                + [f"{e:.2f}" for e in epe]
+                + [
+                    f"{max(epe) - min(epe):.2f}",
+                    f"{np.mean([r.bad1_pct for r in rows]):.1f}",
+                    f"{np.mean([r.bad3_pct for r in rows]):.1f}",
+                    f"{np.mean([r.behind_error_pct for r in rows]):.1f}",
+                    f"{np.mean([r.invalid_pct for r in rows]):.1f}",
+                    f"{np.median([r.seconds for r in rows]):.3f}",
+                    f"{np.median([r.cpu_seconds for r in rows]):.3f}",
+                ]
+            )
             lines.append("| " + " | ".join(cells) + " |")
     if report.temporal:
         frames = report.temporal[0].frames
-        lines += ["", f"Temporal EPE on {frames}-frame clips rendered from each pair's left view and ground truth, "
-                  f"Δ drifting from {CLIP_SHIFTS_PX[0]:+g} to {CLIP_SHIFTS_PX[1]:+g} px (at 960 px) in sub-pixel steps:", "",
-                  "| matcher | pair | TEPE (px) | EPE (px) |", "|---|---|---|---|"]
+        lines += [
+            "",
+            f"Temporal EPE on {frames}-frame clips rendered from each pair's left view and ground truth, "
+            f"Δ drifting from {CLIP_SHIFTS_PX[0]:+g} to {CLIP_SHIFTS_PX[1]:+g} px (at 960 px) in sub-pixel steps:",
+            "",
+            "| matcher | pair | TEPE (px) | EPE (px) |",
+            "|---|---|---|---|",
+        ]
         lines += [f"| {t.matcher} | {t.pair} | {t.tepe_px:.3f} | {t.epe_px:.2f} |" for t in report.temporal]
     return "\n".join(lines) + "\n"
 
@@ -314,12 +347,18 @@ def plot_epe(report: BenchReport, path: str | Path) -> None:
 
 def write_json(report: BenchReport, path: str | Path) -> None:
     """The report as JSON: settings, machine, ``results`` (one object per matcher, pair, Δ; NaN as null), ``default_matcher``."""
-    payload = {"width_px": report.width_px, "search_range_px": list(report.search_range_px),
-               "deltas_px": report.deltas_px, "machine": report.machine,
-               "default_matcher": report.default_matcher,
-               "temporal": [asdict(t) for t in report.temporal],
-               "results": [{k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in asdict(r).items()}
-                           for r in report.results]}
+    payload = {
+        "width_px": report.width_px,
+        "search_range_px": list(report.search_range_px),
+        "deltas_px": report.deltas_px,
+        "machine": report.machine,
+        "default_matcher": report.default_matcher,
+        "temporal": [asdict(t) for t in report.temporal],
+        "results": [
+            {k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in asdict(r).items()}
+            for r in report.results
+        ],
+    }
     write_text_atomic(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")
 
 

@@ -25,8 +25,12 @@ INTERRUPTED = 130
 TERMINATED = 128 + signal.SIGTERM
 """Exit status after SIGTERM, handled as Ctrl-C is (outputs cleaned up the same way)."""
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.",
+)
 app.command("analyze")(analyze)
 app.command("reposition")(reposition)
 app.add_typer(recipes_app, name="recipes")
@@ -79,7 +83,10 @@ def main() -> None:
             sys.exit(2)
         if os.environ.get("COMFORTKIT_DEBUG"):  # a bug: still one sentence, the traceback on request
             raise
-        console.print(f"[bold red]internal error:[/] {type(error).__name__}: {escape(str(error))} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)", highlight=False)
+        console.print(
+            f"[bold red]internal error:[/] {type(error).__name__}: {escape(str(error))} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)",
+            highlight=False,
+        )
         sys.exit(1)
     # Without standalone mode, typer returns the status of typer.Exit, and 130 for Ctrl-C.
     if status == INTERRUPTED:

@@ -40,8 +40,21 @@ CORRECTIONS = ("vertical", "roll", "scale", "colour", "swap", "delay")
 """The recipe's ``correct.*`` switches."""
 DEADBANDS = {"vertical_px": 0.1, "roll_deg": 0.02, "scale_pct": 0.05, "colour": 0.005}
 """House defaults: measured errors below these (px at H, degrees, %, relative gain) are left alone."""
-COLUMNS = ("correct_vertical_px", "correct_roll_deg", "correct_scale_pct", "colour_gain_r", "colour_gain_g", "colour_gain_b",
-           "colour_offset_r", "colour_offset_g", "colour_offset_b", "swapped", "delay_frames", "repeated_frames", "correction_notes")
+COLUMNS = (
+    "correct_vertical_px",
+    "correct_roll_deg",
+    "correct_scale_pct",
+    "colour_gain_r",
+    "colour_gain_g",
+    "colour_gain_b",
+    "colour_offset_r",
+    "colour_offset_g",
+    "colour_offset_b",
+    "swapped",
+    "delay_frames",
+    "repeated_frames",
+    "correction_notes",
+)
 """report/zdp_shots.csv's correction columns (offsets in linear light, 0..1)."""
 
 
@@ -82,8 +95,22 @@ class ShotCorrection:
 
     def row(self) -> dict:
         """This shot's values of COLUMNS."""
-        return dict(zip(COLUMNS, (self.vertical_px, self.roll_deg, self.scale_pct, *self.colour_gain, *self.colour_offset,
-                                  self.swapped, self.delay_frames, self.repeated_frames, "; ".join(self.notes))))
+        return dict(
+            zip(
+                COLUMNS,
+                (
+                    self.vertical_px,
+                    self.roll_deg,
+                    self.scale_pct,
+                    *self.colour_gain,
+                    *self.colour_offset,
+                    self.swapped,
+                    self.delay_frames,
+                    self.repeated_frames,
+                    "; ".join(self.notes),
+                ),
+            )
+        )
 
 
 def enabled_corrections(recipe) -> tuple[str, ...]:
@@ -96,7 +123,9 @@ def plan_corrections(analysis, enabled: tuple[str, ...]) -> list[ShotCorrection]
     if not enabled:
         return []
     if not analysis.qc_shots:
-        raise UserError(f"The recipe's corrections ({', '.join(enabled)}) need the QC measures, which this analysis has not made.")
+        raise UserError(
+            f"The recipe's corrections ({', '.join(enabled)}) need the QC measures, which this analysis has not made."
+        )
     planned = []
     for score, qc in zip(analysis.shots, analysis.qc_shots):
         notes: list[str] = []
@@ -122,9 +151,15 @@ def plan_corrections(analysis, enabled: tuple[str, ...]) -> list[ShotCorrection]
             else:
                 notes.append("eye delay not measured: not corrected")
         if values.get("delay_frames") and values.pop("vertical_px", None) is not None:
-            notes.append("vertical not corrected: measured with the eyes frames apart (the eyes' vertical motion is in it); "
-                         "re-analyse the output")
-        planned.append(ShotCorrection(score.shot, score.start_frame, score.end_frame, swapped=swapped, notes=tuple(notes), **values))
+            notes.append(
+                "vertical not corrected: measured with the eyes frames apart (the eyes' vertical motion is in it); "
+                "re-analyse the output"
+            )
+        planned.append(
+            ShotCorrection(
+                score.shot, score.start_frame, score.end_frame, swapped=swapped, notes=tuple(notes), **values
+            )
+        )
     return planned
 
 

@@ -26,7 +26,16 @@ EDIT_SUFFIXES = {".edl": "cmx_3600", ".xml": "fcp_xml", ".fcpxml": "fcpx_xml", "
 """File suffix -> OpenTimelineIO adapter (an .xml whose root is <fcpxml> is read as FCP X)."""
 MARKER_COLOURS = {"warn": "YELLOW", "fail": "RED"}
 """Verdict -> OTIO marker colour (Resolve's names: ResolveColorYellow, ResolveColorRed)."""
-NUKE_COLUMNS = ["shot", "start_timecode", "end_timecode", "frame", "timecode", "zdp_shift_px", "left_shift_px", "right_shift_px"]
+NUKE_COLUMNS = [
+    "shot",
+    "start_timecode",
+    "end_timecode",
+    "frame",
+    "timecode",
+    "zdp_shift_px",
+    "left_shift_px",
+    "right_shift_px",
+]
 
 
 def _adapter_for(path: Path) -> str:
@@ -51,18 +60,26 @@ def read_edit_cuts(path: str | Path, clock: Clock) -> list[int]:
         timeline = next(iter(timeline.find_children(descended_from_type=otio.schema.Timeline)), None)
     if not isinstance(timeline, otio.schema.Timeline) or not timeline.video_tracks():
         raise UserError(f"The edit '{path}' holds no video track.")
-    items = [(track, item) for track in timeline.video_tracks() for item in track
-             if isinstance(item, (otio.schema.Clip, otio.schema.Gap))]
+    items = [
+        (track, item)
+        for track in timeline.video_tracks()
+        for item in track
+        if isinstance(item, (otio.schema.Clip, otio.schema.Gap))
+    ]
     if not items:
         raise UserError(f"The edit '{path}' holds no clip.")
     starts_s = [_record_start_s(timeline, track, item) for track, item in items]
-    edit_start_known = timeline.global_start_time is not None or any(track.source_range is not None for track, _ in items)
+    edit_start_known = timeline.global_start_time is not None or any(
+        track.source_range is not None for track, _ in items
+    )
     if clock.start_frames and edit_start_known:
         origin_s = clock.start_frames / clock.fps
         if max(starts_s) < origin_s:
             first = clock.timecode(int(round((min(starts_s) - origin_s) * clock.fps)))
-            raise UserError(f"The edit '{path}' starts at {first} and its last event starts before the file's start timecode "
-                            f"{clock.timecode(0)}: is it the edit of another file?")
+            raise UserError(
+                f"The edit '{path}' starts at {first} and its last event starts before the file's start timecode "
+                f"{clock.timecode(0)}: is it the edit of another file?"
+            )
     else:  # the file has no timecode, or the edit no record start (FCP X XML through its adapter): the edit starts at frame 0
         origin_s = min(starts_s)
     frames = sorted({int(round((s - origin_s) * clock.fps)) for s in starts_s})
@@ -94,16 +111,31 @@ def shots_timeline(media: Path, clock: Clock, frame_count: int, shots: list[dict
     timeline.tracks.append(track)
     for shot in shots:
         length = shot["end_frame"] - shot["start_frame"] + 1
-        reference = otio.schema.ExternalReference(target_url=media.resolve().as_uri(), available_range=span(0, frame_count))
-        clip = otio.schema.Clip(name=f"shot {shot['shot']:03d}", media_reference=reference,
-                                source_range=span(shot["start_frame"], length),
-                                metadata={"comfortkit": {"verdict": shot["verdict"], "reasons": list(shot["reasons"]),
-                                                         "worst_frame": shot["worst_frame"]}})
+        reference = otio.schema.ExternalReference(
+            target_url=media.resolve().as_uri(), available_range=span(0, frame_count)
+        )
+        clip = otio.schema.Clip(
+            name=f"shot {shot['shot']:03d}",
+            media_reference=reference,
+            source_range=span(shot["start_frame"], length),
+            metadata={
+                "comfortkit": {
+                    "verdict": shot["verdict"],
+                    "reasons": list(shot["reasons"]),
+                    "worst_frame": shot["worst_frame"],
+                }
+            },
+        )
         if shot["verdict"] in MARKER_COLOURS:
-            clip.markers.append(otio.schema.Marker(name=shot["reasons"][0], marked_range=span(shot["start_frame"], length),
-                                                   color=getattr(otio.schema.MarkerColor, MARKER_COLOURS[shot["verdict"]]),
-                                                   comment="; ".join(shot["reasons"]),
-                                                   metadata={"comfortkit": {"verdict": shot["verdict"]}}))
+            clip.markers.append(
+                otio.schema.Marker(
+                    name=shot["reasons"][0],
+                    marked_range=span(shot["start_frame"], length),
+                    color=getattr(otio.schema.MarkerColor, MARKER_COLOURS[shot["verdict"]]),
+                    comment="; ".join(shot["reasons"]),
+                    metadata={"comfortkit": {"verdict": shot["verdict"]}},
+                )
+            )
         track.append(clip)
     return timeline
 
@@ -112,7 +144,9 @@ def write_shots_otio(path: Path, media: Path, clock: Clock, frame_count: int, sh
     import opentimelineio as otio
 
     with atomic_path(path) as temporary:
-        otio.adapters.write_to_file(shots_timeline(media, clock, frame_count, shots), str(temporary), adapter_name="otio_json")
+        otio.adapters.write_to_file(
+            shots_timeline(media, clock, frame_count, shots), str(temporary), adapter_name="otio_json"
+        )
     return path
 
 
@@ -157,7 +191,10 @@ def write_editorial(analysis, report_dir: Path, plan=None) -> list[Path]:
     from comfortkit.report.tables import shot_records
 
     media, clock, shots = analysis.source.info.path, analysis.clock, shot_records(analysis)
-    paths = [write_shots_otio(report_dir / "shots.otio", media, clock, analysis.frame_count, shots), report_dir / "markers.edl"]
+    paths = [
+        write_shots_otio(report_dir / "shots.otio", media, clock, analysis.frame_count, shots),
+        report_dir / "markers.edl",
+    ]
     write_text_atomic(paths[1], markers_edl(media.name, clock, shots))
     if plan is not None:
         paths.append(report_dir / "zdp_nuke.csv")

@@ -6,8 +6,8 @@ QC pooling read it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -36,22 +36,33 @@ class FrameTable:
     qc_reasons: tuple[str, ...] | None = None
 
     @classmethod
-    def build(cls, stats: list[FrameStats], qc: list[FrameQC] | None, shots: list[Shot], display: Display,
-              clock: Clock) -> FrameTable:
+    def build(
+        cls, stats: list[FrameStats], qc: list[FrameQC] | None, shots: list[Shot], display: Display, clock: Clock
+    ) -> FrameTable:
         """From each frame's depth statistics (sorted by frame) and its QC measures (the same frames, or None)."""
         frame = np.array([s.frame for s in stats], dtype=np.int64)
-        histograms = (np.stack([s.histogram for s in stats]) if stats
-                      else np.zeros((0, len(HISTOGRAM_EDGES_PCT) - 1), dtype=np.int32))
+        histograms = (
+            np.stack([s.histogram for s in stats])
+            if stats
+            else np.zeros((0, len(HISTOGRAM_EDGES_PCT) - 1), dtype=np.int32)
+        )
         starts = np.array([s.start_frame for s in shots], dtype=np.int64)
-        columns = {"frame": frame, "shot": np.searchsorted(starts, frame, side="right").astype(np.int64),
-                   "timecode": np.array([clock.timecode(int(f)) for f in frame], dtype=object)}
+        columns = {
+            "frame": frame,
+            "shot": np.searchsorted(starts, frame, side="right").astype(np.int64),
+            "timecode": np.array([clock.timecode(int(f)) for f in frame], dtype=object),
+        }
         records = {"depth": stats, "qc": qc or []}
         for statistic in STATISTICS:
             if statistic.source in records and (statistic.source != "qc" or qc is not None):
-                columns[statistic.name] = np.array([getattr(r, statistic.name) for r in records[statistic.source]],
-                                                   dtype=np.int64 if statistic.integer else np.float64)
+                columns[statistic.name] = np.array(
+                    [getattr(r, statistic.name) for r in records[statistic.source]],
+                    dtype=np.int64 if statistic.integer else np.float64,
+                )
             elif statistic.source == "display":
-                columns[statistic.name] = np.asarray(DERIVED[statistic.name](columns, histograms, display), dtype=np.float64)
+                columns[statistic.name] = np.asarray(
+                    DERIVED[statistic.name](columns, histograms, display), dtype=np.float64
+                )
         if qc is not None:
             assert [q.frame for q in qc] == list(frame), "QC measures for other frames than the depth statistics"
             columns["qc_colour_fit"] = np.empty(len(qc), dtype=object)  # not a statistic: what correct.colour applies
@@ -78,9 +89,15 @@ class FrameTable:
     def rows(self, first_frame: int, last_frame: int) -> FrameTable:
         """The analysed frames from ``first_frame`` to ``last_frame`` (inclusive), e.g. a shot's."""
         frames = self.columns["frame"]
-        chosen = slice(int(np.searchsorted(frames, first_frame, side="left")), int(np.searchsorted(frames, last_frame, side="right")))
-        return FrameTable({name: values[chosen] for name, values in self.columns.items()}, self.histograms[chosen],
-                          self.qc_reasons[chosen] if self.qc_reasons is not None else None)
+        chosen = slice(
+            int(np.searchsorted(frames, first_frame, side="left")),
+            int(np.searchsorted(frames, last_frame, side="right")),
+        )
+        return FrameTable(
+            {name: values[chosen] for name, values in self.columns.items()},
+            self.histograms[chosen],
+            self.qc_reasons[chosen] if self.qc_reasons is not None else None,
+        )
 
     def usable(self) -> np.ndarray:
         """Rows with depth statistics (enough valid pixels)."""

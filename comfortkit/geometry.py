@@ -127,7 +127,9 @@ class ContentFieldOfView:
 
     def __post_init__(self) -> None:
         if self.projection not in PROJECTIONS:
-            raise UserError(f"Projection '{self.projection}' cannot be judged; comfortkit handles {' and '.join(PROJECTIONS)}.")
+            raise UserError(
+                f"Projection '{self.projection}' cannot be judged; comfortkit handles {' and '.join(PROJECTIONS)}."
+            )
         possible = 0.0 < self.hfov_deg < 180.0 if self.projection == "rectilinear" else 0.0 < self.hfov_deg <= 360.0
         if not (math.isfinite(self.hfov_deg) and possible):
             raise UserError(f"A {self.projection} field of view of {self.hfov_deg:g}° ({self.origin}) is impossible.")
@@ -154,11 +156,13 @@ class HeadsetDisplay(Display):
     hfov_deg: float | None = None
     projection: str | None = None
 
-    def for_content(self, field_of_view: ContentFieldOfView | None, source_name: str) -> "HeadsetDisplay":
+    def for_content(self, field_of_view: ContentFieldOfView | None, source_name: str) -> HeadsetDisplay:
         """This headset bound to the content's field of view; a UserError when the content carries none."""
         if field_of_view is None:
-            raise UserError(f"--display headset judges disparity from the content's field of view, and '{source_name}' "
-                            "carries none (no spatial-video hfov, no spherical projection); choose a screen display.")
+            raise UserError(
+                f"--display headset judges disparity from the content's field of view, and '{source_name}' "
+                "carries none (no spatial-video hfov, no spherical projection); choose a screen display."
+            )
         if field_of_view.projection == "rectilinear":
             width = 2.0 * self.viewing_distance_m * math.tan(math.radians(field_of_view.hfov_deg) / 2.0)
         else:
@@ -167,7 +171,9 @@ class HeadsetDisplay(Display):
 
     def _bound_hfov_rad(self) -> float:
         if self.hfov_deg is None:
-            raise UserError("The headset display has no field of view yet: it is taken from the content when a video is analysed.")
+            raise UserError(
+                "The headset display has no field of view yet: it is taken from the content when a video is analysed."
+            )
         return math.radians(self.hfov_deg)
 
     def parallax_angle_deg(self, disparity_pct):
@@ -207,9 +213,15 @@ class HeadsetDisplay(Display):
         return -float(self.pct_from_parallax_angle_deg(-math.degrees(self._focal_vergence_rad)))
 
     def describe(self) -> str:
-        view = "field of view from the content" if self.hfov_deg is None else f"{self.projection} {self.hfov_deg:.1f}° per eye"
-        return (f"{self.name}: {view}, focal distance {self.viewing_distance_m:.2f} m, "
-                f"eyes {self.eye_separation_m * 1000:.0f} mm apart")
+        view = (
+            "field of view from the content"
+            if self.hfov_deg is None
+            else f"{self.projection} {self.hfov_deg:.1f}° per eye"
+        )
+        return (
+            f"{self.name}: {view}, focal distance {self.viewing_distance_m:.2f} m, "
+            f"eyes {self.eye_separation_m * 1000:.0f} mm apart"
+        )
 
 
 def _preset(name: str, diagonal_in: float, viewing_distance_m: float) -> Display:
@@ -241,14 +253,20 @@ def display_from_options(
     """A preset, optionally with any of its numbers overridden; 'custom' when no preset is named."""
     if preset is None:
         if screen_width_m is None or viewing_distance_m is None:
-            raise UserError("Name a display preset (see `comfort displays`) or give both --screen-width-m and --viewing-distance-m.")
+            raise UserError(
+                "Name a display preset (see `comfort displays`) or give both --screen-width-m and --viewing-distance-m."
+            )
         return Display("custom", screen_width_m, viewing_distance_m, eye_separation_m or DEFAULT_EYE_SEPARATION_M)
     base = lookup(DISPLAY_PRESETS, preset, "display")
     if isinstance(base, HeadsetDisplay) and screen_width_m is not None:
-        raise UserError("--screen-width-m does not apply to the headset display: its image spans the content's field of view.")
+        raise UserError(
+            "--screen-width-m does not apply to the headset display: its image spans the content's field of view."
+        )
     return replace(
         base,
-        name=base.name if screen_width_m is None and viewing_distance_m is None and eye_separation_m is None else f"{base.name} (custom)",
+        name=base.name
+        if screen_width_m is None and viewing_distance_m is None and eye_separation_m is None
+        else f"{base.name} (custom)",
         screen_width_m=screen_width_m if screen_width_m is not None else base.screen_width_m,
         viewing_distance_m=viewing_distance_m if viewing_distance_m is not None else base.viewing_distance_m,
         eye_separation_m=eye_separation_m if eye_separation_m is not None else base.eye_separation_m,

@@ -51,7 +51,9 @@ NO_ANAGLYPH = "none"
 """The anaglyph method that writes no anaglyph."""
 
 
-def trajectory_input(analysis: Analysis, recipe: Recipe, swapped: frozenset[int] = frozenset()) -> tuple[TrajectoryInput, np.ndarray]:
+def trajectory_input(
+    analysis: Analysis, recipe: Recipe, swapped: frozenset[int] = frozenset()
+) -> tuple[TrajectoryInput, np.ndarray]:
     """The analysed frames with statistics (frames with too few valid pixels are left out) in px at N.
 
     ``swapped``: shots whose eyes the render swaps back (comfortkit.corrections): their disparity
@@ -83,8 +85,9 @@ def trajectory_input(analysis: Analysis, recipe: Recipe, swapped: frozenset[int]
     return data, keep
 
 
-def render_plan(analysis: Analysis, recipe: Recipe,
-                swapped: frozenset[int] = frozenset()) -> tuple[Trajectory, FramePlan, np.ndarray]:
+def render_plan(
+    analysis: Analysis, recipe: Recipe, swapped: frozenset[int] = frozenset()
+) -> tuple[Trajectory, FramePlan, np.ndarray]:
     """The trajectory, the per-frame plan (with floating windows if the recipe asks) and the kept-rows mask;
     ``swapped``: shots whose eyes are swapped back (their disparity negated)."""
     data, keep = trajectory_input(analysis, recipe, swapped)
@@ -204,8 +207,11 @@ class Reposition:
             self.encode,
             self.output,
             on_frame=on_frame,
-            corrections=(EyeCorrections(plan.corrections, self.source.eye_width_px, self.source.eye_height_px)
-                         if plan.corrections else None),
+            corrections=(
+                EyeCorrections(plan.corrections, self.source.eye_width_px, self.source.eye_height_px)
+                if plan.corrections
+                else None
+            ),
         )
         for kind in ("sbs", "anaglyph"):  # videos of an earlier run this one replaced (other container, no anaglyph)
             for stale in {self.out_dir / f"{stem}.{kind}.{ext}" for ext in CONTAINERS} - set(result.outputs):
@@ -252,8 +258,14 @@ def prepare_reposition(
     output = OutputSettings(container or ("mp4" if photos else default_container(input)), subtitles=subtitles)
     if not dry_run and not photos:
         packed_size, anaglyph_size = output_sizes(source, packed)
-        check_output(input, [packed_size] if method == NO_ANAGLYPH else [packed_size, anaglyph_size], encode, output,
-                     packing=packed, same_packing=packed == source.layout)
+        check_output(
+            input,
+            [packed_size] if method == NO_ANAGLYPH else [packed_size, anaglyph_size],
+            encode,
+            output,
+            packing=packed,
+            same_packing=packed == source.layout,
+        )
     analysis_settings = AnalysisSettings(
         display=chosen.display,
         budget=chosen["budget.rule"],

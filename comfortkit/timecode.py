@@ -28,7 +28,7 @@ class Clock:
     drop_frame: bool = False
 
     @classmethod
-    def of_file(cls, fps: float, start_timecode: str | None) -> "Clock":
+    def of_file(cls, fps: float, start_timecode: str | None) -> Clock:
         """The file's clock; without a start timecode it starts at 00:00:00:00 (drop-frame at 29.97/59.94)."""
         drop = is_drop_frame_rate(fps) and (start_timecode is None or ";" in start_timecode or "." in start_timecode)
         clock = cls(fps, 0, drop)

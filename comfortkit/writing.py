@@ -10,11 +10,10 @@ import contextlib
 import glob
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 from comfortkit.errors import UserError
-
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -30,7 +29,9 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(target)
-    handle, name = tempfile.mkstemp(prefix=f".{target.stem}.{os.getpid()}-", suffix=f".part{target.suffix}", dir=target.parent)
+    handle, name = tempfile.mkstemp(
+        prefix=f".{target.stem}.{os.getpid()}-", suffix=f".part{target.suffix}", dir=target.parent
+    )
     os.close(handle)
     temporary = Path(name)
     try:
@@ -82,7 +83,9 @@ def ensure_writable_folder(folder: Path, option: str = "--out") -> None:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
             pass
     except OSError as error:
-        raise UserError(f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}.") from None
+        raise UserError(
+            f"Cannot write to the output folder '{folder}' ({error.strerror or error}); choose another with {option}."
+        ) from None
 
 
 def refuse_input_as_output(target: str | Path, inputs: list[str | Path], option: str) -> None:

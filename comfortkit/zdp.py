@@ -150,9 +150,24 @@ def plan_trajectory(data: TrajectoryInput, settings: TrajectorySettings) -> Traj
     total = min(settings.total_max_pct * pct, front + behind)
     excess = np.maximum(0.0, (data.hi_px - data.lo_px) * scale - total)
     violation = np.maximum(0.0, hi_after - front) + np.maximum(0.0, -behind - lo_after)
-    return Trajectory(n_px, data.fps, frame_shot, all_shift, crop, data.frame, data.shot, data.lo_px, data.hi_px,
-                      lo_after, hi_after, data.median_px, (data.median_px - shift) * scale, excess <= 1e-9, excess,
-                      violation)
+    return Trajectory(
+        n_px,
+        data.fps,
+        frame_shot,
+        all_shift,
+        crop,
+        data.frame,
+        data.shot,
+        data.lo_px,
+        data.hi_px,
+        lo_after,
+        hi_after,
+        data.median_px,
+        (data.median_px - shift) * scale,
+        excess <= 1e-9,
+        excess,
+        violation,
+    )
 
 
 def _solve(data: TrajectoryInput, settings: TrajectorySettings, scale: np.ndarray) -> np.ndarray:
@@ -175,8 +190,8 @@ def _solve(data: TrajectoryInput, settings: TrajectorySettings, scale: np.ndarra
 
     blocks = _Blocks(n)
     # an infeasible frame overflows in front rather than towards divergence: behind costs twice as much
-    blocks.add_slack_rows(eye, -eye, data.lo_px + behind, 2.0 * w_bound)   # lo - Δ >= -behind - s
-    blocks.add_slack_rows(-eye, -eye, front - data.hi_px, w_bound)         # hi - Δ <= front + s
+    blocks.add_slack_rows(eye, -eye, data.lo_px + behind, 2.0 * w_bound)  # lo - Δ >= -behind - s
+    blocks.add_slack_rows(-eye, -eye, front - data.hi_px, w_bound)  # hi - Δ <= front + s
     for weight, operator, span in zip(settings.smooth_weights, differences, spans):
         if weight > 0 and operator.shape[0]:
             blocks.add_abs(operator, np.zeros(operator.shape[0]), weight * span)
@@ -198,8 +213,9 @@ def _solve(data: TrajectoryInput, settings: TrajectorySettings, scale: np.ndarra
         offset = data.median_px[b] * scale[b] - data.median_px[a] * scale[a]
         limit = settings.max_cut_jump_pct * pct
         minus = -sparse.identity(len(cuts), format="csr")
-        blocks.add_slack_rows(sparse.vstack([jump, -jump]), sparse.vstack([minus, minus]),
-                              np.r_[limit - offset, limit + offset], w_jump)
+        blocks.add_slack_rows(
+            sparse.vstack([jump, -jump]), sparse.vstack([minus, minus]), np.r_[limit - offset, limit + offset], w_jump
+        )
     return blocks.solve()
 
 
@@ -224,7 +240,9 @@ class _Blocks:
         """Cost ``weight * |operator Δ - target|``: one slack e per row with ``±(operator Δ - target) <= e``."""
         minus = -sparse.identity(operator.shape[0], format="csr")
         target = np.asarray(target, dtype=np.float64)
-        self.add_slack_rows(sparse.vstack([operator, -operator]), sparse.vstack([minus, minus]), np.r_[target, -target], weight)
+        self.add_slack_rows(
+            sparse.vstack([operator, -operator]), sparse.vstack([minus, minus]), np.r_[target, -target], weight
+        )
 
     def solve(self) -> np.ndarray:
         slack_count = sum(len(c) for c in self.costs)
@@ -239,10 +257,17 @@ class _Blocks:
             blocks.append(sparse.hstack(parts))
             offset += width
         cost = np.r_[np.zeros(self.n), np.concatenate(self.costs) if self.costs else []]
-        result = linprog(cost, A_ub=sparse.vstack(blocks, format="csc"), b_ub=np.concatenate([r[2] for r in self.rows]),
-                         bounds=[(None, None)] * self.n + [(0, None)] * slack_count, method="highs")
+        result = linprog(
+            cost,
+            A_ub=sparse.vstack(blocks, format="csc"),
+            b_ub=np.concatenate([r[2] for r in self.rows]),
+            bounds=[(None, None)] * self.n + [(0, None)] * slack_count,
+            method="highs",
+        )
         if result.status != 0:
-            raise UserError(f"The ZDP optimiser found no trajectory ({result.message}); relax the recipe's speed limit.")
+            raise UserError(
+                f"The ZDP optimiser found no trajectory ({result.message}); relax the recipe's speed limit."
+            )
         return result.x[: self.n]
 
 
@@ -269,8 +294,10 @@ def _differences(frame: np.ndarray, shot: np.ndarray) -> tuple[list[sparse.csr_m
             times = (times[:-1] + times[1:]) / 2.0
             operators[order].append(sparse.csr_matrix(current) @ place)
             spans[order].append(np.full(current.shape[0], span))
-    return ([sparse.vstack(o, format="csr") if o else sparse.csr_matrix((0, n)) for o in operators],
-            [np.concatenate(w) if w else np.zeros(0) for w in spans])
+    return (
+        [sparse.vstack(o, format="csr") if o else sparse.csr_matrix((0, n)) for o in operators],
+        [np.concatenate(w) if w else np.zeros(0) for w in spans],
+    )
 
 
 def _frames_per_sample(data: TrajectoryInput) -> np.ndarray:

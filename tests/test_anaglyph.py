@@ -15,15 +15,36 @@ FIXED_POINT_METHODS = [name for name, method in METHODS.items() if method.fixed_
 LINEAR_METHODS = [name for name, method in METHODS.items() if method.linear]
 
 
-
 def ffmpeg_stereo3d(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
     """FFmpeg's ``stereo3d=sbsl:<mode>`` on raw RGB24 in and out (no YUV conversion)."""
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
     height, width = left.shape[:2]
     packed = np.ascontiguousarray(np.concatenate([left, right], axis=1))
-    done = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
-                           "-s", f"{2 * width}x{height}", "-i", "-", "-vf", f"stereo3d=sbsl:{mode}",
-                           "-f", "rawvideo", "-pix_fmt", "rgb24", "-"], input=packed.tobytes(), capture_output=True, check=True)
+    done = subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-v",
+            "error",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-s",
+            f"{2 * width}x{height}",
+            "-i",
+            "-",
+            "-vf",
+            f"stereo3d=sbsl:{mode}",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-",
+        ],
+        input=packed.tobytes(),
+        capture_output=True,
+        check=True,
+    )
     return np.frombuffer(done.stdout, np.uint8).reshape(height, width, 3)
 
 

@@ -75,7 +75,9 @@ def test_content_beyond_the_search_range_is_reported(tmp_path):
     clip = generate_clip(tmp_path / "deep.mp4", [ShotSpec("teddy", 6, 0.0)], eye_width_px=640, eye_height_px=360)
     assert max(t.disp_p99_pct for t in clip.truth) > 9.0
     result = analyze(clip.path, AnalysisSettings(analysis_fps=24.0, cache_root=tmp_path / "cache"))
-    assert result.search_range_px.max_px == pytest.approx(0.08 * result.settings.matching_width_px)  # 8 %W at the matching width
+    assert result.search_range_px.max_px == pytest.approx(
+        0.08 * result.settings.matching_width_px
+    )  # 8 %W at the matching width
     assert result.frames.disp_p99_pct.max() < 8.05, "the matcher cannot see past its range..."
     assert result.frames.range_edge_share.max() > 0.01, "...so the pile-up at its edge is measured"
     assert any("search range" in r for r in result.shots[0].reasons)

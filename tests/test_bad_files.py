@@ -52,8 +52,9 @@ def rows(path: Path) -> list[dict]:
 @pytest.fixture(scope="module")
 def clip(tmp_path_factory):
     """24 frames of half-SBS, 320x180 per eye."""
-    return generate_clip(tmp_path_factory.mktemp("bad") / "clip.mp4", [ShotSpec("venus", 24, 10.0)],
-                         eye_width_px=320, eye_height_px=180)
+    return generate_clip(
+        tmp_path_factory.mktemp("bad") / "clip.mp4", [ShotSpec("venus", 24, 10.0)], eye_width_px=320, eye_height_px=180
+    )
 
 
 def vfr_copy(source: Path, target: Path, fmt: str) -> list[float]:
@@ -104,7 +105,9 @@ def test_a_truncated_file_reports_its_missing_tail(truncated, tmp_path, cache_di
     assert int(rows(out / "frames.csv")[-1]["frame"]) < 135
 
     plan = tmp_path / "plan"
-    result = comfort("reposition", truncated, "-o", plan, "--dry-run", "--width", "480", "--analysis-fps", "1", cache=cache_dir)
+    result = comfort(
+        "reposition", truncated, "-o", plan, "--dry-run", "--width", "480", "--analysis-fps", "1", cache=cache_dir
+    )
     assert result.returncode == 0, result.stderr
     assert "frames 135–299 could not be decoded" in " ".join(result.stdout.split() + result.stderr.split())
     assert len(rows(plan / "zdp.csv")) == 135
@@ -124,7 +127,9 @@ def test_variable_frame_rate_keeps_its_frames_and_timestamps(clip, tmp_path, cac
         assert float(row["time_s"]) == pytest.approx(times[int(row["frame"])], abs=1e-4)
 
     plan = tmp_path / "plan"
-    result = comfort("reposition", film, "-o", plan, *FAST, "--preset", "ultrafast", "--anaglyph", "none", cache=cache_dir)
+    result = comfort(
+        "reposition", film, "-o", plan, *FAST, "--preset", "ultrafast", "--anaglyph", "none", cache=cache_dir
+    )
     assert result.returncode == 0, result.stderr
     zdp = rows(plan / "zdp.csv")
     assert [int(r["frame"]) for r in zdp] == list(range(24))
@@ -147,9 +152,35 @@ def subtitled_mkv(clip, tmp_path_factory):
     srt = folder / "film.srt"
     srt.write_text("1\n00:00:00,100 --> 00:00:00,500\nHello\n\n2\n00:00:00,600 --> 00:00:00,900\nWorld\n")
     film = folder / "film.mkv"
-    subprocess.run([ffmpeg(), "-v", "error", "-i", str(clip.path), "-f", "lavfi", "-i", "sine=d=1", "-i", str(srt),
-                    "-map", "0:v", "-map", "1:a", "-map", "2:s", "-c:v", "copy", "-c:a", "pcm_s16le", "-c:s", "srt",
-                    str(film)], check=True)
+    subprocess.run(
+        [
+            ffmpeg(),
+            "-v",
+            "error",
+            "-i",
+            str(clip.path),
+            "-f",
+            "lavfi",
+            "-i",
+            "sine=d=1",
+            "-i",
+            str(srt),
+            "-map",
+            "0:v",
+            "-map",
+            "1:a",
+            "-map",
+            "2:s",
+            "-c:v",
+            "copy",
+            "-c:a",
+            "pcm_s16le",
+            "-c:s",
+            "srt",
+            str(film),
+        ],
+        check=True,
+    )
     return film
 
 
@@ -169,27 +200,47 @@ def test_matroska_with_srt_and_pcm_is_repositioned_into_matroska(subtitled_mkv, 
     assert result.returncode == 0, result.stderr
     for name in ("film.sbs.mkv", "film.anaglyph.mkv"):
         assert stream_codecs(out / name) == [("video", "h264"), ("audio", "pcm_s16le"), ("subtitle", "srt")]
-        assert cues(out / name) == cues(subtitled_mkv) and any(b"World" in payload for _, payload in cues(subtitled_mkv))
+        assert cues(out / name) == cues(subtitled_mkv) and any(
+            b"World" in payload for _, payload in cues(subtitled_mkv)
+        )
 
 
 def test_subtitles_mp4_cannot_hold_are_refused_up_front_or_dropped(subtitled_mkv, tmp_path, cache_dir):
     out = tmp_path / "o"
     refused(comfort("reposition", subtitled_mkv, "-o", out, "--container", "mp4", cache=cache_dir), "--container mkv")
     assert not out.exists()
-    result = comfort("reposition", subtitled_mkv, "-o", out, *FAST, "--preset", "ultrafast", "--anaglyph", "none",
-                     "--container", "mp4", "--no-subtitles", cache=cache_dir)
+    result = comfort(
+        "reposition",
+        subtitled_mkv,
+        "-o",
+        out,
+        *FAST,
+        "--preset",
+        "ultrafast",
+        "--anaglyph",
+        "none",
+        "--container",
+        "mp4",
+        "--no-subtitles",
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     assert "subtitle stream(s) of the input are left out" in " ".join(result.stderr.split() + result.stdout.split())
     assert [kind for kind, _ in stream_codecs(out / "film.sbs.mp4")] == ["video", "audio"]
-    refused(comfort("reposition", subtitled_mkv, "-o", out, "--container", "avi", cache=cache_dir), "--container must be")
+    refused(
+        comfort("reposition", subtitled_mkv, "-o", out, "--container", "avi", cache=cache_dir), "--container must be"
+    )
 
 
-@pytest.mark.parametrize("options,fragment", [
-    (["--preset", "warp9"], "preset 'warp9'"),
-    (["--codec", "aac"], "audio encoder"),
-    (["--codec", "mjpeg"], "Encoder 'mjpeg' cannot write"),
-    (["--codec", "nosuchcodec"], "not available"),
-])
+@pytest.mark.parametrize(
+    "options,fragment",
+    [
+        (["--preset", "warp9"], "preset 'warp9'"),
+        (["--codec", "aac"], "audio encoder"),
+        (["--codec", "mjpeg"], "Encoder 'mjpeg' cannot write"),
+        (["--codec", "nosuchcodec"], "not available"),
+    ],
+)
 def test_bad_encoder_settings_are_refused_before_decoding(clip, tmp_path, cache_dir, options, fragment):
     out = tmp_path / "o"
     refused(comfort("reposition", clip.path, "-o", out, *options, cache=cache_dir), fragment)
@@ -197,7 +248,9 @@ def test_bad_encoder_settings_are_refused_before_decoding(clip, tmp_path, cache_
 
 
 def test_an_odd_output_size_is_refused_before_decoding(tmp_path, cache_dir):
-    odd = generate_clip(tmp_path / "odd.mp4", [ShotSpec("venus", 4, 10.0)], eye_width_px=321, eye_height_px=182, layout="sbs")
+    odd = generate_clip(
+        tmp_path / "odd.mp4", [ShotSpec("venus", 4, 10.0)], eye_width_px=321, eye_height_px=182, layout="sbs"
+    )
     refused(comfort("reposition", odd.path, "-o", tmp_path / "o", "--layout", "sbs", cache=cache_dir), "321x182")
     assert not (tmp_path / "o").exists()
 
@@ -208,7 +261,9 @@ def test_tiny_video_is_refused(tmp_path, cache_dir):
         stream = container.add_stream("libx264", rate=24)
         stream.width, stream.height, stream.pix_fmt = 64, 32, "yuv420p"
         for i in range(4):
-            for packet in stream.encode(av.VideoFrame.from_ndarray(np.full((32, 64, 3), 40 * i, np.uint8), format="rgb24")):
+            for packet in stream.encode(
+                av.VideoFrame.from_ndarray(np.full((32, 64, 3), 40 * i, np.uint8), format="rgb24")
+            ):
                 container.mux(packet)
         for packet in stream.encode():
             container.mux(packet)
@@ -219,14 +274,30 @@ def test_tiny_video_is_refused(tmp_path, cache_dir):
 
 def test_rotated_video_is_refused(clip, tmp_path, cache_dir):
     rotated = tmp_path / "rotated.mp4"
-    subprocess.run([ffmpeg(), "-v", "error", "-display_rotation", "90", "-i", str(clip.path), "-c", "copy", str(rotated)], check=True)
+    subprocess.run(
+        [ffmpeg(), "-v", "error", "-display_rotation", "90", "-i", str(clip.path), "-c", "copy", str(rotated)],
+        check=True,
+    )
     refused(comfort("analyze", rotated, "-o", tmp_path / "o", cache=cache_dir), "rotated by 90°")
 
 
 def test_a_stereo_mode_that_contradicts_the_pictures_is_said(clip, tmp_path, cache_dir):
     mislabelled = tmp_path / "mislabelled.mkv"
-    subprocess.run([ffmpeg(), "-v", "error", "-i", str(clip.path), "-c", "copy", "-metadata:s:v:0", "stereo_mode=top_bottom",
-                    str(mislabelled)], check=True)
+    subprocess.run(
+        [
+            ffmpeg(),
+            "-v",
+            "error",
+            "-i",
+            str(clip.path),
+            "-c",
+            "copy",
+            "-metadata:s:v:0",
+            "stereo_mode=top_bottom",
+            str(mislabelled),
+        ],
+        check=True,
+    )
     out = tmp_path / "o"
     result = comfort("analyze", mislabelled, "-o", out, *FAST, cache=cache_dir)
     assert result.returncode == 0, result.stderr
@@ -254,12 +325,18 @@ def test_a_missing_input_leaves_no_output_folder(tmp_path, cache_dir, command):
 
 
 def test_a_second_analysis_removes_the_first_ones_stale_files(clip, tmp_path, cache_dir):
-    two_shots = generate_clip(tmp_path / "two.mp4", [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 10.0)],
-                              eye_width_px=320, eye_height_px=180)
+    two_shots = generate_clip(
+        tmp_path / "two.mp4",
+        [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 10.0)],
+        eye_width_px=320,
+        eye_height_px=180,
+    )
     out = tmp_path / "o"
     assert comfort("analyze", two_shots.path, "-o", out, *FAST, cache=cache_dir).returncode == 0
     assert (out / "report" / "shot_002.png").exists()
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True).stdout.strip()
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout.strip()
     ours = [out / f".frames.{dead}-x1y2.part.csv", out / "report" / f".shot_002.{dead}-abc.part.png"]
     others = [out / ".frames.notes.part.csv", out / "frames.part.csv", out / "report" / "shot_002.txt"]
     for path in ours + others:

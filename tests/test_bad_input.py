@@ -14,8 +14,8 @@ import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import cv2
 import numpy as np
@@ -42,10 +42,10 @@ def assert_one_sentence(result: subprocess.CompletedProcess, *words: str) -> str
     assert result.returncode == 2, (result.returncode, result.stderr)
     text = " ".join(result.stderr.split())
     assert text.count("error: ") == 1, text
-    text = text[text.index("error: "):]  # after any progress lines: the error is the last thing said
+    text = text[text.index("error: ") :]  # after any progress lines: the error is the last thing said
     assert text.endswith("."), text
     assert "internal error" not in text and "Traceback" not in text, text
-    assert not re.search(r"[.!?] [A-Z]", text[len("error: "):]), f"more than one sentence: {text}"
+    assert not re.search(r"[.!?] [A-Z]", text[len("error: ") :]), f"more than one sentence: {text}"
     for word in words:
         assert word in text, (word, text)
     return text
@@ -57,13 +57,17 @@ def files_under(folder: Path) -> list[Path]:
 
 # --- usage mistakes: click's usage line, the problem, exit 2 ---------------------------------------------
 
-@pytest.mark.parametrize("args, problem", [
-    (("analyze", "x.mp4", "--bogus"), "No such option: --bogus"),
-    (("reposition",), "Missing argument"),
-    (("analyze", "x.mp4", "--width", "abc"), "Invalid value for '--width'"),
-    (("frobnicate",), "No such command 'frobnicate'"),
-    (("bench", "--width-px", "10"), "Invalid value for '--width-px'"),
-])
+
+@pytest.mark.parametrize(
+    "args, problem",
+    [
+        (("analyze", "x.mp4", "--bogus"), "No such option: --bogus"),
+        (("reposition",), "Missing argument"),
+        (("analyze", "x.mp4", "--width", "abc"), "Invalid value for '--width'"),
+        (("frobnicate",), "No such command 'frobnicate'"),
+        (("bench", "--width-px", "10"), "Invalid value for '--width-px'"),
+    ],
+)
 def test_usage_mistakes_print_the_usage_line_and_exit_2(args, problem, tmp_path):
     result = comfort(*args, cache=tmp_path / "cache", cwd=tmp_path)
     assert_usage_error(result, problem)
@@ -77,8 +81,16 @@ def test_bare_comfort_shows_the_help_and_exits_2(tmp_path):
     assert "internal error" not in shown
 
 
-@pytest.mark.parametrize("args, shown", [(("--help",), "Usage: comfort"), (("displays",), "tv-65"), (("budgets",), "one-degree"),
-                                         (("recipes",), "tv-sky"), (("matchers",), "c2f")])
+@pytest.mark.parametrize(
+    "args, shown",
+    [
+        (("--help",), "Usage: comfort"),
+        (("displays",), "tv-65"),
+        (("budgets",), "one-degree"),
+        (("recipes",), "tv-sky"),
+        (("matchers",), "c2f"),
+    ],
+)
 def test_help_and_listings_are_results_on_stdout_with_a_quiet_stderr(args, shown, tmp_path):
     result = comfort(*args, cache=tmp_path / "cache")
     assert result.returncode == 0 and shown in result.stdout and result.stderr == ""
@@ -86,18 +98,22 @@ def test_help_and_listings_are_results_on_stdout_with_a_quiet_stderr(args, shown
 
 # --- analyze and reposition: every option, the cut list and the recipe before any decoding -----------------
 
+
 def write_bytes(path: Path, data: bytes) -> Path:
     path.write_bytes(data)
     return path
 
 
-@pytest.mark.parametrize("content, words", [
-    ("12\n\u0661\u0662\n".encode(), ["Line 2", "not a frame number"]),       # Arabic-Indic digits
-    ("12\n\u00b2\n".encode(), ["Line 2", "not a frame number"]),             # a superscript two
-    (b"\x00\xff\xfe\x89PNG\r\n", ["not UTF-8 text"]),
-    (b"12\n" + b"9" * 5000 + b"\n", ["Line 2", "not a frame number"]),       # beyond int()'s digit limit
-    (b"12\n-5\n", ["Line 2"]),
-])
+@pytest.mark.parametrize(
+    "content, words",
+    [
+        ("12\n\u0661\u0662\n".encode(), ["Line 2", "not a frame number"]),  # Arabic-Indic digits
+        ("12\n\u00b2\n".encode(), ["Line 2", "not a frame number"]),  # a superscript two
+        (b"\x00\xff\xfe\x89PNG\r\n", ["not UTF-8 text"]),
+        (b"12\n" + b"9" * 5000 + b"\n", ["Line 2", "not a frame number"]),  # beyond int()'s digit limit
+        (b"12\n-5\n", ["Line 2"]),
+    ],
+)
 def test_a_bad_cut_list_is_one_sentence_before_decoding(content, words, tiny_clip, tmp_path):
     cuts = write_bytes(tmp_path / "cuts.txt", content)
     out = tmp_path / "out"
@@ -110,22 +126,27 @@ def test_a_bad_cut_list_is_one_sentence_before_decoding(content, words, tiny_cli
 def test_a_missing_cut_list_is_reported_before_decoding(tiny_clip, tmp_path):
     out = tmp_path / "out"
     started = time.perf_counter()
-    result = comfort("analyze", str(tiny_clip.path), "--cuts", str(tmp_path / "nope.txt"), "-o", str(out), cache=tmp_path / "cache")
+    result = comfort(
+        "analyze", str(tiny_clip.path), "--cuts", str(tmp_path / "nope.txt"), "-o", str(out), cache=tmp_path / "cache"
+    )
     assert_one_sentence(result, "does not exist")
     assert not out.exists() and not (tmp_path / "cache").exists()  # nothing decoded, nothing cached
     assert time.perf_counter() - started < 30  # generous: no decode (the issue saw 17 s of decoding first)
 
 
-@pytest.mark.parametrize("args, words", [
-    (("--max-jump-pct", "nan"), ["--max-jump-pct"]),
-    (("--max-jump-pct", "-1"), ["--max-jump-pct"]),
-    (("--cut-threshold", "-5"), ["--cut-threshold"]),
-    (("--cut-threshold", "inf"), ["--cut-threshold"]),
-    (("--analysis-fps", "nan"), ["--analysis-fps"]),
-    (("--width", "10"), ["--width"]),
-    (("--budget", "lenient"), ["Unknown budget"]),
-    (("--matcher", "magic"), ["Unknown matcher"]),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (("--max-jump-pct", "nan"), ["--max-jump-pct"]),
+        (("--max-jump-pct", "-1"), ["--max-jump-pct"]),
+        (("--cut-threshold", "-5"), ["--cut-threshold"]),
+        (("--cut-threshold", "inf"), ["--cut-threshold"]),
+        (("--analysis-fps", "nan"), ["--analysis-fps"]),
+        (("--width", "10"), ["--width"]),
+        (("--budget", "lenient"), ["Unknown budget"]),
+        (("--matcher", "magic"), ["Unknown matcher"]),
+    ],
+)
 def test_nonsense_analyze_options_are_refused_up_front(args, words, tiny_clip, tmp_path):
     out = tmp_path / "out"
     result = comfort("analyze", str(tiny_clip.path), *args, "-o", str(out), cache=tmp_path / "cache")
@@ -133,11 +154,14 @@ def test_nonsense_analyze_options_are_refused_up_front(args, words, tiny_clip, t
     assert not out.exists() and not (tmp_path / "cache").exists()
 
 
-@pytest.mark.parametrize("recipe, words", [
-    (b'[budget]\nrule = "sky"\nfront_max_pct = 5.0\n', ["budget.front_max_pct", "looser than the sky rule"]),
-    (b'[budget]\nrule = "sky"\nbehind_max_pct = 2.5\n', ["budget.behind_max_pct", "looser than the sky rule"]),
-    (b'description = "caf\xe9"\n', ["not UTF-8"]),
-])
+@pytest.mark.parametrize(
+    "recipe, words",
+    [
+        (b'[budget]\nrule = "sky"\nfront_max_pct = 5.0\n', ["budget.front_max_pct", "looser than the sky rule"]),
+        (b'[budget]\nrule = "sky"\nbehind_max_pct = 2.5\n', ["budget.behind_max_pct", "looser than the sky rule"]),
+        (b'description = "caf\xe9"\n', ["not UTF-8"]),
+    ],
+)
 def test_a_bad_recipe_file_is_one_sentence(recipe, words, tmp_path):
     path = write_bytes(tmp_path / "mine.toml", recipe)
     assert_one_sentence(comfort("recipes", "show", str(path), cache=tmp_path / "cache"), *words)
@@ -153,12 +177,16 @@ def test_reposition_refuses_a_bad_recipe_before_anything_is_written(tiny_clip, t
 
 # --- unwritable places: a read-only folder, a full disk -------------------------------------------------------
 
+
 @contextlib.contextmanager
 def tmpfs(folder: Path, options: str) -> Iterator[Path]:
     """A tmpfs mounted on ``folder`` for the block (skips without root or mount), always unmounted after."""
     folder.mkdir(parents=True, exist_ok=True)
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
-                                           capture_output=True).returncode != 0:
+    if (
+        os.geteuid() != 0
+        or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)], capture_output=True).returncode
+        != 0
+    ):
         pytest.skip("needs root and `mount -t tmpfs` for a read-only or full file system")
     try:
         yield folder
@@ -191,7 +219,15 @@ def small_disk(tmp_path):
 
 def test_a_read_only_cache_dir_is_named(read_only_folder, tiny_clip, tmp_path):
     out = tmp_path / "out"
-    result = comfort("analyze", str(tiny_clip.path), "--cache-dir", str(read_only_folder / "cache"), "-o", str(out), cache=tmp_path / "c")
+    result = comfort(
+        "analyze",
+        str(tiny_clip.path),
+        "--cache-dir",
+        str(read_only_folder / "cache"),
+        "-o",
+        str(out),
+        cache=tmp_path / "c",
+    )
     assert_one_sentence(result, "--cache-dir", str(read_only_folder / "cache"))
     assert not out.exists()
 
@@ -199,7 +235,9 @@ def test_a_read_only_cache_dir_is_named(read_only_folder, tiny_clip, tmp_path):
 def test_a_full_cache_dir_is_named(small_disk, tiny_clip, tmp_path):
     fill(small_disk)
     out = tmp_path / "out"
-    result = comfort("analyze", str(tiny_clip.path), "--cache-dir", str(small_disk), "-o", str(out), cache=tmp_path / "c")
+    result = comfort(
+        "analyze", str(tiny_clip.path), "--cache-dir", str(small_disk), "-o", str(out), cache=tmp_path / "c"
+    )
     assert_one_sentence(result, "--cache-dir", "No space left on device")
     assert files_under(out) == []
     assert not list(small_disk.rglob("*.part*"))
@@ -214,7 +252,15 @@ def test_a_full_disk_while_analysing_is_one_sentence(small_disk, tiny_clip, tmp_
 
 def test_a_full_disk_while_repositioning_is_one_sentence(small_disk, tiny_clip, tmp_path):
     fill(small_disk, leave_kib=64)  # the trajectory and its report fit, the videos do not
-    result = comfort("reposition", str(tiny_clip.path), "-o", str(small_disk / "out"), "--preset", "ultrafast", cache=tmp_path / "cache")
+    result = comfort(
+        "reposition",
+        str(tiny_clip.path),
+        "-o",
+        str(small_disk / "out"),
+        "--preset",
+        "ultrafast",
+        cache=tmp_path / "cache",
+    )
     assert_one_sentence(result, "disk is full")
     assert not [p for p in files_under(small_disk) if ".part" in p.name]
 
@@ -226,6 +272,7 @@ def test_a_read_only_output_folder_is_one_sentence(read_only_folder, tiny_clip, 
 
 # --- bench: outputs checked before the benchmark, pairs checked as they load -------------------------------
 
+
 def venus_pair(*, gt: Path | None = None) -> str:
     return f"{SHIPPED_VENUS / 'left.png'},{SHIPPED_VENUS / 'right.png'},{gt or SHIPPED_VENUS / 'disp_left_x8.pgm'}"
 
@@ -233,10 +280,12 @@ def venus_pair(*, gt: Path | None = None) -> str:
 def test_bench_outputs_are_checked_before_it_runs(read_only_folder, tmp_path):
     a_file = write_bytes(tmp_path / "taken.md", b"keep me")
     cache = tmp_path / "cache"
-    for args, words in [(("--out", str(a_file)), ["--out"]),
-                        (("--json", str(read_only_folder / "bench.json")), ["--json"]),
-                        (("--out", str(read_only_folder / "report")), ["--out"]),
-                        (("--json", str(tmp_path)), ["--json", "is a folder"])]:
+    for args, words in [
+        (("--out", str(a_file)), ["--out"]),
+        (("--json", str(read_only_folder / "bench.json")), ["--json"]),
+        (("--out", str(read_only_folder / "report")), ["--out"]),
+        (("--json", str(tmp_path)), ["--json", "is a folder"]),
+    ]:
         started = time.perf_counter()
         result = comfort("bench", "--matcher", "c2f", *args, cache=cache)
         assert_one_sentence(result, *words)
@@ -245,35 +294,57 @@ def test_bench_outputs_are_checked_before_it_runs(read_only_folder, tmp_path):
     assert files_under(read_only_folder) == []
 
 
-@pytest.mark.parametrize("args, words", [
-    (("--deltas-px", "nan"), ["--deltas-px"]),
-    (("--deltas-px", "5000"), ["--deltas-px", "5000"]),
-    (("--deltas-px", "1,two"), ["--deltas-px"]),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (("--deltas-px", "nan"), ["--deltas-px"]),
+        (("--deltas-px", "5000"), ["--deltas-px", "5000"]),
+        (("--deltas-px", "1,two"), ["--deltas-px"]),
+    ],
+)
 def test_bench_refuses_nonsense_shifts(args, words, tmp_path):
     out = tmp_path / "out"
-    assert_one_sentence(comfort("bench", "--matcher", "c2f", *args, "--out", str(out), cache=tmp_path / "cache"), *words)
+    assert_one_sentence(
+        comfort("bench", "--matcher", "c2f", *args, "--out", str(out), cache=tmp_path / "cache"), *words
+    )
     assert not out.exists()
 
 
 def test_bench_refuses_an_all_zero_mask_and_a_colour_photo_as_ground_truth(tmp_path):
     mask = tmp_path / "mask.png"
     cv2.imwrite(str(mask), np.zeros(cv2.imread(str(SHIPPED_VENUS / "left.png")).shape[:2], np.uint8))
-    result = comfort("bench", "--matcher", "c2f", "--pair", venus_pair(), "--gt-scale", "8", "--mask", str(mask), cache=tmp_path / "c")
+    result = comfort(
+        "bench",
+        "--matcher",
+        "c2f",
+        "--pair",
+        venus_pair(),
+        "--gt-scale",
+        "8",
+        "--mask",
+        str(mask),
+        cache=tmp_path / "c",
+    )
     assert_one_sentence(result, "marks no pixel")
     photo = SHIPPED_VENUS / "left.png"  # an RGB photo where the disparity map should be
-    result = comfort("bench", "--matcher", "c2f", "--pair", venus_pair(gt=photo), "--gt-scale", "8", cache=tmp_path / "c")
+    result = comfort(
+        "bench", "--matcher", "c2f", "--pair", venus_pair(gt=photo), "--gt-scale", "8", cache=tmp_path / "c"
+    )
     assert_one_sentence(result, "colour image")
 
 
 # --- train: every option before torch is imported ---------------------------------------------------------
 
-@pytest.mark.parametrize("args, words", [
-    (("--lr", "-1"), ["--lr"]),
-    (("--lr", "nan"), ["--lr"]),
-    (("--crop", "0x0"), ["--crop"]),
-    (("--crop", "tall"), ["--crop"]),
-])
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (("--lr", "-1"), ["--lr"]),
+        (("--lr", "nan"), ["--lr"]),
+        (("--crop", "0x0"), ["--crop"]),
+        (("--crop", "tall"), ["--crop"]),
+    ],
+)
 def test_train_refuses_nonsense_options(args, words, tmp_path):
     out = tmp_path / "run"
     assert_one_sentence(comfort("train", str(SHIPPED_VENUS), "--out", str(out), *args, cache=tmp_path / "c"), *words)
@@ -287,6 +358,7 @@ def test_train_out_that_is_a_file(tmp_path):
 
 
 # --- accepted, but said: a cut beyond the clip ------------------------------------------------------------------
+
 
 def test_a_cut_beyond_the_last_frame_is_a_warning_in_the_output_and_summary(tiny_clip, tmp_path):
     cuts = write_bytes(tmp_path / "cuts.txt", b"12\n5000\n")

@@ -11,8 +11,19 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from comfortkit.bench import (buildable_matchers, builtin_pair, deltas_at_width, generated_clip, markdown, plot_epe,
-                              run_bench, score, scored_mask, temporal_epe, write_json)
+from comfortkit.bench import (
+    buildable_matchers,
+    builtin_pair,
+    deltas_at_width,
+    generated_clip,
+    markdown,
+    plot_epe,
+    run_bench,
+    score,
+    scored_mask,
+    temporal_epe,
+    write_json,
+)
 from comfortkit.commands.bench import bench
 from comfortkit.matchers import DEFAULT_MATCHER, names
 
@@ -104,22 +115,41 @@ def _app() -> typer.Typer:
 
 def test_cli_runs_a_pair_given_by_paths_and_writes_its_outputs(tmp_path):
     venus = Path(__file__).resolve().parents[1] / "comfortkit" / "data" / "pairs" / "venus"
-    result = CliRunner().invoke(_app(), [
-        "bench", "--pair", f"{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'}", "--gt-scale", "8",
-        "--matcher", "c2f", "--width-px", "240", "--deltas-px", "0,32", "--json", str(tmp_path / "r.json"),
-        "--out", str(tmp_path / "out")])
+    result = CliRunner().invoke(
+        _app(),
+        [
+            "bench",
+            "--pair",
+            f"{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'}",
+            "--gt-scale",
+            "8",
+            "--matcher",
+            "c2f",
+            "--width-px",
+            "240",
+            "--deltas-px",
+            "0,32",
+            "--json",
+            str(tmp_path / "r.json"),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+    )
     assert result.exit_code == 0, result.output
     results = json.loads((tmp_path / "r.json").read_text())["results"]
     assert [(r["matcher"], r["pair"], r["delta_px"]) for r in results] == [("c2f", "venus", 0), ("c2f", "venus", 8)]
     assert (tmp_path / "out" / "bench.md").exists() and (tmp_path / "out" / "bench.png").exists()
 
 
-@pytest.mark.parametrize("arguments, message", [
-    (["--pair", "a.png,b.png"], "LEFT,RIGHT,GT"),
-    (["--matcher", "nope"], "Unknown matcher"),
-    (["--builtin", "nope"], "Unknown built-in pair"),
-    (["--deltas-px", "1,x"], "--deltas-px"),
-])
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        (["--pair", "a.png,b.png"], "LEFT,RIGHT,GT"),
+        (["--matcher", "nope"], "Unknown matcher"),
+        (["--builtin", "nope"], "Unknown built-in pair"),
+        (["--deltas-px", "1,x"], "--deltas-px"),
+    ],
+)
 def test_cli_rejects_bad_input_in_one_sentence(arguments, message):
     result = CliRunner().invoke(_app(), ["bench", *arguments])
     assert result.exit_code == 2
@@ -133,8 +163,22 @@ def test_all_matchers_by_default_skips_those_needing_user_options():
 
 
 def test_cli_passes_matcher_options_and_rejects_malformed_ones():
-    result = CliRunner().invoke(_app(), ["bench", "--builtin", "venus", "--matcher", "c2f", "--width-px", "160",
-                                         "--deltas-px", "0", "--option", "c2f.margin_px=8"])
+    result = CliRunner().invoke(
+        _app(),
+        [
+            "bench",
+            "--builtin",
+            "venus",
+            "--matcher",
+            "c2f",
+            "--width-px",
+            "160",
+            "--deltas-px",
+            "0",
+            "--option",
+            "c2f.margin_px=8",
+        ],
+    )
     assert result.exit_code == 0, result.output
     result = CliRunner().invoke(_app(), ["bench", "--builtin", "venus", "--matcher", "c2f", "--option", "c2f.nope=1"])
     assert result.exit_code == 2 and "does not take the options nope" in result.output

@@ -18,17 +18,43 @@ from comfortkit.geometry import DISPLAY_PRESETS
 from comfortkit.matchers import MATCHERS
 from comfortkit.synth import ShotSpec, generate_clip
 
-
-FRAME_COLUMNS = ["frame", "time_s", "timecode", "shot", "disp_p1_pct", "disp_p5_pct", "disp_p50_pct", "disp_p95_pct",
-                 "disp_p99_pct", "behind_share", "valid_share", "angle_p1_deg", "angle_p99_deg"]
+FRAME_COLUMNS = [
+    "frame",
+    "time_s",
+    "timecode",
+    "shot",
+    "disp_p1_pct",
+    "disp_p5_pct",
+    "disp_p50_pct",
+    "disp_p95_pct",
+    "disp_p99_pct",
+    "behind_share",
+    "valid_share",
+    "angle_p1_deg",
+    "angle_p99_deg",
+]
 """The first columns of frames.csv, in the README's order."""
-SHOT_COLUMNS = ["shot", "start_frame", "end_frame", "start_s", "end_s", "disp_p1_pct", "disp_p50_pct", "disp_p99_pct",
-                "behind_share", "jump_pct", "verdict", "reasons"]
+SHOT_COLUMNS = [
+    "shot",
+    "start_frame",
+    "end_frame",
+    "start_s",
+    "end_s",
+    "disp_p1_pct",
+    "disp_p50_pct",
+    "disp_p99_pct",
+    "behind_share",
+    "jump_pct",
+    "verdict",
+    "reasons",
+]
 
 
 def comfort(*args: str, cache: Path, timeout: float = 300) -> subprocess.CompletedProcess:
     env = os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)}
-    return subprocess.run([sys.executable, "-m", "comfortkit", *args], capture_output=True, text=True, env=env, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "comfortkit", *args], capture_output=True, text=True, env=env, timeout=timeout
+    )
 
 
 def rows(path: Path) -> list[dict]:
@@ -38,8 +64,12 @@ def rows(path: Path) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def two_shot_clip(tmp_path_factory):
-    return generate_clip(tmp_path_factory.mktemp("cli") / "two_shots.mp4",
-                         [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 10.0)], eye_width_px=640, eye_height_px=360)
+    return generate_clip(
+        tmp_path_factory.mktemp("cli") / "two_shots.mp4",
+        [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 10.0)],
+        eye_width_px=640,
+        eye_height_px=360,
+    )
 
 
 def test_outputs_follow_the_contract(two_shot_clip, tmp_path, cache_dir):
@@ -75,8 +105,10 @@ def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir)
         assert result.returncode == 0, result.stderr
         assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == expected
         assert (out / "report" / "contact_sheet.png").exists()
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--sheets", "some", cache=cache_dir),
-                         "--sheets must be")
+    _assert_one_sentence(
+        comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--sheets", "some", cache=cache_dir),
+        "--sheets must be",
+    )
 
 
 def test_a_rerun_reuses_the_cache_and_a_lost_entry_is_recomputed(two_shot_clip, tmp_path, cache_dir):
@@ -99,13 +131,22 @@ def test_a_cut_list_replaces_detection(two_shot_clip, tmp_path, cache_dir):
     cuts = tmp_path / "cuts.txt"
     cuts.write_text("# my edit\n12\n30\n")
     out = tmp_path / "out"
-    assert comfort("analyze", str(two_shot_clip.path), "-o", str(out), "--cuts", str(cuts), cache=cache_dir).returncode == 0
-    assert [(int(s["start_frame"]), int(s["end_frame"])) for s in rows(out / "shots.csv")] == [(0, 11), (12, 29), (30, 47)]
+    assert (
+        comfort("analyze", str(two_shot_clip.path), "-o", str(out), "--cuts", str(cuts), cache=cache_dir).returncode
+        == 0
+    )
+    assert [(int(s["start_frame"]), int(s["end_frame"])) for s in rows(out / "shots.csv")] == [
+        (0, 11),
+        (12, 29),
+        (30, 47),
+    ]
 
 
 def test_the_real_top_bottom_clip_is_analysed(tmp_path, cache_dir, congo_tb):
     out = tmp_path / "congo"
-    result = comfort("analyze", str(congo_tb), "-o", str(out), "--analysis-fps", "0.5", "--display", "phone-6", cache=cache_dir)
+    result = comfort(
+        "analyze", str(congo_tb), "-o", str(out), "--analysis-fps", "0.5", "--display", "phone-6", cache=cache_dir
+    )
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["layout"]["name"] in ("tab", "htab")
@@ -126,9 +167,14 @@ def test_interrupt_leaves_no_half_written_output(tmp_path, cache_dir):
     clip = generate_clip(tmp_path / "long.mp4", [ShotSpec("teddy", 240, 30.0)], eye_width_px=640, eye_height_px=360)
     out = tmp_path / "out"
     env = os.environ | {"COMFORTKIT_CACHE_DIR": str(cache_dir)}
-    process = subprocess.Popen([sys.executable, "-m", "comfortkit", "analyze", str(clip.path), "-o", str(out), "--analysis-fps", "24"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as in a terminal
+    process = subprocess.Popen(
+        [sys.executable, "-m", "comfortkit", "analyze", str(clip.path), "-o", str(out), "--analysis-fps", "24"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # as in a terminal
     deadline = time.time() + 60
     while time.time() < deadline and len(list(cache_dir.rglob("frame_*.npz"))) < 5:
         time.sleep(0.1)
@@ -150,7 +196,9 @@ def _assert_one_sentence(result: subprocess.CompletedProcess, fragment: str) -> 
 
 
 def test_missing_input(tmp_path, cache_dir):
-    _assert_one_sentence(comfort("analyze", str(tmp_path / "nope.mp4"), "-o", str(tmp_path / "o"), cache=cache_dir), "does not exist")
+    _assert_one_sentence(
+        comfort("analyze", str(tmp_path / "nope.mp4"), "-o", str(tmp_path / "o"), cache=cache_dir), "does not exist"
+    )
 
 
 def test_not_a_video(tmp_path, cache_dir):
@@ -162,21 +210,36 @@ def test_not_a_video(tmp_path, cache_dir):
 def test_unwritable_output_folder(two_shot_clip, tmp_path, cache_dir):
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(blocker / "out"), cache=cache_dir), "Cannot write to the output folder")
+    _assert_one_sentence(
+        comfort("analyze", str(two_shot_clip.path), "-o", str(blocker / "out"), cache=cache_dir),
+        "Cannot write to the output folder",
+    )
 
 
 def test_nonsensical_display_numbers(two_shot_clip, tmp_path, cache_dir):
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--screen-width-m", "-2",
-                                 cache=cache_dir), "screen width")
+    _assert_one_sentence(
+        comfort(
+            "analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--screen-width-m", "-2", cache=cache_dir
+        ),
+        "screen width",
+    )
 
 
 def test_unknown_budget_and_matcher(two_shot_clip, tmp_path, cache_dir):
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--budget", "lax", cache=cache_dir), "Unknown budget")
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "magic", cache=cache_dir), "Unknown matcher")
+    _assert_one_sentence(
+        comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--budget", "lax", cache=cache_dir),
+        "Unknown budget",
+    )
+    _assert_one_sentence(
+        comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "magic", cache=cache_dir),
+        "Unknown matcher",
+    )
 
 
 def test_odd_eye_width_is_analysed(tmp_path, cache_dir):
-    clip = generate_clip(tmp_path / "odd.mp4", [ShotSpec("venus", 6, 10.0)], eye_width_px=321, eye_height_px=182, layout="sbs")
+    clip = generate_clip(
+        tmp_path / "odd.mp4", [ShotSpec("venus", 6, 10.0)], eye_width_px=321, eye_height_px=182, layout="sbs"
+    )
     out = tmp_path / "o"
     result = comfort("analyze", str(clip.path), "-o", str(out), "--layout", "sbs", cache=cache_dir)
     assert result.returncode == 0, result.stderr
@@ -184,7 +247,9 @@ def test_odd_eye_width_is_analysed(tmp_path, cache_dir):
 
 
 def test_fail_on_sets_the_exit_status(two_shot_clip, tmp_path, cache_dir):
-    result = comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--fail-on", "fail", cache=cache_dir)
+    result = comfort(
+        "analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--fail-on", "fail", cache=cache_dir
+    )
     assert result.returncode == 3
 
 
@@ -203,15 +268,43 @@ def test_listings(cache_dir):
 def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_shot_clip, tmp_path, cache_dir):
     weights = tmp_path / "w.pt"
     weights.write_bytes(b"x")
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "c2f",
-                                 "--weights", str(weights), cache=cache_dir), "takes no weights")
-    _assert_one_sentence(comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "raft",
-                                 "--weights", str(tmp_path / "missing.pt"), cache=cache_dir), "does not exist")
+    _assert_one_sentence(
+        comfort(
+            "analyze",
+            str(two_shot_clip.path),
+            "-o",
+            str(tmp_path / "o"),
+            "--matcher",
+            "c2f",
+            "--weights",
+            str(weights),
+            cache=cache_dir,
+        ),
+        "takes no weights",
+    )
+    _assert_one_sentence(
+        comfort(
+            "analyze",
+            str(two_shot_clip.path),
+            "-o",
+            str(tmp_path / "o"),
+            "--matcher",
+            "raft",
+            "--weights",
+            str(tmp_path / "missing.pt"),
+            cache=cache_dir,
+        ),
+        "does not exist",
+    )
 
 
 def test_error_sentences_keep_their_brackets(two_shot_clip, tmp_path, cache_dir):
     """Rich markup must not eat '[display]' out of a message."""
     recipe = tmp_path / "bad.toml"
     recipe.write_text('description = "x"\n[display]\npreset = "tv-65"\nbogus = 1\n')
-    _assert_one_sentence(comfort("reposition", str(two_shot_clip.path), "--recipe", str(recipe), "-o", str(tmp_path / "o"),
-                                 cache=cache_dir), "keys of [display] are")
+    _assert_one_sentence(
+        comfort(
+            "reposition", str(two_shot_clip.path), "--recipe", str(recipe), "-o", str(tmp_path / "o"), cache=cache_dir
+        ),
+        "keys of [display] are",
+    )

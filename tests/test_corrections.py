@@ -47,19 +47,52 @@ def corrected(tmp_path_factory):
     from comfortkit.commands.reposition import reposition
 
     folder = tmp_path_factory.mktemp("corrections")
-    clip = generate_clip(folder / "rig.mp4", list(SHOTS.values()), eye_width_px=EYE_W, eye_height_px=EYE_H, grain_sigma=2.0,
-                         disocclusion="mirror")
+    clip = generate_clip(
+        folder / "rig.mp4",
+        list(SHOTS.values()),
+        eye_width_px=EYE_W,
+        eye_height_px=EYE_H,
+        grain_sigma=2.0,
+        disocclusion="mirror",
+    )
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
     app = typer.Typer()
     app.command()(reposition)
     out = folder / "out"
-    result = CliRunner().invoke(app, [str(clip.path), "--recipe", "qc-fix", "--out", str(out), "--cache-dir",
-                                      str(folder / "cache"), "--width", str(EYE_W), "--analysis-fps", "4", "--cuts", str(cuts),
-                                      "--preset", "veryfast", "--crf", "12", "--anaglyph", "none"])
+    result = CliRunner().invoke(
+        app,
+        [
+            str(clip.path),
+            "--recipe",
+            "qc-fix",
+            "--out",
+            str(out),
+            "--cache-dir",
+            str(folder / "cache"),
+            "--width",
+            str(EYE_W),
+            "--analysis-fps",
+            "4",
+            "--cuts",
+            str(cuts),
+            "--preset",
+            "veryfast",
+            "--crf",
+            "12",
+            "--anaglyph",
+            "none",
+        ],
+    )
     assert result.exit_code == 0, result.output + repr(result.exception)
-    settings = AnalysisSettings(display=DISPLAY_PRESETS["tv-65"], budget="sky", analysis_fps=4.0, matching_width_px=EYE_W,
-                                cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
+    settings = AnalysisSettings(
+        display=DISPLAY_PRESETS["tv-65"],
+        budget="sky",
+        analysis_fps=4.0,
+        matching_width_px=EYE_W,
+        cut_frames=tuple(clip.cut_frames),
+        cache_root=folder / "cache",
+    )
     with open(out / "report" / "zdp_shots.csv", newline="") as handle:
         shots = list(csv.DictReader(handle))
     with open(out / "zdp.csv", newline="") as handle:
@@ -103,10 +136,16 @@ def test_the_depth_lands_where_the_plan_put_it(corrected):
             continue
         checked += 1
         p1, p99 = after.frames.disp_p1_pct[i], after.frames.disp_p99_pct[i]
-        assert p99 <= limits.front_max_pct + TOLERANCE_PCT and p1 >= -limits.behind_max_pct - TOLERANCE_PCT, (t.shot, p1, p99)
+        assert p99 <= limits.front_max_pct + TOLERANCE_PCT and p1 >= -limits.behind_max_pct - TOLERANCE_PCT, (
+            t.shot,
+            p1,
+            p99,
+        )
         shift_pct = float(frames[int(frame)]["zdp_shift_pct"])
         assert p99 == pytest.approx(t.disp_p99_pct - shift_pct, abs=TOLERANCE_PCT), t.shot
-        assert p1 == pytest.approx(float(frames[int(frame)]["disp_p1_pct_after"]), abs=TOLERANCE_PCT), t.shot  # as test_reposition
+        assert p1 == pytest.approx(float(frames[int(frame)]["disp_p1_pct_after"]), abs=TOLERANCE_PCT), (
+            t.shot
+        )  # as test_reposition
     assert checked >= 5  # about 3 analysed frames in each of the two shots
 
 
@@ -129,7 +168,11 @@ def test_the_colour_table_undoes_a_gain_in_linear_light():
     darker = _apply_defects(left, EyeDefects(gain_rgb=GAINS))
     matched = apply_lut(darker, colour_lut(tuple(1 / g for g in GAINS), (0.0, 0.0, 0.0)))
     usable = (left > 20) & (left < 200)  # not clipped or quantised to nothing by the gain
-    assert np.abs(matched.astype(int) - left.astype(int))[usable].mean() < 1.0 < np.abs(darker.astype(int) - left.astype(int))[usable].mean()
+    assert (
+        np.abs(matched.astype(int) - left.astype(int))[usable].mean()
+        < 1.0
+        < np.abs(darker.astype(int) - left.astype(int))[usable].mean()
+    )
 
 
 def test_the_early_eye_is_delayed_by_whole_frames_and_the_first_frame_repeats():
@@ -137,9 +180,9 @@ def test_the_early_eye_is_delayed_by_whole_frames_and_the_first_frame_repeats():
     eyes = EyeCorrections(plan, 4, 2)
     frame = lambda i, eye: np.full((2, 4, 3), 10 * i + eye, np.uint8)  # noqa: E731
     shown = [tuple(int(v[0, 0, 0]) for v in eyes.views(i, frame(i, 0), frame(i, 1))) for i in range(10)]
-    assert [left for left, _ in shown[:6]] == [0, 0, 0, 10, 20, 30]      # left delayed by 2, frame 0 repeated twice
+    assert [left for left, _ in shown[:6]] == [0, 0, 0, 10, 20, 30]  # left delayed by 2, frame 0 repeated twice
     assert [right for _, right in shown[:6]] == [1, 11, 21, 31, 41, 51]
-    assert shown[6:] == [(61, 60), (71, 60), (81, 70), (91, 80)]          # swapped, then the right eye delayed by 1
+    assert shown[6:] == [(61, 60), (71, 60), (81, 70), (91, 80)]  # swapped, then the right eye delayed by 1
     assert plan[0].repeated_frames == 2 and eyes.right_correction(3) is None
 
 

@@ -6,14 +6,13 @@ import csv
 
 import opentimelineio as otio
 import pytest
+from test_cli_analyze import comfort, rows
 
 from comfortkit.errors import UserError
 from comfortkit.io.video import probe
 from comfortkit.shots import read_cut_list
 from comfortkit.synth import ShotSpec, generate_clip
 from comfortkit.timecode import Clock
-
-from test_cli_analyze import comfort, rows
 
 RATE = 25
 LENGTHS = [30, 15, 35, 20]
@@ -30,8 +29,10 @@ def edl_text(record_start: str, rate: float = RATE, drop: bool = False) -> str:
     lines = ["TITLE: known cuts", f"FCM: {'DROP FRAME' if drop else 'NON-DROP FRAME'}", ""]
     at = 0
     for event, (length, src) in enumerate(zip(LENGTHS, source), start=1):
-        lines.append(f"{event:03d}  R{event:03d}    V     C        {src.timecode(0)} {src.timecode(length)} "
-                     f"{clock.timecode(at)} {clock.timecode(at + length)}")
+        lines.append(
+            f"{event:03d}  R{event:03d}    V     C        {src.timecode(0)} {src.timecode(length)} "
+            f"{clock.timecode(at)} {clock.timecode(at + length)}"
+        )
         lines.append(f"* FROM CLIP NAME: reel{event}.mov")
         at += length
     return "\n".join(lines) + "\n"
@@ -39,15 +40,23 @@ def edl_text(record_start: str, rate: float = RATE, drop: bool = False) -> str:
 
 def known_timeline(record_start: str | None) -> otio.schema.Timeline:
     """The same edit as an OTIO timeline (record start as the timeline's global start time)."""
-    timeline = otio.schema.Timeline(name="known cuts", global_start_time=otio.opentime.from_timecode(record_start, RATE) if record_start else None)
+    timeline = otio.schema.Timeline(
+        name="known cuts", global_start_time=otio.opentime.from_timecode(record_start, RATE) if record_start else None
+    )
     track = otio.schema.Track(kind=otio.schema.TrackKind.Video)
     timeline.tracks.append(track)
     for i, (length, source) in enumerate(zip(LENGTHS, SOURCE_STARTS)):
         start = otio.opentime.from_timecode(source, RATE)
-        track.append(otio.schema.Clip(name=f"reel{i}", source_range=otio.opentime.TimeRange(start, otio.opentime.RationalTime(length, RATE)),
-                                      media_reference=otio.schema.ExternalReference(
-                                          target_url=f"file:///media/reel{i}.mov",
-                                          available_range=otio.opentime.TimeRange(start, otio.opentime.RationalTime(1000, RATE)))))
+        track.append(
+            otio.schema.Clip(
+                name=f"reel{i}",
+                source_range=otio.opentime.TimeRange(start, otio.opentime.RationalTime(length, RATE)),
+                media_reference=otio.schema.ExternalReference(
+                    target_url=f"file:///media/reel{i}.mov",
+                    available_range=otio.opentime.TimeRange(start, otio.opentime.RationalTime(1000, RATE)),
+                ),
+            )
+        )
     return timeline
 
 
@@ -96,23 +105,51 @@ def test_clock_timecodes():
 
 @pytest.mark.parametrize("suffix", [".mp4", ".mkv"])
 def test_the_files_start_timecode_is_read(tmp_path, suffix):
-    clip = generate_clip(tmp_path / f"tc{suffix}", [ShotSpec("venus", 3, 0.0)], eye_width_px=128, eye_height_px=96, timecode="01:02:03:04")
+    clip = generate_clip(
+        tmp_path / f"tc{suffix}",
+        [ShotSpec("venus", 3, 0.0)],
+        eye_width_px=128,
+        eye_height_px=96,
+        timecode="01:02:03:04",
+    )
     assert probe(clip.path).timecode == "01:02:03:04"
-    assert probe(generate_clip(tmp_path / f"none{suffix}", [ShotSpec("venus", 2, 0.0)], eye_width_px=128, eye_height_px=96).path).timecode is None
+    assert (
+        probe(
+            generate_clip(
+                tmp_path / f"none{suffix}", [ShotSpec("venus", 2, 0.0)], eye_width_px=128, eye_height_px=96
+            ).path
+        ).timecode
+        is None
+    )
 
 
 @pytest.fixture(scope="module")
 def edited(tmp_path_factory):
     """A clip with a start timecode, cut as the EDL says, analysed with that EDL as --cuts."""
     folder = tmp_path_factory.mktemp("edit")
-    specs = [ShotSpec(p, n, s) for p, n, s in zip(("tsukuba", "venus", "teddy", "tsukuba"), LENGTHS, (9.0, 8.0, 10.0, 9.5))]
-    clip = generate_clip(folder / "edit.mp4", specs, eye_width_px=320, eye_height_px=180, fps=RATE, timecode="01:00:00:00")
+    specs = [
+        ShotSpec(p, n, s) for p, n, s in zip(("tsukuba", "venus", "teddy", "tsukuba"), LENGTHS, (9.0, 8.0, 10.0, 9.5))
+    ]
+    clip = generate_clip(
+        folder / "edit.mp4", specs, eye_width_px=320, eye_height_px=180, fps=RATE, timecode="01:00:00:00"
+    )
     assert clip.cut_frames == CUTS
     edl = folder / "edit.edl"
     edl.write_text(edl_text("01:00:00:00"))
     out = folder / "out"
-    result = comfort("analyze", str(clip.path), "-o", str(out), "--cuts", str(edl), "--analysis-fps", "5", "--width", "320",
-                     cache=folder / "cache")
+    result = comfort(
+        "analyze",
+        str(clip.path),
+        "-o",
+        str(out),
+        "--cuts",
+        str(edl),
+        "--analysis-fps",
+        "5",
+        "--width",
+        "320",
+        cache=folder / "cache",
+    )
     assert result.returncode == 0, result.stderr
     return clip, edl, out
 
@@ -122,7 +159,11 @@ def test_analyze_takes_the_edl_and_writes_timecodes(edited):
     shots = rows(out / "shots.csv")
     assert [(int(s["start_frame"]), int(s["end_frame"])) for s in shots] == [(0, 29), (30, 44), (45, 79), (80, 99)]
     assert [(s["start_timecode"], s["end_timecode"]) for s in shots] == [
-        ("01:00:00:00", "01:00:01:04"), ("01:00:01:05", "01:00:01:19"), ("01:00:01:20", "01:00:03:04"), ("01:00:03:05", "01:00:03:24")]
+        ("01:00:00:00", "01:00:01:04"),
+        ("01:00:01:05", "01:00:01:19"),
+        ("01:00:01:20", "01:00:03:04"),
+        ("01:00:03:05", "01:00:03:24"),
+    ]
     clock = Clock.of_file(RATE, "01:00:00:00")
     assert all(r["timecode"] == clock.timecode(int(r["frame"])) for r in rows(out / "frames.csv"))
 
@@ -135,7 +176,8 @@ def test_shots_otio_reads_back_with_shots_and_markers(edited):
     clips = list(timeline.find_clips())
     assert [c.name for c in clips] == [f"shot {int(s['shot']):03d}" for s in shots]
     assert [(c.source_range.start_time.to_frames(), c.source_range.duration.to_frames()) for c in clips] == [
-        (90_000 + int(s["start_frame"]), int(s["end_frame"]) - int(s["start_frame"]) + 1) for s in shots]
+        (90_000 + int(s["start_frame"]), int(s["end_frame"]) - int(s["start_frame"]) + 1) for s in shots
+    ]
     assert clips[0].media_reference.target_url == clip.path.resolve().as_uri()
     colours = {"warn": otio.schema.MarkerColor.YELLOW, "fail": otio.schema.MarkerColor.RED}
     flagged = [s for s in shots if s["verdict"] != "ok"]
@@ -163,14 +205,28 @@ def test_markers_edl_has_one_marker_per_flagged_shot(edited):
     for note, s in zip(notes, flagged):
         length = int(s["end_frame"]) - int(s["start_frame"]) + 1
         colour = "Red" if s["verdict"] == "fail" else "Yellow"
-        assert note == f" |C:ResolveColor{colour} |M:shot {int(s['shot']):03d} {s['reasons'].split('; ')[0]} |D:{length}"
+        assert (
+            note == f" |C:ResolveColor{colour} |M:shot {int(s['shot']):03d} {s['reasons'].split('; ')[0]} |D:{length}"
+        )
 
 
 def test_reposition_writes_the_zdp_for_a_compositor(edited, tmp_path):
     clip, edl, _ = edited
     out = tmp_path / "repo"
-    result = comfort("reposition", str(clip.path), "--dry-run", "-o", str(out), "--cuts", str(edl), "--analysis-fps", "5",
-                     "--width", "320", cache=tmp_path / "cache")
+    result = comfort(
+        "reposition",
+        str(clip.path),
+        "--dry-run",
+        "-o",
+        str(out),
+        "--cuts",
+        str(edl),
+        "--analysis-fps",
+        "5",
+        "--width",
+        "320",
+        cache=tmp_path / "cache",
+    )
     assert result.returncode == 0, result.stderr
     zdp = rows(out / "zdp.csv")
     with open(out / "report" / "zdp_nuke.csv", newline="") as f:
@@ -180,4 +236,8 @@ def test_reposition_writes_the_zdp_for_a_compositor(edited, tmp_path):
         assert n["frame"] == z["frame"] and n["shot"] == z["shot"] and n["zdp_shift_px"] == z["zdp_shift_px"]
         assert float(n["left_shift_px"]) == pytest.approx(-float(z["zdp_shift_px"]) / 2, abs=1e-4)
         assert float(n["right_shift_px"]) == pytest.approx(float(z["zdp_shift_px"]) / 2, abs=1e-4)
-    assert nuke[30]["start_timecode"] == "01:00:01:05" and nuke[30]["end_timecode"] == "01:00:01:19" and nuke[30]["timecode"] == "01:00:01:05"
+    assert (
+        nuke[30]["start_timecode"] == "01:00:01:05"
+        and nuke[30]["end_timecode"] == "01:00:01:19"
+        and nuke[30]["timecode"] == "01:00:01:05"
+    )

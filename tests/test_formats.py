@@ -9,19 +9,24 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
+from test_cli_analyze import comfort, rows
 
 from comfortkit.comfort import budget_limits
+from comfortkit.disparity import Disparity
 from comfortkit.errors import UserError
 from comfortkit.geometry import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
-from comfortkit.disparity import Disparity
 from comfortkit.io.mvhevc import assign_eyes, decoded_views, eye_of_frame, is_mvhevc, views_by_instant
 from comfortkit.io.pairs import shift_image_x, shift_zdp
 from comfortkit.io.photos import JpsDescriptor, jps_descriptor, read_photo, with_jps_descriptor
-from comfortkit.synth import shipped_pair
-from comfortkit.io.spherical import latitude_band_percentiles, latitude_scaled, poles_masked, refuse_projection, spherical_field_of_view
+from comfortkit.io.spherical import (
+    latitude_band_percentiles,
+    latitude_scaled,
+    poles_masked,
+    refuse_projection,
+    spherical_field_of_view,
+)
 from comfortkit.io.video import DecodeLog, open_stereo
-
-from test_cli_analyze import comfort, rows
+from comfortkit.synth import shipped_pair
 
 LEFT_RED, RIGHT_RED = 200, 80
 """The shared MV-HEVC file's left eye has R = 200, its right eye R = 80 (NOTES.txt)."""
@@ -32,6 +37,7 @@ def red(frame) -> float:
 
 
 # ---- MV-HEVC ------------------------------------------------------------------------------------------------
+
 
 def test_mvhevc_is_detected_from_the_stream_not_the_pixels(mvhevc_spatial, congo_tb):
     assert is_mvhevc(mvhevc_spatial)
@@ -61,9 +67,9 @@ def test_eyes_follow_the_side_data_whatever_order_the_views_come_in(mvhevc_spati
     assert len(instants) == 10 and all(len(v) == 2 for v in instants)
     for views in instants:
         assert [eye_of_frame(v) for v in views] == ["left", "right"]  # what this file's side data says
-        assert red(views[0]) > red(views[1])                           # ... and its pixels agree
+        assert red(views[0]) > red(views[1])  # ... and its pixels agree
         for order in (views, views[::-1]):
-            for stri_reversed in (None, False, True):                  # the frames' side data wins over the box
+            for stri_reversed in (None, False, True):  # the frames' side data wins over the box
                 left, right, how = assign_eyes(list(order), stri_reversed)
                 assert how == "Stereo3D side data"
                 assert abs(red(left) - LEFT_RED) < 20 and abs(red(right) - RIGHT_RED) < 20
@@ -83,20 +89,39 @@ def test_without_eye_side_data_the_stri_box_decides_else_a_warning_says_so(mvhev
 
 
 def test_mvhevc_summary_carries_the_spatial_metadata(tmp_path, cache_dir, mvhevc_spatial):
-    result = comfort("analyze", str(mvhevc_spatial), "-o", str(tmp_path / "out"), "--width", "160", "--display", "headset",
-                     "--budget", "one-degree", cache=cache_dir)
+    result = comfort(
+        "analyze",
+        str(mvhevc_spatial),
+        "-o",
+        str(tmp_path / "out"),
+        "--width",
+        "160",
+        "--display",
+        "headset",
+        "--budget",
+        "one-degree",
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     layout = summary["layout"]
     assert layout["name"] == "mv-hevc" and layout["eyes_from"] == "Stereo3D side data"
-    assert layout["spatial"] == {"baseline_mm": 19.24, "hfov_deg": 63.4, "horizontal_disparity_adjustment_pct": 2.0,
-                                 "hero_eye": "left", "projection": None, "eye_views_reversed": False}
+    assert layout["spatial"] == {
+        "baseline_mm": 19.24,
+        "hfov_deg": 63.4,
+        "horizontal_disparity_adjustment_pct": 2.0,
+        "hero_eye": "left",
+        "projection": None,
+        "eye_views_reversed": False,
+    }
     assert summary["warnings"] == []
     assert summary["display"]["hfov_deg"] == 63.4 and summary["display"]["projection"] == "rectilinear"
     shot = summary["shots"][0]
     shown = summary["as_shown_after_disparity_adjustment"][0]
     assert shown["disp_p99_pct"] == pytest.approx(shot["disp_p99_pct"] - 2.0)
-    assert shown["angle_p99_deg"] == pytest.approx(2 * math.degrees(math.atan((shot["disp_p99_pct"] - 2.0) / 100 * math.tan(math.radians(31.7)))))
+    assert shown["angle_p99_deg"] == pytest.approx(
+        2 * math.degrees(math.atan((shot["disp_p99_pct"] - 2.0) / 100 * math.tan(math.radians(31.7))))
+    )
 
 
 def test_layout_mv_hevc_on_a_packed_file_is_refused(congo_tb):
@@ -106,8 +131,11 @@ def test_layout_mv_hevc_on_a_packed_file_is_refused(congo_tb):
 
 # ---- headset display ----------------------------------------------------------------------------------------
 
+
 def headset(projection: str, hfov_deg: float, **numbers):
-    return display_from_options("headset", **numbers).for_content(ContentFieldOfView(projection, hfov_deg, "test"), "test")
+    return display_from_options("headset", **numbers).for_content(
+        ContentFieldOfView(projection, hfov_deg, "test"), "test"
+    )
 
 
 def test_headset_angles_are_exact_for_rectilinear_and_linear_for_equirectangular():
@@ -138,13 +166,16 @@ def test_headset_budgets_are_in_degrees():
 def test_headset_needs_the_contents_field_of_view(ground_truth_clip, tmp_path, cache_dir):
     with pytest.raises(UserError, match="field of view"):
         DISPLAY_PRESETS["headset"].parallax_angle_deg(1.0)
-    result = comfort("analyze", str(ground_truth_clip.path), "-o", str(tmp_path / "o"), "--display", "headset", cache=cache_dir)
+    result = comfort(
+        "analyze", str(ground_truth_clip.path), "-o", str(tmp_path / "o"), "--display", "headset", cache=cache_dir
+    )
     assert result.returncode == 2 and "carries none" in result.stderr and "Traceback" not in result.stderr
     with pytest.raises(UserError, match="impossible"):
         ContentFieldOfView("rectilinear", 190.0, "test")
 
 
 # ---- VR180/360 ----------------------------------------------------------------------------------------------
+
 
 def test_spherical_metadata_gives_the_views_field_of_view(mvhevc_spatial, congo_tb):
     fov = spherical_field_of_view(congo_tb)
@@ -169,8 +200,21 @@ def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
 
 def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_dir, congo_tb):
     out = tmp_path / "vr"
-    result = comfort("analyze", str(congo_tb), "-o", str(out), "--display", "headset", "--budget", "one-degree",
-                     "--analysis-fps", "0.5", "--width", "480", cache=cache_dir)
+    result = comfort(
+        "analyze",
+        str(congo_tb),
+        "-o",
+        str(out),
+        "--display",
+        "headset",
+        "--budget",
+        "one-degree",
+        "--analysis-fps",
+        "0.5",
+        "--width",
+        "480",
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["display"]["projection"] == "equirectangular" and summary["display"]["hfov_deg"] == 360.0
@@ -204,29 +248,39 @@ def write_photos(folder, left, right) -> dict[str, object]:
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = {name: folder / name for name in ("a.mpo", "b.jps", "c.jps", "d.pns")}
-    Image.fromarray(left).save(paths["a.mpo"], format="MPO", save_all=True, append_images=[Image.fromarray(right)], quality=97)
+    Image.fromarray(left).save(
+        paths["a.mpo"], format="MPO", save_all=True, append_images=[Image.fromarray(right)], quality=97
+    )
     paths["b.jps"].write_bytes(_jpeg(np.concatenate([right, left], axis=1)))
     header = JpsDescriptor(side_by_side=True, half_width=False, half_height=False, left_first=True)
     paths["c.jps"].write_bytes(with_jps_descriptor(_jpeg(np.concatenate([left, right], axis=1)), header))
-    paths["d.pns"].write_bytes(cv2.imencode(".png", cv2.cvtColor(np.concatenate([right, left], axis=1), cv2.COLOR_RGB2BGR))[1].tobytes())
+    paths["d.pns"].write_bytes(
+        cv2.imencode(".png", cv2.cvtColor(np.concatenate([right, left], axis=1), cv2.COLOR_RGB2BGR))[1].tobytes()
+    )
     return paths
 
 
 def test_photo_formats_give_the_left_view_first(tmp_path, venus_photo_pair):
     left, right, _ = venus_photo_pair
     paths = write_photos(tmp_path, left, right)
-    assert jps_descriptor(paths["b.jps"].read_bytes()) is None and jps_descriptor(paths["c.jps"].read_bytes()).left_first
+    assert (
+        jps_descriptor(paths["b.jps"].read_bytes()) is None and jps_descriptor(paths["c.jps"].read_bytes()).left_first
+    )
     for path in paths.values():
         read_left, read_right, how = read_photo(path)
         assert read_left.shape == left.shape, path
-        assert np.abs(read_left.astype(int) - left).mean() < 3 and np.abs(read_right.astype(int) - right).mean() < 3, how
+        assert np.abs(read_left.astype(int) - left).mean() < 3 and np.abs(read_right.astype(int) - right).mean() < 3, (
+            how
+        )
 
 
 def test_a_folder_of_photos_is_one_report_with_a_shot_per_photo(tmp_path, venus_photo_pair, cache_dir):
     left, right, truth_p50_pct = venus_photo_pair
     write_photos(tmp_path / "photos", left, right)
     out = tmp_path / "report"
-    result = comfort("analyze", str(tmp_path / "photos"), "-o", str(out), "--width", str(left.shape[1]), cache=cache_dir)
+    result = comfort(
+        "analyze", str(tmp_path / "photos"), "-o", str(out), "--width", str(left.shape[1]), cache=cache_dir
+    )
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["layout"]["name"] == "photos" and len(summary["layout"]["photos"]) == 4
@@ -241,12 +295,18 @@ def test_a_mono_image_and_an_empty_folder_are_refused(tmp_path, cache_dir):
     noise = np.random.default_rng(1).integers(0, 255, (120, 320, 3), dtype=np.uint8)
     cv2.imwrite(str(tmp_path / "mono.png"), noise)
     (tmp_path / "empty").mkdir()
-    for target, message in ((tmp_path / "mono.png", "does not look like a stereo pair"), (tmp_path / "empty", "holds no stereo photo")):
+    for target, message in (
+        (tmp_path / "mono.png", "does not look like a stereo pair"),
+        (tmp_path / "empty", "holds no stereo photo"),
+    ):
         result = comfort("analyze", str(target), "-o", str(tmp_path / "o"), cache=cache_dir)
-        assert result.returncode == 2 and message in " ".join(result.stderr.split()) and "Traceback" not in result.stderr
+        assert (
+            result.returncode == 2 and message in " ".join(result.stderr.split()) and "Traceback" not in result.stderr
+        )
 
 
 # ---- 10-bit input -------------------------------------------------------------------------------------------
+
 
 def write_main10_sbs(path, left: np.ndarray, right: np.ndarray, frames: int = 6) -> None:
     """A full-SBS HEVC Main10 clip (libx265, yuv420p10le) of one pair."""
@@ -276,11 +336,13 @@ def test_main10_input_is_matched_on_full_range_8_bit_views(tmp_path, venus_photo
     source = open_stereo(clip, layout="sbs")  # venus views are 1.1:1, which auto would call half-SBS
     view, _ = source.views_rgb(next(source.frames(DecodeLog())))
     original = left[: view.shape[0], : view.shape[1]]
-    assert view.dtype == np.uint8 and np.abs(view.astype(int) - original).mean() < 4   # no level shift or clipping
+    assert view.dtype == np.uint8 and np.abs(view.astype(int) - original).mean() < 4  # no level shift or clipping
     assert abs(int(view.max()) - int(original.max())) <= 6 and abs(int(view.min()) - int(original.min())) <= 6
-    assert len(np.unique(view[..., 1])) >= 0.9 * len(np.unique(original[..., 1]))     # no banding
+    assert len(np.unique(view[..., 1])) >= 0.9 * len(np.unique(original[..., 1]))  # no banding
     out = tmp_path / "report"
-    result = comfort("analyze", str(clip), "-o", str(out), "--layout", "sbs", "--width", str(source.eye_width_px), cache=cache_dir)
+    result = comfort(
+        "analyze", str(clip), "-o", str(out), "--layout", "sbs", "--width", str(source.eye_width_px), cache=cache_dir
+    )
     assert result.returncode == 0, result.stderr
     shot = json.loads((out / "summary.json").read_text())["shots"][0]
     assert shot["disp_p50_pct"] == pytest.approx(truth_p50_pct * left.shape[1] / source.eye_width_px, abs=0.3)
@@ -291,8 +353,17 @@ def test_reposition_writes_shifted_photos_in_their_format_and_an_anaglyph(tmp_pa
     left, right = pair.left, pair.right
     paths = write_photos(tmp_path / "photos", left, right)
     out = tmp_path / "moved"
-    result = comfort("reposition", str(tmp_path / "photos"), "-o", str(out), "--width", str(left.shape[1]),
-                     "--recipe", "tv-sky", cache=cache_dir)
+    result = comfort(
+        "reposition",
+        str(tmp_path / "photos"),
+        "-o",
+        str(out),
+        "--width",
+        str(left.shape[1]),
+        "--recipe",
+        "tv-sky",
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     plan = rows(out / "zdp.csv")
     assert len(plan) == 4

@@ -30,9 +30,21 @@ def _frame(index: int, lo_px: float, hi_px: float, valid_share: float = 1.0):
 
 
 def _qc(index: int, vertical_px: float, votes: tuple[int, int]) -> FrameQC:
-    return FrameQC(frame=index, vertical_px=vertical_px, vertical_p95_px=0.5, roll_deg=0.1, scale_pct=0.2, keystone=0.0,
-                   luma_ratio=1.0, colour_delta_e2000=1.5, sharpness_ratio=1.0, feature_matches=120,
-                   order_votes_in=votes[0], order_votes_swapped=votes[1], reason="" if math.isfinite(vertical_px) else "too few features")
+    return FrameQC(
+        frame=index,
+        vertical_px=vertical_px,
+        vertical_p95_px=0.5,
+        roll_deg=0.1,
+        scale_pct=0.2,
+        keystone=0.0,
+        luma_ratio=1.0,
+        colour_delta_e2000=1.5,
+        sharpness_ratio=1.0,
+        feature_matches=120,
+        order_votes_in=votes[0],
+        order_votes_swapped=votes[1],
+        reason="" if math.isfinite(vertical_px) else "too few features",
+    )
 
 
 def test_a_shot_pools_each_statistic_as_declared():
@@ -81,9 +93,18 @@ def test_the_cache_keeps_a_frames_statistics_and_qc(tmp_path):
 def test_the_decode_record_round_trips_and_an_unreadable_one_is_decoded_again(tmp_path):
     cache = AnalysisCache(tmp_path, {"input": "x"})
     assert cache.load_decode() is None
-    record = DecodeRecord(frame_count=3, frame_times_s=[0.0, None, 0.083333], cut_frames=[2], errors=["frame 1: bad"],
-                          missing_frames=[(1, 1)], comfortkit="0", eye_signals=None)
+    record = DecodeRecord(
+        frame_count=3,
+        frame_times_s=[0.0, None, 0.083333],
+        cut_frames=[2],
+        errors=["frame 1: bad"],
+        missing_frames=[(1, 1)],
+        comfortkit="0",
+        eye_signals=None,
+    )
     cache.store_decode(record)
     assert cache.load_decode() == record
-    (cache.folder / "decode.json").write_text('{"frame_count": 3, "cut_frames": [], "errors": [], "missing_frames": []}')
+    (cache.folder / "decode.json").write_text(
+        '{"frame_count": 3, "cut_frames": [], "errors": [], "missing_frames": []}'
+    )
     assert cache.load_decode() is None, "a record from before frame times were kept"

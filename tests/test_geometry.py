@@ -10,8 +10,15 @@ import pytest
 from comfortkit.comfort import BUDGET_RULES, budget_limits
 from comfortkit.comfort.zone_of_comfort import comfort_zone_vergence_d
 from comfortkit.errors import UserError
-from comfortkit.geometry import (DISPLAY_PRESETS, ContentFieldOfView, Display, HeadsetDisplay, pct_to_px, px_to_pct,
-                                 screen_width_m_from_diagonal_in)
+from comfortkit.geometry import (
+    DISPLAY_PRESETS,
+    ContentFieldOfView,
+    Display,
+    HeadsetDisplay,
+    pct_to_px,
+    px_to_pct,
+    screen_width_m_from_diagonal_in,
+)
 
 TV_46 = Display("tv-46", screen_width_m_from_diagonal_in(46.0), 2.5)
 
@@ -86,7 +93,9 @@ def test_zone_of_comfort_has_a_far_limit_on_a_monitor():
     assert limits.behind_max_pct < monitor.divergence_pct
 
 
-@pytest.mark.parametrize("field,value", [("screen_width_m", -1.0), ("viewing_distance_m", 0.0), ("eye_separation_m", 63.0)])
+@pytest.mark.parametrize(
+    "field,value", [("screen_width_m", -1.0), ("viewing_distance_m", 0.0), ("eye_separation_m", 63.0)]
+)
 def test_nonsensical_display_numbers_are_refused(field, value):
     numbers = {"screen_width_m": 1.0, "viewing_distance_m": 2.0, "eye_separation_m": 0.063} | {field: value}
     with pytest.raises(UserError, match="metres"):

@@ -8,17 +8,27 @@ import time
 import cv2
 import numpy as np
 import pytest
-
-from comfortkit.synth import ShotSpec, generate_clip
-
 from browser import chromium, why_no_chromium
 from test_cli_analyze import comfort, rows
+
+from comfortkit.synth import ShotSpec, generate_clip
 
 NO_CHROMIUM = why_no_chromium()
 needs_chromium = pytest.mark.skipif(NO_CHROMIUM is not None, reason=NO_CHROMIUM or "")
 
-MIXED_SHOTS = [ShotSpec(pair, 6, shift) for pair, shift in [("tsukuba", 9.0), ("venus", 8.0), ("teddy", 10.0), ("tsukuba", 9.5),
-                                                            ("venus", 8.5), ("teddy", 0.0), ("venus", 14.0), ("tsukuba", 7.0)]]
+MIXED_SHOTS = [
+    ShotSpec(pair, 6, shift)
+    for pair, shift in [
+        ("tsukuba", 9.0),
+        ("venus", 8.0),
+        ("teddy", 10.0),
+        ("tsukuba", 9.5),
+        ("venus", 8.5),
+        ("teddy", 0.0),
+        ("venus", 14.0),
+        ("tsukuba", 7.0),
+    ]
+]
 """Eight short shots at a 320-px eye width: some within Sky's limits but for window violations (warn), some far outside (fail)."""
 
 
@@ -29,8 +39,19 @@ def analysed(tmp_path_factory):
     cuts = folder / "cuts.txt"
     cuts.write_text("\n".join(map(str, clip.cut_frames)) + "\n")
     out = folder / "out"
-    result = comfort("analyze", str(clip.path), "-o", str(out), "--cuts", str(cuts), "--analysis-fps", "8", "--width", "320",
-                     cache=folder / "cache")
+    result = comfort(
+        "analyze",
+        str(clip.path),
+        "-o",
+        str(out),
+        "--cuts",
+        str(cuts),
+        "--analysis-fps",
+        "8",
+        "--width",
+        "320",
+        cache=folder / "cache",
+    )
     assert result.returncode == 0, result.stderr
     return clip, cuts, out
 
@@ -51,11 +72,15 @@ def open_page(driver, page) -> float:
     while driver.execute_script("return document.body.dataset.ready") != "1":
         assert time.monotonic() < deadline, "the page's script never finished"
         time.sleep(0.05)
-    return driver.execute_script("const n = performance.getEntriesByType('navigation')[0]; return n.loadEventEnd || performance.now();")
+    return driver.execute_script(
+        "const n = performance.getEntriesByType('navigation')[0]; return n.loadEventEnd || performance.now();"
+    )
 
 
 def shown_shots(driver) -> list[int]:
-    return driver.execute_script("return [...document.querySelectorAll('#shot-table tbody tr')].filter(r => !r.hidden).map(r => +r.dataset.shot);")
+    return driver.execute_script(
+        "return [...document.querySelectorAll('#shot-table tbody tr')].filter(r => !r.hidden).map(r => +r.dataset.shot);"
+    )
 
 
 def test_the_page_is_self_contained(analysed):
@@ -109,7 +134,9 @@ def test_table_sorts_filters_and_the_chart_answers(analysed, browser):
     browser.execute_script("arguments[0].scrollIntoView({block: 'center'})", depth)
     ActionChains(browser).move_to_element_with_offset(depth, 0, 0).perform()  # the middle of the clip
     tip = browser.find_element("id", "tip")
-    assert tip.is_displayed() and re.search(r"frame \d+ · 01:00:\d\d:\d\d .*p1 .*%W \(.*°\).*p99", tip.text.replace("\n", " "))
+    assert tip.is_displayed() and re.search(
+        r"frame \d+ · 01:00:\d\d:\d\d .*p1 .*%W \(.*°\).*p99", tip.text.replace("\n", " ")
+    )
     ActionChains(browser).click().perform()
     assert re.fullmatch(r"#shot-\d+", browser.execute_script("return location.hash"))
 
@@ -124,8 +151,20 @@ def test_table_sorts_filters_and_the_chart_answers(analysed, browser):
 def test_reposition_page_shows_the_shift_and_before_after(analysed, browser, tmp_path):
     clip, cuts, _ = analysed
     out = tmp_path / "repo"
-    result = comfort("reposition", str(clip.path), "--dry-run", "-o", str(out), "--cuts", str(cuts), "--analysis-fps", "8",
-                     "--width", "320", cache=tmp_path / "cache")
+    result = comfort(
+        "reposition",
+        str(clip.path),
+        "--dry-run",
+        "-o",
+        str(out),
+        "--cuts",
+        str(cuts),
+        "--analysis-fps",
+        "8",
+        "--width",
+        "320",
+        cache=tmp_path / "cache",
+    )
     assert result.returncode == 0, result.stderr
     open_page(browser, out / "report" / "index.html")
     shots = rows(out / "report" / "zdp_shots.csv")

@@ -32,6 +32,7 @@ LAYERS = {
 }
 """Package (or module) -> the modules (and everything under them) it must not import."""
 
+
 def module_name(path: Path) -> str:
     parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
@@ -78,8 +79,23 @@ def _needs_missing_library(module: str) -> str | None:
     return None
 
 
-THIRD_PARTY = ("numpy", "scipy.optimize", "scipy.sparse", "scipy.ndimage", "cv2", "av", "matplotlib.pyplot", "rich",
-               "typer", "PIL.Image", "skimage", "colour", "opentimelineio", "scenedetect", "torch")
+THIRD_PARTY = (
+    "numpy",
+    "scipy.optimize",
+    "scipy.sparse",
+    "scipy.ndimage",
+    "cv2",
+    "av",
+    "matplotlib.pyplot",
+    "rich",
+    "typer",
+    "PIL.Image",
+    "skimage",
+    "colour",
+    "opentimelineio",
+    "scenedetect",
+    "torch",
+)
 """Loaded once before the children fork (speed only): each child still imports its comfortkit module first."""
 
 IMPORT_EACH_ALONE = """
@@ -105,8 +121,12 @@ with multiprocessing.get_context("fork").Pool(4, maxtasksperchild=1) as pool:  #
 
 def test_every_module_imports_alone_in_a_fresh_interpreter():
     modules = [m for m in MODULES if not _needs_missing_library(m)]
-    result = subprocess.run([sys.executable, "-c", IMPORT_EACH_ALONE, ",".join(THIRD_PARTY), *modules],
-                            capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-c", IMPORT_EACH_ALONE, ",".join(THIRD_PARTY), *modules],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     outcome = json.loads(result.stdout.splitlines()[-1])
     assert sorted(outcome) == sorted(modules)
@@ -122,7 +142,7 @@ def test_the_import_graph_has_no_cycle():
         state[module] = "open"
         for target in sorted(graph[module]):
             if state.get(target) == "open":
-                cycle = path[path.index(target):] + [module, target] if target in path else [module, target]
+                cycle = path[path.index(target) :] + [module, target] if target in path else [module, target]
                 pytest.fail("import cycle: " + " -> ".join(cycle))
             if target not in state:
                 visit(target, path + [module])
@@ -135,8 +155,13 @@ def test_the_import_graph_has_no_cycle():
 
 @pytest.mark.parametrize("lower", list(LAYERS))
 def test_nothing_imports_upward(lower):
-    upward = sorted(f"{m} imports {t}" for m, p in MODULES.items() if _under(m, lower)
-                    for t in imports(p, top_level_only=False) if any(_under(t, top) for top in LAYERS[lower]))
+    upward = sorted(
+        f"{m} imports {t}"
+        for m, p in MODULES.items()
+        if _under(m, lower)
+        for t in imports(p, top_level_only=False)
+        if any(_under(t, top) for top in LAYERS[lower])
+    )
     assert not upward, upward
 
 

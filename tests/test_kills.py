@@ -26,9 +26,12 @@ TABLES = ["frames.csv", "shots.csv"]
 @pytest.fixture(scope="module")
 def clip(tmp_path_factory):
     """Three shots of 32 frames, half-SBS 480x270 per eye; every frame is matched (--analysis-fps 24)."""
-    return generate_clip(tmp_path_factory.mktemp("kills") / "film.mp4",
-                         [ShotSpec("venus", 32, 30.0), ShotSpec("tsukuba", 32, 10.0), ShotSpec("teddy", 32, 30.0)],
-                         eye_width_px=480, eye_height_px=270).path
+    return generate_clip(
+        tmp_path_factory.mktemp("kills") / "film.mp4",
+        [ShotSpec("venus", 32, 30.0), ShotSpec("tsukuba", 32, 10.0), ShotSpec("teddy", 32, 30.0)],
+        eye_width_px=480,
+        eye_height_px=270,
+    ).path
 
 
 def command(kind: str, clip: Path, out: Path) -> list[str]:
@@ -37,7 +40,9 @@ def command(kind: str, clip: Path, out: Path) -> list[str]:
 
 
 def run(args: list[str], cache: Path) -> subprocess.CompletedProcess:
-    result = subprocess.run(args, capture_output=True, text=True, env=os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)}, timeout=600)
+    result = subprocess.run(
+        args, capture_output=True, text=True, env=os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)}, timeout=600
+    )
     assert result.returncode == 0, result.stderr
     return result
 
@@ -53,8 +58,13 @@ def reference(clip, tmp_path_factory):
 
 def kill_when(args: list[str], cache: Path, ready, signum: int) -> subprocess.CompletedProcess:
     """Start ``args``, send ``signum`` as soon as ``ready()`` holds, and wait for the end."""
-    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)})
+    process = subprocess.Popen(
+        args,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)},
+    )
     deadline = time.time() + 300
     while not ready():
         assert process.poll() is None, "the run ended before reaching the stage"
@@ -111,7 +121,9 @@ def test_kill_during_the_report(clip, reference, tmp_path, signum):
     assert (out / "summary.json").exists()
     for name in TABLES:
         assert (out / name).read_bytes() == (reference / "analyze" / name).read_bytes()
-    assert sorted(p.name for p in (out / "report").iterdir()) == sorted(p.name for p in (reference / "analyze" / "report").iterdir())
+    assert sorted(p.name for p in (out / "report").iterdir()) == sorted(
+        p.name for p in (reference / "analyze" / "report").iterdir()
+    )
     assert not temporaries(out, cache)
 
 

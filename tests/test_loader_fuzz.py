@@ -10,7 +10,8 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, read_disparity
@@ -21,33 +22,95 @@ SHIPPED_VENUS = Path(__file__).resolve().parents[1] / "comfortkit" / "data" / "p
 QUICK = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 LONG = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
-lines = st.lists(st.one_of(st.integers(-5, 10**6).map(str), st.text(max_size=12), st.just("# note"), st.just("")), max_size=20)
-cut_lists = st.one_of(st.binary(max_size=512), lines.map(lambda items: "\n".join(items).encode("utf-8", "surrogatepass")))
+lines = st.lists(
+    st.one_of(st.integers(-5, 10**6).map(str), st.text(max_size=12), st.just("# note"), st.just("")), max_size=20
+)
+cut_lists = st.one_of(
+    st.binary(max_size=512), lines.map(lambda items: "\n".join(items).encode("utf-8", "surrogatepass"))
+)
 
-keys = st.sampled_from(["description", "[display]", "preset", "screen_width_m", "[budget]", "rule", "front_max_pct",
-                        "behind_max_pct", "[placement]", "goal", "percentile", "[trajectory]", "smooth_weights",
-                        "ease_in_frames", "[render]", "crf", "codec", "edge", "unknown", "[nowhere]"])
-values = st.one_of(st.integers(-10**20, 10**20).map(str), st.floats(allow_nan=True, allow_infinity=True).map(
-    lambda v: {"nan": "nan", "inf": "inf", "-inf": "-inf"}.get(str(v), repr(v))), st.just('"sky"'), st.just('"fit"'),
-    st.just("[1, 2, 3]"), st.just("true"), st.just("1979-05-27T07:32:00Z"), st.text(max_size=10).map(repr))
-toml_lines = st.lists(st.tuples(keys, values).map(lambda kv: kv[0] if kv[0].startswith("[") else f"{kv[0]} = {kv[1]}"), max_size=12)
-recipes = st.one_of(st.binary(max_size=512), toml_lines.map(lambda items: "\n".join(items).encode("utf-8", "surrogatepass")))
+keys = st.sampled_from(
+    [
+        "description",
+        "[display]",
+        "preset",
+        "screen_width_m",
+        "[budget]",
+        "rule",
+        "front_max_pct",
+        "behind_max_pct",
+        "[placement]",
+        "goal",
+        "percentile",
+        "[trajectory]",
+        "smooth_weights",
+        "ease_in_frames",
+        "[render]",
+        "crf",
+        "codec",
+        "edge",
+        "unknown",
+        "[nowhere]",
+    ]
+)
+values = st.one_of(
+    st.integers(-(10**20), 10**20).map(str),
+    st.floats(allow_nan=True, allow_infinity=True).map(
+        lambda v: {"nan": "nan", "inf": "inf", "-inf": "-inf"}.get(str(v), repr(v))
+    ),
+    st.just('"sky"'),
+    st.just('"fit"'),
+    st.just("[1, 2, 3]"),
+    st.just("true"),
+    st.just("1979-05-27T07:32:00Z"),
+    st.text(max_size=10).map(repr),
+)
+toml_lines = st.lists(
+    st.tuples(keys, values).map(lambda kv: kv[0] if kv[0].startswith("[") else f"{kv[0]} = {kv[1]}"), max_size=12
+)
+recipes = st.one_of(
+    st.binary(max_size=512), toml_lines.map(lambda items: "\n".join(items).encode("utf-8", "surrogatepass"))
+)
 
-paths = st.sampled_from(["left.png", "right.png", "disp_left_x8.pgm", "nope.png", "", "../x", "a\0b", "left.png,right.png"])
-manifest_rows = st.lists(st.tuples(st.text(max_size=6), paths, paths, paths, st.sampled_from(["8", "", "x", "-1", "nan", "0"]),
-                                   st.sampled_from(["", "left.png", "nope.png"])), max_size=3)
-manifests = st.one_of(st.binary(max_size=512), manifest_rows.map(lambda rows: "\n".join(
-    ["name,left,right,disparity,scale,mask"] + [",".join(row) for row in rows]).encode("utf-8", "surrogatepass")))
+paths = st.sampled_from(
+    ["left.png", "right.png", "disp_left_x8.pgm", "nope.png", "", "../x", "a\0b", "left.png,right.png"]
+)
+manifest_rows = st.lists(
+    st.tuples(
+        st.text(max_size=6),
+        paths,
+        paths,
+        paths,
+        st.sampled_from(["8", "", "x", "-1", "nan", "0"]),
+        st.sampled_from(["", "left.png", "nope.png"]),
+    ),
+    max_size=3,
+)
+manifests = st.one_of(
+    st.binary(max_size=512),
+    manifest_rows.map(
+        lambda rows: "\n".join(["name,left,right,disparity,scale,mask"] + [",".join(row) for row in rows]).encode(
+            "utf-8", "surrogatepass"
+        )
+    ),
+)
 
 
 def pfm_bytes(header: bytes, width: int, height: int, scale: bytes, payload: bytes) -> bytes:
     return header + b"\n" + f"{width} {height}".encode() + b"\n" + scale + b"\n" + payload
 
 
-pfms = st.one_of(st.binary(max_size=512), st.builds(
-    pfm_bytes, st.sampled_from([b"Pf", b"PF", b"P5", b""]), st.integers(-2, 6), st.integers(-2, 6),
-    st.sampled_from([b"-1.0", b"1", b"0", b"nan", b"x", b""]),
-    st.one_of(st.binary(max_size=200), st.integers(0, 40).map(lambda n: struct.pack("<" + "f" * n, *([1.5] * n))))))
+pfms = st.one_of(
+    st.binary(max_size=512),
+    st.builds(
+        pfm_bytes,
+        st.sampled_from([b"Pf", b"PF", b"P5", b""]),
+        st.integers(-2, 6),
+        st.integers(-2, 6),
+        st.sampled_from([b"-1.0", b"1", b"0", b"nan", b"x", b""]),
+        st.one_of(st.binary(max_size=200), st.integers(0, 40).map(lambda n: struct.pack("<" + "f" * n, *([1.5] * n)))),
+    ),
+)
 ground_truths = st.tuples(st.sampled_from([".pfm", ".png", ".pgm"]), st.one_of(pfms, st.binary(max_size=512)))
 
 
@@ -91,8 +154,12 @@ def check_ground_truth(folder, case):
     assert disparity is None or disparity.ndim == 2
 
 
-CHECKS = {"cut list": (check_cut_list, cut_lists), "recipe": (check_recipe, recipes),
-          "manifest": (check_manifest, manifests), "ground truth": (check_ground_truth, ground_truths)}
+CHECKS = {
+    "cut list": (check_cut_list, cut_lists),
+    "recipe": (check_recipe, recipes),
+    "manifest": (check_manifest, manifests),
+    "ground truth": (check_ground_truth, ground_truths),
+}
 
 
 @pytest.mark.parametrize("loader", CHECKS)

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from comfortkit.bench import buildable_matchers, scored_mask, score
+from comfortkit.bench import buildable_matchers, score, scored_mask
 from comfortkit.disparity import SearchRange
-from comfortkit.io.pairs import load_shared_pair, resize_pair, shift_zdp, visible_mask
 from comfortkit.errors import UserError
+from comfortkit.io.pairs import load_shared_pair, resize_pair, shift_zdp, visible_mask
 from comfortkit.matchers import DEFAULT_MATCHER, MATCHERS, create, names
 from comfortkit.matchers.fill import fill_from_background
 
@@ -34,8 +34,12 @@ def venus():
 def epe_px(name: str, pair, delta_px: int, search: SearchRange = SEARCH) -> float:
     shifted = shift_zdp(pair, delta_px)
     disparity = create(name).match(shifted.left, shifted.right, search)
-    return score(disparity.px, disparity.valid, shifted.disparity_px,
-                 scored_mask(shifted.disparity_px, visible_mask(pair.disparity_px)))["epe_px"]
+    return score(
+        disparity.px,
+        disparity.valid,
+        shifted.disparity_px,
+        scored_mask(shifted.disparity_px, visible_mask(pair.disparity_px)),
+    )["epe_px"]
 
 
 # c2f / dis / sgbm measured 0.20-0.21 / 0.24-0.25 / 0.20 px over the three shifts; the bound leaves room for OpenCV.

@@ -64,8 +64,9 @@ def _original_layout(model: RaftStereo) -> dict:
 
 def test_raft_stereo_checkpoint_keys_land_in_the_right_parameters(tmp_path):
     torch.manual_seed(1)
-    state = {key: torch.randn_like(value.float()).to(value.dtype)
-             for key, value in _original_layout(tiny_model()).items()}
+    state = {
+        key: torch.randn_like(value.float()).to(value.dtype) for key, value in _original_layout(tiny_model()).items()
+    }
     torch.save(state, tmp_path / "raftstereo-test.pth")
     model, _ = load_model(tmp_path / "raftstereo-test.pth")
     assert model.config == TINY  # architecture read off the shapes
@@ -125,9 +126,10 @@ def test_signed_batches_shift_the_right_view_and_relabel(venus):
     assert list(batch.delta_px) == [0, 0, delta_px, delta_px]
     moved = shift_image_x(venus.right, delta_px)
     for left, right, truth, delta in zip(batch.left, batch.right, batch.disparity_px, batch.delta_px):
-        y, x = np.argwhere(np.all(venus.left == left[0, 0], axis=-1)
-                           & np.all(np.roll(venus.left, -1, 1) == left[0, 1], axis=-1))[0]
-        window = np.s_[y:y + 64, x:x + 96]
+        y, x = np.argwhere(
+            np.all(venus.left == left[0, 0], axis=-1) & np.all(np.roll(venus.left, -1, 1) == left[0, 1], axis=-1)
+        )[0]
+        window = np.s_[y : y + 64, x : x + 96]
         np.testing.assert_array_equal(left, venus.left[window])
         np.testing.assert_array_equal(truth, venus.disparity_px[window] - delta)  # d' = d - Δ
         np.testing.assert_array_equal(right, (moved if delta else venus.right)[window])
@@ -141,8 +143,9 @@ def test_supervision_skips_matches_outside_the_right_view():
 
 def test_a_few_training_steps_lower_the_loss(tmp_path, venus):
     model = tiny_model()
-    settings = TrainSettings(steps=12, batch_size=2, crop_hw_px=(32, 64), lr_peak=3e-3, iterations=3,
-                             checkpoint_every=6)
+    settings = TrainSettings(
+        steps=12, batch_size=2, crop_hw_px=(32, 64), lr_peak=3e-3, iterations=3, checkpoint_every=6
+    )
     probe = SignedCropSampler([venus], (32, 64)).batch(4, np.random.default_rng(99))
     left, right, truth, valid = _tensors(probe, "cpu")
 
@@ -243,9 +246,26 @@ def test_train_command_writes_a_checkpoint_and_a_log(tmp_path, venus):
     cv2.imwrite(str(folder / "disp_left_x8.png"), np.nan_to_num(venus.disparity_px * 8).astype(np.uint8))
     app = typer.Typer()
     app.command()(train_command)
-    run = CliRunner().invoke(app, [str(tmp_path / "data"), "--out", str(tmp_path / "run"), "--steps", "2",
-                                   "--batch-size", "1", "--crop", "32x64", "--iterations", "2", "--device", "cpu",
-                                   "--freeze", "features"])
+    run = CliRunner().invoke(
+        app,
+        [
+            str(tmp_path / "data"),
+            "--out",
+            str(tmp_path / "run"),
+            "--steps",
+            "2",
+            "--batch-size",
+            "1",
+            "--crop",
+            "32x64",
+            "--iterations",
+            "2",
+            "--device",
+            "cpu",
+            "--freeze",
+            "features",
+        ],
+    )
     assert run.exit_code == 0, run.output
     model, contents = load_model(tmp_path / "run" / "checkpoint.pt")
     assert contents["step"] == 2 and contents["settings"]["freeze"] == ["features"]

@@ -9,8 +9,17 @@ import numpy as np
 import pytest
 
 from comfortkit.errors import UserError
-from comfortkit.io.pairs import (load_manifest, load_pair, load_shared_pair, load_shared_pairs, motorcycle, read_disparity,
-                                 resize_pair, shift_zdp, visible_mask)
+from comfortkit.io.pairs import (
+    load_manifest,
+    load_pair,
+    load_shared_pair,
+    load_shared_pairs,
+    motorcycle,
+    read_disparity,
+    resize_pair,
+    shift_zdp,
+    visible_mask,
+)
 
 SHIPPED = Path(__file__).resolve().parents[1] / "comfortkit" / "data" / "pairs"
 
@@ -99,7 +108,8 @@ def test_manifest_and_shared_folder_load_the_same_pair(tmp_path):
     cv2.imwrite(str(tmp_path / "mask.png"), np.full((383, 434), 255, np.uint8))
     (tmp_path / "pairs.csv").write_text(
         "name,left,right,disparity,scale,mask\n"
-        f"v,{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'},8,mask.png\n")
+        f"v,{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'},8,mask.png\n"
+    )
     from_manifest = load_manifest(tmp_path / "pairs.csv")[0]
     from_folder = {p.name: p for p in load_shared_pairs(SHIPPED)}["venus"]
     assert from_manifest.name == "v" and from_manifest.nonoccluded.all()
@@ -116,6 +126,7 @@ def test_mask_of_another_size_is_a_user_error(tmp_path):
 def test_manifest_with_a_non_numeric_scale_is_a_user_error(tmp_path):
     venus = SHIPPED / "venus"
     (tmp_path / "pairs.csv").write_text(
-        f"name,left,right,disparity,scale\nv,{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'},eight\n")
+        f"name,left,right,disparity,scale\nv,{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'},eight\n"
+    )
     with pytest.raises(UserError, match="line 2"):
         load_manifest(tmp_path / "pairs.csv")

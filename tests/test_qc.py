@@ -11,14 +11,15 @@ import pytest
 from comfortkit.io.pairs import StereoPair
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.qc.limits import QCLimits
-from comfortkit.shots import read_cut_list
 from comfortkit.synth import EyeDefects, Grade, Pan, ShotSpec, generate_clip
 
 EYE_W, EYE_H = 640, 360
 PAN = Pan(horizontal_px_per_frame=1.5, vertical_px=8.0, period_frames=30.0)
 SHOTS = {
     "clean": ShotSpec("tsukuba", 60, 26.0, pan=PAN, grade=Grade()),  # all behind the screen, inside the budget
-    "geometry": ShotSpec("venus", 24, 26.0, defects=EyeDefects(vertical_px=1.5, roll_deg=0.4, scale_pct=0.8, keystone_px=1.0)),
+    "geometry": ShotSpec(
+        "venus", 24, 26.0, defects=EyeDefects(vertical_px=1.5, roll_deg=0.4, scale_pct=0.8, keystone_px=1.0)
+    ),
     "luma": ShotSpec("teddy", 24, 26.0, defects=EyeDefects(gain_rgb=(0.8, 0.8, 0.8))),
     "delay": ShotSpec("tsukuba", 60, 14.0, pan=PAN, defects=EyeDefects(delay_frames=1.5)),
     "swapped": ShotSpec("teddy", 24, 26.0, defects=EyeDefects(swapped=True)),
@@ -33,10 +34,21 @@ SHOT_OF = {name: n for n, name in enumerate(SHOTS, start=1)}
 @pytest.fixture(scope="module")
 def qc_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("qc")
-    clip = generate_clip(folder / "defects_hsbs.mp4", list(SHOTS.values()), eye_width_px=EYE_W, eye_height_px=EYE_H, grain_sigma=2.0,
-                         disocclusion="mirror")
-    settings = AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=tuple(clip.cut_frames),
-                                cache_root=folder / "cache")
+    clip = generate_clip(
+        folder / "defects_hsbs.mp4",
+        list(SHOTS.values()),
+        eye_width_px=EYE_W,
+        eye_height_px=EYE_H,
+        grain_sigma=2.0,
+        disocclusion="mirror",
+    )
+    settings = AnalysisSettings(
+        budget="divergence",
+        analysis_fps=4.0,
+        matching_width_px=EYE_W,
+        cut_frames=tuple(clip.cut_frames),
+        cache_root=folder / "cache",
+    )
     return clip, analyze(clip.path, settings)
 
 
@@ -67,7 +79,9 @@ def test_luma_ratio_blur_and_delay_are_recovered(qc_run):
     assert _shot(result, "blur")[0].sharpness_ratio < 0.6 < _shot(result, "geometry")[0].sharpness_ratio
     delay, score = _shot(result, "delay")
     assert delay.eye_delay_frames == pytest.approx(1.5, abs=0.25)
-    assert score.verdict == "fail" and any(r.startswith("fail: eye delay +1.") and "right eye late" in r for r in score.reasons)
+    assert score.verdict == "fail" and any(
+        r.startswith("fail: eye delay +1.") and "right eye late" in r for r in score.reasons
+    )
 
 
 def test_swapped_and_not_3d_shots_are_found(qc_run):
@@ -108,24 +122,48 @@ def test_columns_and_limits_reach_the_tables(qc_run, tmp_path):
 
     _, result = qc_run
     frames = list(csv.DictReader(frames_csv(result).splitlines()))
-    for column in ("vertical_px", "vertical_p95_px", "roll_deg", "scale_pct", "keystone", "luma_ratio", "colour_delta_e2000", "sharpness_ratio"):
+    for column in (
+        "vertical_px",
+        "vertical_p95_px",
+        "roll_deg",
+        "scale_pct",
+        "keystone",
+        "luma_ratio",
+        "colour_delta_e2000",
+        "sharpness_ratio",
+    ):
         assert column in frames[0]
     row = csv_row(qc_run, "delay")
     assert float(row["eye_delay_frames"]) == pytest.approx(1.5, abs=0.25) and "OTHER" in row["qc_terms"]
     for column in ("eyes_swapped", "eyes_swapped_confidence", "not_3d_share"):
         assert column in row
     # a tighter roll limit turns the geometry shot's 0.4 deg into a failure
-    judged = analyze(result.source.info.path, AnalysisSettings(budget="divergence", analysis_fps=4.0, matching_width_px=EYE_W, cut_frames=result.settings.cut_frames,
-                                                               cache_root=result.settings.cache_root,
-                                                               qc_limits=QCLimits().overridden(["roll_max_deg=0.15"])))
-    assert any(r.startswith("fail: roll +0.4") and "0.15 deg" in r for r in judged.shots[SHOT_OF["geometry"] - 1].reasons)
+    judged = analyze(
+        result.source.info.path,
+        AnalysisSettings(
+            budget="divergence",
+            analysis_fps=4.0,
+            matching_width_px=EYE_W,
+            cut_frames=result.settings.cut_frames,
+            cache_root=result.settings.cache_root,
+            qc_limits=QCLimits().overridden(["roll_max_deg=0.15"]),
+        ),
+    )
+    assert any(
+        r.startswith("fail: roll +0.4") and "0.15 deg" in r for r in judged.shots[SHOT_OF["geometry"] - 1].reasons
+    )
 
 
 def test_a_shot_without_features_is_not_measured(tmp_path):
     flat = np.full((270, 480, 3), 128, np.uint8)
     pair = StereoPair("flat", flat, flat, np.full((270, 480), 5.0, np.float32))
-    clip = generate_clip(tmp_path / "flat.mp4", [ShotSpec("flat", 12, 0.0)], eye_width_px=480, eye_height_px=270, pairs={"flat": pair})
-    result = analyze(clip.path, AnalysisSettings(analysis_fps=6.0, matching_width_px=480, cache_root=tmp_path / "cache", layout="hsbs"))
+    clip = generate_clip(
+        tmp_path / "flat.mp4", [ShotSpec("flat", 12, 0.0)], eye_width_px=480, eye_height_px=270, pairs={"flat": pair}
+    )
+    result = analyze(
+        clip.path,
+        AnalysisSettings(analysis_fps=6.0, matching_width_px=480, cache_root=tmp_path / "cache", layout="hsbs"),
+    )
     qc, score = result.qc_shots[0], result.shots[0]
     assert math.isnan(qc.vertical_px) and math.isnan(qc.roll_deg)
     assert any(r.startswith("not measured: geometry") and "too few feature matches" in r for r in score.reasons)
@@ -134,7 +172,9 @@ def test_a_shot_without_features_is_not_measured(tmp_path):
 
 def test_no_qc_switches_it_off(qc_run, tmp_path):
     clip, _ = qc_run
-    result = analyze(clip.path, AnalysisSettings(analysis_fps=1.0, matching_width_px=320, cache_root=tmp_path / "cache", qc=False))
+    result = analyze(
+        clip.path, AnalysisSettings(analysis_fps=1.0, matching_width_px=320, cache_root=tmp_path / "cache", qc=False)
+    )
     assert result.qc_shots == [] and not any("not 3-D" in r or "roll" in r for s in result.shots for r in s.reasons)
 
 
@@ -149,7 +189,21 @@ def test_limits_come_from_recipes_and_the_command_line(tmp_path):
     assert recipe.qc_limits.roll_max_deg == 0.2 and recipe.qc_limits.vertical_limit_px(540) == pytest.approx(2.0)
     with pytest.raises(UserError, match="budget.scale_max_pct"):
         parse_recipe("[budget]\nscale_max_pct = -1\n", "qc", "test")
-    result = subprocess.run([sys.executable, "-m", "comfortkit", "analyze", "--sample", "-o", str(tmp_path / "out"), "--qc-limit", "roll=1"],
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "comfortkit",
+            "analyze",
+            "--sample",
+            "-o",
+            str(tmp_path / "out"),
+            "--qc-limit",
+            "roll=1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 2 and "Unknown QC limit 'roll'" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "out" / "shots.csv").exists()

@@ -51,19 +51,22 @@ def test_recipe_by_path_and_defaults(tmp_path):
             parse_recipe(f'[budget]\nrule = "sky"\n{key} = 5.0\n', "loose", "test")
 
 
-@pytest.mark.parametrize("text, key", [
-    ('colour = "red"\n', "colour"),
-    ('[render]\nedges = "black"\n', "render.edges"),
-    ('[placement]\ngoal = "middle"\n', "placement.goal"),
-    ('[placement]\npercentile = 42\n', "placement.percentile"),
-    ('[trajectory]\nmax_speed_pct_per_s = -1.0\n', "trajectory.max_speed_pct_per_s"),
-    ('[trajectory]\nsmooth_weights = [1, 2]\n', "trajectory.smooth_weights"),
-    ('[trajectory]\nease_in_frames = 2.5\n', "trajectory.ease_in_frames"),
-    ('[render]\nfloating_window = 1\n', "render.floating_window"),
-    ('[render]\ncrf = true\n', "render.crf"),
-    ('[display]\npreset = "imax"\n', "display.preset"),
-    ('[budget]\nrule = "gentle"\n', "budget.rule"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ('colour = "red"\n', "colour"),
+        ('[render]\nedges = "black"\n', "render.edges"),
+        ('[placement]\ngoal = "middle"\n', "placement.goal"),
+        ("[placement]\npercentile = 42\n", "placement.percentile"),
+        ("[trajectory]\nmax_speed_pct_per_s = -1.0\n", "trajectory.max_speed_pct_per_s"),
+        ("[trajectory]\nsmooth_weights = [1, 2]\n", "trajectory.smooth_weights"),
+        ("[trajectory]\nease_in_frames = 2.5\n", "trajectory.ease_in_frames"),
+        ("[render]\nfloating_window = 1\n", "render.floating_window"),
+        ("[render]\ncrf = true\n", "render.crf"),
+        ('[display]\npreset = "imax"\n', "display.preset"),
+        ('[budget]\nrule = "gentle"\n', "budget.rule"),
+    ],
+)
 def test_bad_keys_are_errors_naming_the_key(text, key):
     with pytest.raises(UserError, match=key.replace(".", r"\.")):
         parse_recipe(text, "bad", "test")
@@ -81,7 +84,9 @@ def test_unknown_section_and_bad_toml_are_errors():
 def test_schema_documents_every_key():
     for keys in SCHEMA.values():
         for spec in keys.values():
-            assert spec.help and (spec.default is None or not isinstance(spec.default, float) or math.isfinite(spec.default))
+            assert spec.help and (
+                spec.default is None or not isinstance(spec.default, float) or math.isfinite(spec.default)
+            )
 
 
 def test_recipes_command_lists_and_shows(monkeypatch):

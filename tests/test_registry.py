@@ -41,31 +41,37 @@ def test_names_are_spelled_out_for_a_sentence():
     assert spelled_out(["raft", "raft-reposition"], "and") == "raft and raft-reposition"
 
 
-@pytest.mark.parametrize("kind, mapping, find", [
-    ("matcher", MATCHERS, create),
-    ("budget", BUDGET_RULES, create_rule),
-    ("layout", LAYOUTS, layout_by_name),
-    ("anaglyph method", METHODS, lambda name: anaglyph(*[np.zeros((2, 2, 3), np.uint8)] * 2, name)),
-    ("display", DISPLAY_PRESETS, display_from_options),
-    ("recipe", shipped_recipes(), load_recipe),
-])
+@pytest.mark.parametrize(
+    "kind, mapping, find",
+    [
+        ("matcher", MATCHERS, create),
+        ("budget", BUDGET_RULES, create_rule),
+        ("layout", LAYOUTS, layout_by_name),
+        ("anaglyph method", METHODS, lambda name: anaglyph(*[np.zeros((2, 2, 3), np.uint8)] * 2, name)),
+        ("display", DISPLAY_PRESETS, display_from_options),
+        ("recipe", shipped_recipes(), load_recipe),
+    ],
+)
 def test_every_kind_refuses_an_unknown_name_listing_its_mapping(kind, mapping, find):
     with pytest.raises(UserError, match=f"Unknown {kind} 'nonesuch'; choose one of: ") as error:
         find("nonesuch")
     assert all(name in str(error.value) for name in mapping)
 
 
-@pytest.mark.parametrize("command, option, names", [
-    ("analyze", "--budget", BUDGET_RULES),
-    ("analyze", "--layout", ["auto", *LAYOUTS]),
-    ("analyze", "--matcher", MATCHERS),
-    ("reposition", "--layout", ["auto", *LAYOUTS]),
-    ("reposition", "--matcher", MATCHERS),
-    ("reposition", "--out-layout", PACKINGS),
-    ("reposition", "--anaglyph", METHODS),
-    ("anaglyph", "--method", METHODS),
-    ("anaglyph", "--layout", ["auto", *LAYOUTS]),
-])
+@pytest.mark.parametrize(
+    "command, option, names",
+    [
+        ("analyze", "--budget", BUDGET_RULES),
+        ("analyze", "--layout", ["auto", *LAYOUTS]),
+        ("analyze", "--matcher", MATCHERS),
+        ("reposition", "--layout", ["auto", *LAYOUTS]),
+        ("reposition", "--matcher", MATCHERS),
+        ("reposition", "--out-layout", PACKINGS),
+        ("reposition", "--anaglyph", METHODS),
+        ("anaglyph", "--method", METHODS),
+        ("anaglyph", "--layout", ["auto", *LAYOUTS]),
+    ],
+)
 def test_cli_help_lists_every_registered_choice(command, option, names):
     shown = option_help(command, option)
     assert all(name in shown for name in names), shown

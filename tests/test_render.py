@@ -17,8 +17,15 @@ def textured_pair(disparity_px: float, width: int = N, height: int = H, seed: in
     """A band-limited random texture and the same texture moved left by ``disparity_px`` (d = x_L - x_R)."""
     rng = np.random.default_rng(seed)
     base = cv2.GaussianBlur(rng.uniform(0, 255, (height, width + 64, 3)).astype(np.float32), (0, 0), 2.0)
-    move = lambda x: cv2.warpAffine(base, np.float32([[1, 0, x], [0, 1, 0]]), (width + 64, height),  # noqa: E731
-                                    flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)[:, 32 : 32 + width]
+    move = (
+        lambda x: cv2.warpAffine(
+            base,
+            np.float32([[1, 0, x], [0, 1, 0]]),
+            (width + 64, height),  # noqa: E731
+            flags=cv2.INTER_CUBIC,
+            borderMode=cv2.BORDER_REFLECT,
+        )[:, 32 : 32 + width]
+    )
     return np.clip(move(0.0), 0, 255).astype(np.uint8), np.clip(move(-disparity_px), 0, 255).astype(np.uint8)
 
 
@@ -30,7 +37,9 @@ def measured_shift_px(left, right, margin: int = 40) -> float:
     window = cv2.createHanningWindow(core(left).shape[::-1], cv2.CV_64F)
     estimate = 0.0
     for _ in range(3):
-        aligned = cv2.warpAffine(right, np.float64([[1, 0, estimate], [0, 1, 0]]), right.shape[::-1], flags=cv2.INTER_CUBIC)
+        aligned = cv2.warpAffine(
+            right, np.float64([[1, 0, estimate], [0, 1, 0]]), right.shape[::-1], flags=cv2.INTER_CUBIC
+        )
         (dx, _), _ = cv2.phaseCorrelate(core(aligned), core(left), window)
         estimate += dx
     return estimate
@@ -72,8 +81,12 @@ def test_half_top_bottom_anaglyph_views_reuse_the_packed_shift():
     direct = shift_views(left, right, output_size=(N, H), **settings)
     for ours, theirs in zip(reused, direct):
         difference = np.abs(ours.astype(int) - theirs.astype(int))
-        assert ours.shape == (H, N, 3) and difference.max() <= 2 and difference.mean() < 0.5  # uint8 rounding in between
-    assert reused[0][:, :8].max() == 0 and measured_shift_px(*reused) == pytest.approx(measured_shift_px(*direct), abs=0.05)
+        assert (
+            ours.shape == (H, N, 3) and difference.max() <= 2 and difference.mean() < 0.5
+        )  # uint8 rounding in between
+    assert reused[0][:, :8].max() == 0 and measured_shift_px(*reused) == pytest.approx(
+        measured_shift_px(*direct), abs=0.05
+    )
 
 
 def test_crop_and_rescale_scales_disparity_and_fills_the_frame():

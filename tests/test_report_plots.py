@@ -16,8 +16,12 @@ def analysis(tmp_path_factory):
     """Against the 1° rule (±3.0 %W on tv-65): venus 30 px back (p1 -3.9 %W: fail), tsukuba 24 px back
     (p1..p99 -2.5..-0.1 %W: ok), venus again."""
     folder = tmp_path_factory.mktemp("plots")
-    clip = generate_clip(folder / "three_shots.mp4", [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 24.0), ShotSpec("venus", 24, 30.0)],
-                         eye_width_px=640, eye_height_px=360)
+    clip = generate_clip(
+        folder / "three_shots.mp4",
+        [ShotSpec("venus", 24, 30.0), ShotSpec("tsukuba", 24, 24.0), ShotSpec("venus", 24, 30.0)],
+        eye_width_px=640,
+        eye_height_px=360,
+    )
     return analyze(clip.path, AnalysisSettings(budget="one-degree", analysis_fps=4.0, cache_root=folder / "cache"))
 
 
@@ -32,7 +36,11 @@ def test_contact_sheet_pages_hold_every_shot_in_its_verdict_colour(analysis, tmp
     first, second = (cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB) for p in pages)
     tile_h = (first.shape[0] - 4) // 2
     assert second.shape[0] == tile_h + 4, "the last page holds the one shot left"
-    for image, row, shot in ((first, 0, analysis.shots[0]), (first, 1, analysis.shots[1]), (second, 0, analysis.shots[2])):
+    for image, row, shot in (
+        (first, 0, analysis.shots[0]),
+        (first, 1, analysis.shots[1]),
+        (second, 0, analysis.shots[2]),
+    ):
         caption = image[4 + row * tile_h + 2, 6:12]  # left of the caption text
         np.testing.assert_array_equal(caption, np.tile(_rgb(VERDICT_COLOURS[shot.verdict]), (6, 1)))
         thumbnail = image[4 + row * tile_h + CONTACT_CAPTION_PX + 5 : 4 + (row + 1) * tile_h - 5, 4:-4]
@@ -45,4 +53,7 @@ def test_flagged_sheets_are_the_warn_and_fail_shots(analysis, tmp_path):
     assert [s.shot for s in sheet_shots(analysis, "all")] == [1, 2, 3]
     written = write_plots(analysis, tmp_path / "report")
     assert sorted(p.name for p in written) == ["contact_sheet.png", "depth_script.png", "shot_001.png", "shot_003.png"]
-    assert sorted(p.name for p in write_plots(analysis, tmp_path / "none", "none")) == ["contact_sheet.png", "depth_script.png"]
+    assert sorted(p.name for p in write_plots(analysis, tmp_path / "none", "none")) == [
+        "contact_sheet.png",
+        "depth_script.png",
+    ]

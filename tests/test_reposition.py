@@ -29,9 +29,11 @@ from comfortkit.synth import ShotSpec, generate_clip
 
 EYE_W, EYE_H, FPS = 480, 270, 24.0
 AUDIO_RATE = 48000
-SHOTS = [ShotSpec("tsukuba", 24, 10.0),          # 1.6 %W in front: outside, fixable
-         ShotSpec("venus", 24, 12.0, 15.0),      # drifting behind, fixable
-         ShotSpec("teddy", 24, 20.0)]            # range 6 %W: wider than Sky's 3 %W, infeasible
+SHOTS = [
+    ShotSpec("tsukuba", 24, 10.0),  # 1.6 %W in front: outside, fixable
+    ShotSpec("venus", 24, 12.0, 15.0),  # drifting behind, fixable
+    ShotSpec("teddy", 24, 20.0),
+]  # range 6 %W: wider than Sky's 3 %W, infeasible
 TOLERANCE_PCT = 0.2
 
 
@@ -63,7 +65,11 @@ def stream_facts(path: Path) -> dict:
     with av.open(str(path)) as container:
         pts = [frame.pts for frame in container.decode(video=0)]
     with av.open(str(path)) as container:
-        packets = [p for p in container.demux(container.streams.audio[0]) if p.dts is not None] if container.streams.audio else []
+        packets = (
+            [p for p in container.demux(container.streams.audio[0]) if p.dts is not None]
+            if container.streams.audio
+            else []
+        )
         audio_s = sum(p.duration for p in packets) * float(packets[0].time_base) if packets else 0.0
         payload = b"".join(bytes(p) for p in packets)
     return {"frames": len(pts), "pts": pts, "audio_s": audio_s, "audio": payload}
@@ -72,7 +78,9 @@ def stream_facts(path: Path) -> dict:
 @pytest.fixture(scope="module")
 def clip(tmp_path_factory):
     folder = tmp_path_factory.mktemp("clip")
-    generated = generate_clip(folder / "video.mp4", SHOTS, eye_width_px=EYE_W, eye_height_px=EYE_H, layout="hsbs", fps=FPS)
+    generated = generate_clip(
+        folder / "video.mp4", SHOTS, eye_width_px=EYE_W, eye_height_px=EYE_H, layout="hsbs", fps=FPS
+    )
     return generated, add_audio(generated.path, folder / "film.mp4", 3.0)
 
 
@@ -91,8 +99,9 @@ def repositioned(clip, tmp_path_factory):
     _, film = clip
     out = tmp_path_factory.mktemp("out")
     cache = tmp_path_factory.mktemp("cache")
-    result = CliRunner().invoke(cli(), ["reposition", str(film), "--recipe", "tv-sky", "--out", str(out),
-                                        "--cache-dir", str(cache), *ANALYSIS])
+    result = CliRunner().invoke(
+        cli(), ["reposition", str(film), "--recipe", "tv-sky", "--out", str(out), "--cache-dir", str(cache), *ANALYSIS]
+    )
     assert result.exit_code == 0, result.output + repr(result.exception)
     return out, cache
 
@@ -111,7 +120,9 @@ def test_trajectory_outputs_follow_the_contract(clip, repositioned):
     for row in rows:
         assert float(row["zdp_shift_pct"]) == pytest.approx(float(row["zdp_shift_px"]) * 100.0 / EYE_W, abs=1e-3)
         if row["disp_p1_pct_before"]:  # analysed frames, black edges: after = before - shift
-            assert float(row["disp_p99_pct_after"]) == pytest.approx(float(row["disp_p99_pct_before"]) - float(row["zdp_shift_pct"]), abs=1e-3)
+            assert float(row["disp_p99_pct_after"]) == pytest.approx(
+                float(row["disp_p99_pct_before"]) - float(row["zdp_shift_pct"]), abs=1e-3
+            )
     shots = read_csv(out / "report" / "zdp_shots.csv")
     assert [s["status_after"] for s in shots] == ["inside", "inside", "infeasible"]
     assert all(float(s["max_speed_pct_per_s"]) <= 1.0 + 1e-3 for s in shots)  # tv-sky: 1 %W/s
@@ -130,7 +141,10 @@ def test_outputs_keep_frames_timestamps_and_audio(clip, repositioned):
         assert facts["audio_s"] == pytest.approx(source["audio_s"], abs=1e-9)
         assert facts["audio"] == source["audio"]  # remuxed, not re-encoded
     with av.open(str(out / "film.sbs.mp4")) as container:
-        assert (container.streams.video[0].width, container.streams.video[0].height) == (EYE_W, EYE_H)  # half-SBS as input
+        assert (container.streams.video[0].width, container.streams.video[0].height) == (
+            EYE_W,
+            EYE_H,
+        )  # half-SBS as input
     with av.open(str(out / "film.anaglyph.mp4")) as container:
         assert (container.streams.video[0].width, container.streams.video[0].height) == (EYE_W, EYE_H)
 
@@ -142,10 +156,13 @@ def test_reanalysis_shows_every_feasible_shot_inside_the_budget(clip, reposition
     limits = recipe.limits
     planned = read_csv(out / "zdp.csv")
     shift_pct = np.array([float(r["zdp_shift_pct"]) for r in planned])
-    feasible_shots = {int(s["shot"]) for s in read_csv(out / "report" / "zdp_shots.csv") if s["status_before"] != "infeasible"}
+    feasible_shots = {
+        int(s["shot"]) for s in read_csv(out / "report" / "zdp_shots.csv") if s["status_before"] != "infeasible"
+    }
     assert feasible_shots == {1, 2}
-    settings = AnalysisSettings(display=DISPLAY_PRESETS["tv-65"], budget="sky", matching_width_px=EYE_W, analysis_fps=6.0,
-                                cache_root=cache)
+    settings = AnalysisSettings(
+        display=DISPLAY_PRESETS["tv-65"], budget="sky", matching_width_px=EYE_W, analysis_fps=6.0, cache_root=cache
+    )
     after = analyze(out / "film.sbs.mp4", settings)
     table = after.frames
     truth = {t.frame: t for t in generated.truth}
@@ -168,13 +185,32 @@ def test_reanalysis_shows_every_feasible_shot_inside_the_budget(clip, reposition
 def test_dry_run_writes_only_the_trajectory_and_report(clip, repositioned, tmp_path):
     _, film = clip
     _, cache = repositioned
-    result = CliRunner().invoke(cli(), ["reposition", str(film), "--recipe", "behind-screen", "--out", str(tmp_path),
-                                        "--cache-dir", str(cache), "--dry-run", *ANALYSIS])
+    result = CliRunner().invoke(
+        cli(),
+        [
+            "reposition",
+            str(film),
+            "--recipe",
+            "behind-screen",
+            "--out",
+            str(tmp_path),
+            "--cache-dir",
+            str(cache),
+            "--dry-run",
+            *ANALYSIS,
+        ],
+    )
     assert result.exit_code == 0, result.output + repr(result.exception)
     written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
     assert [w for w in written if not w.startswith("report/thumbs/")] == [
-        "report/index.html", "report/markers.edl", "report/shots.otio", "report/zdp_depth_script.png", "report/zdp_nuke.csv",
-        "report/zdp_shots.csv", "zdp.csv"]
+        "report/index.html",
+        "report/markers.edl",
+        "report/shots.otio",
+        "report/zdp_depth_script.png",
+        "report/zdp_nuke.csv",
+        "report/zdp_shots.csv",
+        "zdp.csv",
+    ]
     rows = read_csv(tmp_path / "zdp.csv")
     feasible_after = [float(r["disp_p99_pct_after"]) for r in rows if r["feasible"] == "1"]
     assert max(feasible_after) <= 1e-6  # behind-screen: nothing in front
@@ -185,7 +221,9 @@ def test_rerender_with_crop_and_window_keeps_the_frame_count(clip, tmp_path):
     source = open_stereo(film)
     count = len(SHOTS) * 24
     plan = FramePlan(np.full(count, 6.0), np.full(count, 6.0), np.full(count, 4.0), np.zeros(count))
-    result = rerender(source, plan, tmp_path / "x.sbs.mp4", source.layout, None, "dubois", EncodeSettings(preset="ultrafast"))
+    result = rerender(
+        source, plan, tmp_path / "x.sbs.mp4", source.layout, None, "dubois", EncodeSettings(preset="ultrafast")
+    )
     assert result.frames == count and stream_facts(tmp_path / "x.sbs.mp4")["frames"] == count
     with pytest.raises(UserError, match="input"):
         rerender(source, plan, film, source.layout, None, "dubois", EncodeSettings(preset="ultrafast"))
@@ -194,7 +232,9 @@ def test_rerender_with_crop_and_window_keeps_the_frame_count(clip, tmp_path):
 def test_anaglyph_command_writes_the_frame(clip, tmp_path):
     _, film = clip
     target = tmp_path / "frame.png"
-    result = CliRunner().invoke(cli(), ["anaglyph", str(film), "--frame", "30", "-o", str(target), "--method", "dubois"])
+    result = CliRunner().invoke(
+        cli(), ["anaglyph", str(film), "--frame", "30", "-o", str(target), "--method", "dubois"]
+    )
     assert result.exit_code == 0, result.output + repr(result.exception)
     written = cv2.cvtColor(cv2.imread(str(target)), cv2.COLOR_BGR2RGB)
     source = open_stereo(film)
@@ -219,16 +259,42 @@ def test_subtitles_are_carried_unchanged(clip, tmp_path):
     subtitles = tmp_path / "film.srt"
     subtitles.write_text("1\n00:00:00,200 --> 00:00:01,000\nHello\n\n2\n00:00:01,500 --> 00:00:02,500\nWorld\n")
     film = tmp_path / "subtitled.mp4"
-    subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(generated.path), "-i", str(subtitles),
-                    "-map", "0", "-map", "1", "-c:v", "copy", "-c:s", "mov_text", str(film)], check=True)
+    subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-v",
+            "error",
+            "-i",
+            str(generated.path),
+            "-i",
+            str(subtitles),
+            "-map",
+            "0",
+            "-map",
+            "1",
+            "-c:v",
+            "copy",
+            "-c:s",
+            "mov_text",
+            str(film),
+        ],
+        check=True,
+    )
 
     def cues(path):
         with av.open(str(path)) as container:
             return [(p.pts, bytes(p)) for p in container.demux(container.streams.subtitles[0]) if p.dts is not None]
 
     source = open_stereo(film)
-    rerender(source, FramePlan.unshifted(len(SHOTS) * 24), tmp_path / "out.mp4", source.layout, None, "dubois",
-             EncodeSettings(preset="ultrafast"))
+    rerender(
+        source,
+        FramePlan.unshifted(len(SHOTS) * 24),
+        tmp_path / "out.mp4",
+        source.layout,
+        None,
+        "dubois",
+        EncodeSettings(preset="ultrafast"),
+    )
     assert any(b"World" in payload for _, payload in cues(film))
     assert cues(tmp_path / "out.mp4") == cues(film)
 
@@ -239,13 +305,28 @@ def test_crop_and_rescale_output_is_inside_the_budget_too(clip, repositioned, tm
     recipe = tmp_path / "crop.toml"
     recipe.write_text('[budget]\nrule = "sky"\n[render]\nedge = "crop"\nanaglyph = "gray"\n')
     out = tmp_path / "out"
-    result = CliRunner().invoke(cli(), ["reposition", str(film), "--recipe", str(recipe), "--out", str(out),
-                                        "--cache-dir", str(cache), "--anaglyph", "none", *ANALYSIS])
+    result = CliRunner().invoke(
+        cli(),
+        [
+            "reposition",
+            str(film),
+            "--recipe",
+            str(recipe),
+            "--out",
+            str(out),
+            "--cache-dir",
+            str(cache),
+            "--anaglyph",
+            "none",
+            *ANALYSIS,
+        ],
+    )
     assert result.exit_code == 0, result.output + repr(result.exception)
     assert not (out / "film.anaglyph.mp4").exists()
     planned = read_csv(out / "zdp.csv")
-    settings = AnalysisSettings(display=DISPLAY_PRESETS["tv-65"], budget="sky", matching_width_px=EYE_W, analysis_fps=6.0,
-                                cache_root=cache)
+    settings = AnalysisSettings(
+        display=DISPLAY_PRESETS["tv-65"], budget="sky", matching_width_px=EYE_W, analysis_fps=6.0, cache_root=cache
+    )
     after = analyze(out / "film.sbs.mp4", settings)
     for i, frame in enumerate(after.frames.frame):
         row = planned[int(frame)]
@@ -256,4 +337,6 @@ def test_crop_and_rescale_output_is_inside_the_budget_too(clip, repositioned, tm
     before, shift = float(shot_one[0]["disp_p99_pct_before"]), float(shot_one[0]["zdp_shift_pct"])
     crop = float(read_csv(out / "report" / "zdp_shots.csv")[0]["crop_px"])
     assert crop == pytest.approx(abs(shift) * EYE_W / 100.0, abs=1e-3)
-    assert float(shot_one[0]["disp_p99_pct_after"]) == pytest.approx((before - shift) * EYE_W / (EYE_W - crop), abs=1e-3)
+    assert float(shot_one[0]["disp_p99_pct_after"]) == pytest.approx(
+        (before - shift) * EYE_W / (EYE_W - crop), abs=1e-3
+    )

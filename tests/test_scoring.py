@@ -62,7 +62,9 @@ def test_pooled_percentiles_equal_percentiles_of_all_pixels():
     frames = [rng.normal(loc, 0.7, 4000) for loc in (-1.0, 0.0, 2.0)]
     histograms = np.stack([_stats(i, v).histogram for i, v in enumerate(frames)])
     everything = np.concatenate(frames)
-    np.testing.assert_allclose(pooled_percentiles_pct(histograms, (1, 50, 99)), np.percentile(everything, [1, 50, 99]), atol=0.02)
+    np.testing.assert_allclose(
+        pooled_percentiles_pct(histograms, (1, 50, 99)), np.percentile(everything, [1, 50, 99]), atol=0.02
+    )
 
 
 def test_share_below_counts_the_divergent_tail():

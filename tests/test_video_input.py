@@ -13,7 +13,6 @@ from comfortkit.io.layout import LAYOUTS, PACKINGS
 from comfortkit.io.video import DecodeLog, open_stereo
 from comfortkit.synth import ShotSpec, generate_clip, shipped_pair
 
-
 SHORT = [ShotSpec("venus", 8, 10.0)]
 
 

@@ -8,11 +8,10 @@ from pathlib import Path
 import av
 import numpy as np
 import pytest
-
-from comfortkit.synth import ShotSpec, generate_clip
-
 from conftest import shared_data
 from test_cli_analyze import comfort
+
+from comfortkit.synth import ShotSpec, generate_clip
 
 EYE_W, EYE_H = 320, 180
 HDR_TAGS = dict(color_primaries=9, color_trc=16, colorspace=9, color_range=1)
@@ -22,8 +21,13 @@ HDR_TAGS = dict(color_primaries=9, color_trc=16, colorspace=9, color_range=1)
 @pytest.fixture(scope="module")
 def sbs_clip(tmp_path_factory):
     """A 12-frame full-SBS H.264 clip, 320x180 per eye, one still shot."""
-    return generate_clip(tmp_path_factory.mktemp("sbs") / "still_sbs.mp4", [ShotSpec("tsukuba", 12, 10.0)],
-                         eye_width_px=EYE_W, eye_height_px=EYE_H, layout="sbs")
+    return generate_clip(
+        tmp_path_factory.mktemp("sbs") / "still_sbs.mp4",
+        [ShotSpec("tsukuba", 12, 10.0)],
+        eye_width_px=EYE_W,
+        eye_height_px=EYE_H,
+        layout="sbs",
+    )
 
 
 def main10_copy(clip: Path, target: Path) -> Path:
@@ -40,7 +44,9 @@ def main10_copy(clip: Path, target: Path) -> Path:
         for name, value in HDR_TAGS.items():
             setattr(stream.codec_context, name, value)
         for index, frame in enumerate(source.decode(video=0)):
-            rgb16 = np.clip(frame.to_ndarray(format="rgb24").astype(np.float64) * 257 + ramp, 0, 65535).astype(np.uint16)
+            rgb16 = np.clip(frame.to_ndarray(format="rgb24").astype(np.float64) * 257 + ramp, 0, 65535).astype(
+                np.uint16
+            )
             deep = av.VideoFrame.from_ndarray(rgb16, format="rgb48le")
             for name, value in HDR_TAGS.items():
                 setattr(deep, name, value)
@@ -72,14 +78,25 @@ def test_main10_input_repositions_to_10_bits_with_its_colour_tags(main10_clip, t
     luma_in, tags_in, _ = luma_and_tags(clip)
     assert tags_in == HDR_TAGS and len(np.unique(luma_in)) > 256
     out = tmp_path / "moved"
-    result = comfort("reposition", str(clip), "-o", str(out), "--layout", "sbs", "--width", str(EYE_W),
-                     "--preset", "veryfast", cache=cache_dir)
+    result = comfort(
+        "reposition",
+        str(clip),
+        "-o",
+        str(out),
+        "--layout",
+        "sbs",
+        "--width",
+        str(EYE_W),
+        "--preset",
+        "veryfast",
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     luma_out, tags_out, pix_fmt = luma_and_tags(out / "hdr_sbs.sbs.mkv")
     assert pix_fmt == "yuv420p10le" and tags_out == HDR_TAGS
     levels_in, levels_out = len(np.unique(luma_in)), len(np.unique(luma_out))
     assert levels_out > 256 and levels_out >= 0.8 * levels_in, (levels_in, levels_out)
-    core = np.s_[8:-8, 40:EYE_W - 40]  # away from the shifted-in black edges
+    core = np.s_[8:-8, 40 : EYE_W - 40]  # away from the shifted-in black edges
     # same matrix and range on the way in and out: no level shift (a range or depth slip moves it by 10 %+)
     assert abs(float(luma_out[core].mean()) - float(luma_in[core].mean())) < 0.02 * float(luma_in[core].mean())
     assert (out / "hdr_sbs.anaglyph.mkv").is_file()
@@ -87,24 +104,57 @@ def test_main10_input_repositions_to_10_bits_with_its_colour_tags(main10_clip, t
 
 def test_an_encoder_without_10_bits_is_refused_for_main10_input_before_decoding(main10_clip, tmp_path, cache_dir):
     out = tmp_path / "moved"
-    result = comfort("reposition", str(main10_clip), "-o", str(out), "--layout", "sbs", "--codec", "mpeg4", cache=cache_dir)
+    result = comfort(
+        "reposition", str(main10_clip), "-o", str(out), "--layout", "sbs", "--codec", "mpeg4", cache=cache_dir
+    )
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "cannot write yuv420p10le" in " ".join(result.stderr.split()) and not out.exists()
 
 
-@pytest.mark.parametrize("container, out_layout, origin", [("mkv", "sbs", "stereo_mode=left_right"),
-                                                           ("mp4", "sbs", "Stereo3D side data"),
-                                                           ("mp4", "tab", "Stereo3D side data")])
-def test_repositioned_output_is_recognised_as_stereo_from_its_metadata(sbs_clip, tmp_path, cache_dir, container,
-                                                                       out_layout, origin):
+@pytest.mark.parametrize(
+    "container, out_layout, origin",
+    [
+        ("mkv", "sbs", "stereo_mode=left_right"),
+        ("mp4", "sbs", "Stereo3D side data"),
+        ("mp4", "tab", "Stereo3D side data"),
+    ],
+)
+def test_repositioned_output_is_recognised_as_stereo_from_its_metadata(
+    sbs_clip, tmp_path, cache_dir, container, out_layout, origin
+):
     out = tmp_path / "moved"
-    result = comfort("reposition", str(sbs_clip.path), "-o", str(out), "--layout", "sbs", "--out-layout", out_layout,
-                     "--container", container, "--anaglyph", "none", "--width", str(EYE_W), "--preset", "veryfast",
-                     cache=cache_dir)
+    result = comfort(
+        "reposition",
+        str(sbs_clip.path),
+        "-o",
+        str(out),
+        "--layout",
+        "sbs",
+        "--out-layout",
+        out_layout,
+        "--container",
+        container,
+        "--anaglyph",
+        "none",
+        "--width",
+        str(EYE_W),
+        "--preset",
+        "veryfast",
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     report = tmp_path / "report"
-    result = comfort("analyze", str(out / f"still_sbs.sbs.{container}"), "-o", str(report), "--layout", "auto",
-                     "--width", str(EYE_W), cache=cache_dir)
+    result = comfort(
+        "analyze",
+        str(out / f"still_sbs.sbs.{container}"),
+        "-o",
+        str(report),
+        "--layout",
+        "auto",
+        "--width",
+        str(EYE_W),
+        cache=cache_dir,
+    )
     assert result.returncode == 0, result.stderr
     layout = json.loads((report / "summary.json").read_text())["layout"]
     assert layout["name"] == out_layout and layout["how"].startswith(f"container metadata ({origin}")
@@ -126,8 +176,11 @@ def spherical_side_data(path: Path) -> dict:
     """The first frame's spherical mapping and Stereo3D side data, as bytes."""
     with av.open(str(path)) as container:
         frame = next(container.decode(video=0))
-        return {kind.name: bytes(frame.side_data.get(kind)) for kind in (av.sidedata.sidedata.Type.SPHERICAL, av.sidedata.sidedata.Type.STEREO3D)
-                if frame.side_data.get(kind) is not None}
+        return {
+            kind.name: bytes(frame.side_data.get(kind))
+            for kind in (av.sidedata.sidedata.Type.SPHERICAL, av.sidedata.sidedata.Type.STEREO3D)
+            if frame.side_data.get(kind) is not None
+        }
 
 
 def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_path, cache_dir):
@@ -136,8 +189,20 @@ def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_
     assert set(before) == {"SPHERICAL", "STEREO3D"}
     kept, flat = tmp_path / "kept", tmp_path / "flat"
     for out, extra in ((kept, []), (flat, ["--out-layout", "sbs"])):
-        result = comfort("reposition", str(clip), "-o", str(out), "--width", "480", "--anaglyph", "none",
-                         "--preset", "ultrafast", *extra, cache=cache_dir)
+        result = comfort(
+            "reposition",
+            str(clip),
+            "-o",
+            str(out),
+            "--width",
+            "480",
+            "--anaglyph",
+            "none",
+            "--preset",
+            "ultrafast",
+            *extra,
+            cache=cache_dir,
+        )
         assert result.returncode == 0, result.stderr
     after = spherical_side_data(kept / "congo.sbs.mp4")
     assert after["SPHERICAL"] == before["SPHERICAL"] and b"sv3d" in (kept / "congo.sbs.mp4").read_bytes()
@@ -149,11 +214,16 @@ def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_
 def test_spatial_video_is_written_full_side_by_side_and_tagged(tmp_path, cache_dir):
     clip = shared_data("video", "mvhevc_spatial_160x120.mp4")  # two 160x120 HEVC layers
     out = tmp_path / "moved"
-    result = comfort("reposition", str(clip), "-o", str(out), "--anaglyph", "none", "--preset", "ultrafast", cache=cache_dir)
+    result = comfort(
+        "reposition", str(clip), "-o", str(out), "--anaglyph", "none", "--preset", "ultrafast", cache=cache_dir
+    )
     assert result.returncode == 0, result.stderr
     written = out / "mvhevc_spatial_160x120.sbs.mp4"
     with av.open(str(written)) as container:
-        assert (container.streams.video[0].width, container.streams.video[0].height) == (320, 120)  # each eye at full width
+        assert (container.streams.video[0].width, container.streams.video[0].height) == (
+            320,
+            120,
+        )  # each eye at full width
     report = tmp_path / "report"
     assert comfort("analyze", str(written), "-o", str(report), cache=cache_dir).returncode == 0
     layout = json.loads((report / "summary.json").read_text())["layout"]

@@ -34,10 +34,16 @@ def test_only_our_temporaries_of_dead_processes_are_removed(tmp_path):
     import subprocess
     import sys
 
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True).stdout.strip()
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout.strip()
     stale = tmp_path / f".zdp.{dead}-k3j2.part.csv"
     live = tmp_path / f".zdp.{os.getpid()}-a1b2.part.csv"  # a run still going (this one)
-    others = [tmp_path / ".zdp.backup.part.csv", tmp_path / f".zdp.{dead}-k3j2.part.txt", tmp_path / f".notes.{dead}-x.part.csv"]
+    others = [
+        tmp_path / ".zdp.backup.part.csv",
+        tmp_path / f".zdp.{dead}-k3j2.part.txt",
+        tmp_path / f".notes.{dead}-x.part.csv",
+    ]
     for path in [stale, live, *others]:
         path.write_text("x")
     write_text_atomic(tmp_path / "zdp.csv", "frame\n")

@@ -22,8 +22,9 @@ def clip(medians, spans=(-12.0, 10.0), frames_per_shot=48, step=1):
         shot.append(np.full(len(f), number))
         median.append(start + (end - start) * f / (frames_per_shot - 1))
     frame, shot, median = map(np.concatenate, (frame, shot, median))
-    return TrajectoryInput(frame, shot, median + spans[0], median + spans[1], median,
-                           frames_per_shot * len(medians), FPS, N)
+    return TrajectoryInput(
+        frame, shot, median + spans[0], median + spans[1], median, frames_per_shot * len(medians), FPS, N
+    )
 
 
 def test_constant_shot_gets_the_least_constant_shift_that_fits():
@@ -59,8 +60,9 @@ def test_smoothness_penalties_remove_jitter():
     data = clip([0.0], spans=(-5.0, 5.0))
     rng = np.random.default_rng(3)
     noise = rng.normal(0, 0.5, len(data.frame))
-    noisy = TrajectoryInput(data.frame, data.shot, data.lo_px + noise, data.hi_px + noise, data.median_px + noise,
-                            data.frame_count, FPS, N)
+    noisy = TrajectoryInput(
+        data.frame, data.shot, data.lo_px + noise, data.hi_px + noise, data.median_px + noise, data.frame_count, FPS, N
+    )
     plan = plan_trajectory(noisy, TrajectorySettings(**SKY, goal="median"))
     assert np.abs(np.diff(plan.shift_px)).max() < 1e-6  # L1 smoothing: one constant shift for the shot
     assert abs(plan.shift_px[0] - np.median(noisy.median_px)) < 0.6
@@ -74,8 +76,9 @@ def test_cut_jump_is_limited_when_the_bounds_allow():
     jump = plan.median_after_px[cut + 1] - plan.median_after_px[cut]
     assert abs(jump) <= 1.0 * PCT + 1e-6
     assert plan.violation_px.max() < 1e-6
-    unlimited = plan_trajectory(clip([5.0, -15.0], spans=(-3.0, 3.0)),
-                                TrajectorySettings(**SKY, max_cut_jump_pct=np.inf))
+    unlimited = plan_trajectory(
+        clip([5.0, -15.0], spans=(-3.0, 3.0)), TrajectorySettings(**SKY, max_cut_jump_pct=np.inf)
+    )
     assert abs(unlimited.median_after_px[cut + 1] - unlimited.median_after_px[cut]) > 19.0
 
 
@@ -101,7 +104,7 @@ def test_sparse_analysis_is_interpolated_to_every_frame():
     shift = plan.shift_px
     for (a, shot_a), (b, shot_b) in pairwise(zip(data.frame, data.shot)):  # a straight line between analysed frames
         if shot_a == shot_b:
-            assert np.allclose(shift[a:b + 1], shift[a] + (shift[b] - shift[a]) * np.arange(b - a + 1) / (b - a))
+            assert np.allclose(shift[a : b + 1], shift[a] + (shift[b] - shift[a]) * np.arange(b - a + 1) / (b - a))
     assert np.allclose(shift[42:48], shift[42]) and np.allclose(shift[90:96], shift[90])  # held after a shot's last
     first = plan.shot == 1
     assert np.abs(np.diff(plan.shift_px[first])).max() <= 2.0 * PCT / FPS + 1e-6

@@ -24,9 +24,14 @@ MIN_VALID_SHARE = 0.02
 """Below this share of valid pixels a frame's statistics are not computed (NaN)."""
 
 
-FrameStats = record_class("FrameStats", __name__, "depth", "Depth statistics of one analysed frame (comfortkit/statistics.py); "
-                          "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins.",
-                          (("histogram", np.ndarray),))
+FrameStats = record_class(
+    "FrameStats",
+    __name__,
+    "depth",
+    "Depth statistics of one analysed frame (comfortkit/statistics.py); "
+    "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins.",
+    (("histogram", np.ndarray),),
+)
 
 
 def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchRange | None = None) -> FrameStats:
@@ -40,10 +45,14 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     valid = disparity.valid & np.isfinite(pct)
     values = pct[valid]
     valid_share = float(valid.mean())
-    histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[0].astype(np.int32)
+    histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[
+        0
+    ].astype(np.int32)
     if valid_share < MIN_VALID_SHARE:
         unmeasured = dict.fromkeys((s.name for s in from_source("depth")), float("nan"))
-        return FrameStats(**unmeasured | {"frame": frame, "time_s": time_s, "valid_share": valid_share, "histogram": histogram})
+        return FrameStats(
+            **unmeasured | {"frame": frame, "time_s": time_s, "valid_share": valid_share, "histogram": histogram}
+        )
     p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
     behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
@@ -51,11 +60,21 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     if search is not None:
         px = disparity.px[valid]
         at_edge = float(((px <= search.min_px + RANGE_EDGE_PX) | (px >= search.max_px - RANGE_EDGE_PX)).mean())
-    return FrameStats(frame=frame, time_s=time_s, disp_p1_pct=p1, disp_p5_pct=p5, disp_p50_pct=p50, disp_p95_pct=p95,
-                      disp_p99_pct=p99, behind_share=behind, valid_share=valid_share,
-                      window_left_share=_front_share(disparity, slice(0, band)),
-                      window_right_share=_front_share(disparity, slice(width - band, width)), range_edge_share=at_edge,
-                      histogram=histogram)
+    return FrameStats(
+        frame=frame,
+        time_s=time_s,
+        disp_p1_pct=p1,
+        disp_p5_pct=p5,
+        disp_p50_pct=p50,
+        disp_p95_pct=p95,
+        disp_p99_pct=p99,
+        behind_share=behind,
+        valid_share=valid_share,
+        window_left_share=_front_share(disparity, slice(0, band)),
+        window_right_share=_front_share(disparity, slice(width - band, width)),
+        range_edge_share=at_edge,
+        histogram=histogram,
+    )
 
 
 def _front_share(disparity: Disparity, columns: slice) -> float:

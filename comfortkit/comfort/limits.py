@@ -25,7 +25,7 @@ class BudgetLimits:
     brief_front_max_pct: float | None = None
     brief_behind_max_pct: float | None = None
 
-    def tightened_by(self, other: "BudgetLimits") -> "BudgetLimits":
+    def tightened_by(self, other: BudgetLimits) -> BudgetLimits:
         """These limits with ``other``'s wherever ``other`` is stricter (e.g. divergence)."""
         return BudgetLimits(
             self.rule,

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from comfortkit.comfort.budget import BudgetLimits
-from comfortkit.frame_table import FrameTable
 from comfortkit.constants import MAX_JUMP_PCT
+from comfortkit.frame_table import FrameTable
 from comfortkit.geometry import Display
 from comfortkit.shots import Shot
 
@@ -56,16 +56,42 @@ class ShotScore:
     reasons: tuple[str, ...]
 
 
-def score_shot(shot: Shot, frames: FrameTable, previous: FrameTable | None, limits: BudgetLimits,
-               display: Display, fps: float, max_jump_pct: float = MAX_JUMP_PCT) -> ShotScore:
+def score_shot(
+    shot: Shot,
+    frames: FrameTable,
+    previous: FrameTable | None,
+    limits: BudgetLimits,
+    display: Display,
+    fps: float,
+    max_jump_pct: float = MAX_JUMP_PCT,
+) -> ShotScore:
     """Score one shot from its analysed frames (``previous``: the frames of the shot before, if any)."""
     usable = frames.usable()
     start_s, end_s = shot.start_frame / fps, (shot.end_frame + 1) / fps
     if not usable.any():
         nan = float("nan")
-        return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), nan, nan, nan, nan, nan,
-                         nan, nan, nan, 0.0, nan, nan, shot.start_frame, "warn",
-                         ("no analysed frame with enough valid disparity: not scored",))
+        return ShotScore(
+            shot.shot,
+            shot.start_frame,
+            shot.end_frame,
+            start_s,
+            end_s,
+            len(frames),
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            0.0,
+            nan,
+            nan,
+            shot.start_frame,
+            "warn",
+            ("no analysed frame with enough valid disparity: not scored",),
+        )
     pooled = frames.pooled()
     p1, p99 = pooled["disp_p1_pct"], pooled["disp_p99_pct"]
     previous_p50 = previous.disp_p50_pct[previous.usable()] if previous is not None else np.empty(0)
@@ -80,29 +106,70 @@ def score_shot(shot: Shot, frames: FrameTable, previous: FrameTable | None, limi
         verdict = max(verdict, level, key=VERDICTS.index)
 
     if p1 < -display.divergence_pct:
-        flag("fail", f"divergence: behind {-p1:.2f} %W exceeds the eye separation ({display.divergence_pct:.2f} %W on {display.name})")
-    _check_side(flag, limits, "front", p99, list(frames.disp_p99_pct[usable]), limits.front_max_pct, limits.brief_front_max_pct)
-    _check_side(flag, limits, "behind", -p1, list(-frames.disp_p1_pct[usable]), limits.behind_max_pct, limits.brief_behind_max_pct)
+        flag(
+            "fail",
+            f"divergence: behind {-p1:.2f} %W exceeds the eye separation ({display.divergence_pct:.2f} %W on {display.name})",
+        )
+    _check_side(
+        flag, limits, "front", p99, list(frames.disp_p99_pct[usable]), limits.front_max_pct, limits.brief_front_max_pct
+    )
+    _check_side(
+        flag,
+        limits,
+        "behind",
+        -p1,
+        list(-frames.disp_p1_pct[usable]),
+        limits.behind_max_pct,
+        limits.brief_behind_max_pct,
+    )
     if p99 - p1 > limits.total_max_pct + TOLERANCE_PCT:
-        flag("fail", f"{limits.rule}: total range {p99 - p1:.2f} %W > {limits.total_max_pct:.2f} %W (+{p99 - p1 - limits.total_max_pct:.2f})")
+        flag(
+            "fail",
+            f"{limits.rule}: total range {p99 - p1:.2f} %W > {limits.total_max_pct:.2f} %W (+{p99 - p1 - limits.total_max_pct:.2f})",
+        )
     for side in ("left", "right"):
         share = pooled[f"window_{side}_share"]
         if share > WINDOW_VIOLATION_WARN_SHARE:
-            flag("warn", f"window violation at the {side} edge: up to {100 * share:.0f} % of the edge in front of the screen")
+            flag(
+                "warn",
+                f"window violation at the {side} edge: up to {100 * share:.0f} % of the edge in front of the screen",
+            )
     at_edge = pooled["range_edge_share"]
     if at_edge > RANGE_EDGE_WARN_SHARE:
-        flag("warn", f"content reaches the edge of the matcher's search range in up to {100 * at_edge:.0f} % of the pixels: "
-                     "it may lie further out, and the extremes are then under-reported")
+        flag(
+            "warn",
+            f"content reaches the edge of the matcher's search range in up to {100 * at_edge:.0f} % of the pixels: "
+            "it may lie further out, and the extremes are then under-reported",
+        )
     if previous_p50.size and abs(jump) > max_jump_pct:
         flag("warn", f"depth jump at the cut: median moves {jump:+.2f} %W (limit {max_jump_pct:.2f} %W)")
 
     front, behind = frames.disp_p99_pct[usable], -frames.disp_p1_pct[usable]
-    worst = max(range(len(front)), key=lambda i: max(front[i] - limits.front_max_pct, behind[i] - limits.behind_max_pct))
-    return ShotScore(shot.shot, shot.start_frame, shot.end_frame, start_s, end_s, len(frames), p1, pooled["disp_p5_pct"],
-                     pooled["disp_p50_pct"], pooled["disp_p95_pct"], p99,
-                     float(display.parallax_angle_deg(p1)), float(display.parallax_angle_deg(p99)),
-                     pooled["behind_share"], pooled["valid_share"], pooled["divergent_share"], float(jump),
-                     int(frames.frame[usable][worst]), verdict, tuple(reasons))
+    worst = max(
+        range(len(front)), key=lambda i: max(front[i] - limits.front_max_pct, behind[i] - limits.behind_max_pct)
+    )
+    return ShotScore(
+        shot.shot,
+        shot.start_frame,
+        shot.end_frame,
+        start_s,
+        end_s,
+        len(frames),
+        p1,
+        pooled["disp_p5_pct"],
+        pooled["disp_p50_pct"],
+        pooled["disp_p95_pct"],
+        p99,
+        float(display.parallax_angle_deg(p1)),
+        float(display.parallax_angle_deg(p99)),
+        pooled["behind_share"],
+        pooled["valid_share"],
+        pooled["divergent_share"],
+        float(jump),
+        int(frames.frame[usable][worst]),
+        verdict,
+        tuple(reasons),
+    )
 
 
 def worst_verdict(verdicts) -> str:
@@ -110,8 +177,15 @@ def worst_verdict(verdicts) -> str:
     return max(verdicts, key=VERDICTS.index, default=VERDICTS[0])
 
 
-def _check_side(flag, limits: BudgetLimits, side: str, pooled_pct: float, frame_pcts: list[float],
-                limit_pct: float, brief_limit_pct: float | None) -> None:
+def _check_side(
+    flag,
+    limits: BudgetLimits,
+    side: str,
+    pooled_pct: float,
+    frame_pcts: list[float],
+    limit_pct: float,
+    brief_limit_pct: float | None,
+) -> None:
     """Fail on a sustained excess; warn on brief excursions of a few frames.
 
     Brief: at most BRIEF_MAX_FRAME_SHARE of the analysed frames exceed the limit, each within the
@@ -124,8 +198,14 @@ def _check_side(flag, limits: BudgetLimits, side: str, pooled_pct: float, frame_
     if over_share == 0 and pooled_pct <= limit_pct + TOLERANCE_PCT:
         return
     brief = over_share <= BRIEF_MAX_FRAME_SHARE and (
-        worst_pct <= brief_limit_pct + TOLERANCE_PCT if brief_limit_pct is not None else pooled_pct <= limit_pct + TOLERANCE_PCT)
+        worst_pct <= brief_limit_pct + TOLERANCE_PCT
+        if brief_limit_pct is not None
+        else pooled_pct <= limit_pct + TOLERANCE_PCT
+    )
     if brief:
-        flag("warn", f"{limits.rule}: brief excursion, {100 * over_share:.0f} % of frames reach {side} {worst_pct:.2f} %W > {limit_pct:.2f} %W")
+        flag(
+            "warn",
+            f"{limits.rule}: brief excursion, {100 * over_share:.0f} % of frames reach {side} {worst_pct:.2f} %W > {limit_pct:.2f} %W",
+        )
     else:
         flag("fail", f"{limits.rule}: {side} {pooled_pct:.2f} %W > {limit_pct:.2f} %W (+{pooled_pct - limit_pct:.2f})")

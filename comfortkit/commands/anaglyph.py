@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -19,10 +18,12 @@ METHOD_HELP = "Anaglyph method: " + "; ".join(f"{name}: {method.description}" fo
 def anaglyph(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
     frame: int = typer.Option(0, "--frame", help="Frame number (0-based)."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="PNG to write (default: <stem>.frame<N>.<method>.png)."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="PNG to write (default: <stem>.frame<N>.<method>.png)."
+    ),
     method: str = typer.Option("dubois", "--method", help=METHOD_HELP),
     layout: str = LayoutOption,
-    right: Optional[Path] = RightOption,
+    right: Path | None = RightOption,
     swap_eyes: bool = SwapEyesOption,
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing output file."),
 ) -> None:

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
-from typing import List, Optional
+from typing import Annotated
 
 import typer
 from rich.table import Table
-from typing import Annotated
 
 from comfortkit.commands.options import parse_numbers
 from comfortkit.console import console, listing, print_error, progress_bar
@@ -19,45 +18,118 @@ SHARED_PAIRS_FOLDER = Path("../shared/data/pairs")
 
 
 def bench(
-    pair: Annotated[Optional[List[str]], typer.Option(
-        metavar="LEFT,RIGHT,GT", help="A pair with ground truth: three paths separated by commas (GT: PFM, or "
-        "PNG/PGM with --gt-scale). Repeatable.")] = None,
-    gt_scale: Annotated[Optional[List[float]], typer.Option(
-        metavar="S", help="Per --pair, in order: disparity px = stored value / S (Middlebury 2003 quarter 4, Tsukuba 16, "
-        "KITTI 256; 1 for PFM).")] = None,
-    mask: Annotated[Optional[List[Path]], typer.Option(
-        metavar="MASK", help="Per --pair, in order: non-occlusion mask (8-bit, 255 = scored). Without it occlusions are derived "
-        "from the ground truth.")] = None,
-    builtin: Annotated[Optional[List[str]], typer.Option(
-        metavar="NAME", help="Built-in pair: motorcycle, tsukuba, venus or teddy. Repeatable. Default motorcycle when no pair is given.")] = None,
-    shared_pairs: Annotated[bool, typer.Option(
-        help="Add tsukuba, venus and teddy from ../shared/data/pairs (or the copies shipped in the package).")] = False,
-    pairs: Annotated[Optional[Path], typer.Option(
-        metavar="FOLDER|CSV", help="A folder in the shared layout (tsukuba/, venus/, teddy/) or a CSV manifest "
-        "(name,left,right,disparity,scale,mask; paths relative to it).")] = None,
-    matcher: Annotated[Optional[List[str]], typer.Option(
-        metavar="NAME", help="Matcher to compare. Repeatable; default every registered matcher that needs no option.")] = None,
-    option: Annotated[Optional[List[str]], typer.Option(
-        metavar="NAME.KEY=VALUE", help="A matcher option, e.g. raft.weights=raftstereo-middlebury.pth. Repeatable.")] = None,
-    width_px: Annotated[int, typer.Option("--width-px", "--width", min=64, max=7680, help="Inference width; pairs are scaled to it, errors are px at it.")] = REFERENCE_WIDTH_PX,
-    deltas_px: Annotated[str, typer.Option(
-        metavar="LIST|wide", help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for "
-        "±96 px.")] = ",".join(f"{delta:g}" for delta in PAPER_DELTAS_PX),
-    clip_frames: Annotated[int, typer.Option(
-        min=0, help="Also measure temporal EPE on clips of this many frames rendered from each pair (Δ drifting "
-        "-16 to +32 px at 960 px); 0 skips it.")] = 0,
+    pair: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="LEFT,RIGHT,GT",
+            help="A pair with ground truth: three paths separated by commas (GT: PFM, or "
+            "PNG/PGM with --gt-scale). Repeatable.",
+        ),
+    ] = None,
+    gt_scale: Annotated[
+        list[float] | None,
+        typer.Option(
+            metavar="S",
+            help="Per --pair, in order: disparity px = stored value / S (Middlebury 2003 quarter 4, Tsukuba 16, "
+            "KITTI 256; 1 for PFM).",
+        ),
+    ] = None,
+    mask: Annotated[
+        list[Path] | None,
+        typer.Option(
+            metavar="MASK",
+            help="Per --pair, in order: non-occlusion mask (8-bit, 255 = scored). Without it occlusions are derived "
+            "from the ground truth.",
+        ),
+    ] = None,
+    builtin: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME",
+            help="Built-in pair: motorcycle, tsukuba, venus or teddy. Repeatable. Default motorcycle when no pair is given.",
+        ),
+    ] = None,
+    shared_pairs: Annotated[
+        bool,
+        typer.Option(
+            help="Add tsukuba, venus and teddy from ../shared/data/pairs (or the copies shipped in the package)."
+        ),
+    ] = False,
+    pairs: Annotated[
+        Path | None,
+        typer.Option(
+            metavar="FOLDER|CSV",
+            help="A folder in the shared layout (tsukuba/, venus/, teddy/) or a CSV manifest "
+            "(name,left,right,disparity,scale,mask; paths relative to it).",
+        ),
+    ] = None,
+    matcher: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME",
+            help="Matcher to compare. Repeatable; default every registered matcher that needs no option.",
+        ),
+    ] = None,
+    option: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME.KEY=VALUE", help="A matcher option, e.g. raft.weights=raftstereo-middlebury.pth. Repeatable."
+        ),
+    ] = None,
+    width_px: Annotated[
+        int,
+        typer.Option(
+            "--width-px",
+            "--width",
+            min=64,
+            max=7680,
+            help="Inference width; pairs are scaled to it, errors are px at it.",
+        ),
+    ] = REFERENCE_WIDTH_PX,
+    deltas_px: Annotated[
+        str,
+        typer.Option(
+            metavar="LIST|wide",
+            help="ZDP shifts Δ in px at 960 px width (scaled with --width-px), comma-separated, or 'wide' for ±96 px.",
+        ),
+    ] = ",".join(f"{delta:g}" for delta in PAPER_DELTAS_PX),
+    clip_frames: Annotated[
+        int,
+        typer.Option(
+            min=0,
+            help="Also measure temporal EPE on clips of this many frames rendered from each pair (Δ drifting "
+            "-16 to +32 px at 960 px); 0 skips it.",
+        ),
+    ] = 0,
     repeats: Annotated[int, typer.Option(min=1, help="Calls per measurement; the time reported is the fastest.")] = 1,
-    json_path: Annotated[Optional[Path], typer.Option("--json", metavar="FILE", help="Write every result as JSON here.")] = None,
-    out: Annotated[Optional[Path], typer.Option(metavar="DIR", help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder.")] = None,
+    json_path: Annotated[
+        Path | None, typer.Option("--json", metavar="FILE", help="Write every result as JSON here.")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(metavar="DIR", help="Write bench.md (table) and bench.png (EPE vs Δ) into this folder."),
+    ] = None,
 ) -> None:
     """Measure signed matchers at several zero-disparity-plane shifts Δ: EPE, bad-1/bad-3, behind share, time."""
-    from comfortkit.bench import (WIDE_DELTAS_PX, buildable_matchers, check_deltas, deltas_at_width, markdown,  # numpy, OpenCV:
-                                  plot_epe, run_bench, write_json)  # loaded only when the command runs
+    from comfortkit.bench import (  # numpy, OpenCV:
+        WIDE_DELTAS_PX,
+        buildable_matchers,
+        check_deltas,
+        deltas_at_width,
+        markdown,
+        plot_epe,  # loaded only when the command runs
+        run_bench,
+        write_json,
+    )
     from comfortkit.matchers import check
     from comfortkit.writing import ensure_writable_folder, write_text_atomic
 
     try:
-        deltas = list(WIDE_DELTAS_PX) if deltas_px.strip() == "wide" else parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32 or 'wide'")
+        deltas = (
+            list(WIDE_DELTAS_PX)
+            if deltas_px.strip() == "wide"
+            else parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32 or 'wide'")
+        )
         check_deltas(deltas)
         options = _options(option or [])
         if json_path is not None:
@@ -76,8 +148,16 @@ def bench(
         total = len(chosen_pairs) * (len(deltas_at_width(deltas, width_px)) + (clip_frames > 1)) * len(matchers)
         with progress_bar() as bar:
             task = bar.add_task("benchmarking", total=total)
-            report = run_bench(chosen_pairs, matchers, width_px, deltas, repeats, options, clip_frames,
-                               progress=lambda text: bar.update(task, advance=1, description=text))
+            report = run_bench(
+                chosen_pairs,
+                matchers,
+                width_px,
+                deltas,
+                repeats,
+                options,
+                clip_frames,
+                progress=lambda text: bar.update(task, advance=1, description=text),
+            )
     except UserError as error:
         print_error(str(error))
         raise typer.Exit(2) from None
@@ -91,16 +171,22 @@ def bench(
 
 def _summary(report) -> Table:
     """EPE per Δ, bad-3 and time per matcher and pair, for the terminal (the full table goes to --out)."""
-    table = Table(title=f"EPE (px) at {report.width_px} px per ZDP shift Δ (px); default matcher: {report.default_matcher}")
+    table = Table(
+        title=f"EPE (px) at {report.width_px} px per ZDP shift Δ (px); default matcher: {report.default_matcher}"
+    )
     for column in ["matcher", "pair"] + [f"{d:+d}" for d in report.deltas_px] + ["bad-3 %", "s/pair", "CPU s/pair"]:
         table.add_column(column, justify="left" if column in ("matcher", "pair") else "right")
     for matcher in report.matchers():
         for pair in report.pairs():
             rows = [report.find(matcher, pair, d) for d in report.deltas_px]
-            table.add_row(matcher, pair, *[f"{r.epe_px:.2f}" for r in rows],
-                          f"{sum(r.bad3_pct for r in rows) / len(rows):.1f}",
-                          f"{sorted(r.seconds for r in rows)[len(rows) // 2]:.3f}",
-                          f"{sorted(r.cpu_seconds for r in rows)[len(rows) // 2]:.3f}")
+            table.add_row(
+                matcher,
+                pair,
+                *[f"{r.epe_px:.2f}" for r in rows],
+                f"{sum(r.bad3_pct for r in rows) / len(rows):.1f}",
+                f"{sorted(r.seconds for r in rows)[len(rows) // 2]:.3f}",
+                f"{sorted(r.cpu_seconds for r in rows)[len(rows) // 2]:.3f}",
+            )
     return table
 
 
@@ -127,7 +213,9 @@ def _pairs(triples, scales, masks, builtins, shared, folder_or_manifest):
     from comfortkit.io.pairs import load_manifest, load_pair, load_shared_pairs
 
     if scales and len(scales) != len(triples):
-        raise UserError(f"Give one --gt-scale per --pair ({len(triples)} pairs, {len(scales)} scales), or none for PFM.")
+        raise UserError(
+            f"Give one --gt-scale per --pair ({len(triples)} pairs, {len(scales)} scales), or none for PFM."
+        )
     if masks and len(masks) != len(triples):
         raise UserError(f"Give one --mask per --pair ({len(triples)} pairs, {len(masks)} masks), or none.")
     chosen = []
@@ -138,10 +226,15 @@ def _pairs(triples, scales, masks, builtins, shared, folder_or_manifest):
         chosen.append(load_pair(*paths, scale=scales[i] if scales else None, mask=masks[i] if masks else None))
     chosen += [builtin_pair(name) for name in builtins]
     if shared:
-        chosen += load_shared_pairs(SHARED_PAIRS_FOLDER) if SHARED_PAIRS_FOLDER.is_dir() else [
-            builtin_pair(name) for name in ("tsukuba", "venus", "teddy")]
+        chosen += (
+            load_shared_pairs(SHARED_PAIRS_FOLDER)
+            if SHARED_PAIRS_FOLDER.is_dir()
+            else [builtin_pair(name) for name in ("tsukuba", "venus", "teddy")]
+        )
     if folder_or_manifest:
-        chosen += load_shared_pairs(folder_or_manifest) if folder_or_manifest.is_dir() else load_manifest(folder_or_manifest)
+        chosen += (
+            load_shared_pairs(folder_or_manifest) if folder_or_manifest.is_dir() else load_manifest(folder_or_manifest)
+        )
     chosen = chosen or [builtin_pair("motorcycle")]
     seen: dict[str, int] = {}
     for i, stereo_pair in enumerate(chosen):  # names key the report: make them unique

@@ -7,8 +7,11 @@ from rich.table import Table
 
 from comfortkit.console import listing
 
-recipes_app = typer.Typer(help="Reposition recipes: display, budget, placement goal, optimiser and render settings.",
-                          invoke_without_command=True, no_args_is_help=False)
+recipes_app = typer.Typer(
+    help="Reposition recipes: display, budget, placement goal, optimiser and render settings.",
+    invoke_without_command=True,
+    no_args_is_help=False,
+)
 
 
 @recipes_app.callback()
@@ -30,8 +33,16 @@ def list_recipes() -> None:
     for name in shipped_recipe_names():
         recipe = load_recipe(name)
         limits = recipe.limits
-        goal = recipe["placement.goal"] + (f" p{recipe['placement.percentile']}" if recipe["placement.goal"] == "percentile" else "")
-        table.add_row(name, recipe["display.preset"], limits.rule, f"{limits.front_max_pct:.2f} / {limits.behind_max_pct:.2f}", goal)
+        goal = recipe["placement.goal"] + (
+            f" p{recipe['placement.percentile']}" if recipe["placement.goal"] == "percentile" else ""
+        )
+        table.add_row(
+            name,
+            recipe["display.preset"],
+            limits.rule,
+            f"{limits.front_max_pct:.2f} / {limits.behind_max_pct:.2f}",
+            goal,
+        )
         descriptions.append(f"[bold]{name}[/]: {recipe['description']}")
     listing.print(table)
     listing.print("\n".join(descriptions))
@@ -54,5 +65,7 @@ def show(name: str = typer.Argument(..., help="Recipe name or path to a .toml fi
                 continue  # the description is the title
             table.add_row(f"{section}.{key}" if section else key, repr(recipe.values[section][key]), spec.help)
     listing.print(table)
-    listing.print(f"Display: {recipe.display.describe()}; limits ({limits.rule}, divergence included): front "
-                  f"{limits.front_max_pct:.3f} %W, behind {limits.behind_max_pct:.3f} %W, total {limits.total_max_pct:.3f} %W.")
+    listing.print(
+        f"Display: {recipe.display.describe()}; limits ({limits.rule}, divergence included): front "
+        f"{limits.front_max_pct:.3f} %W, behind {limits.behind_max_pct:.3f} %W, total {limits.total_max_pct:.3f} %W."
+    )

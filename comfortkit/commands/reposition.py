@@ -4,14 +4,23 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.table import Table
 
 from comfortkit.commands.common import read_cuts, warn_about_input, warn_decode_problems
-from comfortkit.commands.options import (AnalysisFpsOption, CacheDirOption, CutsOption, CutThresholdOption, LayoutOption,
-                                         MatcherOption, RightOption, SwapEyesOption, WeightsOption, WidthOption)
+from comfortkit.commands.options import (
+    AnalysisFpsOption,
+    CacheDirOption,
+    CutsOption,
+    CutThresholdOption,
+    LayoutOption,
+    MatcherOption,
+    RightOption,
+    SwapEyesOption,
+    WeightsOption,
+    WidthOption,
+)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.io.layout import PACKINGS
 from comfortkit.registry import spelled_out
@@ -22,28 +31,49 @@ STATUS_STYLES = {"inside": "green", "outside": "yellow", "infeasible": "bold red
 
 def reposition(
     input: Path = typer.Argument(..., help="Stereo video (the left eye's file with --right).", show_default=False),
-    recipe: str = typer.Option("tv-sky", "--recipe", "-r", help="Recipe name (see `comfort recipes`) or path to a .toml file."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.reposition)."),
-    dry_run: bool = typer.Option(False, "--dry-run", help="Write only the trajectory (zdp.csv) and the report, no video."),
+    recipe: str = typer.Option(
+        "tv-sky", "--recipe", "-r", help="Recipe name (see `comfort recipes`) or path to a .toml file."
+    ),
+    out: Path | None = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.reposition)."),
+    dry_run: bool = typer.Option(
+        False, "--dry-run", help="Write only the trajectory (zdp.csv) and the report, no video."
+    ),
     layout: str = LayoutOption,
-    out_layout: Optional[str] = typer.Option(None, "--out-layout", help=f"Packing of <stem>.sbs.mp4: {spelled_out(PACKINGS)} "
-                                             "(default: the input's; sbs for two files)."),
-    right: Optional[Path] = RightOption,
+    out_layout: str | None = typer.Option(
+        None,
+        "--out-layout",
+        help=f"Packing of <stem>.sbs.mp4: {spelled_out(PACKINGS)} (default: the input's; sbs for two files).",
+    ),
+    right: Path | None = RightOption,
     swap_eyes: bool = SwapEyesOption,
-    codec: Optional[str] = typer.Option(None, "--codec", help="Video encoder (default: the recipe's, libx264)."),
-    crf: Optional[int] = typer.Option(None, "--crf", help="Constant rate factor, lower = better (default: the recipe's, 18)."),
-    preset: Optional[str] = typer.Option(None, "--preset", help="Encoder preset, e.g. veryfast, medium (default: the recipe's)."),
-    anaglyph_method: Optional[str] = typer.Option(None, "--anaglyph", help=f"Anaglyph method: {spelled_out(METHODS)} (default: "
-                                                  "the recipe's, dubois; see `comfort anaglyph --help`); 'none' skips the anaglyph."),
+    codec: str | None = typer.Option(None, "--codec", help="Video encoder (default: the recipe's, libx264)."),
+    crf: int | None = typer.Option(
+        None, "--crf", help="Constant rate factor, lower = better (default: the recipe's, 18)."
+    ),
+    preset: str | None = typer.Option(
+        None, "--preset", help="Encoder preset, e.g. veryfast, medium (default: the recipe's)."
+    ),
+    anaglyph_method: str | None = typer.Option(
+        None,
+        "--anaglyph",
+        help=f"Anaglyph method: {spelled_out(METHODS)} (default: "
+        "the recipe's, dubois; see `comfort anaglyph --help`); 'none' skips the anaglyph.",
+    ),
     matcher: str = MatcherOption,
-    weights: Optional[Path] = WeightsOption,
+    weights: Path | None = WeightsOption,
     analysis_fps: float = AnalysisFpsOption,
     width: int = WidthOption,
-    cuts: Optional[Path] = CutsOption,
+    cuts: Path | None = CutsOption,
     cut_threshold: float = CutThresholdOption,
-    cache_dir: Optional[Path] = CacheDirOption,
-    container: Optional[str] = typer.Option(None, "--container", help="Container of the videos: mp4 or mkv (default: mkv for a Matroska input, whose subtitles and audio mp4 may not hold; else mp4)."),
-    no_subtitles: bool = typer.Option(False, "--no-subtitles", help="Leave the input's subtitle streams out (with a warning)."),
+    cache_dir: Path | None = CacheDirOption,
+    container: str | None = typer.Option(
+        None,
+        "--container",
+        help="Container of the videos: mp4 or mkv (default: mkv for a Matroska input, whose subtitles and audio mp4 may not hold; else mp4).",
+    ),
+    no_subtitles: bool = typer.Option(
+        False, "--no-subtitles", help="Leave the input's subtitle streams out (with a warning)."
+    ),
 ) -> None:
     """Re-position the zero-disparity plane shot by shot so that every frame fits the recipe's comfort budget.
 
@@ -53,14 +83,35 @@ def reposition(
     report/zdp_nuke.csv and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
-    from comfortkit.io.writer import dropped_subtitles, output_warnings  # numpy, OpenCV, PyAV: loaded only when the command runs
+    from comfortkit.io.writer import (  # numpy, OpenCV, PyAV: loaded only when the command runs
+        dropped_subtitles,
+        output_warnings,
+    )
     from comfortkit.reposition import prepare_reposition
 
-    job = prepare_reposition(input, recipe, out, dry_run=dry_run, out_layout=out_layout, codec=codec, crf=crf, preset=preset,
-                             anaglyph=anaglyph_method, container=container, subtitles=not no_subtitles,
-                             cuts=lambda source: read_cuts(cuts, source), matcher=matcher, matcher_weights=weights,
-                             layout=layout, right=right, swap_eyes=swap_eyes, analysis_fps=analysis_fps,
-                             matching_width_px=width, cut_threshold=cut_threshold, cache_root=cache_dir)
+    job = prepare_reposition(
+        input,
+        recipe,
+        out,
+        dry_run=dry_run,
+        out_layout=out_layout,
+        codec=codec,
+        crf=crf,
+        preset=preset,
+        anaglyph=anaglyph_method,
+        container=container,
+        subtitles=not no_subtitles,
+        cuts=lambda source: read_cuts(cuts, source),
+        matcher=matcher,
+        matcher_weights=weights,
+        layout=layout,
+        right=right,
+        swap_eyes=swap_eyes,
+        analysis_fps=analysis_fps,
+        matching_width_px=width,
+        cut_threshold=cut_threshold,
+        cache_root=cache_dir,
+    )
     from comfortkit.report.reposition import shot_rows  # matplotlib: once every setting has been checked
 
     with progress_bar() as bar:
@@ -70,18 +121,27 @@ def reposition(
     plan = job.plan(analysis)
     if job.writes_video:
         if dropped := dropped_subtitles(input, job.output):
-            console.print(f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)")
-        for warning in output_warnings(input, job.encode, job.output, same_packing=job.packed_layout == job.source.layout):
+            console.print(
+                f"[yellow]warning:[/] {dropped} subtitle stream(s) of the input are left out (--no-subtitles)"
+            )
+        for warning in output_warnings(
+            input, job.encode, job.output, same_packing=job.packed_layout == job.source.layout
+        ):
             console.print(f"[yellow]warning:[/] {warning}")
         with progress_bar() as bar:
             task = bar.add_task("rendering", total=analysis.frame_count)
             rendered, result = job.render(plan, on_frame=lambda done: bar.update(task, completed=done))
     else:
         if plan.corrections and not job.dry_run:
-            console.print("[yellow]warning:[/] the recipe's eye corrections (correct.*) are applied to videos only, not to photos")
+            console.print(
+                "[yellow]warning:[/] the recipe's eye corrections (correct.*) are applied to videos only, not to photos"
+            )
         rendered, result = job.render(plan)
     written = plan.written + rendered
-    if result is not None and (result.decode_errors, result.missing_frames) != (analysis.decode_errors, analysis.missing_frames):
+    if result is not None and (result.decode_errors, result.missing_frames) != (
+        analysis.decode_errors,
+        analysis.missing_frames,
+    ):
         warn_decode_problems(result.decode_errors, result.missing_frames)  # the second decode pass fared differently
     listing.print(_shot_table(shot_rows(plan.trajectory, job.recipe.limits), plan.title))
     console.print(f"Wrote {len(written)} files to {job.out_dir}{os.sep}")
@@ -89,14 +149,30 @@ def reposition(
 
 def _shot_table(rows: list[dict], title: str) -> Table:
     table = Table(title=title)
-    for column in ("shot", "frames", "Δ %W", "max speed %W/s", "p1..p99 before %W", "p1..p99 after %W", "before", "after"):
+    for column in (
+        "shot",
+        "frames",
+        "Δ %W",
+        "max speed %W/s",
+        "p1..p99 before %W",
+        "p1..p99 after %W",
+        "before",
+        "after",
+    ):
         table.add_column(column)
 
     def status(verdict: str) -> str:
         return f"[{STATUS_STYLES.get(verdict, 'white')}]{verdict}[/]"
 
     for r in rows:
-        table.add_row(str(r["shot"]), f"{r['start_frame']}–{r['end_frame']}", f"{r['shift_min_pct']:+.2f}..{r['shift_max_pct']:+.2f}",
-                      f"{r['max_speed_pct_per_s']:.2f}", f"{r['disp_p1_pct_before']:+.2f}..{r['disp_p99_pct_before']:+.2f}",
-                      f"{r['disp_p1_pct_after']:+.2f}..{r['disp_p99_pct_after']:+.2f}", status(r["status_before"]), status(r["status_after"]))
+        table.add_row(
+            str(r["shot"]),
+            f"{r['start_frame']}–{r['end_frame']}",
+            f"{r['shift_min_pct']:+.2f}..{r['shift_max_pct']:+.2f}",
+            f"{r['max_speed_pct_per_s']:.2f}",
+            f"{r['disp_p1_pct_before']:+.2f}..{r['disp_p99_pct_before']:+.2f}",
+            f"{r['disp_p1_pct_after']:+.2f}..{r['disp_p99_pct_after']:+.2f}",
+            status(r["status_before"]),
+            status(r["status_after"]),
+        )
     return table

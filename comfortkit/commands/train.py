@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import List, Optional
+from typing import Annotated
 
 import typer
-from typing import Annotated
 
 from comfortkit.commands.options import parse_numbers
 from comfortkit.errors import UserError
@@ -16,12 +15,20 @@ MODEL_SIZES = ("small", "raft-stereo")
 
 
 def train(
-    data: Annotated[List[Path], typer.Argument(
-        help="Training data folders: pair folders (left/right or im0/im1 + disp*.pfm or disp*_x<scale>.png), "
-        "a SceneFlow root (frames_*pass/, disparity/) or a KITTI root (image_2/, image_3/, disp_occ_0/).")],
-    out: Annotated[Path, typer.Option(help="Run folder: checkpoint.pt (atomic, every --checkpoint-every steps) and loss.csv.")],
-    weights: Annotated[Optional[Path], typer.Option(
-        help="Start from these weights: an original raftstereo-*.pth or a `comfort train` checkpoint.")] = None,
+    data: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Training data folders: pair folders (left/right or im0/im1 + disp*.pfm or disp*_x<scale>.png), "
+            "a SceneFlow root (frames_*pass/, disparity/) or a KITTI root (image_2/, image_3/, disp_occ_0/)."
+        ),
+    ],
+    out: Annotated[
+        Path, typer.Option(help="Run folder: checkpoint.pt (atomic, every --checkpoint-every steps) and loss.csv.")
+    ],
+    weights: Annotated[
+        Path | None,
+        typer.Option(help="Start from these weights: an original raftstereo-*.pth or a `comfort train` checkpoint."),
+    ] = None,
     model: Annotated[str, typer.Option(help=f"Network size without --weights: {', '.join(MODEL_SIZES)}.")] = "small",
     resume: Annotated[bool, typer.Option(help="Continue the run saved in --out with its saved settings.")] = False,
     steps: Annotated[int, typer.Option(min=1, help="Optimiser steps (paper: 30-40k).")] = 1000,
@@ -29,14 +36,26 @@ def train(
     crop: Annotated[str, typer.Option(metavar="HxW", help="Training crop in px (paper: 320x480).")] = "320x480",
     lr: Annotated[float, typer.Option(help="OneCycle peak learning rate of AdamW.")] = 2e-4,
     iterations: Annotated[int, typer.Option(min=1, help="GRU iterations per training forward pass.")] = 16,
-    deltas_px: Annotated[str, typer.Option(
-        help="ZDP shifts Δ in px at 960 px width (scaled to each pair's width), comma-separated; d' = d - Δ.")] = "-16,0,16,24,32",
-    unshifted_fraction: Annotated[float, typer.Option(min=0.0, max=1.0, help="Share of every batch kept at Δ = 0.")] = 0.5,
-    freeze: Annotated[Optional[List[str]], typer.Option(
-        help="Parameter group to keep fixed: features (matching-feature encoder: the paper's frozen variant) "
-        "or context. Repeatable.")] = None,
+    deltas_px: Annotated[
+        str,
+        typer.Option(
+            help="ZDP shifts Δ in px at 960 px width (scaled to each pair's width), comma-separated; d' = d - Δ."
+        ),
+    ] = "-16,0,16,24,32",
+    unshifted_fraction: Annotated[
+        float, typer.Option(min=0.0, max=1.0, help="Share of every batch kept at Δ = 0.")
+    ] = 0.5,
+    freeze: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="Parameter group to keep fixed: features (matching-feature encoder: the paper's frozen variant) "
+            "or context. Repeatable."
+        ),
+    ] = None,
     checkpoint_every: Annotated[int, typer.Option(min=1, help="Steps between checkpoints.")] = 500,
-    device: Annotated[str, typer.Option(help="auto (cuda if present), cpu or cuda[:N]; FP16 autocast on cuda.")] = "auto",
+    device: Annotated[
+        str, typer.Option(help="auto (cuda if present), cpu or cuda[:N]; FP16 autocast on cuda.")
+    ] = "auto",
     seed: Annotated[int, typer.Option(help="Seeds the initial weights and every batch.")] = 0,
 ) -> None:
     """Train a signed RAFT-Stereo: crops whose right view moves by Δ, relabelled d' = d - Δ (AdamW + OneCycle)."""
@@ -47,7 +66,9 @@ def train(
     crop_hw_px = _crop(crop)
     deltas = tuple(parse_numbers(deltas_px, "--deltas-px", "-16,0,16,24,32"))
     if not deltas or not all(math.isfinite(d) for d in deltas):
-        raise UserError(f"--deltas-px takes finite numbers separated by commas (e.g. -16,0,16,24,32), not '{deltas_px}'.")
+        raise UserError(
+            f"--deltas-px takes finite numbers separated by commas (e.g. -16,0,16,24,32), not '{deltas_px}'."
+        )
     if weights is None and not resume and model not in MODEL_SIZES:
         raise UserError(f"Unknown model size '{model}'; choose {' or '.join(MODEL_SIZES)}.")
     ensure_writable_folder(out, "--out")
@@ -60,7 +81,8 @@ def train(
     from comfortkit.neural.datasets import find_pairs
     from comfortkit.neural.device import resolve_device
     from comfortkit.neural.model import RaftStereo
-    from comfortkit.neural.train import CHECKPOINT_NAME, TrainSettings, train as run
+    from comfortkit.neural.train import CHECKPOINT_NAME, TrainSettings
+    from comfortkit.neural.train import train as run
 
     torch.manual_seed(seed)
     target = resolve_device(device)
@@ -73,9 +95,18 @@ def train(
     divisor = network.config.size_divisor
     if any(side % divisor for side in crop_hw_px):
         raise UserError(f"--crop {crop}: both sides must be multiples of {divisor} px for this network (e.g. 320x480).")
-    settings = TrainSettings(steps=steps, batch_size=batch_size, crop_hw_px=crop_hw_px, deltas_px_at_960=deltas,
-                             unshifted_fraction=unshifted_fraction, lr_peak=lr, iterations=iterations,
-                             freeze=tuple(freeze or ()), checkpoint_every=checkpoint_every, seed=seed)
+    settings = TrainSettings(
+        steps=steps,
+        batch_size=batch_size,
+        crop_hw_px=crop_hw_px,
+        deltas_px_at_960=deltas,
+        unshifted_fraction=unshifted_fraction,
+        lr_peak=lr,
+        iterations=iterations,
+        freeze=tuple(freeze or ()),
+        checkpoint_every=checkpoint_every,
+        seed=seed,
+    )
     path = run(network, find_pairs(data), settings, out, resume=resume)
     typer.echo(f"checkpoint: {path}")
 
@@ -89,5 +120,3 @@ def _crop(text: str) -> tuple[int, int]:
     if height <= 0 or width <= 0:
         raise UserError(f"--crop {text}: both sides must be positive px, e.g. 320x480.")
     return height, width
-
-

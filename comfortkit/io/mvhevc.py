@@ -11,9 +11,9 @@ box (ISOBMFF spatial extensions, Apple 2024), and when neither says, a warning i
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Iterable, Iterator
 
 import av
 import numpy as np
@@ -71,9 +71,18 @@ def stereo3d_fields(frame: av.VideoFrame) -> dict | None:
     side_data = frame.side_data.get(av.sidedata.sidedata.Type.STEREO3D)
     if side_data is None or side_data.buffer_size < _STEREO3D_LAYOUT.size:
         return None
-    kind, flags, view, primary, baseline_um, adj_num, adj_den, fov_num, fov_den = _STEREO3D_LAYOUT.unpack_from(bytes(side_data))
-    return {"type": kind, "flags": flags, "view": view, "primary_eye": primary, "baseline_um": baseline_um,
-            "disparity_adjustment": adj_num / adj_den if adj_den else None, "hfov_deg": fov_num / fov_den if fov_den else None}
+    kind, flags, view, primary, baseline_um, adj_num, adj_den, fov_num, fov_den = _STEREO3D_LAYOUT.unpack_from(
+        bytes(side_data)
+    )
+    return {
+        "type": kind,
+        "flags": flags,
+        "view": view,
+        "primary_eye": primary,
+        "baseline_um": baseline_um,
+        "disparity_adjustment": adj_num / adj_den if adj_den else None,
+        "hfov_deg": fov_num / fov_den if fov_den else None,
+    }
 
 
 def eye_of_frame(frame: av.VideoFrame) -> str | None:
@@ -82,7 +91,9 @@ def eye_of_frame(frame: av.VideoFrame) -> str | None:
     return None if fields is None else STEREO3D_VIEW_EYES.get(fields["view"])
 
 
-def assign_eyes(views: list[av.VideoFrame], eye_views_reversed: bool | None) -> tuple[av.VideoFrame, av.VideoFrame, str]:
+def assign_eyes(
+    views: list[av.VideoFrame], eye_views_reversed: bool | None
+) -> tuple[av.VideoFrame, av.VideoFrame, str]:
     """(left, right, how) for the two views of one instant, in any order.
 
     The frames' Stereo3D side data decides; else the ``stri`` box (first layer is the left eye
@@ -109,9 +120,13 @@ def read_spatial_boxes(path: Path) -> SpatialMetadata:
     return SpatialMetadata(
         baseline_mm=struct.unpack(">I", found["blin"][4:8])[0] / 1000.0 if "blin" in found else None,
         hfov_deg=struct.unpack(">I", found["hfov"][:4])[0] / 1000.0 if "hfov" in found else None,
-        horizontal_disparity_adjustment_pct=struct.unpack(">i", found["dadj"][4:8])[0] / 100.0 if "dadj" in found else None,
+        horizontal_disparity_adjustment_pct=struct.unpack(">i", found["dadj"][4:8])[0] / 100.0
+        if "dadj" in found
+        else None,
         hero_eye={1: "left", 2: "right"}.get(hero[4]) if hero else None,
-        projection=_PROJECTIONS.get(found["prji"][4:8], found["prji"][4:8].decode("ascii", "replace")) if "prji" in found else None,
+        projection=_PROJECTIONS.get(found["prji"][4:8], found["prji"][4:8].decode("ascii", "replace"))
+        if "prji" in found
+        else None,
         eye_views_reversed=bool(stri[4] & 0x08) if stri else None,
     )
 
@@ -186,9 +201,13 @@ def spatial_metadata(path: Path, first_view: av.VideoFrame | None) -> SpatialMet
     return SpatialMetadata(
         baseline_mm=boxes.baseline_mm if boxes.baseline_mm is not None else (fields["baseline_um"] / 1000.0 or None),
         hfov_deg=boxes.hfov_deg if boxes.hfov_deg is not None else fields["hfov_deg"] or None,
-        horizontal_disparity_adjustment_pct=(boxes.horizontal_disparity_adjustment_pct
-                                             if boxes.horizontal_disparity_adjustment_pct is not None
-                                             else None if fields["disparity_adjustment"] is None else 100.0 * fields["disparity_adjustment"]),
+        horizontal_disparity_adjustment_pct=(
+            boxes.horizontal_disparity_adjustment_pct
+            if boxes.horizontal_disparity_adjustment_pct is not None
+            else None
+            if fields["disparity_adjustment"] is None
+            else 100.0 * fields["disparity_adjustment"]
+        ),
         hero_eye=boxes.hero_eye or PRIMARY_EYES.get(fields["primary_eye"]),
         projection=boxes.projection,
         eye_views_reversed=boxes.eye_views_reversed,
@@ -255,9 +274,15 @@ class MvhevcSource(StereoSource):
     def warnings(self) -> tuple[str, ...]:
         if self.eyes_how != "unknown":
             return ()
-        order = "first layer taken as the right eye (--swap-eyes)" if self.swap_eyes else "first layer taken as the left eye"
-        return (f"the file says of neither view which eye it is (no Stereo3D view, no vexu/stri box): {order}; "
-                "check the eye order and pass --swap-eyes if it is wrong",)
+        order = (
+            "first layer taken as the right eye (--swap-eyes)"
+            if self.swap_eyes
+            else "first layer taken as the left eye"
+        )
+        return (
+            f"the file says of neither view which eye it is (no Stereo3D view, no vexu/stri box): {order}; "
+            "check the eye order and pass --swap-eyes if it is wrong",
+        )
 
     def format_details(self) -> dict:
         return {"eyes_from": self.eyes_how, "spatial": asdict(self.spatial)}
@@ -280,4 +305,6 @@ def open_mvhevc(info: VideoInfo, swap_eyes: bool) -> MvhevcSource:
     elif spatial.hfov_deg:
         field_of_view = ContentFieldOfView("rectilinear", spatial.hfov_deg, "spatial video hfov")
     reason = f"MV-HEVC (multilayer stream; eyes from {how})"
-    return MvhevcSource(info, LAYOUTS["mv-hevc"], swap_eyes, reason, field_of_view=field_of_view, spatial=spatial, eyes_how=how)
+    return MvhevcSource(
+        info, LAYOUTS["mv-hevc"], swap_eyes, reason, field_of_view=field_of_view, spatial=spatial, eyes_how=how
+    )

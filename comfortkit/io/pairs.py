@@ -63,14 +63,18 @@ def read_pfm(path: str | Path) -> np.ndarray:
             width, height = (int(v) for v in f.readline().split())
             scale = float(f.readline().strip())
         except ValueError:
-            raise UserError(f"PFM file '{path}' has a broken header (want 'Pf', then 'WIDTH HEIGHT', then the scale).") from None
+            raise UserError(
+                f"PFM file '{path}' has a broken header (want 'Pf', then 'WIDTH HEIGHT', then the scale)."
+            ) from None
         payload = f.read()
     channels = 3 if header == b"PF" else 1
     if width <= 0 or height <= 0 or not math.isfinite(scale) or scale == 0:
         raise UserError(f"PFM file '{path}' has a broken header ({width}x{height}, scale {scale}).")
     if len(payload) != 4 * width * height * channels:
-        raise UserError(f"PFM file '{path}' holds {len(payload)} bytes of data, not the {4 * width * height * channels} its "
-                        f"{width}x{height} header promises (truncated or not a PFM).")
+        raise UserError(
+            f"PFM file '{path}' holds {len(payload)} bytes of data, not the {4 * width * height * channels} its "
+            f"{width}x{height} header promises (truncated or not a PFM)."
+        )
     data = np.frombuffer(payload, dtype="<f4" if scale < 0 else ">f4")
     image = data.reshape(height, width, channels)[::-1, :, 0]
     return image.astype(np.float32)
@@ -93,7 +97,9 @@ def read_disparity(path: str | Path, scale: float | None = None) -> np.ndarray:
         raise UserError(f"Cannot read ground truth from '{path}'.")
     if stored.ndim == 3:
         if not (stored == stored[..., :1]).all():
-            raise UserError(f"Ground truth '{path}' is a colour image, not a disparity map (one channel of stored disparities).")
+            raise UserError(
+                f"Ground truth '{path}' is a colour image, not a disparity map (one channel of stored disparities)."
+            )
         stored = stored[..., 0]
     if scale is None or not (math.isfinite(scale) and scale > 0):
         raise UserError(f"Give the scale of '{path}' (disparity px = stored value / scale, e.g. 4, 16 or 256).")
@@ -106,25 +112,41 @@ def read_mask(path: str | Path) -> np.ndarray:
     if stored is None:
         raise UserError(f"Cannot read a mask from '{path}'; give an 8-bit PNG/PGM with 255 = non-occluded.")
     if not (stored == 255).any():
-        raise UserError(f"Mask '{path}' marks no pixel as scored (255 = non-occluded); every error would be over nothing.")
+        raise UserError(
+            f"Mask '{path}' marks no pixel as scored (255 = non-occluded); every error would be over nothing."
+        )
     return stored == 255
 
 
-def load_pair(left: str | Path, right: str | Path, disparity: str | Path | None = None,
-              scale: float | None = None, name: str | None = None, mask: str | Path | None = None) -> StereoPair:
+def load_pair(
+    left: str | Path,
+    right: str | Path,
+    disparity: str | Path | None = None,
+    scale: float | None = None,
+    name: str | None = None,
+    mask: str | Path | None = None,
+) -> StereoPair:
     """A pair from files; views, ground truth and mask must all be the same size."""
     left_rgb, right_rgb = read_rgb(left), read_rgb(right)
     if left_rgb.shape != right_rgb.shape:
-        raise UserError(f"Left {left_rgb.shape[1]}x{left_rgb.shape[0]} and right {right_rgb.shape[1]}x{right_rgb.shape[0]} views differ in size.")
+        raise UserError(
+            f"Left {left_rgb.shape[1]}x{left_rgb.shape[0]} and right {right_rgb.shape[1]}x{right_rgb.shape[0]} views differ in size."
+        )
     gt = None if disparity is None else read_disparity(disparity, scale)
     nonoccluded = None if mask is None else read_mask(mask)
     for label, array in ((disparity, gt), (mask, nonoccluded)):
         if array is not None and array.shape != left_rgb.shape[:2]:
-            raise UserError(f"'{label}' is {array.shape[1]}x{array.shape[0]}, the views {left_rgb.shape[1]}x{left_rgb.shape[0]}.")
+            raise UserError(
+                f"'{label}' is {array.shape[1]}x{array.shape[0]}, the views {left_rgb.shape[1]}x{left_rgb.shape[0]}."
+            )
     return StereoPair(name or Path(left).resolve().parent.name, left_rgb, right_rgb, gt, nonoccluded)
 
 
-SHARED_PAIRS = {"tsukuba": ("disp_left_x16.pgm", 16.0), "venus": ("disp_left_x8.pgm", 8.0), "teddy": ("disp_left_x4.png", 4.0)}
+SHARED_PAIRS = {
+    "tsukuba": ("disp_left_x16.pgm", 16.0),
+    "venus": ("disp_left_x8.pgm", 8.0),
+    "teddy": ("disp_left_x4.png", 4.0),
+}
 """The Middlebury pairs laid out as ../shared/data/pairs/NAME/{left,right}.png + ground truth."""
 
 
@@ -137,7 +159,9 @@ def load_shared_pair(folder: str | Path) -> StereoPair:
 
 def load_shared_pairs(folder: str | Path) -> list[StereoPair]:
     """Every pair of the shared layout found in ``folder`` (subfolders named as in SHARED_PAIRS)."""
-    found = [load_shared_pair(Path(folder) / name) for name in SHARED_PAIRS if (Path(folder) / name / "left.png").exists()]
+    found = [
+        load_shared_pair(Path(folder) / name) for name in SHARED_PAIRS if (Path(folder) / name / "left.png").exists()
+    ]
     if not found:
         raise UserError(f"'{folder}' holds none of the pair folders {', '.join(SHARED_PAIRS)}.")
     return found
@@ -168,8 +192,16 @@ def load_manifest(path: str | Path) -> list[StereoPair]:
             scale = float(row["scale"]) if row.get("scale") else None
         except ValueError:
             raise UserError(f"Manifest '{path}' line {line}: scale '{row['scale']}' is not a number.") from None
-        pairs.append(load_pair(base / row["left"], base / row["right"], base / row["disparity"], scale,
-                               row.get("name") or None, base / row["mask"] if row.get("mask") else None))
+        pairs.append(
+            load_pair(
+                base / row["left"],
+                base / row["right"],
+                base / row["disparity"],
+                scale,
+                row.get("name") or None,
+                base / row["mask"] if row.get("mask") else None,
+            )
+        )
     return pairs
 
 
@@ -199,15 +231,21 @@ def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
         gt = cv2.resize(pair.disparity_px, size, interpolation=cv2.INTER_NEAREST_EXACT) * np.float32(factor)
     if pair.nonoccluded is not None:
         mask = cv2.resize(pair.nonoccluded.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST_EXACT) > 0
-    return replace(pair, left=cv2.resize(pair.left, size, interpolation=interp),
-                   right=cv2.resize(pair.right, size, interpolation=interp), disparity_px=gt, nonoccluded=mask)
+    return replace(
+        pair,
+        left=cv2.resize(pair.left, size, interpolation=interp),
+        right=cv2.resize(pair.right, size, interpolation=interp),
+        disparity_px=gt,
+        nonoccluded=mask,
+    )
 
 
 def shift_image_x(image: np.ndarray, shift_px: float) -> np.ndarray:
     """The image moved right by ``shift_px`` (sub-pixel, bilinear), edges replicated."""
     matrix = np.float32([[1, 0, shift_px], [0, 1, 0]])
-    return cv2.warpAffine(image, matrix, (image.shape[1], image.shape[0]), flags=cv2.INTER_LINEAR,
-                          borderMode=cv2.BORDER_REPLICATE)
+    return cv2.warpAffine(
+        image, matrix, (image.shape[1], image.shape[0]), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
 
 
 def shift_zdp(pair: StereoPair, delta_px: float) -> StereoPair:

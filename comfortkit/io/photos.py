@@ -15,9 +15,9 @@ cut before every photo, so each photo is a shot of one report.
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import av
 import cv2
@@ -25,11 +25,27 @@ import numpy as np
 
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, PACKINGS, Layout, layout_by_name, packing_from_aspect
-from comfortkit.io.video import SAME_VIEW_MIN_CORRELATION, DecodedFrame, DecodeLog, StereoSource, VideoInfo, _halves_alike
+from comfortkit.io.video import (
+    SAME_VIEW_MIN_CORRELATION,
+    DecodedFrame,
+    DecodeLog,
+    StereoSource,
+    VideoInfo,
+    _halves_alike,
+)
 from comfortkit.registry import spelled_out
 
-PHOTO_SUFFIXES = {".mpo": "mpo", ".jps": "jps", ".pns": "pns", ".png": "image", ".jpg": "image", ".jpeg": "image",
-                  ".tif": "image", ".tiff": "image", ".webp": "image"}
+PHOTO_SUFFIXES = {
+    ".mpo": "mpo",
+    ".jps": "jps",
+    ".pns": "pns",
+    ".png": "image",
+    ".jpg": "image",
+    ".jpeg": "image",
+    ".tif": "image",
+    ".tiff": "image",
+    ".webp": "image",
+}
 """File suffixes read as stereo photos, and the format each means."""
 PHOTO_LAYOUT = Layout("photos", 1, 1, False, "stereo photos: each photo's two views, one shot per photo")
 
@@ -55,16 +71,25 @@ class JpsDescriptor:
     left_first: bool
 
     @classmethod
-    def parse(cls, value: int) -> "JpsDescriptor | None":
+    def parse(cls, value: int) -> JpsDescriptor | None:
         if value & 0xFF != _JPS_STEREO or (value >> 8) & 0xFF not in (_JPS_SIDE_BY_SIDE, _JPS_OVER_UNDER):
             return None
-        return cls((value >> 8) & 0xFF == _JPS_SIDE_BY_SIDE, bool(value & _JPS_HALF_WIDTH), bool(value & _JPS_HALF_HEIGHT),
-                   bool(value & _JPS_LEFT_FIRST))
+        return cls(
+            (value >> 8) & 0xFF == _JPS_SIDE_BY_SIDE,
+            bool(value & _JPS_HALF_WIDTH),
+            bool(value & _JPS_HALF_HEIGHT),
+            bool(value & _JPS_LEFT_FIRST),
+        )
 
     def encode(self) -> int:
         layout = _JPS_SIDE_BY_SIDE if self.side_by_side else _JPS_OVER_UNDER
-        return (_JPS_STEREO | layout << 8 | _JPS_HALF_WIDTH * self.half_width | _JPS_HALF_HEIGHT * self.half_height
-                | _JPS_LEFT_FIRST * self.left_first)
+        return (
+            _JPS_STEREO
+            | layout << 8
+            | _JPS_HALF_WIDTH * self.half_width
+            | _JPS_HALF_HEIGHT * self.half_height
+            | _JPS_LEFT_FIRST * self.left_first
+        )
 
 
 def jps_descriptor(data: bytes) -> JpsDescriptor | None:
@@ -110,8 +135,10 @@ def _detected_packing(image: np.ndarray, path: Path) -> Layout:
     sbs = _halves_alike(gray[:, : width // 2], gray[:, width // 2 : 2 * (width // 2)])
     tab = _halves_alike(gray[: height // 2], gray[height // 2 : 2 * (height // 2)])
     if max(sbs, tab) < SAME_VIEW_MIN_CORRELATION:
-        raise UserError(f"'{path}' does not look like a stereo pair (its halves correlate at most {max(sbs, tab):.2f}); "
-                        "pass --layout if it is one.")
+        raise UserError(
+            f"'{path}' does not look like a stereo pair (its halves correlate at most {max(sbs, tab):.2f}); "
+            "pass --layout if it is one."
+        )
     return packing_from_aspect(sbs >= tab, width, height)
 
 
@@ -124,7 +151,9 @@ def read_photo(path: Path, layout: str = "auto") -> tuple[np.ndarray, np.ndarray
         try:
             with Image.open(path) as image:
                 if getattr(image, "n_frames", 1) < 2:
-                    raise UserError(f"'{path}' holds {getattr(image, 'n_frames', 1)} picture; an MPO stereo photo holds two.")
+                    raise UserError(
+                        f"'{path}' holds {getattr(image, 'n_frames', 1)} picture; an MPO stereo photo holds two."
+                    )
                 views = []
                 for index in (0, 1):
                     image.seek(index)
@@ -132,17 +161,25 @@ def read_photo(path: Path, layout: str = "auto") -> tuple[np.ndarray, np.ndarray
         except (OSError, UnidentifiedImageError):
             raise UserError(f"'{path}' is not an MPO file that can be read.") from None
         if views[0].shape != views[1].shape:
-            raise UserError(f"The two pictures of '{path}' differ in size ({views[0].shape[1]}x{views[0].shape[0]} "
-                            f"and {views[1].shape[1]}x{views[1].shape[0]}).")
+            raise UserError(
+                f"The two pictures of '{path}' differ in size ({views[0].shape[1]}x{views[0].shape[0]} "
+                f"and {views[1].shape[1]}x{views[1].shape[0]})."
+            )
         return views[0], views[1], "MPO: first picture is the left eye (CIPA DC-007)"
     image = _decode_image(path)
     if kind in ("jps", "pns"):
         header = jps_descriptor(path.read_bytes()) if kind == "jps" else None
         if header is None:
             right, left = _unpacked(image, LAYOUTS["sbs"])
-            return left, right, f"{kind.upper()}: cross-eyed side by side (right view on the left), the format's default"
-        packing = LAYOUTS[("h" if (header.half_width if header.side_by_side else header.half_height) else "")
-                          + ("sbs" if header.side_by_side else "tab")]
+            return (
+                left,
+                right,
+                f"{kind.upper()}: cross-eyed side by side (right view on the left), the format's default",
+            )
+        packing = LAYOUTS[
+            ("h" if (header.half_width if header.side_by_side else header.half_height) else "")
+            + ("sbs" if header.side_by_side else "tab")
+        ]
         first, second = _unpacked(image, packing)
         how = f"JPS header: {packing.name}, {'left' if header.left_first else 'right'} view first"
         return (first, second, how) if header.left_first else (second, first, how)
@@ -150,7 +187,11 @@ def read_photo(path: Path, layout: str = "auto") -> tuple[np.ndarray, np.ndarray
     if packing.one_view_per_frame:
         raise UserError(f"--layout {packing.name} does not apply to a photo; choose {spelled_out(PACKINGS)}.")
     first, second = _unpacked(image, packing)
-    return first, second, f"{packing.name} image, left view first ({'given' if layout != 'auto' else 'halves compared'})"
+    return (
+        first,
+        second,
+        f"{packing.name} image, left view first ({'given' if layout != 'auto' else 'halves compared'})",
+    )
 
 
 def photo_files(path: Path) -> list[Path]:
@@ -180,11 +221,20 @@ class PhotoSource(StereoSource):
             except UserError as error:
                 log_.errors.append(str(error))
                 continue
-            yield DecodedFrame(index, float(index), av.VideoFrame.from_ndarray(np.ascontiguousarray(left), format="rgb24"),
-                               av.VideoFrame.from_ndarray(np.ascontiguousarray(right), format="rgb24"))
+            yield DecodedFrame(
+                index,
+                float(index),
+                av.VideoFrame.from_ndarray(np.ascontiguousarray(left), format="rgb24"),
+                av.VideoFrame.from_ndarray(np.ascontiguousarray(right), format="rgb24"),
+            )
 
     def format_details(self) -> dict:
-        return {"photos": [{"frame": i, "file": str(p), "read_as": how} for i, (p, how) in enumerate(zip(self.files, self.eyes_how))]}
+        return {
+            "photos": [
+                {"frame": i, "file": str(p), "read_as": how}
+                for i, (p, how) in enumerate(zip(self.files, self.eyes_how))
+            ]
+        }
 
 
 def open_photos(path: str | Path, layout: str = "auto", swap_eyes: bool = False) -> PhotoSource:
@@ -196,8 +246,16 @@ def open_photos(path: str | Path, layout: str = "auto", swap_eyes: bool = False)
     kinds = sorted({PHOTO_SUFFIXES[f.suffix.lower()] for f in files})
     info = VideoInfo(path, width, height, 1.0, len(files), float(len(files)), "+".join(kinds), 0)
     reason = views[0][2] if len(files) == 1 else f"{len(files)} stereo photos ({', '.join(kinds)})"
-    return PhotoSource(info, PHOTO_LAYOUT, swap_eyes, reason, shot_starts=tuple(range(1, len(files))), files=tuple(files),
-                       requested_layout=layout, eyes_how=tuple(v[2] for v in views))
+    return PhotoSource(
+        info,
+        PHOTO_LAYOUT,
+        swap_eyes,
+        reason,
+        shot_starts=tuple(range(1, len(files))),
+        files=tuple(files),
+        requested_layout=layout,
+        eyes_how=tuple(v[2] for v in views),
+    )
 
 
 def write_photo(target: Path, kind: str, left: np.ndarray, right: np.ndarray) -> Path:
@@ -209,11 +267,15 @@ def write_photo(target: Path, kind: str, left: np.ndarray, right: np.ndarray) ->
         if kind == "mpo":
             from PIL import Image
 
-            Image.fromarray(left).save(temporary, format="MPO", save_all=True, append_images=[Image.fromarray(right)], quality=95)
+            Image.fromarray(left).save(
+                temporary, format="MPO", save_all=True, append_images=[Image.fromarray(right)], quality=95
+            )
         else:
             packed = np.concatenate([right, left] if kind in ("jps", "pns") else [left, right], axis=1)
             encoding = (".jpg", [cv2.IMWRITE_JPEG_QUALITY, 95]) if kind == "jps" else (".png", [])
-            temporary.write_bytes(cv2.imencode(encoding[0], cv2.cvtColor(packed, cv2.COLOR_RGB2BGR), encoding[1])[1].tobytes())
+            temporary.write_bytes(
+                cv2.imencode(encoding[0], cv2.cvtColor(packed, cv2.COLOR_RGB2BGR), encoding[1])[1].tobytes()
+            )
     return target
 
 

@@ -39,8 +39,10 @@ _REFUSED = {1: "cubemap", 5: "fisheye", 6: "parametric immersive"}
 
 
 def refuse_projection(name: str, path: Path) -> None:
-    raise UserError(f"'{path}' is {name} video: its disparity is not horizontal in the frame, and comfortkit does not "
-                    "unwarp it; convert it to equirectangular first.")
+    raise UserError(
+        f"'{path}' is {name} video: its disparity is not horizontal in the frame, and comfortkit does not "
+        "unwarp it; convert it to equirectangular first."
+    )
 
 
 def spherical_field_of_view(path: Path) -> ContentFieldOfView | None:
@@ -67,9 +69,11 @@ def spherical_field_of_view(path: Path) -> ContentFieldOfView | None:
         return None  # flat: no field of view in the mapping
     if projection == 3:
         return ContentFieldOfView("equirectangular", 180.0, origin, (90.0, -90.0))
-    fraction = 2.0 ** -32
+    fraction = 2.0**-32
     hfov = 360.0 * (1.0 - (left + right) * fraction)
-    return ContentFieldOfView("equirectangular", hfov, origin, (90.0 - 180.0 * top * fraction, -90.0 + 180.0 * bottom * fraction))
+    return ContentFieldOfView(
+        "equirectangular", hfov, origin, (90.0 - 180.0 * top * fraction, -90.0 + 180.0 * bottom * fraction)
+    )
 
 
 def row_latitudes_deg(height_px: int, latitude_range_deg: tuple[float, float]) -> np.ndarray:
@@ -90,8 +94,9 @@ def poles_masked(disparity: Disparity, latitude_range_deg: tuple[float, float]) 
     return Disparity(disparity.px, disparity.valid & keep[:, None])
 
 
-def latitude_band_percentiles(disparity_pct: np.ndarray, latitude_range_deg: tuple[float, float],
-                              percentiles=(1, 99)) -> dict[str, float]:
+def latitude_band_percentiles(
+    disparity_pct: np.ndarray, latitude_range_deg: tuple[float, float], percentiles=(1, 99)
+) -> dict[str, float]:
     """Per latitude band, percentiles (%W) of a disparity map (NaN = invalid): ``lat_S_N_pP_pct`` keys."""
     latitudes = row_latitudes_deg(disparity_pct.shape[0], latitude_range_deg)
     out = {}
@@ -100,7 +105,9 @@ def latitude_band_percentiles(disparity_pct: np.ndarray, latitude_range_deg: tup
         values = disparity_pct[rows]
         values = values[np.isfinite(values)]
         for p in percentiles:
-            out[f"lat_{band_name(south, north)}_p{p}_pct"] = float(np.percentile(values, p)) if values.size else math.nan
+            out[f"lat_{band_name(south, north)}_p{p}_pct"] = (
+                float(np.percentile(values, p)) if values.size else math.nan
+            )
     return out
 
 

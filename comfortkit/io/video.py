@@ -8,9 +8,9 @@ are numbered and logged as missing. Frames are converted (scaled + RGB) by FFmpe
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Iterator
 
 import av
 import cv2
@@ -25,8 +25,12 @@ _STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
 
 _TIMECODE = re.compile(r"\d{2}:\d{2}:\d{2}[:;.]\d{2}")
 
-_MKV_STEREO_MODES = {"left_right": ("sbs", False), "right_left": ("sbs", True),
-                     "top_bottom": ("tab", False), "bottom_top": ("tab", True)}
+_MKV_STEREO_MODES = {
+    "left_right": ("sbs", False),
+    "right_left": ("sbs", True),
+    "top_bottom": ("tab", False),
+    "bottom_top": ("tab", True),
+}
 
 SAME_VIEW_MIN_CORRELATION = 0.7
 """Two halves whose best-aligned correlation is below this are not two views of one scene."""
@@ -91,12 +95,24 @@ def probe(path: str | Path) -> VideoInfo:
                 raise UserError(f"'{path}' holds no video stream.")
             stream = container.streams.video[0]
             fps = float(stream.average_rate or stream.guessed_rate or 0) or 25.0
-            duration_s = float(stream.duration * stream.time_base) if stream.duration else (
-                container.duration / av.time_base if container.duration else 0.0)
+            duration_s = (
+                float(stream.duration * stream.time_base)
+                if stream.duration
+                else (container.duration / av.time_base if container.duration else 0.0)
+            )
             frames = stream.frames or int(round(duration_s * fps))
-            info = VideoInfo(path, stream.codec_context.width, stream.codec_context.height, fps, frames,
-                             duration_s, stream.codec_context.name, len(container.streams.audio), stream.frames > 0,
-                             _start_timecode(container))
+            info = VideoInfo(
+                path,
+                stream.codec_context.width,
+                stream.codec_context.height,
+                fps,
+                frames,
+                duration_s,
+                stream.codec_context.name,
+                len(container.streams.audio),
+                stream.frames > 0,
+                _start_timecode(container),
+            )
     except (av.error.FFmpegError, UnicodeDecodeError) as error:
         raise UserError(f"'{path}' is not a video FFmpeg can read ({error.__class__.__name__}).") from None
     if info.frame_width < 16 or info.frame_height < 16:
@@ -161,8 +177,11 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
                 continue
             for frame in frames:
                 step_s = float(np.median(steps)) if steps else 1.0 / info.fps
-                time_s = (frame.pts - start_pts) * time_base if frame.pts is not None else (
-                    0.0 if previous_s is None else previous_s + step_s)
+                time_s = (
+                    (frame.pts - start_pts) * time_base
+                    if frame.pts is not None
+                    else (0.0 if previous_s is None else previous_s + step_s)
+                )
                 lost = lost_packets
                 if previous_s is not None and time_s > previous_s:
                     periods = (time_s - previous_s) / period_s
@@ -184,7 +203,9 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
         _log_missing_tail(info, index, None if previous_s is None else previous_s + step_s, step_s, log_)
 
 
-def _log_missing_tail(info: VideoInfo, decoded_frames: int, end_s: float | None, step_s: float, log_: DecodeLog) -> None:
+def _log_missing_tail(
+    info: VideoInfo, decoded_frames: int, end_s: float | None, step_s: float, log_: DecodeLog
+) -> None:
     """Log the frames the container promised past the last decoded one (a truncated file)."""
     if info.frames_from_container:
         promised = info.frame_count
@@ -194,13 +215,16 @@ def _log_missing_tail(info: VideoInfo, decoded_frames: int, end_s: float | None,
         promised = decoded_frames + (int(round(shortfall_s / step_s)) if shortfall_s > 1.5 * step_s else 0)
         why = f"its container promises {info.duration_s:.2f} s"
     if promised > decoded_frames:
-        log_.errors.append(f"the video ends after {decoded_frames} frames ({end_s or 0.0:.2f} s) but {why}: "
-                           f"the file is probably truncated")
+        log_.errors.append(
+            f"the video ends after {decoded_frames} frames ({end_s or 0.0:.2f} s) but {why}: "
+            f"the file is probably truncated"
+        )
         log_.missing_frames.append((decoded_frames, promised - 1))
 
 
-def frame_to_rgb(frame: av.VideoFrame, width: int | None = None, height: int | None = None,
-                 interpolation: str = "AREA") -> np.ndarray:
+def frame_to_rgb(
+    frame: av.VideoFrame, width: int | None = None, height: int | None = None, interpolation: str = "AREA"
+) -> np.ndarray:
     """RGB uint8 of a coded frame, scaled by swscale (area filter by default) when a size is given.
 
     Frames deeper than 8 bits (HEVC Main10, PQ/HLG) go through 16-bit RGB and are rounded to 8 bits
@@ -334,8 +358,9 @@ class StereoSource:
         return [self.info.path] + ([self.right_info.path] if self.right_info else [])
 
 
-def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None = None,
-                swap_eyes: bool = False) -> StereoSource:
+def open_stereo(
+    path: str | Path, layout: str = "auto", right: str | Path | None = None, swap_eyes: bool = False
+) -> StereoSource:
     """Probe the input and settle its layout: named, from container metadata, or detected.
 
     Photos and multiview HEVC are recognised first. Detection compares the two halves of a few
@@ -352,9 +377,11 @@ def open_stereo(path: str | Path, layout: str = "auto", right: str | Path | None
     _refuse_rotation(source.info)
     eye_w, eye_h = source.layout.stored_eye_size(source.info.frame_width, source.info.frame_height)
     if eye_w < MIN_EYE_VIEW_PX[0] or eye_h < MIN_EYE_VIEW_PX[1]:
-        raise UserError(f"'{source.info.path}' holds {eye_w}x{eye_h} px per eye ({source.layout.name}), below the "
-                        f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum where one pixel of disparity is still "
-                        f"under 0.8 %W of the width.")
+        raise UserError(
+            f"'{source.info.path}' holds {eye_w}x{eye_h} px per eye ({source.layout.name}), below the "
+            f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum where one pixel of disparity is still "
+            f"under 0.8 %W of the width."
+        )
     if source.right_info is None and source.field_of_view is None:
         from comfortkit.io.spherical import spherical_field_of_view
 
@@ -375,8 +402,10 @@ def _settle_layout(info: VideoInfo, layout: str, right: str | Path | None, swap_
     if right is not None:
         right_info = probe(right)
         if (right_info.frame_width, right_info.frame_height) != (info.frame_width, info.frame_height):
-            raise UserError(f"The left ({info.frame_width}x{info.frame_height}) and right "
-                            f"({right_info.frame_width}x{right_info.frame_height}) files differ in size.")
+            raise UserError(
+                f"The left ({info.frame_width}x{info.frame_height}) and right "
+                f"({right_info.frame_width}x{right_info.frame_height}) files differ in size."
+            )
         return StereoSource(info, LAYOUTS["two-files"], swap_eyes, "two files", right_info)
     if layout != "auto":
         chosen = layout_by_name(layout)
@@ -384,23 +413,30 @@ def _settle_layout(info: VideoInfo, layout: str, right: str | Path | None, swap_
             raise UserError("Layout two-files needs the right eye's file: pass --right FILE.")
         return StereoSource(info, chosen, swap_eyes, "given")
     if info.frame_width < MIN_EYE_VIEW_PX[0] or info.frame_height < MIN_EYE_VIEW_PX[1]:
-        raise UserError(f"'{info.path}' is {info.frame_width}x{info.frame_height} px, smaller than one eye's "
-                        f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum.")
+        raise UserError(
+            f"'{info.path}' is {info.frame_width}x{info.frame_height} px, smaller than one eye's "
+            f"{MIN_EYE_VIEW_PX[0]}x{MIN_EYE_VIEW_PX[1]} px minimum."
+        )
     from_metadata = _layout_from_metadata(info.path)
     if from_metadata is not None:
         side_by_side, inverted, origin = from_metadata
         found = packing_from_aspect(side_by_side, info.frame_width, info.frame_height)
         reason, warning = f"container metadata ({origin})", _metadata_contradiction(info, side_by_side, origin)
-        return StereoSource(info, found, swap_eyes != inverted, reason + (f"; {warning}" if warning else ""),
-                            layout_warning=warning)
+        return StereoSource(
+            info, found, swap_eyes != inverted, reason + (f"; {warning}" if warning else ""), layout_warning=warning
+        )
     scores = _halves_scores(info)
     if scores is None:
-        raise UserError(f"'{info.path}' shows no picture in its first seconds to detect the stereo layout from; pass --layout.")
+        raise UserError(
+            f"'{info.path}' shows no picture in its first seconds to detect the stereo layout from; pass --layout."
+        )
     sbs, tab = scores
     best = max(sbs, tab)
     if best < SAME_VIEW_MIN_CORRELATION:
-        raise UserError(f"'{info.path}' looks like mono video (its halves correlate at most {best:.2f}, "
-                        f"stereo views reach {SAME_VIEW_MIN_CORRELATION}); pass --layout if it is stereo.")
+        raise UserError(
+            f"'{info.path}' looks like mono video (its halves correlate at most {best:.2f}, "
+            f"stereo views reach {SAME_VIEW_MIN_CORRELATION}); pass --layout if it is stereo."
+        )
     found = packing_from_aspect(sbs >= tab, info.frame_width, info.frame_height)
     return StereoSource(info, found, swap_eyes, f"detected (halves correlate {best:.2f})")
 
@@ -415,8 +451,10 @@ def _metadata_contradiction(info: VideoInfo, side_by_side: bool, origin: str) ->
         return None
     names = ("side by side", "top-bottom") if side_by_side else ("top-bottom", "side by side")
     suggestion = packing_from_aspect(not side_by_side, info.frame_width, info.frame_height).name
-    return (f"the container's {origin} says {names[0]}, but the pictures disagree: halves {names[0]} correlate "
-            f"{claimed:.2f}, {names[1]} {other:.2f}; pass --layout {suggestion} if the metadata is wrong")
+    return (
+        f"the container's {origin} says {names[0]}, but the pictures disagree: halves {names[0]} correlate "
+        f"{claimed:.2f}, {names[1]} {other:.2f}; pass --layout {suggestion} if the metadata is wrong"
+    )
 
 
 def _refuse_rotation(info: VideoInfo) -> None:
@@ -430,8 +468,10 @@ def _refuse_rotation(info: VideoInfo) -> None:
             rotation = 0
     degrees = int(round(float(rotation or 0) or float(tagged if tagged.lstrip("-").isdigit() else 0))) % 360
     if degrees:
-        raise UserError(f"'{info.path}' is meant to be shown rotated by {degrees}°, which turns its stereo packing "
-                        f"and disparity direction; apply the rotation first (ffmpeg -i IN -c:a copy OUT does) and analyse that.")
+        raise UserError(
+            f"'{info.path}' is meant to be shown rotated by {degrees}°, which turns its stereo packing "
+            f"and disparity direction; apply the rotation first (ffmpeg -i IN -c:a copy OUT does) and analyse that."
+        )
 
 
 def _layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
@@ -464,7 +504,10 @@ def _halves_scores(info: VideoInfo, max_frames: int = 6, probe_width: int = 256)
     for decoded in decode_frames(info, log_):
         if decoded.index % step:
             continue
-        gray = cv2.cvtColor(frame_to_rgb(decoded.frame, probe_width, max(2, probe_width * info.frame_height // info.frame_width)), cv2.COLOR_RGB2GRAY)
+        gray = cv2.cvtColor(
+            frame_to_rgb(decoded.frame, probe_width, max(2, probe_width * info.frame_height // info.frame_width)),
+            cv2.COLOR_RGB2GRAY,
+        )
         if gray.std() < 2.0:
             continue  # a black or flat frame says nothing
         h, w = gray.shape

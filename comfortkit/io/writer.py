@@ -32,10 +32,10 @@ from __future__ import annotations
 
 import contextlib
 import io
+from collections.abc import Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Iterator
 
 import av
 import numpy as np
@@ -71,9 +71,13 @@ class EncodeSettings:
         try:
             codec = av.codec.Codec(self.codec, "w")
         except Exception:
-            raise UserError(f"Video encoder '{self.codec}' is not available in this FFmpeg build; try libx264.") from None
+            raise UserError(
+                f"Video encoder '{self.codec}' is not available in this FFmpeg build; try libx264."
+            ) from None
         if codec.type != "video":
-            raise UserError(f"'{self.codec}' is an {codec.type} encoder; --codec needs a video encoder such as libx264.")
+            raise UserError(
+                f"'{self.codec}' is an {codec.type} encoder; --codec needs a video encoder such as libx264."
+            )
         if not 0 <= self.crf <= 63:
             raise UserError(f"CRF must be between 0 and 63, not {self.crf}.")
 
@@ -113,32 +117,49 @@ def picture_format(template: str | Path, settings: EncodeSettings) -> PictureFor
     """
     with av.open(str(template)) as source:
         context = source.streams.video[0].codec_context
-        tags = dict(color_primaries=int(context.color_primaries), color_trc=int(context.color_trc),
-                    colorspace=int(context.colorspace), color_range=int(context.color_range))
+        tags = dict(
+            color_primaries=int(context.color_primaries),
+            color_trc=int(context.color_trc),
+            colorspace=int(context.colorspace),
+            color_range=int(context.color_range),
+        )
         bits = context.format.components[0].bits if context.format is not None else 8
     if bits <= 8:
         return PictureFormat(**tags)
     formats = {f.name for f in av.codec.Codec(settings.codec, "w").video_formats or ()}
     if DEEP_PIX_FMT not in formats:
-        raise UserError(f"The input has {bits}-bit samples, but encoder '{settings.codec}' cannot write {DEEP_PIX_FMT}; "
-                        "use --codec libx264 (High 10) or libx265 (Main 10) to keep them.")
+        raise UserError(
+            f"The input has {bits}-bit samples, but encoder '{settings.codec}' cannot write {DEEP_PIX_FMT}; "
+            "use --codec libx264 (High 10) or libx265 (Main 10) to keep them."
+        )
     return PictureFormat(DEEP_PIX_FMT, **tags)
 
 
-def output_warnings(template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool) -> list[str]:
+def output_warnings(
+    template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool
+) -> list[str]:
     """Sentences for what the packed output cannot carry: its stereo tag (an mp4 not encoded by libx264,
     unless the input's own tags are kept) and the input's spherical metadata (another encoder or packing)."""
     warnings = []
     spherical = _spherical_input(template)
     kept = _spherical_setup(template, settings, output, same_packing)[0]
     if output.container == "mp4" and settings.codec != "libx264" and not kept:
-        warnings.append(f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes "
-                        "the frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv")
+        warnings.append(
+            f"an mp4 file encoded with {settings.codec} carries no stereo packing tag (only libx264 writes "
+            "the frame-packing SEI here); players must be told the packing, or write Matroska with --container mkv"
+        )
     if spherical is not None and not kept:
-        why = ("Matroska output" if output.container == "mkv" else "a different packing" if not same_packing
-               else f"--codec {settings.codec}")
-        warnings.append(f"the input's spherical (VR) metadata is not kept with {why}: it is carried only into an mp4 "
-                        f"file encoded by {spherical} in the input's packing; players will show the output as flat video")
+        why = (
+            "Matroska output"
+            if output.container == "mkv"
+            else "a different packing"
+            if not same_packing
+            else f"--codec {settings.codec}"
+        )
+        warnings.append(
+            f"the input's spherical (VR) metadata is not kept with {why}: it is carried only into an mp4 "
+            f"file encoded by {spherical} in the input's packing; players will show the output as flat video"
+        )
     return warnings
 
 
@@ -173,8 +194,14 @@ def dropped_subtitles(template: str | Path, output: OutputSettings) -> int:
         return len(source.streams.subtitles)
 
 
-def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: EncodeSettings, output: OutputSettings,
-                 packing: Layout | None = None, same_packing: bool = False) -> None:
+def check_output(
+    template: str | Path,
+    sizes: list[tuple[int, int]],
+    settings: EncodeSettings,
+    output: OutputSettings,
+    packing: Layout | None = None,
+    same_packing: bool = False,
+) -> None:
     """Open the encoder and the muxer with every setting, for each frame size, before any frame is decoded;
     the first size is the packed output's, opened with ``video_writer``'s ``packing`` and ``same_packing``.
 
@@ -187,20 +214,28 @@ def check_output(template: str | Path, sizes: list[tuple[int, int]], settings: E
         for index, (width, height) in enumerate(sizes):
             tags = (packing, spherical) if index == 0 else (None, False)
             for carry in (False, True):  # the encoder alone first, so a failure is blamed on the right part
-                with av.open(io.BytesIO(), "w", format=CONTAINERS[output.container], options=options if index == 0 else {}) as container:
+                with av.open(
+                    io.BytesIO(), "w", format=CONTAINERS[output.container], options=options if index == 0 else {}
+                ) as container:
                     _add_streams(container, source, width, height, settings, output, picture, *tags, carry=carry)
                     try:
                         container.start_encoding()
                     except (ValueError, av.error.FFmpegError) as error:
                         if carry:
-                            raise UserError(f"The input's audio or subtitle streams cannot go into an {output.container} "
-                                            f"file ({_reason(error)}); write Matroska with --container mkv.") from None
-                        raise UserError(f"Encoder '{settings.codec}' cannot write {width}x{height} {picture.pix_fmt} video into "
-                                        f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
-                                        f"({_reason(error)}); try --codec libx264 --preset medium.") from None
+                            raise UserError(
+                                f"The input's audio or subtitle streams cannot go into an {output.container} "
+                                f"file ({_reason(error)}); write Matroska with --container mkv."
+                            ) from None
+                        raise UserError(
+                            f"Encoder '{settings.codec}' cannot write {width}x{height} {picture.pix_fmt} video into "
+                            f"{output.container} with preset '{settings.preset}' and CRF {settings.crf} "
+                            f"({_reason(error)}); try --codec libx264 --preset medium."
+                        ) from None
 
 
-def _spherical_setup(template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool) -> tuple[bool, dict]:
+def _spherical_setup(
+    template: str | Path, settings: EncodeSettings, output: OutputSettings, same_packing: bool
+) -> tuple[bool, dict]:
     """Whether the packed output keeps the input's spherical side data (mp4 only), and the muxer options that takes."""
     spherical = output.container == "mp4" and same_packing and _spherical_input(template) == settings.codec
     return spherical, {"strict": "unofficial"} if spherical else {}  # movenc writes sv3d/st3d only then
@@ -210,13 +245,25 @@ def _reason(error: Exception) -> str:
     return getattr(error, "strerror", None) or str(error).split(";")[0]
 
 
-def _add_streams(container, source, width: int, height: int, settings: EncodeSettings, output: OutputSettings,
-                 picture: PictureFormat, packing: Layout | None = None, spherical: bool = False, carry: bool = True):
+def _add_streams(
+    container,
+    source,
+    width: int,
+    height: int,
+    settings: EncodeSettings,
+    output: OutputSettings,
+    picture: PictureFormat,
+    packing: Layout | None = None,
+    spherical: bool = False,
+    carry: bool = True,
+):
     """The encoded video stream (``source``'s rate and time base, ``picture``'s format and colour tags,
     ``packing``'s stereo tags; with ``spherical``, built from ``source``'s stream to keep its side
     data) and, if ``carry``, the carried audio/subtitle streams."""
     if width % 2 or height % 2:
-        raise UserError(f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even.")
+        raise UserError(
+            f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even."
+        )
     source_video = source.streams.video[0]
     rate = source_video.average_rate or source_video.guessed_rate or Fraction(25)
     if spherical:
@@ -248,16 +295,19 @@ def _add_streams(container, source, width: int, height: int, settings: EncodeSet
             carried[stream.index] = container.add_stream_from_template(stream)
         except (ValueError, av.error.FFmpegError):
             drop = ", or leave subtitles out with --no-subtitles" if stream.type == "subtitle" else ""
-            raise UserError(f"The {stream.type} stream {stream.index} ({stream.codec_context.name}) cannot go into "
-                            f"an {output.container} file; write Matroska with --container mkv{drop}.") from None
+            raise UserError(
+                f"The {stream.type} stream {stream.index} ({stream.codec_context.name}) cannot go into "
+                f"an {output.container} file; write Matroska with --container mkv{drop}."
+            ) from None
     return video, carried
 
 
 class VideoWriter:
     """Frames go in as RGB arrays with their input timestamps; other streams follow along."""
 
-    def __init__(self, container, video, carried: list, packets: Iterator, input_time_base: Fraction,
-                 picture: PictureFormat) -> None:
+    def __init__(
+        self, container, video, carried: list, packets: Iterator, input_time_base: Fraction, picture: PictureFormat
+    ) -> None:
         self._container, self._video, self._carried, self._packets = container, video, carried, packets
         self._time_base = input_time_base
         self._pending = None
@@ -266,10 +316,15 @@ class VideoWriter:
     def write(self, rgb: np.ndarray, pts: int | None) -> None:
         """Encode one HxWx3 frame (uint8, or uint16 for a deep ``picture``) shown at ``pts`` (input video time base)."""
         picture = self.picture
-        rgb_frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb48le" if rgb.dtype == np.uint16 else "rgb24")
+        rgb_frame = av.VideoFrame.from_ndarray(
+            np.ascontiguousarray(rgb), format="rgb48le" if rgb.dtype == np.uint16 else "rgb24"
+        )
         # converted here, with the matrix and range the tags state (the encoder's own conversion assumes limited range)
-        frame = rgb_frame.reformat(format=picture.pix_fmt, dst_colorspace=picture.colorspace or None,
-                                   dst_color_range=picture.color_range or None)
+        frame = rgb_frame.reformat(
+            format=picture.pix_fmt,
+            dst_colorspace=picture.colorspace or None,
+            dst_color_range=picture.color_range or None,
+        )
         frame.pts, frame.time_base = pts, self._time_base
         frame.color_primaries, frame.color_trc = picture.color_primaries, picture.color_trc
         frame.colorspace, frame.color_range = picture.colorspace, picture.color_range
@@ -285,7 +340,11 @@ class VideoWriter:
                 if self._pending is None:
                     return
             packet = self._pending
-            if packet.dts is not None and packet.time_base is not None and float(packet.dts * packet.time_base) > time_s:
+            if (
+                packet.dts is not None
+                and packet.time_base is not None
+                and float(packet.dts * packet.time_base) > time_s
+            ):
                 return
             self._pending = None
             if packet.dts is None and packet.pts is None:
@@ -300,9 +359,16 @@ class VideoWriter:
 
 
 @contextlib.contextmanager
-def video_writer(target: str | Path, template: str | Path, width: int, height: int, settings: EncodeSettings,
-                 output: OutputSettings = OutputSettings(), packing: Layout | None = None,
-                 same_packing: bool = False) -> Iterator[VideoWriter]:
+def video_writer(
+    target: str | Path,
+    template: str | Path,
+    width: int,
+    height: int,
+    settings: EncodeSettings,
+    output: OutputSettings = OutputSettings(),
+    packing: Layout | None = None,
+    same_packing: bool = False,
+) -> Iterator[VideoWriter]:
     """A writer for ``target`` (in ``output.container``) with the frame rate, time base, bit depth and
     colour tags of ``template``'s first video stream, carrying ``template``'s audio (and subtitle,
     unless ``output.subtitles`` is off) streams; ``packing`` (a two-view layout) tags it as stereo,
@@ -316,7 +382,9 @@ def video_writer(target: str | Path, template: str | Path, width: int, height: i
     spherical, options = _spherical_setup(template, settings, output, same_packing)
     with av.open(str(template)) as source, atomic_path(target) as temporary:
         with av.open(str(temporary), "w", format=CONTAINERS[output.container], options=options) as container:
-            video, carried = _add_streams(container, source, width, height, settings, output, picture, packing, spherical)
+            video, carried = _add_streams(
+                container, source, width, height, settings, output, picture, packing, spherical
+            )
             others = [source.streams[i] for i in carried]
             packets = iter(source.demux(others)) if others else iter(())
             writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base, picture)

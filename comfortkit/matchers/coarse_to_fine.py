@@ -28,8 +28,16 @@ class CoarseToFineMatcher:
     the result (flat EPE over Δ), and any |Δ| inside the search range works.
     """
 
-    def __init__(self, coarse_factor: int = 4, margin_px: float = 6.0, block_size: int = 3, colour: bool = False,
-                 coarse_percentile: float = 1.0, coarse_uniqueness_pct: int = 15, smoothing_px: float = 2.0):
+    def __init__(
+        self,
+        coarse_factor: int = 4,
+        margin_px: float = 6.0,
+        block_size: int = 3,
+        colour: bool = False,
+        coarse_percentile: float = 1.0,
+        coarse_uniqueness_pct: int = 15,
+        smoothing_px: float = 2.0,
+    ):
         self.coarse_factor = coarse_factor
         self.coarse_percentile = coarse_percentile
         self.coarse_uniqueness_pct = coarse_uniqueness_pct
@@ -44,8 +52,13 @@ class CoarseToFineMatcher:
         size = (max(16, left.shape[1] // f), max(16, left.shape[0] // f))
         small = [cv2.resize(view, size, interpolation=cv2.INTER_AREA) for view in (left, right)]
         scale = left.shape[1] / size[0]
-        coarse = signed_sgbm(*small, search.min_px / scale, search.max_px / scale, block_size=5,
-                             uniqueness_pct=self.coarse_uniqueness_pct)
+        coarse = signed_sgbm(
+            *small,
+            search.min_px / scale,
+            search.max_px / scale,
+            block_size=5,
+            uniqueness_pct=self.coarse_uniqueness_pct,
+        )
         x = np.arange(size[0])[None, :]
         trusted = coarse.valid & lands_in_right_view(coarse.px)  # matched in the view, not the padding
         if trusted.mean() < 0.05:

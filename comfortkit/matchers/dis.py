@@ -7,8 +7,11 @@ import numpy as np
 
 from comfortkit.disparity import Disparity, SearchRange
 
-PRESETS = {"ultrafast": cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST, "fast": cv2.DISOPTICAL_FLOW_PRESET_FAST,
-           "medium": cv2.DISOPTICAL_FLOW_PRESET_MEDIUM}
+PRESETS = {
+    "ultrafast": cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST,
+    "fast": cv2.DISOPTICAL_FLOW_PRESET_FAST,
+    "medium": cv2.DISOPTICAL_FLOW_PRESET_MEDIUM,
+}
 
 
 class DisMatcher:
@@ -35,6 +38,6 @@ class DisMatcher:
         map_y = np.arange(height, dtype=np.float32)[:, None] + forward[..., 1]
         returned = cv2.remap(backward, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=1e6)
         px = -forward[..., 0]
-        valid = (np.hypot(*(forward + returned).transpose(2, 0, 1)) <= self.consistency_px)
+        valid = np.hypot(*(forward + returned).transpose(2, 0, 1)) <= self.consistency_px
         valid &= (np.abs(forward[..., 1]) <= self.consistency_px) & (px >= search.min_px) & (px <= search.max_px)
         return Disparity(px=np.clip(px, search.min_px, search.max_px), valid=valid)

@@ -24,10 +24,13 @@ class RaftMatcher:
     ``lr_tolerance_px``, and ``d`` lies in the search range.
     """
 
-    def __init__(self, weights: str | None = None, iterations: int = 12, device: str | None = None,
-                 lr_tolerance_px: float = 1.0):
+    def __init__(
+        self, weights: str | None = None, iterations: int = 12, device: str | None = None, lr_tolerance_px: float = 1.0
+    ):
         if not weights:
-            raise UserError("The raft matcher needs weights: pass a RAFT-Stereo .pth or a `comfort train` checkpoint (--weights PATH).")
+            raise UserError(
+                "The raft matcher needs weights: pass a RAFT-Stereo .pth or a `comfort train` checkpoint (--weights PATH)."
+            )
         from comfortkit.neural import require_torch
 
         require_torch()
@@ -43,7 +46,9 @@ class RaftMatcher:
 
         forward = predict_disparity(self.model, left, right, self.iterations)
         backward = predict_disparity(self.model, right[:, ::-1], left[:, ::-1], self.iterations)[:, ::-1]
-        return Disparity(px=forward, valid=_consistent(forward, backward, self.lr_tolerance_px) & _inside(forward, search))
+        return Disparity(
+            px=forward, valid=_consistent(forward, backward, self.lr_tolerance_px) & _inside(forward, search)
+        )
 
 
 class RaftRepositionMatcher:
@@ -60,7 +65,9 @@ class RaftRepositionMatcher:
 
     def match(self, left: np.ndarray, right: np.ndarray, search: SearchRange) -> Disparity:
         budget_px = round(self.budget_pct / 100 * left.shape[1])
-        moved = self.raft.match(left, shift_image_x(right, -budget_px), SearchRange(search.min_px + budget_px, search.max_px + budget_px))
+        moved = self.raft.match(
+            left, shift_image_x(right, -budget_px), SearchRange(search.min_px + budget_px, search.max_px + budget_px)
+        )
         return Disparity(px=moved.px - np.float32(budget_px), valid=moved.valid)
 
 

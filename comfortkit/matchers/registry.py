@@ -16,20 +16,41 @@ if TYPE_CHECKING:
     from comfortkit.matchers.base import Matcher
 
 MATCHERS: dict[str, Plugin] = {
-    "c2f": Plugin("comfortkit.matchers.coarse_to_fine", "CoarseToFineMatcher",
-                  "Coarse-to-fine signed SGBM: whole range at 1/4 size, then full size over the scene's own range"),
-    "dis": Plugin("comfortkit.matchers.dis", "DisMatcher",
-                  "DIS optical flow, horizontal component as signed disparity; range-free, forward-backward checked"),
-    "onesided": Plugin("comfortkit.matchers.references", "OneSidedMatcher",
-                       "Reference, not for analysis: SGBM over [0, d_max] only, as released matchers search"),
-    "raft": Plugin("comfortkit.matchers.raft", "RaftMatcher",
-                   "RAFT-Stereo (range-free, signed), weights from --weights PATH; left-right checked"),
-    "raft-reposition": Plugin("comfortkit.matchers.raft", "RaftRepositionMatcher", "RAFT-Stereo on the pair re-positioned "
-                              "by a fixed budget (default 2.9 %W), budget subtracted"),
-    "reposition": Plugin("comfortkit.matchers.references", "RepositionMatcher",
-                         "Reference, not for analysis: shift by a fixed 2.9 %W, match over [0, d_max], subtract"),
-    "sgbm": Plugin("comfortkit.matchers.sgbm", "SgbmMatcher",
-                   "OpenCV StereoSGBM (3-way) over the whole signed range given, edges padded"),
+    "c2f": Plugin(
+        "comfortkit.matchers.coarse_to_fine",
+        "CoarseToFineMatcher",
+        "Coarse-to-fine signed SGBM: whole range at 1/4 size, then full size over the scene's own range",
+    ),
+    "dis": Plugin(
+        "comfortkit.matchers.dis",
+        "DisMatcher",
+        "DIS optical flow, horizontal component as signed disparity; range-free, forward-backward checked",
+    ),
+    "onesided": Plugin(
+        "comfortkit.matchers.references",
+        "OneSidedMatcher",
+        "Reference, not for analysis: SGBM over [0, d_max] only, as released matchers search",
+    ),
+    "raft": Plugin(
+        "comfortkit.matchers.raft",
+        "RaftMatcher",
+        "RAFT-Stereo (range-free, signed), weights from --weights PATH; left-right checked",
+    ),
+    "raft-reposition": Plugin(
+        "comfortkit.matchers.raft",
+        "RaftRepositionMatcher",
+        "RAFT-Stereo on the pair re-positioned by a fixed budget (default 2.9 %W), budget subtracted",
+    ),
+    "reposition": Plugin(
+        "comfortkit.matchers.references",
+        "RepositionMatcher",
+        "Reference, not for analysis: shift by a fixed 2.9 %W, match over [0, d_max], subtract",
+    ),
+    "sgbm": Plugin(
+        "comfortkit.matchers.sgbm",
+        "SgbmMatcher",
+        "OpenCV StereoSGBM (3-way) over the whole signed range given, edges padded",
+    ),
 }
 
 

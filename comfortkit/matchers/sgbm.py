@@ -11,8 +11,15 @@ from comfortkit.disparity import Disparity, SearchRange
 from comfortkit.matchers.fill import fill_from_background
 
 
-def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: float, block_size: int = 3,
-                colour: bool = False, uniqueness_pct: int = 5) -> Disparity:
+def signed_sgbm(
+    left: np.ndarray,
+    right: np.ndarray,
+    min_px: float,
+    max_px: float,
+    block_size: int = 3,
+    colour: bool = False,
+    uniqueness_pct: int = 5,
+) -> Disparity:
     """StereoSGBM (3-way) over the signed hypotheses ``[min_px, max_px]`` (px, rounded outwards).
 
     SGBM leaves columns ``x < minD + numD`` and ``x >= W + minD`` unmatched; padding both edges
@@ -33,8 +40,15 @@ def signed_sgbm(left: np.ndarray, right: np.ndarray, min_px: float, max_px: floa
     padded = [cv2.copyMakeBorder(view, 0, 0, pad_left, pad_right, cv2.BORDER_REPLICATE) for view in views]
     b = block_size
     sgbm = cv2.StereoSGBM.create(
-        minDisparity=min_d, numDisparities=num_d, blockSize=b, P1=8 * channels * b * b, P2=32 * channels * b * b,
-        disp12MaxDiff=1, uniquenessRatio=uniqueness_pct, speckleWindowSize=0, mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
+        minDisparity=min_d,
+        numDisparities=num_d,
+        blockSize=b,
+        P1=8 * channels * b * b,
+        P2=32 * channels * b * b,
+        disp12MaxDiff=1,
+        uniquenessRatio=uniqueness_pct,
+        speckleWindowSize=0,
+        mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
     )
     raw = sgbm.compute(*padded)[:, pad_left : pad_left + left.shape[1]]
     px = raw.astype(np.float32) / 16.0

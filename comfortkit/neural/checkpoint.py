@@ -21,8 +21,9 @@ torch = require_torch()
 FORMAT = "comfortkit-raft-stereo/1"
 
 
-def save_checkpoint(path: str | Path, model: RaftStereo, optimizer=None, scheduler=None, step: int = 0,
-                    settings: dict | None = None) -> Path:
+def save_checkpoint(
+    path: str | Path, model: RaftStereo, optimizer=None, scheduler=None, step: int = 0, settings: dict | None = None
+) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -43,16 +44,20 @@ def read_checkpoint(path: str | Path) -> dict:
     """The raw contents of a checkpoint file (tensors on CPU), with one-sentence errors for bad files."""
     path = Path(path)
     if not path.is_file():
-        raise UserError(f"Weights file '{path}' does not exist; give a RAFT-Stereo .pth or a checkpoint written by "
-                        "`comfort train`.")
+        raise UserError(
+            f"Weights file '{path}' does not exist; give a RAFT-Stereo .pth or a checkpoint written by `comfort train`."
+        )
     try:
         contents = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # torch's unpickler fails on foreign bytes with many error types
-        raise UserError(f"'{path}' is not a torch checkpoint ({type(error).__name__}); give a RAFT-Stereo .pth or a "
-                        "`comfort train` checkpoint.") from None
+        raise UserError(
+            f"'{path}' is not a torch checkpoint ({type(error).__name__}); give a RAFT-Stereo .pth or a "
+            "`comfort train` checkpoint."
+        ) from None
     if not isinstance(contents, dict):
-        raise UserError(f"'{path}' holds a {type(contents).__name__}, not a state dict or a `comfort train` "
-                        "checkpoint.")
+        raise UserError(
+            f"'{path}' holds a {type(contents).__name__}, not a state dict or a `comfort train` checkpoint."
+        )
     return contents
 
 
@@ -69,8 +74,10 @@ def load_model(path: str | Path, device=None) -> tuple[RaftStereo, dict]:
         state = raft_stereo_weights.map_keys(contents)
         config = raft_stereo_weights.config_from_state(state, str(path))
     else:
-        raise UserError(f"'{path}' is neither a RAFT-Stereo state dict nor a `comfort train` checkpoint "
-                        f"(no '{raft_stereo_weights.MARKER_KEY}' key).")
+        raise UserError(
+            f"'{path}' is neither a RAFT-Stereo state dict nor a `comfort train` checkpoint "
+            f"(no '{raft_stereo_weights.MARKER_KEY}' key)."
+        )
     model = RaftStereo(config)
     load_state(model, state, str(path))
     return model.to(device or "cpu").eval(), contents
@@ -81,8 +88,11 @@ def load_state(model: RaftStereo, state: dict, source: str) -> None:
     expected = model.state_dict()
     missing = sorted(set(expected) - set(state))
     unexpected = sorted(set(state) - set(expected))
-    misshapen = sorted(key for key in set(expected) & set(state)
-                       if not hasattr(state[key], "shape") or tuple(state[key].shape) != tuple(expected[key].shape))
+    misshapen = sorted(
+        key
+        for key in set(expected) & set(state)
+        if not hasattr(state[key], "shape") or tuple(state[key].shape) != tuple(expected[key].shape)
+    )
     if missing or unexpected or misshapen:
         misfits = (("missing", missing), ("unexpected", unexpected), ("of another shape", misshapen))
         parts = [f"{len(names)} {label} (e.g. {', '.join(names[:3])})" for label, names in misfits if names]

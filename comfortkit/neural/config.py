@@ -29,7 +29,7 @@ class ModelConfig:
     context_norm: str = "batch"
 
     @classmethod
-    def small(cls) -> "ModelConfig":
+    def small(cls) -> ModelConfig:
         """2.2 M parameters at 1/8 resolution (the original: 11.1 M at 1/4): a 2-core CPU trains it in minutes."""
         return cls(encoder_dims=(32, 48, 64), feature_dim=64, hidden_dim=48, motion_dim=64, head_dim=64, n_downsample=3)
 
@@ -46,5 +46,5 @@ class ModelConfig:
         return {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(self).items()}
 
     @classmethod
-    def from_dict(cls, values: dict) -> "ModelConfig":
+    def from_dict(cls, values: dict) -> ModelConfig:
         return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in values.items()})

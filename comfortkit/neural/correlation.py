@@ -36,8 +36,9 @@ class CorrelationPyramid1D:
         columns = torch.arange(width, device=disparity.device, dtype=torch.float32).view(1, 1, 1, width)
         target = (columns - disparity.float()).reshape(-1, 1)
         offsets = torch.arange(-self.radius, self.radius + 1, device=disparity.device, dtype=torch.float32)
-        samples = [_sample_linear(volume[:, 0], target / 2**level + offsets)
-                   for level, volume in enumerate(self.pyramid)]
+        samples = [
+            _sample_linear(volume[:, 0], target / 2**level + offsets) for level, volume in enumerate(self.pyramid)
+        ]
         return torch.cat(samples, dim=1).view(batch, height, width, -1).permute(0, 3, 1, 2).contiguous()
 
 

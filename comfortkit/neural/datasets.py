@@ -55,8 +55,9 @@ def find_pairs(roots: Sequence[str | Path]) -> LazyPairs:
             raise UserError(f"Training data folder '{root}' does not exist.")
         found = _sceneflow(root) or _kitti(root) or _pair_folders(root)
         if not found:
-            raise UserError(f"No stereo pairs with ground truth under '{root}' "
-                            "(see `comfort train --help` for the layouts).")
+            raise UserError(
+                f"No stereo pairs with ground truth under '{root}' (see `comfort train --help` for the layouts)."
+            )
         files += found
     return LazyPairs(files)
 
@@ -77,8 +78,11 @@ def _kitti(root: Path) -> list[PairFiles]:
     truth = next((root / name for name in ("disp_occ_0", "disp_occ") if (root / name).is_dir()), None)
     if truth is None or not (root / "image_2").is_dir():
         return []
-    return [PairFiles(root / "image_2" / gt.name, root / "image_3" / gt.name, gt, 256.0, gt.stem)
-            for gt in sorted(truth.glob("*_10.png")) if (root / "image_3" / gt.name).exists()]
+    return [
+        PairFiles(root / "image_2" / gt.name, root / "image_3" / gt.name, gt, 256.0, gt.stem)
+        for gt in sorted(truth.glob("*_10.png"))
+        if (root / "image_3" / gt.name).exists()
+    ]
 
 
 def _pair_folders(root: Path) -> list[PairFiles]:

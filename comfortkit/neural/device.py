@@ -10,7 +10,7 @@ from comfortkit.neural import require_torch
 torch = require_torch()
 
 
-def resolve_device(name: str | None = None) -> "torch.device":
+def resolve_device(name: str | None = None) -> torch.device:
     """``None``/"auto": cuda if available, else cpu; otherwise the named torch device."""
     if name in (None, "auto"):
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -23,7 +23,7 @@ def resolve_device(name: str | None = None) -> "torch.device":
     return device
 
 
-def autocast(device: "torch.device"):
+def autocast(device: torch.device):
     """FP16 mixed precision on CUDA; a no-op elsewhere."""
     if device.type == "cuda":
         return torch.autocast("cuda", dtype=torch.float16)

@@ -12,7 +12,7 @@ torch = require_torch()
 nn = torch.nn
 
 
-def make_norm(kind: str, channels: int) -> "nn.Module":
+def make_norm(kind: str, channels: int) -> nn.Module:
     """A normalisation layer by name: none, batch, group (channels/8 groups) or instance (no affine)."""
     if kind == "batch":
         return nn.BatchNorm2d(channels)
@@ -71,7 +71,7 @@ class _Trunk(nn.Module):
                 nn.init.zeros_(module.bias)
 
 
-def _stage(in_dim: int, dim: int, norm: str, stride: int) -> "nn.Sequential":
+def _stage(in_dim: int, dim: int, norm: str, stride: int) -> nn.Sequential:
     return nn.Sequential(ResidualBlock(in_dim, dim, norm, stride), ResidualBlock(dim, dim, norm, 1))
 
 
@@ -98,6 +98,7 @@ class ContextEncoder(_Trunk):
         width = dims[2]
         self.layer4 = _stage(width, width, norm, 2)
         self.layer5 = _stage(width, width, norm, 2)
+
         def residual_head() -> nn.Sequential:
             return nn.Sequential(ResidualBlock(width, width, norm), nn.Conv2d(width, hidden_dim, 3, padding=1))
 

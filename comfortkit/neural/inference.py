@@ -10,7 +10,7 @@ torch = require_torch()
 F = torch.nn.functional
 
 
-def to_tensor(rgb: np.ndarray, device) -> "torch.Tensor":
+def to_tensor(rgb: np.ndarray, device) -> torch.Tensor:
     """HxWx3 uint8 (or a BxHxWx3 stack) as float (B,3,H,W) 0..255."""
     batch = rgb[None] if rgb.ndim == 3 else rgb
     return torch.from_numpy(np.ascontiguousarray(batch)).to(device).permute(0, 3, 1, 2).float()

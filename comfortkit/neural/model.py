@@ -26,8 +26,9 @@ class RaftStereo(nn.Module):
         c = config
         self.fnet = FeatureEncoder(c.encoder_dims, c.feature_dim, c.feature_norm, c.n_downsample)
         self.cnet = ContextEncoder(c.encoder_dims, c.hidden_dim, c.context_norm, c.n_downsample)
-        self.context_zqr_convs = nn.ModuleList(nn.Conv2d(c.hidden_dim, 3 * c.hidden_dim, 3, padding=1)
-                                               for _ in range(3))
+        self.context_zqr_convs = nn.ModuleList(
+            nn.Conv2d(c.hidden_dim, 3 * c.hidden_dim, 3, padding=1) for _ in range(3)
+        )
         self.update_block = MultiUpdateBlock(c)
         self.train()
 

@@ -29,7 +29,7 @@ def map_keys(state: dict) -> dict:
     """Original key names to comfortkit's: ``module.`` stripped, duplicate ``norm3`` aliases dropped."""
     mapped = {}
     for key, value in state.items():
-        name = key[len("module."):] if key.startswith("module.") else key
+        name = key[len("module.") :] if key.startswith("module.") else key
         if ".norm3." not in name:
             mapped[name] = value
     return mapped
@@ -38,8 +38,10 @@ def map_keys(state: dict) -> dict:
 def config_from_state(state: dict, source: str) -> ModelConfig:
     """The ModelConfig whose parameter shapes match a mapped RAFT-Stereo state dict."""
     if "conv2.1.weight" in state or "fnet.conv1.weight" not in state:
-        raise UserError(f"'{source}' is a shared-backbone RAFT-Stereo checkpoint (e.g. raftstereo-realtime.pth), "
-                        "which comfortkit does not support; use raftstereo-sceneflow, -middlebury or -eth3d.")
+        raise UserError(
+            f"'{source}' is a shared-backbone RAFT-Stereo checkpoint (e.g. raftstereo-realtime.pth), "
+            "which comfortkit does not support; use raftstereo-sceneflow, -middlebury or -eth3d."
+        )
     try:
         corr_planes = state["update_block.encoder.convc1.weight"].shape[1]
         mask_channels = state["update_block.mask.2.weight"].shape[0]
@@ -56,11 +58,13 @@ def config_from_state(state: dict, source: str) -> ModelConfig:
             context_norm=_norm_kind(state, "cnet"),
         )
     except KeyError as error:
-        raise UserError(f"'{source}' lacks the RAFT-Stereo parameter {error}; "
-                        "is it a complete RAFT-Stereo checkpoint?") from None
+        raise UserError(
+            f"'{source}' lacks the RAFT-Stereo parameter {error}; is it a complete RAFT-Stereo checkpoint?"
+        ) from None
     if corr_planes % 9:
-        raise UserError(f"'{source}' has {corr_planes} correlation channels; "
-                        "comfortkit expects radius 4 (a multiple of 9).")
+        raise UserError(
+            f"'{source}' has {corr_planes} correlation channels; comfortkit expects radius 4 (a multiple of 9)."
+        )
     return config
 
 

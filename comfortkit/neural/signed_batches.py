@@ -42,8 +42,13 @@ class Batch:
 class SignedCropSampler:
     """Batches of random ``crop_hw_px`` crops from ``pairs`` (a sequence of StereoPair, read on access)."""
 
-    def __init__(self, pairs: Sequence[StereoPair], crop_hw_px: tuple[int, int],
-                 deltas_px_at_960: Sequence[float] = PAPER_DELTAS_PX, unshifted_fraction: float = 0.5):
+    def __init__(
+        self,
+        pairs: Sequence[StereoPair],
+        crop_hw_px: tuple[int, int],
+        deltas_px_at_960: Sequence[float] = PAPER_DELTAS_PX,
+        unshifted_fraction: float = 0.5,
+    ):
         if len(pairs) == 0:
             raise UserError("No training pairs with ground truth were found.")
         if not 0 <= unshifted_fraction <= 1:
@@ -65,10 +70,17 @@ class SignedCropSampler:
         moved = shift_zdp(pair, delta_px) if delta_px else pair
         height, width = self.crop_hw_px
         if pair.left.shape[0] < height or pair.left.shape[1] < width:
-            raise UserError(f"Pair '{pair.name}' ({pair.left.shape[1]}x{pair.left.shape[0]}) is smaller than "
-                            f"the {width}x{height} crop.")
+            raise UserError(
+                f"Pair '{pair.name}' ({pair.left.shape[1]}x{pair.left.shape[0]}) is smaller than "
+                f"the {width}x{height} crop."
+            )
         y = int(rng.integers(pair.left.shape[0] - height + 1))
         x = int(rng.integers(pair.left.shape[1] - width + 1))
-        window = np.s_[y:y + height, x:x + width]
-        return (moved.left[window], moved.right[window], moved.disparity_px[window],
-                supervised(moved.disparity_px)[window], delta_px)
+        window = np.s_[y : y + height, x : x + width]
+        return (
+            moved.left[window],
+            moved.right[window],
+            moved.disparity_px[window],
+            supervised(moved.disparity_px)[window],
+            delta_px,
+        )

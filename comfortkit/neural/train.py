@@ -54,7 +54,7 @@ class TrainSettings:
         return {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(self).items()}
 
     @classmethod
-    def from_dict(cls, values: dict) -> "TrainSettings":
+    def from_dict(cls, values: dict) -> TrainSettings:
         return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in values.items()})
 
 
@@ -84,8 +84,14 @@ def _tensors(batch: Batch, device):
     return to_tensor(batch.left, device), to_tensor(batch.right, device), truth, valid
 
 
-def train(model: RaftStereo, pairs: Sequence[StereoPair], settings: TrainSettings, out_dir: str | Path,
-          resume: bool = False, progress: bool = True) -> Path:
+def train(
+    model: RaftStereo,
+    pairs: Sequence[StereoPair],
+    settings: TrainSettings,
+    out_dir: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+) -> Path:
     """Train ``model`` (on its device) on signed crops of ``pairs``; the final checkpoint's path.
 
     Writes ``out_dir/checkpoint.pt`` every ``checkpoint_every`` steps and at the end, and
@@ -99,15 +105,22 @@ def train(model: RaftStereo, pairs: Sequence[StereoPair], settings: TrainSetting
     if saved is not None:
         settings = TrainSettings.from_dict(saved["settings"])
     elif checkpoint_path.exists():
-        raise UserError(f"'{checkpoint_path}' exists; pass --resume to continue that run "
-                        "or choose another output folder.")
+        raise UserError(
+            f"'{checkpoint_path}' exists; pass --resume to continue that run or choose another output folder."
+        )
     sampler = SignedCropSampler(pairs, settings.crop_hw_px, settings.deltas_px_at_960, settings.unshifted_fraction)
     device = next(model.parameters()).device
     freeze(model, settings.freeze)
     parameters = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.AdamW(parameters, lr=settings.lr_peak, weight_decay=settings.weight_decay, eps=1e-8)
-    scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, settings.lr_peak, total_steps=settings.steps + 100,
-                                                    pct_start=0.01, cycle_momentum=False, anneal_strategy="linear")
+    scheduler = torch.optim.lr_scheduler.OneCycleLR(
+        optimizer,
+        settings.lr_peak,
+        total_steps=settings.steps + 100,
+        pct_start=0.01,
+        cycle_momentum=False,
+        anneal_strategy="linear",
+    )
     scaler = torch.amp.GradScaler(device.type, enabled=device.type == "cuda")
     step = 0
     if saved is not None:
@@ -137,8 +150,15 @@ def train(model: RaftStereo, pairs: Sequence[StereoPair], settings: TrainSetting
             scaler.update()
             scheduler.step()
             step += 1
-            writer.writerow([step, f"{loss.item():.4f}", f"{epe.item():.4f}", f"{scheduler.get_last_lr()[0]:.3e}",
-                             f"{time.perf_counter() - started:.1f}"])
+            writer.writerow(
+                [
+                    step,
+                    f"{loss.item():.4f}",
+                    f"{epe.item():.4f}",
+                    f"{scheduler.get_last_lr()[0]:.3e}",
+                    f"{time.perf_counter() - started:.1f}",
+                ]
+            )
             bar.update(task, completed=step, description=f"training  loss {loss.item():.2f}  EPE {epe.item():.2f} px")
             if step % settings.checkpoint_every == 0 or step == settings.steps:
                 save_checkpoint(checkpoint_path, model, optimizer, scheduler, step, settings.to_dict())
@@ -157,5 +177,12 @@ def _progress(enabled: bool):
 
     from comfortkit.console import console  # progress on stderr; stdout carries the checkpoint's path
 
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                    disable=not enabled, transient=False, console=console)
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        disable=not enabled,
+        transient=False,
+        console=console,
+    )

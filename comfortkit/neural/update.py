@@ -73,8 +73,11 @@ class MultiUpdateBlock(nn.Module):
         self.gru16 = ConvGRU(hidden, 2 * hidden)
         self.gru32 = ConvGRU(hidden, hidden)
         self.flow_head = FlowHead(hidden, config.head_dim)
-        self.mask = nn.Sequential(nn.Conv2d(hidden, config.head_dim, 3, padding=1), nn.ReLU(inplace=True),
-                                  nn.Conv2d(config.head_dim, 9 * config.downsample_factor**2, 1))
+        self.mask = nn.Sequential(
+            nn.Conv2d(hidden, config.head_dim, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(config.head_dim, 9 * config.downsample_factor**2, 1),
+        )
 
     def forward(self, net: list, context: list, corr, flow):
         """New hidden states, the convex-upsampling mask logits and the flow update (B,2,H,W)."""

@@ -37,7 +37,9 @@ class ColourMatch:
     What ``correct.colour`` applies to the right eye."""
 
 
-def warped_right(right_rgb: np.ndarray, disparity: Disparity, interpolation: int = cv2.INTER_LINEAR) -> tuple[np.ndarray, np.ndarray]:
+def warped_right(
+    right_rgb: np.ndarray, disparity: Disparity, interpolation: int = cv2.INTER_LINEAR
+) -> tuple[np.ndarray, np.ndarray]:
     """The right view resampled onto the left's pixels, and where that is valid (matched, inside the view)."""
     height, width = disparity.px.shape
     map_x = (np.arange(width, dtype=np.float32)[None, :] - np.nan_to_num(disparity.px)).astype(np.float32)
@@ -61,10 +63,16 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
     left_linear = colour.models.eotf_sRGB(left_rgb.reshape(-1, 3)[sample] / 255.0)
     right_linear = colour.models.eotf_sRGB(warped.reshape(-1, 3)[sample] / 255.0)
     luma_ratio = float((right_linear @ BT709_LUMA).mean() / max(1e-9, (left_linear @ BT709_LUMA).mean()))
-    lab = [colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)]
+    lab = [
+        colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)
+    ]
     delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
-    return ColourMatch(luma_ratio, delta_e, sharpness_ratio(left_rgb, right_rgb, disparity, matched),
-                       colour_fit=gain_offset_fit(left_linear, right_linear))
+    return ColourMatch(
+        luma_ratio,
+        delta_e,
+        sharpness_ratio(left_rgb, right_rgb, disparity, matched),
+        colour_fit=gain_offset_fit(left_linear, right_linear),
+    )
 
 
 def gain_offset_fit(left_linear: np.ndarray, right_linear: np.ndarray) -> tuple[float, ...]:
@@ -94,6 +102,8 @@ def sharpness_ratio(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disp
     inner = cv2.erode(matched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     if inner.sum() < MIN_PIXELS:
         return float("nan")
-    left_laplacian, right_laplacian = (cv2.Laplacian(cv2.cvtColor(v, cv2.COLOR_RGB2GRAY), cv2.CV_32F) for v in (left_rgb, right_rgb))
+    left_laplacian, right_laplacian = (
+        cv2.Laplacian(cv2.cvtColor(v, cv2.COLOR_RGB2GRAY), cv2.CV_32F) for v in (left_rgb, right_rgb)
+    )
     right_laplacian, _ = warped_right(right_laplacian, disparity, cv2.INTER_NEAREST)
     return float(right_laplacian[inner].var() / max(1e-9, left_laplacian[inner].var()))

@@ -30,7 +30,10 @@ def eye_delay_frames(dy_left_px: np.ndarray, dy_right_px: np.ndarray) -> tuple[f
     lags = np.arange(-MAX_LAG_FRAMES, MAX_LAG_FRAMES + 1)
     scores = np.array([_correlation(dy_left_px, dy_right_px, k) for k in lags])
     if not np.isfinite(scores).any() or np.nanmax(scores) < MIN_CORRELATION:
-        return nan, f"the eyes' vertical motions do not agree at any delay (best correlation {np.nanmax(scores):.2f} < {MIN_CORRELATION})"
+        return (
+            nan,
+            f"the eyes' vertical motions do not agree at any delay (best correlation {np.nanmax(scores):.2f} < {MIN_CORRELATION})",
+        )
     i = int(np.nanargmax(scores))
     offset = 0.0
     if 0 < i < len(lags) - 1 and np.isfinite(scores[i - 1]) and np.isfinite(scores[i + 1]):

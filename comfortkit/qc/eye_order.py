@@ -54,7 +54,9 @@ def order_votes(left_rgb: np.ndarray, disparity: Disparity) -> tuple[int, int]:
     side = np.arange(SIDE_PX)
     left_cols, right_cols = starts[:, None] - 1 - side, ends[:, None] + side
     sides_valid = valid[rows[:, None], left_cols].all(axis=1) & valid[rows[:, None], right_cols].all(axis=1)
-    step = np.median(disparity.px[rows[:, None], right_cols], axis=1) - np.median(disparity.px[rows[:, None], left_cols], axis=1)
+    step = np.median(disparity.px[rows[:, None], right_cols], axis=1) - np.median(
+        disparity.px[rows[:, None], left_cols], axis=1
+    )
     half_occlusion = sides_valid & (step > MIN_STEP_PX) & (np.abs(run - step) <= np.maximum(2.0, 0.5 * step))
     rows, starts, ends = rows[half_occlusion], starts[half_occlusion], ends[half_occlusion]
     smooth = cv2.GaussianBlur(left_rgb, (3, 3), 0).astype(np.int16)
@@ -81,5 +83,9 @@ def eye_order(votes_in: int, votes_swapped: int) -> tuple[bool | None, float, st
     share_swapped = votes_swapped / total
     confidence = abs(2 * share_swapped - 1)
     if confidence < MIN_CONFIDENCE:
-        return None, confidence, f"eye order ambiguous ({votes_in} half-occlusions say in order, {votes_swapped} swapped)"
+        return (
+            None,
+            confidence,
+            f"eye order ambiguous ({votes_in} half-occlusions say in order, {votes_swapped} swapped)",
+        )
     return share_swapped > 0.5, confidence, ""

@@ -16,22 +16,43 @@ COLOUR_STEP = 2
 """Colour and focus are measured on every 2nd pixel of every 2nd row (a quarter of the work)."""
 
 
-FrameQC = record_class("FrameQC", __name__, "qc", "Measures of the right eye relative to the left (comfortkit/statistics.py; see "
-                       "geometry.py, colour.py, eye_order.py); NaN = not measured, ``reason``: why not.",
-                       (("reason", str, field(default="")),
-                        ("colour_fit", tuple, field(default=()))))  # ColourMatch.colour_fit: 6 numbers, not a frames.csv column
+FrameQC = record_class(
+    "FrameQC",
+    __name__,
+    "qc",
+    "Measures of the right eye relative to the left (comfortkit/statistics.py; see "
+    "geometry.py, colour.py, eye_order.py); NaN = not measured, ``reason``: why not.",
+    (("reason", str, field(default="")), ("colour_fit", tuple, field(default=()))),
+)  # ColourMatch.colour_fit: 6 numbers, not a frames.csv column
 
 
-def frame_qc(frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, eye_height_px: int) -> FrameQC:
+def frame_qc(
+    frame: int, left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, eye_height_px: int
+) -> FrameQC:
     """Geometry from features, colour and focus over matched pixels, eye-order votes; views at the matching width."""
     geometry = measure_geometry(left_rgb, right_rgb, eye_height_px)
     step = COLOUR_STEP
-    coarse = Disparity(np.ascontiguousarray(disparity.px[::step, ::step]) / step, np.ascontiguousarray(disparity.valid[::step, ::step]))
-    colour = measure_colour(np.ascontiguousarray(left_rgb[::step, ::step]), np.ascontiguousarray(right_rgb[::step, ::step]), coarse)
+    coarse = Disparity(
+        np.ascontiguousarray(disparity.px[::step, ::step]) / step, np.ascontiguousarray(disparity.valid[::step, ::step])
+    )
+    colour = measure_colour(
+        np.ascontiguousarray(left_rgb[::step, ::step]), np.ascontiguousarray(right_rgb[::step, ::step]), coarse
+    )
     votes = order_votes(left_rgb, disparity)
     reason = "; ".join(r for r in (geometry.reason, colour.reason) if r)
-    return FrameQC(frame=frame, vertical_px=geometry.vertical_px, vertical_p95_px=geometry.vertical_p95_px, roll_deg=geometry.roll_deg,
-                   scale_pct=geometry.scale_pct, keystone=geometry.keystone, luma_ratio=colour.luma_ratio,
-                   colour_delta_e2000=colour.colour_delta_e2000, sharpness_ratio=colour.sharpness_ratio,
-                   feature_matches=geometry.inliers, order_votes_in=votes[0], order_votes_swapped=votes[1], reason=reason,
-                   colour_fit=colour.colour_fit)
+    return FrameQC(
+        frame=frame,
+        vertical_px=geometry.vertical_px,
+        vertical_p95_px=geometry.vertical_p95_px,
+        roll_deg=geometry.roll_deg,
+        scale_pct=geometry.scale_pct,
+        keystone=geometry.keystone,
+        luma_ratio=colour.luma_ratio,
+        colour_delta_e2000=colour.colour_delta_e2000,
+        sharpness_ratio=colour.sharpness_ratio,
+        feature_matches=geometry.inliers,
+        order_votes_in=votes[0],
+        order_votes_swapped=votes[1],
+        reason=reason,
+        colour_fit=colour.colour_fit,
+    )

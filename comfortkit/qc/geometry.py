@@ -51,7 +51,7 @@ class Geometry:
     reason: str = ""
 
     @classmethod
-    def not_measured(cls, reason: str, inliers: int = 0) -> "Geometry":
+    def not_measured(cls, reason: str, inliers: int = 0) -> Geometry:
         nan = float("nan")
         return cls(nan, nan, nan, nan, nan, inliers, reason)
 
@@ -70,9 +70,16 @@ def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.nd
         return empty, empty
     left_pts = np.float32([left_keys[m.queryIdx].pt for m in good])
     right_pts = np.float32([right_keys[m.trainIdx].pt for m in good])
-    refined, status, _ = cv2.calcOpticalFlowPyrLK(left_grey, right_grey, left_pts, right_pts.copy(), winSize=(15, 15),
-                                                  maxLevel=1, flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
-                                                  criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.01))
+    refined, status, _ = cv2.calcOpticalFlowPyrLK(
+        left_grey,
+        right_grey,
+        left_pts,
+        right_pts.copy(),
+        winSize=(15, 15),
+        maxLevel=1,
+        flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+        criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.01),
+    )
     keep = (status.ravel() == 1) & (np.abs(refined - right_pts).max(axis=1) < 2.0)
     return left_pts[keep], refined[keep]
 
@@ -92,18 +99,27 @@ def measure_geometry(left_rgb: np.ndarray, right_rgb: np.ndarray, eye_height_px:
     inliers = _ransac(design[:, :3], yl, np.random.default_rng(seed))
     for _ in range(2):  # refit all four terms on the inliers, then re-select them
         if inliers.sum() < MIN_INLIERS:
-            return Geometry.not_measured(f"too few consistent feature matches ({int(inliers.sum())} < {MIN_INLIERS})", int(inliers.sum()))
+            return Geometry.not_measured(
+                f"too few consistent feature matches ({int(inliers.sum())} < {MIN_INLIERS})", int(inliers.sum())
+            )
         coefficients = np.linalg.lstsq(design[inliers], yl[inliers], rcond=None)[0]
         inliers = np.abs(design @ coefficients - yl) < INLIER_PX
     if inliers.sum() < MIN_INLIERS:
-        return Geometry.not_measured(f"too few consistent feature matches ({int(inliers.sum())} < {MIN_INLIERS})", int(inliers.sum()))
+        return Geometry.not_measured(
+            f"too few consistent feature matches ({int(inliers.sum())} < {MIN_INLIERS})", int(inliers.sum())
+        )
     coefficients = np.linalg.lstsq(design[inliers], yl[inliers], rcond=None)[0]
     a, b, g, q = coefficients
     to_h = eye_height_px / height
     residual = (yl - design[:, :3] @ coefficients[:3]) / a
-    return Geometry(vertical_px=float(-g / a * to_h), vertical_p95_px=float(np.percentile(np.abs(residual[inliers]), 95) * to_h),
-                    roll_deg=math.degrees(math.atan2(b, a)), scale_pct=float((1.0 / math.hypot(a, b) - 1.0) * 100.0),
-                    keystone=float(-q / a * to_h), inliers=int(inliers.sum()))
+    return Geometry(
+        vertical_px=float(-g / a * to_h),
+        vertical_p95_px=float(np.percentile(np.abs(residual[inliers]), 95) * to_h),
+        roll_deg=math.degrees(math.atan2(b, a)),
+        scale_pct=float((1.0 / math.hypot(a, b) - 1.0) * 100.0),
+        keystone=float(-q / a * to_h),
+        inliers=int(inliers.sum()),
+    )
 
 
 def _ransac(design: np.ndarray, target: np.ndarray, rng: np.random.Generator) -> np.ndarray:

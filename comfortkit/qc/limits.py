@@ -26,10 +26,10 @@ MEANINGS = {
     "scale_max_pct": "Size mismatch, %: BT.2293-0 detection limit.",
     "luma_ratio_tolerance": "Allowed |luma_ratio - 1| (house default, about 0.14 stop; a beam splitter alone can cost 1.5 stops).",
     "delta_e_max": "Median CIEDE2000 between matched pixels (house default; clean generated clips measure 1-2, the real "
-                   "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it).",
+    "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it).",
     "eye_delay_max_frames": "Eye delay, frames, past which a shot fails (house default: past half a frame it rounds to a whole "
-                            "frame; MSU, Ploshkin & Vatolin 2018, put the least noticeable shift at 0.10 frame, below this "
-                            "measure's resolution).",
+    "frame; MSU, Ploshkin & Vatolin 2018, put the least noticeable shift at 0.10 frame, below this "
+    "measure's resolution).",
 }
 """What each limit bounds and where its value comes from (``comfort recipes show`` prints it)."""
 
@@ -53,7 +53,7 @@ class QCLimits:
     def names(cls) -> list[str]:
         return [f.name for f in fields(cls)]
 
-    def overridden(self, assignments: list[str] | dict[str, float]) -> "QCLimits":
+    def overridden(self, assignments: list[str] | dict[str, float]) -> QCLimits:
         """These limits with ``NAME=VALUE`` assignments (or a mapping) applied; each value a positive number."""
         items = assignments.items() if isinstance(assignments, dict) else [_split(a) for a in assignments]
         changes = {}

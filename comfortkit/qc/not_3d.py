@@ -25,7 +25,11 @@ def not_3d_frames(signals: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     with np.errstate(invalid="ignore"):
         identical = signals["eye_difference"] < IDENTICAL_LEVELS
         left, right = signals["change_left"], signals["change_right"]
-        frozen = ((right < FROZEN_SHARE * left) & (left > MOVING_LEVELS)) | ((left < FROZEN_SHARE * right) & (right > MOVING_LEVELS))
+        frozen = ((right < FROZEN_SHARE * left) & (left > MOVING_LEVELS)) | (
+            (left < FROZEN_SHARE * right) & (right > MOVING_LEVELS)
+        )
         peak_left, peak_right = signals["peak_left"], signals["peak_right"]
-        black = ((peak_right < BLACK_LEVEL) & (peak_left > 2 * BLACK_LEVEL)) | ((peak_left < BLACK_LEVEL) & (peak_right > 2 * BLACK_LEVEL))
+        black = ((peak_right < BLACK_LEVEL) & (peak_left > 2 * BLACK_LEVEL)) | (
+            (peak_left < BLACK_LEVEL) & (peak_right > 2 * BLACK_LEVEL)
+        )
     return {"identical": identical, "frozen": frozen, "black": black, "not_3d": identical | frozen | black}

@@ -14,8 +14,14 @@ from comfortkit.shots import Shot
 __all__ = ["EyeSignals", "eye_lumas", "frame_qc", "judge_shots"]
 
 
-def judge_shots(shots: list[Shot], scores: list[ShotScore], frames: FrameTable, eye_signals: dict | None, limits: QCLimits,
-                eye_height_px: int) -> tuple[list[ShotQC], list[ShotScore]]:
+def judge_shots(
+    shots: list[Shot],
+    scores: list[ShotScore],
+    frames: FrameTable,
+    eye_signals: dict | None,
+    limits: QCLimits,
+    eye_height_px: int,
+) -> tuple[list[ShotQC], list[ShotScore]]:
     """Pool each shot's QC (``frames`` with QC columns; ``eye_signals``: ``EyeSignals.record()``) and add its verdicts."""
     signals = signals_from_record(eye_signals) if eye_signals else None
     pooled = [shot_qc(shot, frames.rows(shot.start_frame, shot.end_frame), signals) for shot in shots]

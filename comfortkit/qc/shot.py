@@ -46,7 +46,10 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     (medians), eye order from the summed votes, not-3D and delay from the signals."""
     pooled = frames.pooled()
     missing: list[str] = []
-    for group, name, topic in (("geometry (vertical, roll, scale)", "vertical_px", "feature"), ("colour and focus", "luma_ratio", "pixels")):
+    for group, name, topic in (
+        ("geometry (vertical, roll, scale)", "vertical_px", "feature"),
+        ("colour and focus", "luma_ratio", "pixels"),
+    ):
         if not math.isfinite(pooled[name]):
             why = Counter(r for reason in frames.qc_reasons for r in reason.split("; ") if topic in r).most_common(1)
             missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
@@ -60,7 +63,10 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
         if inside.any():
             faults = not_3d_frames(shot_signals)
             not_3d_share = float(faults["not_3d"].mean())
-            for name in ("dy_left_px", "dy_right_px"):  # a frozen eye's frame (e.g. one a delay correction repeats) has no timing
+            for name in (
+                "dy_left_px",
+                "dy_right_px",
+            ):  # a frozen eye's frame (e.g. one a delay correction repeats) has no timing
                 shot_signals[name] = np.where(faults["frozen"], np.nan, shot_signals[name])
         delay, why = eye_delay_frames(shot_signals["dy_left_px"], shot_signals["dy_right_px"])
         if why:
@@ -72,5 +78,12 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     if why:
         missing.append(f"eye order: {why}")
     shown = {name: pooled[name] for name in COLUMNS if name in pooled}
-    return ShotQC(shot.shot, **shown, eyes_swapped=swapped, eyes_swapped_confidence=confidence, not_3d_share=not_3d_share,
-                  eye_delay_frames=delay, not_measured=tuple(missing))
+    return ShotQC(
+        shot.shot,
+        **shown,
+        eyes_swapped=swapped,
+        eyes_swapped_confidence=confidence,
+        not_3d_share=not_3d_share,
+        eye_delay_frames=delay,
+        not_measured=tuple(missing),
+    )

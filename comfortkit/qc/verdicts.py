@@ -15,16 +15,35 @@ from comfortkit.qc.limits import FAIL_FACTOR, NOT_3D_FAIL_SHARE, QCLimits
 from comfortkit.qc.shot import ShotQC
 
 TERM_OF_REASON = (
-    ("swapped eyes", "SWAPPED-EYES"), ("not 3-D", "NOT-3D"), ("window violation", "FRAME-VIOLATION"),
-    ("depth jump at the cut", "CONVERGENCE-PLACEMENT"), ("%W", "CONVERGENCE-DISTANCE"), ("divergence", "CONVERGENCE-DISTANCE"),
-    ("vertical offset", "OTHER"), ("roll", "OTHER"), ("scale", "OTHER"), ("luma ratio", "OTHER"), ("CIEDE2000", "OTHER"),
+    ("swapped eyes", "SWAPPED-EYES"),
+    ("not 3-D", "NOT-3D"),
+    ("window violation", "FRAME-VIOLATION"),
+    ("depth jump at the cut", "CONVERGENCE-PLACEMENT"),
+    ("%W", "CONVERGENCE-DISTANCE"),
+    ("divergence", "CONVERGENCE-DISTANCE"),
+    ("vertical offset", "OTHER"),
+    ("roll", "OTHER"),
+    ("scale", "OTHER"),
+    ("luma ratio", "OTHER"),
+    ("CIEDE2000", "OTHER"),
     ("eye delay", "OTHER"),
 )
 """First matching phrase of a reason → its MovieLabs QC term."""
 
 
-QC_PHRASES = ("vertical offset", "roll", "scale", "luma ratio", "CIEDE2000", "eye delay", "swapped eyes", "not 3-D",
-              "geometry (", "colour and focus", "eye order")
+QC_PHRASES = (
+    "vertical offset",
+    "roll",
+    "scale",
+    "luma ratio",
+    "CIEDE2000",
+    "eye delay",
+    "swapped eyes",
+    "not 3-D",
+    "geometry (",
+    "colour and focus",
+    "eye order",
+)
 """Phrases that mark a reason as one of this package's (qc_reasons writes them)."""
 
 
@@ -47,18 +66,37 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
     against("vertical offset", qc.vertical_px, abs(qc.vertical_px), vertical_limit, "px", f"{qc.vertical_px:+.2f}")
     against("roll", qc.roll_deg, abs(qc.roll_deg), limits.roll_max_deg, "deg", f"{qc.roll_deg:+.2f}")
     against("scale", qc.scale_pct, abs(qc.scale_pct), limits.scale_max_pct, "%", f"{qc.scale_pct:+.2f}")
-    against("luma ratio", qc.luma_ratio, abs(qc.luma_ratio - 1.0), limits.luma_ratio_tolerance, "",
-            f"{qc.luma_ratio:.3f} (off by {abs(qc.luma_ratio - 1):.3f})")
-    against("colour difference CIEDE2000", qc.colour_delta_e2000, qc.colour_delta_e2000, limits.delta_e_max, "", f"{qc.colour_delta_e2000:.2f}")
+    against(
+        "luma ratio",
+        qc.luma_ratio,
+        abs(qc.luma_ratio - 1.0),
+        limits.luma_ratio_tolerance,
+        "",
+        f"{qc.luma_ratio:.3f} (off by {abs(qc.luma_ratio - 1):.3f})",
+    )
+    against(
+        "colour difference CIEDE2000",
+        qc.colour_delta_e2000,
+        qc.colour_delta_e2000,
+        limits.delta_e_max,
+        "",
+        f"{qc.colour_delta_e2000:.2f}",
+    )
     if math.isfinite(qc.eye_delay_frames) and abs(qc.eye_delay_frames) > limits.eye_delay_max_frames:
         side = "right" if qc.eye_delay_frames > 0 else "left"
-        reasons.append(f"fail: eye delay {qc.eye_delay_frames:+.2f} frames ({side} eye late) beyond the limit "
-                       f"{limits.eye_delay_max_frames:.2f} frames")
+        reasons.append(
+            f"fail: eye delay {qc.eye_delay_frames:+.2f} frames ({side} eye late) beyond the limit "
+            f"{limits.eye_delay_max_frames:.2f} frames"
+        )
     if qc.eyes_swapped:
-        reasons.append(f"fail: swapped eyes (confidence {qc.eyes_swapped_confidence:.2f}, from the half-occlusions at depth edges)")
+        reasons.append(
+            f"fail: swapped eyes (confidence {qc.eyes_swapped_confidence:.2f}, from the half-occlusions at depth edges)"
+        )
     if math.isfinite(qc.not_3d_share) and qc.not_3d_share > NOT_3D_FAIL_SHARE:
-        reasons.append(f"fail: not 3-D in {100 * qc.not_3d_share:.0f} % of the frames (an eye identical, frozen or black; "
-                       f"limit {100 * NOT_3D_FAIL_SHARE:.0f} %)")
+        reasons.append(
+            f"fail: not 3-D in {100 * qc.not_3d_share:.0f} % of the frames (an eye identical, frozen or black; "
+            f"limit {100 * NOT_3D_FAIL_SHARE:.0f} %)"
+        )
     reasons += [f"not measured: {text}" for text in qc.not_measured]
     return reasons
 

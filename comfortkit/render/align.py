@@ -15,8 +15,9 @@ import math
 import numpy as np
 
 
-def correction_matrix(vertical_px: float, roll_deg: float, scale_pct: float, eye_width_px: int, eye_height_px: int,
-                      inverse: bool = False) -> np.ndarray:
+def correction_matrix(
+    vertical_px: float, roll_deg: float, scale_pct: float, eye_width_px: int, eye_height_px: int, inverse: bool = False
+) -> np.ndarray:
     """3x3 map (display coordinates) from the corrected view's point Q to the stored view's point S.
 
     ``inverse``: the map of the opposite correction (a swapped shot: the measures are of the other eye).
@@ -30,11 +31,17 @@ def correction_matrix(vertical_px: float, roll_deg: float, scale_pct: float, eye
     return np.linalg.inv(matrix) if inverse else matrix
 
 
-def corrected_hit_affine(hit_matrix: np.ndarray, correction: np.ndarray, source_size: tuple[int, int],
-                         eye_width_px: int, eye_height_px: int) -> np.ndarray:
+def corrected_hit_affine(
+    hit_matrix: np.ndarray, correction: np.ndarray, source_size: tuple[int, int], eye_width_px: int, eye_height_px: int
+) -> np.ndarray:
     """2x3 output-pixel -> stored-pixel map: render/hit.py's ``hit_affine`` (to the corrected view's pixels), then ``correction``."""
     w_in, h_in = source_size
-    to_display = np.array([[eye_width_px / w_in, 0.0, 0.5 * eye_width_px / w_in],
-                           [0.0, eye_height_px / h_in, 0.5 * eye_height_px / h_in], [0.0, 0.0, 1.0]])
+    to_display = np.array(
+        [
+            [eye_width_px / w_in, 0.0, 0.5 * eye_width_px / w_in],
+            [0.0, eye_height_px / h_in, 0.5 * eye_height_px / h_in],
+            [0.0, 0.0, 1.0],
+        ]
+    )
     hit = np.vstack([hit_matrix, [0.0, 0.0, 1.0]])
     return (np.linalg.inv(to_display) @ correction @ to_display @ hit)[:2]

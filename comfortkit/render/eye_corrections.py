@@ -27,8 +27,13 @@ class EyeCorrections:
         self.corrections = corrections
         self.starts = [c.start_frame for c in corrections]
         self.luts = {c.shot: colour_lut(c.colour_gain, c.colour_offset) for c in corrections if c.grades}
-        self.matrices = {c.shot: correction_matrix(c.vertical_px, c.roll_deg, c.scale_pct, eye_width_px, eye_height_px,
-                                                   inverse=c.swapped) for c in corrections if c.warps}
+        self.matrices = {
+            c.shot: correction_matrix(
+                c.vertical_px, c.roll_deg, c.scale_pct, eye_width_px, eye_height_px, inverse=c.swapped
+            )
+            for c in corrections
+            if c.warps
+        }
         self.history: deque = deque()
         self.current: int | None = None
 

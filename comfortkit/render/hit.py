@@ -22,8 +22,14 @@ import numpy as np
 from comfortkit.render.align import corrected_hit_affine
 
 
-def hit_affine(translation_px: float, crop_px: float, eye_width_px: int, eye_height_px: int,
-               source_size: tuple[int, int], output_size: tuple[int, int]) -> np.ndarray:
+def hit_affine(
+    translation_px: float,
+    crop_px: float,
+    eye_width_px: int,
+    eye_height_px: int,
+    source_size: tuple[int, int],
+    output_size: tuple[int, int],
+) -> np.ndarray:
     """2x3 matrix taking output pixel (x, y) to the source pixel it samples (cv2.WARP_INVERSE_MAP).
 
     In display units (px at N x H, pixel i spans [i, i + 1)) the forward map is
@@ -39,11 +45,19 @@ def hit_affine(translation_px: float, crop_px: float, eye_width_px: int, eye_hei
     return np.array([[ax, 0.0, bx], [0.0, ay, by]], dtype=np.float64)
 
 
-def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_px: int, eye_height_px: int,
-                crop_px: float = 0.0, output_size: tuple[int, int] | None = None,
-                window_left_px: float = 0.0, window_right_px: float = 0.0,
-                out: tuple[np.ndarray, np.ndarray] | None = None,
-                right_correction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def shift_views(
+    left: np.ndarray,
+    right: np.ndarray,
+    shift_px: float,
+    eye_width_px: int,
+    eye_height_px: int,
+    crop_px: float = 0.0,
+    output_size: tuple[int, int] | None = None,
+    window_left_px: float = 0.0,
+    window_right_px: float = 0.0,
+    out: tuple[np.ndarray, np.ndarray] | None = None,
+    right_correction: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Both views after HIT by Δ = ``shift_px`` (px at N), optional crop and floating window.
 
     ``output_size`` is (width, height) of each output view (default: the input view's size);
@@ -58,14 +72,24 @@ def shift_views(left: np.ndarray, right: np.ndarray, shift_px: float, eye_width_
     targets = out or (None, None)
     shifted = []
     interpolation = cv2.INTER_CUBIC if right_correction is None else cv2.INTER_LANCZOS4
-    for view, translation, target, correction in ((left, -shift_px / 2.0, targets[0], None),
-                                                  (right, shift_px / 2.0, targets[1], right_correction)):
+    for view, translation, target, correction in (
+        (left, -shift_px / 2.0, targets[0], None),
+        (right, shift_px / 2.0, targets[1], right_correction),
+    ):
         if crop_px or right_correction is not None:
             matrix = hit_affine(translation, crop_px, eye_width_px, eye_height_px, (view.shape[1], view.shape[0]), size)
             if correction is not None:
-                matrix = corrected_hit_affine(matrix, correction, (view.shape[1], view.shape[0]), eye_width_px, eye_height_px)
-            warped = cv2.warpAffine(view, matrix, size, flags=interpolation | cv2.WARP_INVERSE_MAP,
-                                    borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+                matrix = corrected_hit_affine(
+                    matrix, correction, (view.shape[1], view.shape[0]), eye_width_px, eye_height_px
+                )
+            warped = cv2.warpAffine(
+                view,
+                matrix,
+                size,
+                flags=interpolation | cv2.WARP_INVERSE_MAP,
+                borderMode=cv2.BORDER_CONSTANT,
+                borderValue=0,
+            )
             if target is not None:
                 np.copyto(target, warped)
             shifted.append(warped if target is None else target)
@@ -108,8 +132,9 @@ def translate(view: np.ndarray, shift_px: float, out: np.ndarray | None = None) 
         kernel = np.zeros((1, channels * 2 * LANCZOS_LOBES - channels + 1), np.float32)
         kernel[0, ::channels] = lanczos_taps(fraction)
         rows = np.ascontiguousarray(view).reshape(view.shape[0], -1)
-        view = cv2.filter2D(rows, -1, kernel, anchor=(channels * LANCZOS_LOBES, 0),
-                            borderType=cv2.BORDER_CONSTANT).reshape(view.shape)
+        view = cv2.filter2D(
+            rows, -1, kernel, anchor=(channels * LANCZOS_LOBES, 0), borderType=cv2.BORDER_CONSTANT
+        ).reshape(view.shape)
     width = view.shape[1]
     if abs(whole) >= width:
         out[...] = 0
@@ -122,8 +147,9 @@ def translate(view: np.ndarray, shift_px: float, out: np.ndarray | None = None) 
     return out
 
 
-def floating_window_px(shot: np.ndarray, front_after_px: np.ndarray, edge_front_share: np.ndarray,
-                       min_share: float = 0.01) -> dict[int, float]:
+def floating_window_px(
+    shot: np.ndarray, front_after_px: np.ndarray, edge_front_share: np.ndarray, min_share: float = 0.01
+) -> dict[int, float]:
     """Width (px at N) of the floating window each shot needs on one edge, 0 where none.
 
     A shot needs one when some analysed frame has more than ``min_share`` of its edge band in front

@@ -8,15 +8,15 @@ deeper than 8 bits is shifted as 16-bit RGB into a 10-bit packed output; the ana
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
 
 from comfortkit.io.layout import Layout
-from comfortkit.io.video import DecodeLog, StereoSource, is_deep, rgb48_to_rgb24
+from comfortkit.io.video import DecodeLog, StereoSource, rgb48_to_rgb24
 from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.eye_corrections import EyeCorrections
@@ -34,16 +34,21 @@ class FramePlan:
     window_right_px: np.ndarray
 
     @classmethod
-    def unshifted(cls, frame_count: int) -> "FramePlan":
+    def unshifted(cls, frame_count: int) -> FramePlan:
         zeros = np.zeros(frame_count)
         return cls(zeros, zeros, zeros, zeros)
 
     def frame_settings(self, index: int, eye_width_px: int, eye_height_px: int) -> dict:
         """shift_views' keyword arguments for video frame ``index`` (past the plan's end: its last frame)."""
         i = min(index, len(self.shift_px) - 1)
-        return dict(shift_px=float(self.shift_px[i]), eye_width_px=eye_width_px, eye_height_px=eye_height_px,
-                    crop_px=float(self.crop_px[i]), window_left_px=float(self.window_left_px[i]),
-                    window_right_px=float(self.window_right_px[i]))
+        return dict(
+            shift_px=float(self.shift_px[i]),
+            eye_width_px=eye_width_px,
+            eye_height_px=eye_height_px,
+            crop_px=float(self.crop_px[i]),
+            window_left_px=float(self.window_left_px[i]),
+            window_right_px=float(self.window_right_px[i]),
+        )
 
 
 @dataclass
@@ -60,8 +65,13 @@ def output_sizes(source: StereoSource, packed_layout: Layout) -> tuple[tuple[int
     return packed_layout.frame_size(n, h), (n, h)
 
 
-def wide_views(left: np.ndarray, right: np.ndarray, packed: tuple[np.ndarray, np.ndarray] | None,
-               packed_eye_size: tuple[int, int], settings: dict) -> tuple[np.ndarray, np.ndarray]:
+def wide_views(
+    left: np.ndarray,
+    right: np.ndarray,
+    packed: tuple[np.ndarray, np.ndarray] | None,
+    packed_eye_size: tuple[int, int],
+    settings: dict,
+) -> tuple[np.ndarray, np.ndarray]:
     """The shifted views at the unsqueezed N x H (for the anaglyph).
 
     The packed views are reused when they are at N x H (full packing) and, without a crop, when
@@ -76,10 +86,18 @@ def wide_views(left: np.ndarray, right: np.ndarray, packed: tuple[np.ndarray, np
     return tuple(cv2.resize(view, (n, h), interpolation=cv2.INTER_CUBIC) for view in packed)
 
 
-def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, packed_layout: Layout,
-             anaglyph_path: Path | None, anaglyph_method: str, encode: EncodeSettings,
-             output: OutputSettings = OutputSettings(), on_frame: Callable[[int], None] | None = None,
-             corrections: EyeCorrections | None = None) -> RenderResult:
+def rerender(
+    source: StereoSource,
+    plan: FramePlan,
+    packed_path: Path | None,
+    packed_layout: Layout,
+    anaglyph_path: Path | None,
+    anaglyph_method: str,
+    encode: EncodeSettings,
+    output: OutputSettings = OutputSettings(),
+    on_frame: Callable[[int], None] | None = None,
+    corrections: EyeCorrections | None = None,
+) -> RenderResult:
     """Write the shifted video as ``packed_layout`` and/or as an anaglyph (``FramePlan.unshifted``: re-encode only).
 
     Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
@@ -96,8 +114,17 @@ def rerender(source: StereoSource, plan: FramePlan, packed_path: Path | None, pa
     with contextlib.ExitStack() as stack:
         packed_out = anaglyph_out = None
         if packed_path is not None:
-            packed_out = stack.enter_context(video_writer(packed_path, source.info.path, *packed_size, encode, output,
-                                                          packing=packed_layout, same_packing=packed_layout == source.layout))
+            packed_out = stack.enter_context(
+                video_writer(
+                    packed_path,
+                    source.info.path,
+                    *packed_size,
+                    encode,
+                    output,
+                    packing=packed_layout,
+                    same_packing=packed_layout == source.layout,
+                )
+            )
             result.outputs.append(packed_path)
         if anaglyph_path is not None:
             anaglyph_out = stack.enter_context(video_writer(anaglyph_path, source.info.path, n, h, encode, output))

@@ -51,11 +51,16 @@ def _histogram(histograms: np.ndarray, shot: dict) -> dict | None:
         return None
     counts = np.sum(histograms, axis=0).astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
     left = HISTOGRAM_EDGES_PCT[:-1].reshape(-1, HISTOGRAM_BAR_BINS)[:, 0]
-    shown = np.flatnonzero((left > shot["disp_p1_pct"] - HISTOGRAM_MARGIN_PCT) & (left < shot["disp_p99_pct"] + HISTOGRAM_MARGIN_PCT))
+    shown = np.flatnonzero(
+        (left > shot["disp_p1_pct"] - HISTOGRAM_MARGIN_PCT) & (left < shot["disp_p99_pct"] + HISTOGRAM_MARGIN_PCT)
+    )
     share = counts / max(1.0, counts.sum()) * 100
     step = float(HISTOGRAM_EDGES_PCT[HISTOGRAM_BAR_BINS] - HISTOGRAM_EDGES_PCT[0])
-    return {"start_pct": round(float(left[shown[0]]), 4), "step_pct": step,
-            "share_pct": [round(float(v), 3) for v in share[shown[0] : shown[-1] + 1]]}
+    return {
+        "start_pct": round(float(left[shown[0]]), 4),
+        "step_pct": step,
+        "share_pct": [round(float(v), 3) for v in share[shown[0] : shown[-1] + 1]],
+    }
 
 
 def _disparity_overlay(thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray) -> tuple[np.ndarray, float]:
@@ -93,26 +98,45 @@ def _shot_images(analysis: Analysis, shot: dict, report_dir: Path) -> tuple[dict
 def _meta(analysis: Analysis, title: str) -> dict:
     source, limits, display = analysis.source, analysis.limits, analysis.display
     verdicts = [s.verdict for s in analysis.shots]
-    budget = [f"{limits.rule}:"] + [f"{name} {value:.2f} %W" for name, value in
-                                   (("front", limits.front_max_pct), ("behind", limits.behind_max_pct), ("total", limits.total_max_pct))
-                                   if math.isfinite(value)] + [f"divergence at {display.divergence_pct:.2f} %W behind"]
+    budget = (
+        [f"{limits.rule}:"]
+        + [
+            f"{name} {value:.2f} %W"
+            for name, value in (
+                ("front", limits.front_max_pct),
+                ("behind", limits.behind_max_pct),
+                ("total", limits.total_max_pct),
+            )
+            if math.isfinite(value)
+        ]
+        + [f"divergence at {display.divergence_pct:.2f} %W behind"]
+    )
     deg = lambda pct: float(display.parallax_angle_deg(pct)) if math.isfinite(pct) else None  # noqa: E731
     notes = list(analysis.decode_errors) + [f"frames {a}–{b} could not be decoded" for a, b in analysis.missing_frames]
     search = analysis.search_range_px
     return {
-        "title": title, "input": str(source.info.path), "input_name": source.info.path.name,
-        "right": str(source.right_info.path) if source.right_info else None, "video": source.info.description,
-        "fps": source.info.fps, "frame_count": analysis.frame_count, "start_timecode": analysis.clock.timecode(0),
+        "title": title,
+        "input": str(source.info.path),
+        "input_name": source.info.path.name,
+        "right": str(source.right_info.path) if source.right_info else None,
+        "video": source.info.description,
+        "fps": source.info.fps,
+        "frame_count": analysis.frame_count,
+        "start_timecode": analysis.clock.timecode(0),
         "timecode_from_file": source.info.timecode is not None,
         "layout": f"{source.layout.name} ({source.layout.description}){', eyes swapped' if source.swap_eyes else ''}, "
-                  f"eye {source.eye_width_px}x{source.eye_height_px} px",
-        "layout_how": source.layout_reason, "display": display.describe(), "budget_text": " ".join(budget),
+        f"eye {source.eye_width_px}x{source.eye_height_px} px",
+        "layout_how": source.layout_reason,
+        "display": display.describe(),
+        "budget_text": " ".join(budget),
         "budget": {"front_max_pct": limits.front_max_pct, "behind_max_pct": limits.behind_max_pct},
-        "front_max_deg": deg(limits.front_max_pct), "behind_max_deg": -deg(-limits.behind_max_pct) if math.isfinite(limits.behind_max_pct) else None,
+        "front_max_deg": deg(limits.front_max_pct),
+        "behind_max_deg": -deg(-limits.behind_max_pct) if math.isfinite(limits.behind_max_pct) else None,
         "divergence_pct": display.divergence_pct,
         "matcher": f"{analysis.settings.matcher} at {analysis.settings.matching_width_px} px, search {search.min_px:+.0f}…{search.max_px:+.0f} px, "
-                   f"{analysis.settings.analysis_fps:g} analysed frames/s ({len(analysis.frames)} frames)",
-        "notes": notes, "counts": {v: verdicts.count(v) for v in VERDICTS},
+        f"{analysis.settings.analysis_fps:g} analysed frames/s ({len(analysis.frames)} frames)",
+        "notes": notes,
+        "counts": {v: verdicts.count(v) for v in VERDICTS},
     }
 
 
@@ -126,11 +150,20 @@ def _reposition_data(analysis: Analysis, plan, limits, title: str) -> tuple[dict
     shot_frames: dict[int, list[int]] = {}
     for i, shot in enumerate(plan.sample_shot):
         shot_frames.setdefault(int(shot), []).append(i)
-    data = {"title": title, "shot_frames": shot_frames, "frames": {
-        "frame": frames, "time_s": frames / plan.fps, "shift_pct": plan.shift_px[frames] * pct,
-        "disp_p1_pct_after": plan.lo_after_px * pct, "disp_p50_pct_after": plan.median_after_px * pct,
-        "disp_p99_pct_after": plan.hi_after_px * pct, "angle_p1_deg_after": angle(plan.lo_after_px * pct),
-        "angle_p99_deg_after": angle(plan.hi_after_px * pct)}}
+    data = {
+        "title": title,
+        "shot_frames": shot_frames,
+        "frames": {
+            "frame": frames,
+            "time_s": frames / plan.fps,
+            "shift_pct": plan.shift_px[frames] * pct,
+            "disp_p1_pct_after": plan.lo_after_px * pct,
+            "disp_p50_pct_after": plan.median_after_px * pct,
+            "disp_p99_pct_after": plan.hi_after_px * pct,
+            "angle_p1_deg_after": angle(plan.lo_after_px * pct),
+            "angle_p99_deg_after": angle(plan.hi_after_px * pct),
+        },
+    }
     return data, {row["shot"]: row for row in shot_rows(plan, limits)}
 
 
@@ -141,17 +174,23 @@ def report_page(data: dict) -> str:
     return template.replace("/*REPORT_DATA*/", payload, 1)
 
 
-def write_html_report(analysis: Analysis, report_dir: Path, title: str | None = None, plan=None, plan_limits=None) -> list[Path]:
+def write_html_report(
+    analysis: Analysis, report_dir: Path, title: str | None = None, plan=None, plan_limits=None
+) -> list[Path]:
     """report_dir/index.html and its thumbnails. With a reposition ``plan`` (and the recipe's limits),
     the shift over time and the before/after percentiles are added."""
-    title = title or f"{analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
+    title = (
+        title or f"{analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
+    )
     written: list[Path] = []
     shots = shot_records(analysis)
     for shot in shots:
         images, paths = _shot_images(analysis, shot, report_dir)
         histograms = analysis.frames.rows(shot["start_frame"], shot["end_frame"]).histograms
-        shot |= images | {"histogram": _histogram(histograms, shot),
-                          "worst_timecode": analysis.clock.timecode(shot["worst_frame"])}
+        shot |= images | {
+            "histogram": _histogram(histograms, shot),
+            "worst_timecode": analysis.clock.timecode(shot["worst_frame"]),
+        }
         written += paths
     frames = frame_columns(analysis)
     frames["angle_p50_deg"] = analysis.display.parallax_angle_deg(np.asarray(frames["disp_p50_pct"], dtype=np.float64))

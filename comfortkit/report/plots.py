@@ -29,7 +29,12 @@ FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
 MAX_LABELLED_SHOTS = 40
 """The depth script names its shots only up to this many (beyond, the labels would overlap)."""
-SHEET_AXES = ((0.045, 0.12, 0.26, 0.62), (0.35, 0.12, 0.27, 0.62), (0.625, 0.12, 0.008, 0.62), (0.715, 0.12, 0.275, 0.62))
+SHEET_AXES = (
+    (0.045, 0.12, 0.26, 0.62),
+    (0.35, 0.12, 0.27, 0.62),
+    (0.625, 0.12, 0.008, 0.62),
+    (0.715, 0.12, 0.275, 0.62),
+)
 """Shot-sheet boxes (figure fractions): histogram, worst frame, its colour bar, angle over time. Fixed
 rather than constrained layout, which took a third of a sheet's time."""
 CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
@@ -43,8 +48,12 @@ def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
     analysed value holds until the next one, the last one to ``end_s``."""
     t = np.append(time_s, end_s)
     p1, p50, p99 = (np.append(v, v[-1:]) for v in (np.asarray(p1_pct), np.asarray(p50_pct), np.asarray(p99_pct)))
-    ax.fill_between(t, np.maximum(p1, 0), np.maximum(p99, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front")
-    ax.fill_between(t, np.minimum(p1, 0), np.minimum(p99, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind")
+    ax.fill_between(
+        t, np.maximum(p1, 0), np.maximum(p99, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front"
+    )
+    ax.fill_between(
+        t, np.minimum(p1, 0), np.minimum(p99, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind"
+    )
     ax.step(t, p50, where="post", color="black", linewidth=1, label="median (p50)")
 
 
@@ -54,16 +63,35 @@ def _budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
     line = ax.axhline if horizontal else ax.axvline
     line(0.0, color="black", linewidth=0.8)
     if math.isfinite(limits.front_max_pct):
-        line(limits.front_max_pct, color=FRONT_COLOUR, linestyle="--", linewidth=1, label=f"{limits.rule} front {limits.front_max_pct:.2f} %W")
+        line(
+            limits.front_max_pct,
+            color=FRONT_COLOUR,
+            linestyle="--",
+            linewidth=1,
+            label=f"{limits.rule} front {limits.front_max_pct:.2f} %W",
+        )
     if math.isfinite(limits.behind_max_pct):
-        line(-limits.behind_max_pct, color=BEHIND_COLOUR, linestyle="--", linewidth=1, label=f"{limits.rule} behind {limits.behind_max_pct:.2f} %W")
-    line(-analysis.display.divergence_pct, color="purple", linestyle=":", linewidth=1,
-         label=f"divergence {analysis.display.divergence_pct:.2f} %W")
+        line(
+            -limits.behind_max_pct,
+            color=BEHIND_COLOUR,
+            linestyle="--",
+            linewidth=1,
+            label=f"{limits.rule} behind {limits.behind_max_pct:.2f} %W",
+        )
+    line(
+        -analysis.display.divergence_pct,
+        color="purple",
+        linestyle=":",
+        linewidth=1,
+        label=f"divergence {analysis.display.divergence_pct:.2f} %W",
+    )
 
 
 def _save(figure, path: Path) -> Path:
     with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=110, format="png", pil_kwargs={"compress_level": 1})  # 3x faster than level 6, ~15 % larger
+        figure.savefig(
+            temporary, dpi=110, format="png", pil_kwargs={"compress_level": 1}
+        )  # 3x faster than level 6, ~15 % larger
     plt.close(figure)
     return path
 
@@ -76,10 +104,14 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     figure, ax = plt.subplots(figsize=(12, 4.5), layout="constrained")
     draw_depth_band(ax, table.time_s, table.disp_p1_pct, table.disp_p50_pct, table.disp_p99_pct, end_s)
     for n, (first, last) in enumerate(analysis.missing_frames):
-        ax.axvspan(first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable")
+        ax.axvspan(
+            first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable"
+        )
     _budget_lines(ax, analysis)
     shots = analysis.shots
-    ax.vlines([s.start_frame / fps for s in shots[1:]], 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8)
+    ax.vlines(
+        [s.start_frame / fps for s in shots[1:]], 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8
+    )
     for verdict, colour in VERDICT_COLOURS.items():  # one collection per verdict: fast for thousands of shots
         spans = [(s.start_s, s.end_s - s.start_s) for s in shots if s.verdict == verdict]
         if spans:
@@ -91,7 +123,9 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     ax.set_xlim(0, end_s)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
-    ax.set_title(f"Depth script (strips: shot verdict, then QC verdict, ok/warn/fail): {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}")
+    ax.set_title(
+        f"Depth script (strips: shot verdict, then QC verdict, ok/warn/fail): {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
+    )
     ax.legend(loc="lower left", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
     draw_qc_strip(ax, analysis)
@@ -108,7 +142,11 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
         # Pool the 0.02 %W bins into 0.1 %W bars for readability.
         coarse = counts.reshape(-1, 5).sum(axis=1)
         x = centres.reshape(-1, 5).mean(axis=1)
-        shown = (x > shot.disp_p1_pct - 1.5) & (x < shot.disp_p99_pct + 1.5) if math.isfinite(shot.disp_p1_pct) else coarse > 0
+        shown = (
+            (x > shot.disp_p1_pct - 1.5) & (x < shot.disp_p99_pct + 1.5)
+            if math.isfinite(shot.disp_p1_pct)
+            else coarse > 0
+        )
         share = coarse / max(1.0, coarse.sum()) * 100
         hist_ax.bar(x[shown], share[shown], width=0.1, color=np.where(x[shown] > 0, FRONT_COLOUR, BEHIND_COLOUR))
     _budget_lines(hist_ax, analysis, horizontal=False)
@@ -131,7 +169,9 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
         image_ax.imshow(thumbnail)
         finite = np.abs(disparity[np.isfinite(disparity)])
         limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
-        overlay = image_ax.imshow(np.ma.masked_invalid(disparity), cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), alpha=0.6)
+        overlay = image_ax.imshow(
+            np.ma.masked_invalid(disparity), cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), alpha=0.6
+        )
         figure.colorbar(overlay, cax=colour_ax, label="disparity (%W)")
     else:
         colour_ax.axis("off")
@@ -171,12 +211,22 @@ def _contact_tile(analysis: Analysis, shot: ShotScore, width: int, height: int) 
     colour = tuple(int(VERDICT_COLOURS[shot.verdict][i : i + 2], 16) for i in (1, 3, 5))
     tile[:caption_px] = colour
     extremes = f" {shot.disp_p1_pct:+.1f}..{shot.disp_p99_pct:+.1f}%W" if math.isfinite(shot.disp_p1_pct) else ""
-    cv2.putText(tile, f"{shot.shot} {shot.verdict.upper()}{extremes}", (4, caption_px - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.putText(
+        tile,
+        f"{shot.shot} {shot.verdict.upper()}{extremes}",
+        (4, caption_px - 6),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.45,
+        (255, 255, 255),
+        1,
+        cv2.LINE_AA,
+    )
     return tile
 
 
-def contact_sheets(analysis: Analysis, report_dir: Path, columns: int = CONTACT_COLUMNS, rows: int = CONTACT_ROWS) -> list[Path]:
+def contact_sheets(
+    analysis: Analysis, report_dir: Path, columns: int = CONTACT_COLUMNS, rows: int = CONTACT_ROWS
+) -> list[Path]:
     """Every shot's worst frame as a thumbnail with shot number, verdict colour and p1..p99 (%W), in
     pages of ``columns`` x ``rows``: contact_sheet.png, then contact_sheet_2.png, ..."""
     import cv2

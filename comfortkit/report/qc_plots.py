@@ -14,9 +14,12 @@ from comfortkit.comfort.scoring import ShotScore, worst_verdict
 from comfortkit.pipeline import Analysis
 from comfortkit.qc.verdicts import is_qc_reason
 
+
 def qc_verdict(shot: ShotScore) -> str:
     """The worst verdict among a shot's QC reasons ('ok' when none warns or fails)."""
-    return worst_verdict(r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r) and not r.startswith("not measured"))
+    return worst_verdict(
+        r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r) and not r.startswith("not measured")
+    )
 
 
 def sheet_figure(analysis: Analysis, depth_boxes, depth_height_in: float = 4.2, qc_height_in: float = 3.4):
@@ -27,8 +30,10 @@ def sheet_figure(analysis: Analysis, depth_boxes, depth_height_in: float = 4.2, 
     extra = qc_height_in if analysis.qc_shots else 0.0
     height = depth_height_in + extra
     figure = plt.figure(figsize=(15, height))
-    axes = [figure.add_axes((left, (bottom * depth_height_in + extra) / height, width, box_h * depth_height_in / height))
-            for left, bottom, width, box_h in depth_boxes]
+    axes = [
+        figure.add_axes((left, (bottom * depth_height_in + extra) / height, width, box_h * depth_height_in / height))
+        for left, bottom, width, box_h in depth_boxes
+    ]
     if not analysis.qc_shots:
         return figure, axes, None
     cell = figure.add_gridspec(1, 1, left=0.045, right=0.99, bottom=0.35 / height, top=(extra - 0.45) / height)[0]
@@ -57,15 +62,21 @@ def draw_qc_panel(figure, grid_cell, analysis: Analysis, shot: ShotScore) -> Non
     if preview is not None:
         row = {name: values[worst] for name, values in frames.columns.items()}
         magnified = _vector_field(image_ax, preview[0], row, analysis.source.eye_height_px)
-        image_ax.set_title(f"vertical disparity (arrows x{magnified:.0f}), frame {row['frame']}: {row['vertical_px']:+.2f} px, "
-                           f"roll {row['roll_deg']:+.2f}°, scale {row['scale_pct']:+.2f} %", fontsize=7)
+        image_ax.set_title(
+            f"vertical disparity (arrows x{magnified:.0f}), frame {row['frame']}: {row['vertical_px']:+.2f} px, "
+            f"roll {row['roll_deg']:+.2f}°, scale {row['scale_pct']:+.2f} %",
+            fontsize=7,
+        )
     else:
         image_ax.set_title("geometry not measured", fontsize=8)
     image_ax.axis("off")
     if len(frames):
         times = frames.frame / analysis.source.info.fps
-        for name, label, colour in (("vertical_px", "vertical (px)", "#9467bd"), ("roll_deg", "roll (deg)", "#8c564b"),
-                                    ("scale_pct", "scale (%)", "#e377c2")):
+        for name, label, colour in (
+            ("vertical_px", "vertical (px)", "#9467bd"),
+            ("roll_deg", "roll (deg)", "#8c564b"),
+            ("scale_pct", "scale (%)", "#e377c2"),
+        ):
             time_ax.plot(times, frames.columns[name], marker=".", color=colour, label=label)
         time_ax.plot(times, (frames.luma_ratio - 1) * 100, marker=".", color="#7f7f7f", label="luma ratio − 1 (%)")
         time_ax.axhline(0, color="black", linewidth=0.8)
@@ -82,11 +93,22 @@ def _vector_field(ax, thumbnail: np.ndarray, qc: dict[str, float], eye_height_px
     height, width = thumbnail.shape[:2]
     x, y = np.meshgrid(np.linspace(0.08, 0.92, 9) * width, np.linspace(0.1, 0.9, 6) * height)
     cx, cy = (width - 1) / 2, (height - 1) / 2
-    theta, magnification = math.radians(qc['roll_deg']), 1 + qc['scale_pct'] / 100
+    theta, magnification = math.radians(qc["roll_deg"]), 1 + qc["scale_pct"] / 100
     to_thumb = height / eye_height_px
     # vertical shift (thumbnail px) of the right eye at each grid point, from the fitted terms
-    shift = ((magnification * (-math.sin(theta) * (x - cx) + math.cos(theta) * (y - cy)) - (y - cy))
-             + (qc['vertical_px'] + qc['keystone'] * ((x - cx) / (width / 2)) * ((y - cy) / (height / 2))) * to_thumb)
+    shift = (magnification * (-math.sin(theta) * (x - cx) + math.cos(theta) * (y - cy)) - (y - cy)) + (
+        qc["vertical_px"] + qc["keystone"] * ((x - cx) / (width / 2)) * ((y - cy) / (height / 2))
+    ) * to_thumb
     largest = max(1e-6, float(np.abs(shift).max()))
-    ax.quiver(x, y, np.zeros_like(shift), shift, angles="xy", scale_units="xy", scale=largest / (height / 8), color="yellow", width=0.004)
+    ax.quiver(
+        x,
+        y,
+        np.zeros_like(shift),
+        shift,
+        angles="xy",
+        scale_units="xy",
+        scale=largest / (height / 8),
+        color="yellow",
+        width=0.004,
+    )
     return height / 8 / largest

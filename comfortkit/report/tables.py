@@ -16,9 +16,10 @@ from comfortkit import __version__
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
 from comfortkit.geometry import HeadsetDisplay
 from comfortkit.pipeline import Analysis
-from comfortkit.qc.shot import COLUMNS as QC_COLUMNS, ShotQC
+from comfortkit.qc.shot import COLUMNS as QC_COLUMNS
 from comfortkit.qc.verdicts import qc_terms
 from comfortkit.writing import write_text_atomic
+
 
 def _number(value) -> str:
     if isinstance(value, (float, np.floating)):
@@ -41,7 +42,7 @@ def frame_columns(analysis: Analysis) -> dict[str, list]:
     table = analysis.frames
     columns = {s.name: list(table.columns[s.name]) for s in table.statistics()}
     bands = _latitude_bands(analysis)  # equirectangular input: per-latitude p1/p99 (%W)
-    for name in (bands[0] if bands else ()):
+    for name in bands[0] if bands else ():
         columns[name] = [band[name] for band in bands]
     return columns
 
@@ -75,9 +76,12 @@ def _latitude_summary(analysis: Analysis) -> dict | None:
     bands = _latitude_bands(analysis)
     if not bands:
         return None
-    out = {"handling": "disparity scaled by cos(latitude) (true angle at every latitude); rows beyond "
-                       f"±{POLE_MASK_LATITUDE_DEG:g}° masked out of every statistic but these bands",
-           "pole_mask_latitude_deg": POLE_MASK_LATITUDE_DEG, "bands": []}
+    out = {
+        "handling": "disparity scaled by cos(latitude) (true angle at every latitude); rows beyond "
+        f"±{POLE_MASK_LATITUDE_DEG:g}° masked out of every statistic but these bands",
+        "pole_mask_latitude_deg": POLE_MASK_LATITUDE_DEG,
+        "bands": [],
+    }
     for south, north in LATITUDE_BANDS_DEG:
         name = band_name(south, north)
         row = {"south_deg": south, "north_deg": north}
@@ -85,8 +89,13 @@ def _latitude_summary(analysis: Analysis) -> dict | None:
             values = np.array([b[f"lat_{name}_p{p}_pct"] for b in bands])
             median = float(np.nanmedian(values)) if np.isfinite(values).any() else None
             row[f"median_p{p}_pct"] = median
-            row[f"median_p{p}_deg"] = None if median is None else float(analysis.display.parallax_angle_deg(median)) \
-                if isinstance(analysis.display, HeadsetDisplay) else None
+            row[f"median_p{p}_deg"] = (
+                None
+                if median is None
+                else float(analysis.display.parallax_angle_deg(median))
+                if isinstance(analysis.display, HeadsetDisplay)
+                else None
+            )
         out["bands"].append(row)
     return out
 
@@ -101,8 +110,10 @@ def shot_records(analysis: Analysis) -> list[dict]:
     The one source of shots.csv and the HTML report.
     """
     clock = analysis.clock
-    return [asdict(s) | {"start_timecode": clock.timecode(s.start_frame), "end_timecode": clock.timecode(s.end_frame)}
-            for s in analysis.shots]
+    return [
+        asdict(s) | {"start_timecode": clock.timecode(s.start_frame), "end_timecode": clock.timecode(s.end_frame)}
+        for s in analysis.shots
+    ]
 
 
 def shots_csv(analysis: Analysis) -> str:
@@ -112,8 +123,10 @@ def shots_csv(analysis: Analysis) -> str:
     if not analysis.qc_shots:
         return csv_text(SHOT_COLUMNS, rows)
     cell = lambda v: "" if v is None else str(v).lower() if isinstance(v, bool) else v  # noqa: E731
-    rows = [row + [cell(getattr(q, c)) for c in QC_COLUMNS] + [qc_terms(r["reasons"])]
-            for row, r, q in zip(rows, records, analysis.qc_shots)]
+    rows = [
+        row + [cell(getattr(q, c)) for c in QC_COLUMNS] + [qc_terms(r["reasons"])]
+        for row, r, q in zip(rows, records, analysis.qc_shots)
+    ]
     return csv_text(SHOT_COLUMNS + QC_COLUMNS + ["qc_terms"], rows)
 
 
@@ -129,17 +142,33 @@ def summary(analysis: Analysis) -> dict:
     return {
         "input": str(source.info.path),
         "right": str(source.right_info.path) if source.right_info else None,
-        "video": {"frame_width_px": source.info.frame_width, "frame_height_px": source.info.frame_height,
-                  "fps": source.info.fps, "frame_count": analysis.frame_count, "codec": source.info.codec,
-                  "start_timecode": analysis.clock.timecode(0), "timecode_from_file": source.info.timecode is not None},
-        "layout": {"name": source.layout.name, "description": source.layout.description, "how": source.layout_reason,
-                   "swap_eyes": source.swap_eyes, "eye_width_px": source.eye_width_px, "eye_height_px": source.eye_height_px}
-                  | source.format_details(),
+        "video": {
+            "frame_width_px": source.info.frame_width,
+            "frame_height_px": source.info.frame_height,
+            "fps": source.info.fps,
+            "frame_count": analysis.frame_count,
+            "codec": source.info.codec,
+            "start_timecode": analysis.clock.timecode(0),
+            "timecode_from_file": source.info.timecode is not None,
+        },
+        "layout": {
+            "name": source.layout.name,
+            "description": source.layout.description,
+            "how": source.layout_reason,
+            "swap_eyes": source.swap_eyes,
+            "eye_width_px": source.eye_width_px,
+            "eye_height_px": source.eye_height_px,
+        }
+        | source.format_details(),
         "warnings": list(source.warnings) + analysis.warnings,  # the reader's, then the analysis's (cut list)
         "display": asdict(analysis.display) | {"divergence_pct": analysis.display.divergence_pct},
         "budget": {k: clean(v) for k, v in asdict(analysis.limits).items()},
-        "matcher": {"name": settings.matcher, "matching_width_px": settings.matching_width_px,
-                    "search_min_px": analysis.search_range_px.min_px, "search_max_px": analysis.search_range_px.max_px},
+        "matcher": {
+            "name": settings.matcher,
+            "matching_width_px": settings.matching_width_px,
+            "search_min_px": analysis.search_range_px.min_px,
+            "search_max_px": analysis.search_range_px.max_px,
+        },
         "analysis_fps": settings.analysis_fps,
         "analysed_frames": len(analysis.frames),
         "decode_errors": analysis.decode_errors,
@@ -149,10 +178,20 @@ def summary(analysis: Analysis) -> dict:
         "shots": [{k: clean(v) for k, v in asdict(s).items()} for s in analysis.shots],
         "as_shown_after_disparity_adjustment": _as_shown(analysis),
         "latitude": _latitude_summary(analysis),
-        "qc": {"limits": asdict(settings.qc_limits), "eye_height_px": source.eye_height_px,
-               "shots": [{k: clean(v) for k, v in asdict(q).items()} for q in analysis.qc_shots]} if settings.qc else None,
-        "versions": {"comfortkit": __version__, "python": platform.python_version(), "numpy": np.__version__,
-                     "opencv": cv2.__version__, "av": av.__version__},
+        "qc": {
+            "limits": asdict(settings.qc_limits),
+            "eye_height_px": source.eye_height_px,
+            "shots": [{k: clean(v) for k, v in asdict(q).items()} for q in analysis.qc_shots],
+        }
+        if settings.qc
+        else None,
+        "versions": {
+            "comfortkit": __version__,
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "opencv": cv2.__version__,
+            "av": av.__version__,
+        },
     }
 
 
@@ -166,10 +205,16 @@ def _as_shown(analysis: Analysis) -> list[dict] | None:
     rows = []
     for shot in analysis.shots:
         p1, p99 = (float(v) for v in source.spatial.shown_disparity_pct([shot.disp_p1_pct, shot.disp_p99_pct]))
-        values = {"disp_p1_pct": p1, "disp_p99_pct": p99, "angle_p1_deg": float(analysis.display.parallax_angle_deg(p1)),
-                  "angle_p99_deg": float(analysis.display.parallax_angle_deg(p99))}
-        rows.append({"shot": shot.shot, "adjustment_pct": source.spatial.horizontal_disparity_adjustment_pct}
-                    | {k: v if math.isfinite(v) else None for k, v in values.items()})
+        values = {
+            "disp_p1_pct": p1,
+            "disp_p99_pct": p99,
+            "angle_p1_deg": float(analysis.display.parallax_angle_deg(p1)),
+            "angle_p99_deg": float(analysis.display.parallax_angle_deg(p99)),
+        }
+        rows.append(
+            {"shot": shot.shot, "adjustment_pct": source.spatial.horizontal_disparity_adjustment_pct}
+            | {k: v if math.isfinite(v) else None for k, v in values.items()}
+        )
     return rows
 
 
