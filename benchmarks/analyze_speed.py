@@ -129,7 +129,10 @@ def main() -> None:
         "realtime_factor": round(duration_s / analyze_s, 2),
         "decode_fps": round(frames / decode_s, 1),
         "analyze_fps": round(frames / analyze_s, 1),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU",
+        "machine": (
+            f"{platform.machine()}, {os.cpu_count()} cores, "
+            f"{platform.python_implementation()} {platform.python_version()}, no GPU"
+        ),
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "analyze_speed.json").write_text(json.dumps(numbers, indent=2) + "\n")
@@ -139,7 +142,8 @@ def main() -> None:
         f"Clip: {numbers['clip']}, {width}x{height} half-SBS H.264, {frames} frames ({duration_s:.1f} s at 24 fps), "
         f"{numbers['bitrate_mbps']} Mbit/s with film grain; {numbers['shots_found']} shots found (4 rendered).",
         f"Settings: defaults (matcher {settings.matcher}, {settings.analysis_fps:g} analysed frames/s, matching width "
-        f"{settings.matching_width_px} px; {numbers['analysed_frames']} frames matched). Machine: {numbers['machine']}.",
+        f"{settings.matching_width_px} px; {numbers['analysed_frames']} frames matched). "
+        f"Machine: {numbers['machine']}.",
         "",
         "| step | seconds | frames/s |",
         "|---|---|---|",

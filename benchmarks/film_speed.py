@@ -176,7 +176,8 @@ def accuracy_by_width(widths: list[int], out: Path) -> None:
     lines = [
         "# Matching width vs accuracy (benchmarks/film_speed.py --widths)",
         "",
-        "Ground-truth clip of tests/test_analyze_accuracy.py (tsukuba, venus drifting, teddy; 960x540 half-SBS, 8 analysed "
+        "Ground-truth clip of tests/test_analyze_accuracy.py (tsukuba, venus drifting, teddy; "
+        "960x540 half-SBS, 8 analysed "
         f"frames/s). Median |measured - true| in %W. Load average before: {load()}.",
         "",
         "| width px | p1 all | p1 per shot | p99 all | p99 per shot | cuts | analyse s |",
@@ -231,7 +232,10 @@ def main() -> None:
         "report_ms_per_shot": round(per_shot_ms, 1),
         "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3),
         "sheets": args.sheets or "default",
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}, no GPU",
+        "machine": (
+            f"{platform.machine()}, {os.cpu_count()} cores, "
+            f"{platform.python_implementation()} {platform.python_version()}, no GPU"
+        ),
     }
     name = "film_speed.quick" if args.quick else "film_speed"
     args.out.mkdir(parents=True, exist_ok=True)
@@ -244,18 +248,22 @@ def main() -> None:
         f"1920x1080 half-SBS H.264 with film grain, 24 fps. Machine: {numbers['machine']}; shared with other jobs: "
         "load average (1/5/15 min) before and after each film is listed.",
         "",
-        "| film | frames | shots (flagged) | Mbit/s | decode to RGB s | analyze s | analyze / decode | real time | rerun (full cache) s | report PNGs | peak RSS MiB | load before → after |",
+        "| film | frames | shots (flagged) | Mbit/s | decode to RGB s | analyze s | analyze / decode | real time | "
+        "rerun (full cache) s | report PNGs | peak RSS MiB | load before → after |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | {r['bitrate_mbps']} | "
-            f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | **{r['realtime_factor']}x** | "
+            f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | "
+            f"{r['bitrate_mbps']} | "
+            f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
+            f"**{r['realtime_factor']}x** | "
             f"{r['rerun_s']} | {r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |"
         )
     lines += [
         "",
-        f"- report growth: **{per_shot_ms:.1f} ms per shot** (rerun with a full cache, long minus short, per extra shot; target <= 20)",
+        f"- report growth: **{per_shot_ms:.1f} ms per shot** "
+        "(rerun with a full cache, long minus short, per extra shot; target <= 20)",
         f"- peak RSS long / short: **{numbers['rss_long_over_short']}** (target <= 1.10)",
         "- targets: analyze / decode <= 1.5 and >= 10x real time",
         "",

@@ -215,12 +215,16 @@ def main() -> None:
     lines = [
         "# Re-render speed",
         "",
-        f"Clip: the first {count} frames of `{args.video.name}` ({original.info.description}), layout {source.layout.name} "
+        f"Clip: the first {count} frames of `{args.video.name}` ({original.info.description}), "
+        f"layout {source.layout.name} "
         f"(eye {source.eye_width_px}x{source.eye_height_px}). Encoder libx264 crf {args.crf}, yuv420p.",
-        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores, Python {sys.version.split()[0]}, "
-        f"PyAV {av.__version__}, OpenCV {cv2.__version__}; load average (1 / 5 min) {load_before[0]:.1f} / {load_before[1]:.1f} "
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores, "
+        f"Python {sys.version.split()[0]}, "
+        f"PyAV {av.__version__}, OpenCV {cv2.__version__}; "
+        f"load average (1 / 5 min) {load_before[0]:.1f} / {load_before[1]:.1f} "
         f"at the start, {load[0]:.1f} / {load[1]:.1f} at the end "
-        f"(other sessions share the cores: every time is the best of {REPEATS} interleaved runs, every ratio from the same run).",
+        f"(other sessions share the cores: every time is the best of {REPEATS} interleaved runs, "
+        "every ratio from the same run).",
         "Command: `python benchmarks/render_speed.py" + ("" if args.video == DEFAULT_CLIP else f" {args.video}") + "`",
         "",
         "## Re-render throughput vs encode-only (decode, pack, encode; same settings, same run)",
@@ -237,7 +241,8 @@ def main() -> None:
         "",
         "| | ours (s) | FFmpeg (s) | ratio |",
         "|---|---|---|---|",
-        f"| decode to RGB + convert, whole clip | {ours_total:.2f} | {ffmpeg_arcd:.2f} | {ours_total / ffmpeg_arcd:.2f}x |",
+        f"| decode to RGB + convert, whole clip | {ours_total:.2f} | {ffmpeg_arcd:.2f} | "
+        f"{ours_total / ffmpeg_arcd:.2f}x |",
         f"| conversion alone (FFmpeg: with filter − `format=rgb24` only) | {ours_convert:.2f} | {ffmpeg_convert:.2f} | "
         f"{ours_convert / ffmpeg_convert:.1f}x |",
         f"| conversion per frame (ms) | {1000 * ours_convert / count:.1f} | {1000 * ffmpeg_convert / count:.1f} | |",

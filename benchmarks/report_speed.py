@@ -109,7 +109,8 @@ def main() -> None:
         "# report/index.html in headless Chromium",
         "",
         f"{record['machine']}, {chromium_version}, load average after the run {' '.join(load)} (shared machine).",
-        "Median of the repeats (min–max); load = navigation's load event, script = the page's own JS, sort = two clicks on p99.",
+        "Median of the repeats (min–max); load = navigation's load event, script = the page's own JS, "
+        "sort = two clicks on p99.",
         "",
         "| shots | page size | load (ms) | script (ms) | sort twice (ms) | console errors |",
         "|---|---|---|---|---|---|",

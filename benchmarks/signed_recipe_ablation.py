@@ -160,7 +160,10 @@ def summary(result: dict, steps: int, wall_s: float) -> dict:
             "steps": steps,
             "train_seconds": result["seconds"],
             "wall_seconds": wall_s,
-            "machine": f"{multiprocessing.cpu_count()}-core CPU ({platform.processor() or platform.machine()}), torch CPU, no GPU",
+            "machine": (
+                f"{multiprocessing.cpu_count()}-core CPU ({platform.processor() or platform.machine()}), "
+                "torch CPU, no GPU"
+            ),
             "per_delta": {v: {str(d): row for d, row in rows.items()} for v, rows in epe.items()},
         }
     )

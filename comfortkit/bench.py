@@ -346,7 +346,9 @@ def plot_epe(report: BenchReport, path: str | Path) -> None:
 
 
 def write_json(report: BenchReport, path: str | Path) -> None:
-    """The report as JSON: settings, machine, ``results`` (one object per matcher, pair, Δ; NaN as null), ``default_matcher``."""
+    """The report as JSON: settings, machine, ``results`` (one object per matcher, pair, Δ; NaN as null),
+    ``default_matcher``.
+    """
     payload = {
         "width_px": report.width_px,
         "search_range_px": list(report.search_range_px),

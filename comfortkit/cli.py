@@ -29,7 +29,10 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
-    help="Measure and fix the viewing comfort of stereoscopic 3D video. Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width.",
+    help=(
+        "Measure and fix the viewing comfort of stereoscopic 3D video. "
+        "Disparity d = x_L - x_R (+ in front of the screen), in %W of the per-eye width."
+    ),
 )
 app.command("analyze")(analyze)
 app.command("reposition")(reposition)
@@ -84,7 +87,8 @@ def main() -> None:
         if os.environ.get("COMFORTKIT_DEBUG"):  # a bug: still one sentence, the traceback on request
             raise
         console.print(
-            f"[bold red]internal error:[/] {type(error).__name__}: {escape(str(error))} (set COMFORTKIT_DEBUG=1 for the traceback, and please report it)",
+            f"[bold red]internal error:[/] {type(error).__name__}: {escape(str(error))} "
+            "(set COMFORTKIT_DEBUG=1 for the traceback, and please report it)",
             highlight=False,
         )
         sys.exit(1)

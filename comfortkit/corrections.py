@@ -1,4 +1,5 @@
-"""Per-shot corrections of the right eye, planned from the analysis' QC (``Analysis.qc_shots``) for `comfort reposition`.
+"""Per-shot corrections of the right eye, planned from the analysis' QC (``Analysis.qc_shots``) for `comfort
+reposition`.
 
 Each correction is **constant per shot**, from the shot's pooled measure (the median over its
 analysed frames, qc/shot.py), not a per-frame trajectory: rig errors (height, roll, zoom, a

@@ -45,7 +45,9 @@ def right_view_x(disparity_px: np.ndarray) -> np.ndarray:
 
 
 def lands_in_right_view(disparity_px: np.ndarray) -> np.ndarray:
-    """Left pixels whose match ``x - d`` lies inside the right view, 0 <= x - d <= W - 1 (bool HxW; False where d is NaN)."""
+    """Left pixels whose match ``x - d`` lies inside the right view, 0 <= x - d <= W - 1 (bool HxW; False where d is
+    NaN).
+    """
     with np.errstate(invalid="ignore"):
         x_right = right_view_x(disparity_px)
         return (x_right >= 0) & (x_right <= disparity_px.shape[1] - 1)

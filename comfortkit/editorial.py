@@ -80,14 +80,16 @@ def read_edit_cuts(path: str | Path, clock: Clock) -> list[int]:
                 f"The edit '{path}' starts at {first} and its last event starts before the file's start timecode "
                 f"{clock.timecode(0)}: is it the edit of another file?"
             )
-    else:  # the file has no timecode, or the edit no record start (FCP X XML through its adapter): the edit starts at frame 0
+    else:  # no timecode, or the edit has no record start (FCP X XML through its adapter): the edit starts at frame 0
         origin_s = min(starts_s)
     frames = sorted({int(round((s - origin_s) * clock.fps)) for s in starts_s})
     return [f for f in frames if f > 0]
 
 
 def _record_start_s(timeline, track, item) -> float:
-    """Where ``item`` starts on the edit's record timecode (s): the timeline's start + its place on the trimmed track."""
+    """Where ``item`` starts on the edit's record timecode (s): the timeline's start + its place on the trimmed
+    track.
+    """
     start = item.range_in_parent().start_time
     if track.source_range is not None:
         start = start - track.source_range.start_time

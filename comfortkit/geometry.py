@@ -197,7 +197,9 @@ class HeadsetDisplay(Display):
         return 2.0 * math.atan(self.eye_separation_m / (2.0 * self.viewing_distance_m))
 
     def perceived_distance_m(self, disparity_pct):
-        """Distance (m) at which the eyes converge: ``Z = e / (2 tan(θ/2))``, ``θ = θ_F + η``; inf at or past divergence."""
+        """Distance (m) at which the eyes converge: ``Z = e / (2 tan(θ/2))``, ``θ = θ_F + η``; inf at or past
+        divergence.
+        """
         theta = self._focal_vergence_rad + np.radians(self.parallax_angle_deg(disparity_pct))
         with np.errstate(divide="ignore"):
             return np.where(theta > 0, self.eye_separation_m / (2.0 * np.tan(np.maximum(theta, 1e-12) / 2.0)), np.inf)

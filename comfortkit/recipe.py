@@ -1,4 +1,5 @@
-"""Recipes: a display, a comfort budget, a placement goal, optimiser, render settings and eye corrections, in one TOML file.
+"""Recipes: a display, a comfort budget, a placement goal, optimiser, render settings and eye corrections, in one TOML
+file.
 
 Shipped recipes live in ``recipes/*.toml`` (installed as ``comfortkit/recipes`` package data, found
 beside the package in a checkout). Every key is checked against :data:`SCHEMA`: a wrong

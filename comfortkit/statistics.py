@@ -25,7 +25,9 @@ class Statistic:
 
     name: str
     unit: str
-    """``frame``, ``s``, ``%W``, ``deg``, ``px``, ``pct``, ``share`` (0..1), ``ratio``, ``delta_e``, ``count`` or ``text``."""
+    """``frame``, ``s``, ``%W``, ``deg``, ``px``, ``pct``, ``share`` (0..1), ``ratio``, ``delta_e``, ``count`` or
+    ``text``.
+    """
     source: str
     pool: str | None = None
     percentile: float | None = None

@@ -21,7 +21,9 @@ def is_drop_frame_rate(fps: float) -> bool:
 
 @dataclass(frozen=True)
 class Clock:
-    """Frame index (0 = the file's first frame) ↔ timecode. ``start_frames``: the start timecode in frames at ``fps``."""
+    """Frame index (0 = the file's first frame) ↔ timecode. ``start_frames``: the start timecode in frames at
+    ``fps``.
+    """
 
     fps: float
     start_frames: int = 0

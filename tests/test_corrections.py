@@ -1,4 +1,5 @@
-"""`comfort reposition` with eye corrections: a clip with known rig, grading, order and timing errors, repositioned and re-analysed.
+"""`comfort reposition` with eye corrections: a clip with known rig, grading, order and timing errors, repositioned and
+re-analysed.
 
 Re-analysing the output with every correction on shows the errors gone (vertical <= 0.3 px,
 roll <= 0.05 deg, scale <= 0.2 %, luma ratio within 0.01, eyes in order, no delay) while the

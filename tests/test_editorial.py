@@ -1,4 +1,6 @@
-"""The edit suite's language: cuts from EDL / FCP XML / FCP X XML / OTIO files, shots and markers back, timecode columns."""
+"""The edit suite's language: cuts from EDL / FCP XML / FCP X XML / OTIO files, shots and markers back, timecode
+columns.
+"""
 
 from __future__ import annotations
 

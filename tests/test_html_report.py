@@ -1,4 +1,6 @@
-"""report/index.html in a real browser: headless Chromium loads it from disk; rows, sorting, filters, hover, console, pixels."""
+"""report/index.html in a real browser: headless Chromium loads it from disk; rows, sorting, filters, hover, console,
+pixels.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +31,9 @@ MIXED_SHOTS = [
         ("tsukuba", 7.0),
     ]
 ]
-"""Eight short shots at a 320-px eye width: some within Sky's limits but for window violations (warn), some far outside (fail)."""
+"""Eight short shots at a 320-px eye width: some within Sky's limits but for window violations (warn), some far outside
+(fail).
+"""
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +83,8 @@ def open_page(driver, page) -> float:
 
 def shown_shots(driver) -> list[int]:
     return driver.execute_script(
-        "return [...document.querySelectorAll('#shot-table tbody tr')].filter(r => !r.hidden).map(r => +r.dataset.shot);"
+        "return [...document.querySelectorAll('#shot-table tbody tr')]"
+        ".filter(r => !r.hidden).map(r => +r.dataset.shot);"
     )
 
 

@@ -126,7 +126,8 @@ def test_mask_of_another_size_is_a_user_error(tmp_path):
 def test_manifest_with_a_non_numeric_scale_is_a_user_error(tmp_path):
     venus = SHIPPED / "venus"
     (tmp_path / "pairs.csv").write_text(
-        f"name,left,right,disparity,scale\nv,{venus / 'left.png'},{venus / 'right.png'},{venus / 'disp_left_x8.pgm'},eight\n"
+        f"name,left,right,disparity,scale\nv,{venus / 'left.png'},{venus / 'right.png'},"
+        f"{venus / 'disp_left_x8.pgm'},eight\n"
     )
     with pytest.raises(UserError, match="line 2"):
         load_manifest(tmp_path / "pairs.csv")

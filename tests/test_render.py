@@ -17,15 +17,16 @@ def textured_pair(disparity_px: float, width: int = N, height: int = H, seed: in
     """A band-limited random texture and the same texture moved left by ``disparity_px`` (d = x_L - x_R)."""
     rng = np.random.default_rng(seed)
     base = cv2.GaussianBlur(rng.uniform(0, 255, (height, width + 64, 3)).astype(np.float32), (0, 0), 2.0)
-    move = (
-        lambda x: cv2.warpAffine(
+
+    def move(x):
+        return cv2.warpAffine(
             base,
             np.float32([[1, 0, x], [0, 1, 0]]),
-            (width + 64, height),  # noqa: E731
+            (width + 64, height),
             flags=cv2.INTER_CUBIC,
             borderMode=cv2.BORDER_REFLECT,
         )[:, 32 : 32 + width]
-    )
+
     return np.clip(move(0.0), 0, 255).astype(np.uint8), np.clip(move(-disparity_px), 0, 255).astype(np.uint8)
 
 

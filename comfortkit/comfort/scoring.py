@@ -108,7 +108,8 @@ def score_shot(
     if p1 < -display.divergence_pct:
         flag(
             "fail",
-            f"divergence: behind {-p1:.2f} %W exceeds the eye separation ({display.divergence_pct:.2f} %W on {display.name})",
+            f"divergence: behind {-p1:.2f} %W exceeds the eye separation "
+            f"({display.divergence_pct:.2f} %W on {display.name})",
         )
     _check_side(
         flag, limits, "front", p99, list(frames.disp_p99_pct[usable]), limits.front_max_pct, limits.brief_front_max_pct
@@ -125,7 +126,8 @@ def score_shot(
     if p99 - p1 > limits.total_max_pct + TOLERANCE_PCT:
         flag(
             "fail",
-            f"{limits.rule}: total range {p99 - p1:.2f} %W > {limits.total_max_pct:.2f} %W (+{p99 - p1 - limits.total_max_pct:.2f})",
+            f"{limits.rule}: total range {p99 - p1:.2f} %W > {limits.total_max_pct:.2f} %W "
+            f"(+{p99 - p1 - limits.total_max_pct:.2f})",
         )
     for side in ("left", "right"):
         share = pooled[f"window_{side}_share"]
@@ -205,7 +207,8 @@ def _check_side(
     if brief:
         flag(
             "warn",
-            f"{limits.rule}: brief excursion, {100 * over_share:.0f} % of frames reach {side} {worst_pct:.2f} %W > {limit_pct:.2f} %W",
+            f"{limits.rule}: brief excursion, {100 * over_share:.0f} % of frames reach {side} "
+            f"{worst_pct:.2f} %W > {limit_pct:.2f} %W",
         )
     else:
         flag("fail", f"{limits.rule}: {side} {pooled_pct:.2f} %W > {limit_pct:.2f} %W (+{pooled_pct - limit_pct:.2f})")

@@ -46,7 +46,10 @@ def bench(
         list[str] | None,
         typer.Option(
             metavar="NAME",
-            help="Built-in pair: motorcycle, tsukuba, venus or teddy. Repeatable. Default motorcycle when no pair is given.",
+            help=(
+                "Built-in pair: motorcycle, tsukuba, venus or teddy. Repeatable. "
+                "Default motorcycle when no pair is given."
+            ),
         ),
     ] = None,
     shared_pairs: Annotated[

@@ -70,5 +70,8 @@ CutThresholdOption = typer.Option(
 CacheDirOption = typer.Option(
     None,
     "--cache-dir",
-    help="Per-frame analysis cache, shared by analyze and reposition (default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit).",
+    help=(
+        "Per-frame analysis cache, shared by analyze and reposition "
+        "(default: $COMFORTKIT_CACHE_DIR or ~/.cache/comfortkit)."
+    ),
 )

@@ -69,7 +69,10 @@ def reposition(
     container: str | None = typer.Option(
         None,
         "--container",
-        help="Container of the videos: mp4 or mkv (default: mkv for a Matroska input, whose subtitles and audio mp4 may not hold; else mp4).",
+        help=(
+            "Container of the videos: mp4 or mkv "
+            "(default: mkv for a Matroska input, whose subtitles and audio mp4 may not hold; else mp4)."
+        ),
     ),
     no_subtitles: bool = typer.Option(
         False, "--no-subtitles", help="Leave the input's subtitle streams out (with a warning)."

@@ -130,7 +130,8 @@ def load_pair(
     left_rgb, right_rgb = read_rgb(left), read_rgb(right)
     if left_rgb.shape != right_rgb.shape:
         raise UserError(
-            f"Left {left_rgb.shape[1]}x{left_rgb.shape[0]} and right {right_rgb.shape[1]}x{right_rgb.shape[0]} views differ in size."
+            f"Left {left_rgb.shape[1]}x{left_rgb.shape[0]} and right {right_rgb.shape[1]}x{right_rgb.shape[0]} "
+            "views differ in size."
         )
     gt = None if disparity is None else read_disparity(disparity, scale)
     nonoccluded = None if mask is None else read_mask(mask)

@@ -60,7 +60,10 @@ class VideoInfo:
 
     @property
     def description(self) -> str:
-        return f"{self.frame_width}x{self.frame_height} {self.codec} at {self.fps:.3f} fps, {self.frame_count} frames ({self.duration_s:.1f} s)"
+        return (
+            f"{self.frame_width}x{self.frame_height} {self.codec} at {self.fps:.3f} fps, "
+            f"{self.frame_count} frames ({self.duration_s:.1f} s)"
+        )
 
 
 @dataclass

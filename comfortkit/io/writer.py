@@ -164,7 +164,9 @@ def output_warnings(
 
 
 def _spherical_input(template: str | Path) -> str | None:
-    """The encoder that can carry ``template``'s spherical side data (its codec's libx264/libx265), or None when it has none."""
+    """The encoder that can carry ``template``'s spherical side data (its codec's libx264/libx265), or None when it has
+    none.
+    """
     with av.open(str(template)) as source:
         stream = source.streams.video[0]
         try:
@@ -181,7 +183,9 @@ _PROFILES = {"h264": ("High", "High 10"), "hevc": ("Main", "Main 10")}
 
 
 def default_container(template: str | Path) -> str:
-    """``mkv`` for a Matroska or WebM input (it may hold what mp4 cannot: SRT/ASS subtitles, PCM audio), else ``mp4``."""
+    """``mkv`` for a Matroska or WebM input (it may hold what mp4 cannot: SRT/ASS subtitles, PCM audio), else
+    ``mp4``.
+    """
     with av.open(str(template)) as source:
         return "mkv" if "matroska" in source.format.name else "mp4"
 

@@ -29,7 +29,8 @@ class RaftMatcher:
     ):
         if not weights:
             raise UserError(
-                "The raft matcher needs weights: pass a RAFT-Stereo .pth or a `comfort train` checkpoint (--weights PATH)."
+                "The raft matcher needs weights: pass a RAFT-Stereo .pth or a `comfort train` checkpoint "
+                "(--weights PATH)."
             )
         from comfortkit.neural import require_torch
 

@@ -32,7 +32,8 @@ def eye_delay_frames(dy_left_px: np.ndarray, dy_right_px: np.ndarray) -> tuple[f
     if not np.isfinite(scores).any() or np.nanmax(scores) < MIN_CORRELATION:
         return (
             nan,
-            f"the eyes' vertical motions do not agree at any delay (best correlation {np.nanmax(scores):.2f} < {MIN_CORRELATION})",
+            f"the eyes' vertical motions do not agree at any delay "
+            f"(best correlation {np.nanmax(scores):.2f} < {MIN_CORRELATION})",
         )
     i = int(np.nanargmax(scores))
     offset = 0.0

@@ -21,15 +21,23 @@ NOT_3D_FAIL_SHARE = 0.05
 
 
 MEANINGS = {
-    "vertical_max_px": "Vertical offset, px at 1080 lines (scaled to the eye height): 0.7 % of H, BT.2293-0 detection limit.",
+    "vertical_max_px": (
+        "Vertical offset, px at 1080 lines (scaled to the eye height): 0.7 % of H, BT.2293-0 detection limit."
+    ),
     "roll_max_deg": "Roll of the right eye, degrees: BT.2293-0 detection limit.",
     "scale_max_pct": "Size mismatch, %: BT.2293-0 detection limit.",
-    "luma_ratio_tolerance": "Allowed |luma_ratio - 1| (house default, about 0.14 stop; a beam splitter alone can cost 1.5 stops).",
-    "delta_e_max": "Median CIEDE2000 between matched pixels (house default; clean generated clips measure 1-2, the real "
-    "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it).",
-    "eye_delay_max_frames": "Eye delay, frames, past which a shot fails (house default: past half a frame it rounds to a whole "
-    "frame; MSU, Ploshkin & Vatolin 2018, put the least noticeable shift at 0.10 frame, below this "
-    "measure's resolution).",
+    "luma_ratio_tolerance": (
+        "Allowed |luma_ratio - 1| (house default, about 0.14 stop; a beam splitter alone can cost 1.5 stops)."
+    ),
+    "delta_e_max": (
+        "Median CIEDE2000 between matched pixels (house default; clean generated clips measure 1-2, the real "
+        "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it)."
+    ),
+    "eye_delay_max_frames": (
+        "Eye delay, frames, past which a shot fails (house default: past half a frame it rounds to a whole "
+        "frame; MSU, Ploshkin & Vatolin 2018, put the least noticeable shift at 0.10 frame, below this "
+        "measure's resolution)."
+    ),
 }
 """What each limit bounds and where its value comes from (``comfort recipes show`` prints it)."""
 

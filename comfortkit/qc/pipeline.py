@@ -22,7 +22,9 @@ def judge_shots(
     limits: QCLimits,
     eye_height_px: int,
 ) -> tuple[list[ShotQC], list[ShotScore]]:
-    """Pool each shot's QC (``frames`` with QC columns; ``eye_signals``: ``EyeSignals.record()``) and add its verdicts."""
+    """Pool each shot's QC (``frames`` with QC columns; ``eye_signals``: ``EyeSignals.record()``) and add its
+    verdicts.
+    """
     signals = signals_from_record(eye_signals) if eye_signals else None
     pooled = [shot_qc(shot, frames.rows(shot.start_frame, shot.end_frame), signals) for shot in shots]
     judged = [with_qc(score, q, limits, eye_height_px) for score, q in zip(scores, pooled, strict=True)]

@@ -20,7 +20,9 @@ NOT_3D_ORDER_SHARE = 0.5
 
 @dataclass(frozen=True)
 class ShotQC:
-    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided; ``not_measured``: reasons."""
+    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided; ``not_measured``:
+    reasons.
+    """
 
     shot: int
     vertical_px: float

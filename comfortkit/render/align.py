@@ -1,4 +1,5 @@
-"""Vertical alignment of the right eye: the affine warp that undoes a measured offset, roll and zoom, folded into the HIT.
+"""Vertical alignment of the right eye: the affine warp that undoes a measured offset, roll and zoom, folded into the
+HIT.
 
 Display coordinates are px at the per-eye unsqueezed N x H, pixel i spanning [i, i + 1), centre
 c = (N/2, H/2). qc/geometry.py's model says the right eye shows the aligned view's point Q at
@@ -34,7 +35,9 @@ def correction_matrix(
 def corrected_hit_affine(
     hit_matrix: np.ndarray, correction: np.ndarray, source_size: tuple[int, int], eye_width_px: int, eye_height_px: int
 ) -> np.ndarray:
-    """2x3 output-pixel -> stored-pixel map: render/hit.py's ``hit_affine`` (to the corrected view's pixels), then ``correction``."""
+    """2x3 output-pixel -> stored-pixel map: render/hit.py's ``hit_affine`` (to the corrected view's pixels), then
+    ``correction``.
+    """
     w_in, h_in = source_size
     to_display = np.array(
         [

@@ -1,4 +1,6 @@
-"""Colour matching of the right eye to the left: a per-channel gain and offset in linear light, as an 8-bit look-up table."""
+"""Colour matching of the right eye to the left: a per-channel gain and offset in linear light, as an 8-bit look-up
+table.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +9,9 @@ import numpy as np
 
 
 def colour_lut(gain_rgb: tuple[float, float, float], offset_rgb: tuple[float, float, float]) -> np.ndarray:
-    """256 x 1 x 3 uint8 table: sRGB-decode each level, ``gain * linear + offset`` per channel, clip to 0..1, encode (IEC 61966-2-1)."""
+    """256 x 1 x 3 uint8 table: sRGB-decode each level, ``gain * linear + offset`` per channel, clip to 0..1, encode
+    (IEC 61966-2-1).
+    """
     import colour
 
     linear = colour.models.eotf_sRGB(np.arange(256, dtype=np.float64) / 255.0)[:, None]

@@ -41,7 +41,9 @@ class EyeCorrections:
         return self.corrections[max(0, bisect_right(self.starts, index) - 1)]
 
     def views(self, index: int, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The corrected (left, right) stored views of video frame ``index`` (frames past the last shot: its corrections)."""
+        """The corrected (left, right) stored views of video frame ``index`` (frames past the last shot: its
+        corrections).
+        """
         correction = self.shot_of(index)
         if correction.swapped:
             left, right = right, left

@@ -110,7 +110,9 @@ LANCZOS_LOBES = 3
 
 
 def lanczos_taps(fraction: float) -> np.ndarray:
-    """The 6 normalised Lanczos-3 weights of ``out(x) = Σ_m view(x + m) w_m``, m = -3..2, for a shift right by ``fraction`` (0..1)."""
+    """The 6 normalised Lanczos-3 weights of ``out(x) = Σ_m view(x + m) w_m``, m = -3..2, for a shift right by
+    ``fraction`` (0..1).
+    """
     u = -np.arange(-LANCZOS_LOBES, LANCZOS_LOBES) - fraction  # the tap m = +3 sits at |u| > 3: zero
     weights = np.sinc(u) * np.sinc(u / LANCZOS_LOBES)
     return weights / weights.sum()

@@ -46,7 +46,9 @@ def _clean(value):
 
 
 def _histogram(histograms: np.ndarray, shot: dict) -> dict | None:
-    """The shot's pooled histogram (``histograms``: its analysed frames') as shares (%) of 0.1 %W bars around its p1..p99."""
+    """The shot's pooled histogram (``histograms``: its analysed frames') as shares (%) of 0.1 %W bars around its
+    p1..p99.
+    """
     if not len(histograms) or not math.isfinite(shot["disp_p1_pct"]):
         return None
     counts = np.sum(histograms, axis=0).astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
@@ -64,7 +66,9 @@ def _histogram(histograms: np.ndarray, shot: dict) -> dict | None:
 
 
 def _disparity_overlay(thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray) -> tuple[np.ndarray, float]:
-    """The left view with its signed disparity over it (RdBu_r: red in front, blue behind), and the colour scale (±%W)."""
+    """The left view with its signed disparity over it (RdBu_r: red in front, blue behind), and the colour scale
+    (±%W).
+    """
     from matplotlib import colormaps
 
     finite = np.abs(disparity_pct[np.isfinite(disparity_pct)])
@@ -133,7 +137,8 @@ def _meta(analysis: Analysis, title: str) -> dict:
         "front_max_deg": deg(limits.front_max_pct),
         "behind_max_deg": -deg(-limits.behind_max_pct) if math.isfinite(limits.behind_max_pct) else None,
         "divergence_pct": display.divergence_pct,
-        "matcher": f"{analysis.settings.matcher} at {analysis.settings.matching_width_px} px, search {search.min_px:+.0f}…{search.max_px:+.0f} px, "
+        "matcher": f"{analysis.settings.matcher} at {analysis.settings.matching_width_px} px, "
+        f"search {search.min_px:+.0f}…{search.max_px:+.0f} px, "
         f"{analysis.settings.analysis_fps:g} analysed frames/s ({len(analysis.frames)} frames)",
         "notes": notes,
         "counts": {v: verdicts.count(v) for v in VERDICTS},

@@ -124,7 +124,8 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
     ax.set_title(
-        f"Depth script (strips: shot verdict, then QC verdict, ok/warn/fail): {analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
+        f"Depth script (strips: shot verdict, then QC verdict, ok/warn/fail): {analysis.source.info.path.name} "
+        f"on {analysis.display.describe()} — budget {analysis.limits.rule}"
     )
     ax.legend(loc="lower left", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
