@@ -1,6 +1,8 @@
 """Segments on workers: one process vs 2 local worker processes vs a 2-worker Dask LocalCluster, on a many-shot film.
 
-    python benchmarks/cluster_speed.py [--shots 24] [--out benchmarks/results]   # -> cluster_speed_<shots>shots.md/.json
+    python benchmarks/cluster_speed.py [--shots 24] [--out benchmarks/results]
+
+writes cluster_speed_<shots>shots.md/.json.
 
 The film: ``--shots`` 2 s shots cycling through the shipped Middlebury pairs, 960x540 per eye half-SBS
 H.264 with film grain and a keyframe every 2 s (as delivered films have), kept in benchmarks/.clips.
@@ -46,7 +48,11 @@ def make_film(shots: int) -> Path:
 def timed_run(film: Path, cache: Path, decode_pass=None) -> tuple[float, DecodeRecord, list]:
     start = time.perf_counter()
     result = analyze(film, AnalysisSettings(cache_root=cache), decode_pass=decode_pass)
-    return time.perf_counter() - start, result.cache.load_decode(), [(s.start_frame, s.end_frame, s.verdict) for s in result.shots]
+    return (
+        time.perf_counter() - start,
+        result.cache.load_decode(),
+        [(s.start_frame, s.end_frame, s.verdict) for s in result.shots],
+    )
 
 
 def single_pass_in_child(film: Path, cache: Path) -> tuple[float, dict, list, float]:
@@ -93,8 +99,12 @@ def main() -> None:
     scratch = Path(tempfile.mkdtemp(prefix="comfortkit-cluster-bench-"))
     try:
         with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver")) as one:
-            single_s, single_decode, single_shots, single_rss = one.submit(single_pass_in_child, film, scratch / "single").result()
-        (pool_s, pool_decode, pool_shots), pool_rss = sampled_peak_rss_mib(lambda: timed_run(film, scratch / "pool", SegmentedDecode(workers=2)))
+            single_s, single_decode, single_shots, single_rss = one.submit(
+                single_pass_in_child, film, scratch / "single"
+            ).result()
+        (pool_s, pool_decode, pool_shots), pool_rss = sampled_peak_rss_mib(
+            lambda: timed_run(film, scratch / "pool", SegmentedDecode(workers=2))
+        )
         from distributed import Client, LocalCluster
 
         start = time.perf_counter()
@@ -102,7 +112,9 @@ def main() -> None:
             with Client(cluster.scheduler_address, set_as_default=False) as client:
                 client.run(lambda: None)
                 startup_s = time.perf_counter() - start
-                dask_s, dask_decode, dask_shots = timed_run(film, scratch / "dask", SegmentedDecode(scheduler=cluster.scheduler_address))
+                dask_s, dask_decode, dask_shots = timed_run(
+                    film, scratch / "dask", SegmentedDecode(scheduler=cluster.scheduler_address)
+                )
                 dask_rss = sorted(client.run(peak_rss_mib).values())
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
@@ -110,30 +122,50 @@ def main() -> None:
     assert pool_shots == single_shots and dask_shots == single_shots
     frames = single_decode.frame_count
     numbers = {
-        "film": film.name, "frames": frames, "duration_s": frames / 24.0, "shots_found": len(single_shots),
-        "segments_for_2_workers": 6, "single_pass_s": round(single_s, 2), "workers_2_s": round(pool_s, 2),
-        "local_cluster_2_s": round(dask_s, 2), "local_cluster_startup_s": round(startup_s, 2),
-        "single_over_workers_2": round(single_s / pool_s, 2), "single_over_local_cluster_2": round(single_s / dask_s, 2),
-        "peak_rss_single_pass_mib": round(single_rss), "peak_rss_pool_processes_mib": [round(v) for v in pool_rss],
+        "film": film.name,
+        "frames": frames,
+        "duration_s": frames / 24.0,
+        "shots_found": len(single_shots),
+        "segments_for_2_workers": 6,
+        "single_pass_s": round(single_s, 2),
+        "workers_2_s": round(pool_s, 2),
+        "local_cluster_2_s": round(dask_s, 2),
+        "local_cluster_startup_s": round(startup_s, 2),
+        "single_over_workers_2": round(single_s / pool_s, 2),
+        "single_over_local_cluster_2": round(single_s / dask_s, 2),
+        "peak_rss_single_pass_mib": round(single_rss),
+        "peak_rss_pool_processes_mib": [round(v) for v in pool_rss],
         "peak_rss_dask_workers_mib": [round(v) for v in dask_rss],
         "load_average_1_5_15": load_before + " / " + " ".join(open("/proc/loadavg").read().split()[:3]),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores shared with other sessions, {platform.python_implementation()} "
-                   f"{platform.python_version()}, no GPU",
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores shared with other sessions, "
+        f"{platform.python_implementation()} "
+        f"{platform.python_version()}, no GPU",
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"cluster_speed_{args.shots}shots.json").write_text(json.dumps(numbers, indent=2) + "\n")
     lines = [
-        "# Segments on workers (benchmarks/cluster_speed.py)", "",
-        f"Film: {film.name}, {frames} frames ({frames / 24:.0f} s at 24 fps), {len(single_shots)} shots, 960x540 per eye half-SBS, "
-        f"keyframe every 2 s. Default analysis settings, empty cache each run. Machine: {numbers['machine']}.", "",
-        "| run | seconds | single pass / run |", "|---|---|---|",
+        "# Segments on workers (benchmarks/cluster_speed.py)",
+        "",
+        f"Film: {film.name}, {frames} frames ({frames / 24:.0f} s at 24 fps), {len(single_shots)} shots, "
+        "960x540 per eye half-SBS, "
+        f"keyframe every 2 s. Default analysis settings, empty cache each run. Machine: {numbers['machine']}.",
+        "",
+        "| run | seconds | single pass / run |",
+        "|---|---|---|",
         f"| single pass (one process) | {single_s:.2f} | 1.00 |",
         f"| --workers 2 (process pool, 6 segments) | {pool_s:.2f} | {single_s / pool_s:.2f} |",
-        f"| --scheduler: 2-worker LocalCluster (start-up {startup_s:.1f} s not counted) | {dask_s:.2f} | {single_s / dask_s:.2f} |", "",
-        "Outputs: decode record (frame times, cuts, eye signals) and shots of both segmented runs equal the single pass's.", "",
-        f"Peak RSS (MiB): single pass {numbers['peak_rss_single_pass_mib']}; pool processes (forkserver and workers) {numbers['peak_rss_pool_processes_mib']}; "
-        f"Dask workers {numbers['peak_rss_dask_workers_mib']}.", "",
-        f"Load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}.", "",
+        f"| --scheduler: 2-worker LocalCluster (start-up {startup_s:.1f} s not counted) | {dask_s:.2f} "
+        f"| {single_s / dask_s:.2f} |",
+        "",
+        "Outputs: decode record (frame times, cuts, eye signals) and shots of both segmented runs equal the "
+        "single pass's.",
+        "",
+        f"Peak RSS (MiB): single pass {numbers['peak_rss_single_pass_mib']}; "
+        f"pool processes (forkserver and workers) {numbers['peak_rss_pool_processes_mib']}; "
+        f"Dask workers {numbers['peak_rss_dask_workers_mib']}.",
+        "",
+        f"Load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}.",
+        "",
     ]
     (args.out / f"cluster_speed_{args.shots}shots.md").write_text("\n".join(lines))
     print("\n".join(lines))

@@ -12,9 +12,9 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Iterator
 from dataclasses import asdict
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -59,8 +59,10 @@ def _writing_cache(root: Path) -> Iterator[None]:
     try:
         yield
     except OSError as error:
-        raise UserError(f"Cannot write the analysis cache in '{root}' ({error.strerror or error}); "
-                        f"choose another folder with --cache-dir (or $COMFORTKIT_CACHE_DIR).") from None
+        raise UserError(
+            f"Cannot write the analysis cache in '{root}' ({error.strerror or error}); "
+            f"choose another folder with --cache-dir (or $COMFORTKIT_CACHE_DIR)."
+        ) from None
 
 
 class AnalysisCache:
@@ -79,16 +81,25 @@ class AnalysisCache:
     def _frame_path(self, index: int) -> Path:
         return self.folder / f"frame_{index:07d}.npz"
 
-    def store_frame(self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray, qc: FrameQC | None = None) -> None:
+    def store_frame(
+        self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray, qc: FrameQC | None = None
+    ) -> None:
         """Keep a frame's statistics, a small left view, its coarse disparity (%W, NaN invalid) and its QC measures."""
         scalars = {s.name: getattr(stats, s.name) for s in from_source("key", "depth")}
         with _writing_cache(self.root), atomic_path(self._frame_path(stats.frame)) as temporary:
             with open(temporary, "wb") as f:
-                np.savez(f, scalars=json.dumps(scalars), histogram=stats.histogram, thumbnail=thumbnail_rgb,
-                         disparity_pct=disparity_pct.astype(np.float16), qc=json.dumps(asdict(qc) if qc else None))
+                np.savez(
+                    f,
+                    scalars=json.dumps(scalars),
+                    histogram=stats.histogram,
+                    thumbnail=thumbnail_rgb,
+                    disparity_pct=disparity_pct.astype(np.float16),
+                    qc=json.dumps(asdict(qc) if qc else None),
+                )
 
     def load_frame(self, index: int, with_qc: bool) -> tuple[FrameStats, FrameQC | None] | None:
-        """A frame's statistics and (``with_qc``) QC measures; None if it is not cached (or damaged, or lacks the QC)."""
+        """A frame's statistics and (``with_qc``) QC measures; None if it is not cached (or damaged, or lacks
+        the QC)."""
         path = self._frame_path(index)
         if not path.exists():
             return None

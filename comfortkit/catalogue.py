@@ -20,8 +20,18 @@ MANIFEST_COLUMNS = ("path", "right", "layout", "display", "budget", "cuts")
 """A manifest's columns: ``path`` is required, the others may be left empty (the command's options apply)."""
 VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".mkv", ".webm", ".avi", ".ts", ".m2ts", ".mts", ".mxf")
 """The files of a folder that are titles."""
-CATALOGUE_COLUMNS = ("title", "input", "duration_s", "shots", "ok_shots", "warn_shots", "fail_shots", "verdict",
-                     "worst_shot", "worst_reason")
+CATALOGUE_COLUMNS = (
+    "title",
+    "input",
+    "duration_s",
+    "shots",
+    "ok_shots",
+    "warn_shots",
+    "fail_shots",
+    "verdict",
+    "worst_shot",
+    "worst_reason",
+)
 
 
 @dataclass(frozen=True)
@@ -44,7 +54,9 @@ def read_titles(inputs: list[Path]) -> list[Title] | None:
     if len(inputs) == 1 and inputs[0].suffix.lower() == ".csv":
         titles = read_manifest(inputs[0])
     elif len(inputs) == 1 and inputs[0].is_dir() and not is_photo_input(inputs[0]):
-        titles = [Title(p.stem, p) for p in sorted(inputs[0].iterdir()) if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES]
+        titles = [
+            Title(p.stem, p) for p in sorted(inputs[0].iterdir()) if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES
+        ]
         if not titles:
             raise UserError(f"Folder '{inputs[0]}' holds no video ({', '.join(VIDEO_SUFFIXES)}) and no stereo photos.")
     elif len(inputs) > 1:
@@ -66,8 +78,10 @@ def read_manifest(path: Path) -> list[Title]:
     header = [h.strip() for h in reader.fieldnames or []]
     unknown = [h for h in header if h not in MANIFEST_COLUMNS]
     if "path" not in header or unknown:
-        raise UserError(f"Manifest '{path}' needs a header of {', '.join(MANIFEST_COLUMNS)} (path required)"
-                        + (f"; unknown columns: {', '.join(unknown)}." if unknown else "."))
+        raise UserError(
+            f"Manifest '{path}' needs a header of {', '.join(MANIFEST_COLUMNS)} (path required)"
+            + (f"; unknown columns: {', '.join(unknown)}." if unknown else ".")
+        )
     titles = []
     for line, row in enumerate(reader, start=2):
         values = {k.strip(): (v or "").strip() for k, v in row.items() if k is not None}
@@ -77,8 +91,17 @@ def read_manifest(path: Path) -> list[Title]:
         for column, file in paths.items():
             if file is not None and not file.exists():
                 raise UserError(f"Line {line} of manifest '{path}': {column} '{file}' does not exist.")
-        titles.append(Title(paths["path"].stem, paths["path"], paths["right"], values.get("layout") or None,
-                            values.get("display") or None, values.get("budget") or None, paths["cuts"]))
+        titles.append(
+            Title(
+                paths["path"].stem,
+                paths["path"],
+                paths["right"],
+                values.get("layout") or None,
+                values.get("display") or None,
+                values.get("budget") or None,
+                paths["cuts"],
+            )
+        )
     if not titles:
         raise UserError(f"Manifest '{path}' lists no title.")
     return titles
@@ -112,10 +135,18 @@ def catalogue_row(title: Title, summary: dict) -> dict:
     video = summary["video"]
     worst = max(shots, key=lambda s: VERDICTS.index(s["verdict"]), default=None)  # the first of the worst
     counts = summary["counts"]
-    return {"title": title.name, "input": summary["input"], "duration_s": round(video["frame_count"] / video["fps"], 3),
-            "shots": len(shots), "ok_shots": counts.get("ok", 0), "warn_shots": counts.get("warn", 0), "fail_shots": counts.get("fail", 0),
-            "verdict": summary["verdict"], "worst_shot": worst["shot"] if worst and worst["verdict"] != "ok" else "",
-            "worst_reason": "; ".join(worst["reasons"]) if worst and worst["verdict"] != "ok" else ""}
+    return {
+        "title": title.name,
+        "input": summary["input"],
+        "duration_s": round(video["frame_count"] / video["fps"], 3),
+        "shots": len(shots),
+        "ok_shots": counts.get("ok", 0),
+        "warn_shots": counts.get("warn", 0),
+        "fail_shots": counts.get("fail", 0),
+        "verdict": summary["verdict"],
+        "worst_shot": worst["shot"] if worst and worst["verdict"] != "ok" else "",
+        "worst_reason": "; ".join(worst["reasons"]) if worst and worst["verdict"] != "ok" else "",
+    }
 
 
 def write_catalogue(rows: list[dict], out_dir: Path) -> Path:

@@ -8,7 +8,8 @@ cache and the outputs, atomically.
 
 from __future__ import annotations
 
-from typing import Callable, Iterator, TypeVar
+from collections.abc import Callable, Iterator
+from typing import TypeVar
 
 from comfortkit.errors import UserError
 

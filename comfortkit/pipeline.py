@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -73,10 +73,15 @@ class AnalysisSettings:
         if not 64 <= self.matching_width_px <= 7680:
             raise UserError(f"--width must be between 64 and 7680 px, not {self.matching_width_px}.")
         if not (math.isfinite(self.cut_threshold) and self.cut_threshold > 0):
-            raise UserError(f"--cut-threshold must be a positive number (PySceneDetect's scale, default 27), not {self.cut_threshold}.")
+            raise UserError(
+                "--cut-threshold must be a positive number (PySceneDetect's scale, default 27), "
+                f"not {self.cut_threshold}."
+            )
         if not (math.isfinite(self.max_jump_pct) and self.max_jump_pct >= 0):
             raise UserError(f"--max-jump-pct must be a number of %W >= 0, not {self.max_jump_pct}.")
-        create_rule(self.budget)  # an unknown budget is a UserError (a headset's limits wait for the content's field of view)
+        create_rule(
+            self.budget
+        )  # an unknown budget is a UserError (a headset's limits wait for the content's field of view)
         check(self.matcher)
 
 
@@ -129,7 +134,9 @@ def _create_matcher(settings: AnalysisSettings):
         return create(settings.matcher)
     if not accepts(settings.matcher, "weights"):
         neural = spelled_out([name for name in names() if accepts(name, "weights")], "and")
-        raise UserError(f"Matcher '{settings.matcher}' takes no weights; --weights is for the neural matchers ({neural}).")
+        raise UserError(
+            f"Matcher '{settings.matcher}' takes no weights; --weights is for the neural matchers ({neural})."
+        )
     if not Path(settings.matcher_weights).is_file():
         raise UserError(f"Weights file '{settings.matcher_weights}' does not exist.")
     return create(settings.matcher, weights=str(settings.matcher_weights))
@@ -142,8 +149,13 @@ def analysed_frame(index: int, video_fps: float, analysis_fps: float) -> bool:
     return index == 0 or int(index * analysis_fps / video_fps) != int((index - 1) * analysis_fps / video_fps)
 
 
-def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callable[[int, int], None] | None = None,
-            source: StereoSource | None = None, decode_pass: Callable[..., DecodeRecord] | None = None) -> Analysis:
+def analyze(
+    input_path: str | Path,
+    settings: AnalysisSettings,
+    on_frame: Callable[[int, int], None] | None = None,
+    source: StereoSource | None = None,
+    decode_pass: Callable[..., DecodeRecord] | None = None,
+) -> Analysis:
     """Analyse a stereo video (``source``: the input already opened with the settings' layout).
 
     ``on_frame(done, total)`` is called as frames are decoded. ``decode_pass`` replaces the single
@@ -162,10 +174,15 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
         "comfortkit": __version__,  # a new release may match differently
         "input": file_identity(source.info.path),
         "right": file_identity(source.right_info.path) if source.right_info else None,
-        "layout": source.layout.name, "swap_eyes": source.swap_eyes, "matcher": settings.matcher,
+        "layout": source.layout.name,
+        "swap_eyes": source.swap_eyes,
+        "matcher": settings.matcher,
         "weights": file_identity(Path(settings.matcher_weights)) if settings.matcher_weights else None,
-        "width_px": width, "search_px": [search.min_px, search.max_px], "analysis_fps": settings.analysis_fps,
-        "cut_threshold": settings.cut_threshold, "qc": settings.qc,
+        "width_px": width,
+        "search_px": [search.min_px, search.max_px],
+        "analysis_fps": settings.analysis_fps,
+        "cut_threshold": settings.cut_threshold,
+        "qc": settings.qc,
     }
     if isinstance(source, PhotoSource):  # a folder's own identity misses a photo edited in place
         key["photos"] = [file_identity(path) for path in source.files]
@@ -188,30 +205,64 @@ def analyze(input_path: str | Path, settings: AnalysisSettings, on_frame: Callab
     if decode is None:
         decode = (decode_pass or _decode_and_match)(source, settings, matcher, search, cache, measured, on_frame)
         cache.store_decode(decode)
-    cut_frames = (list(settings.cut_frames) if settings.cut_frames is not None
-                  else list(source.shot_starts) if source.shot_starts is not None else decode.cut_frames)
+    cut_frames = (
+        list(settings.cut_frames)
+        if settings.cut_frames is not None
+        else list(source.shot_starts)
+        if source.shot_starts is not None
+        else decode.cut_frames
+    )
     frame_count = decode.frame_count
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")
     beyond = [c for c in cut_frames if c >= frame_count]
-    warnings = [f"the cut list's cuts at frames {', '.join(map(str, beyond))} lie beyond the last frame ({frame_count - 1}) and were ignored"] if beyond else []
+    warnings = (
+        [
+            f"the cut list's cuts at frames {', '.join(map(str, beyond))} lie beyond the last frame "
+            f"({frame_count - 1}) and were ignored"
+        ]
+        if beyond
+        else []
+    )
     shots = shots_from_cuts(cut_frames, frame_count)
     ordered = [measured[i] for i in sorted(measured)]
     clock = Clock.of_file(fps, source.info.timecode)
-    frames = FrameTable.build([stats for stats, _ in ordered], [qc for _, qc in ordered] if settings.qc else None, shots,
-                              display, clock)
+    frames = FrameTable.build(
+        [stats for stats, _ in ordered], [qc for _, qc in ordered] if settings.qc else None, shots, display, clock
+    )
     scores = _score_shots(shots, frames, limits, display, fps, settings.max_jump_pct)
     qc_shots = []
     if settings.qc:
-        qc_shots, scores = qc.judge_shots(shots, scores, frames, decode.eye_signals, settings.qc_limits, source.eye_height_px)
+        qc_shots, scores = qc.judge_shots(
+            shots, scores, frames, decode.eye_signals, settings.qc_limits, source.eye_height_px
+        )
     times = np.array([math.nan if t is None else t for t in decode.frame_times_s], dtype=np.float64)
-    return Analysis(source=source, settings=settings, limits=limits, search_range_px=search, frame_count=frame_count,
-                    frame_times_s=times, frames=frames, shots=scores, decode_errors=decode.errors,
-                    missing_frames=decode.missing_frames, cache=cache, warnings=warnings, qc_shots=qc_shots)
+    return Analysis(
+        source=source,
+        settings=settings,
+        limits=limits,
+        search_range_px=search,
+        frame_count=frame_count,
+        frame_times_s=times,
+        frames=frames,
+        shots=scores,
+        decode_errors=decode.errors,
+        missing_frames=decode.missing_frames,
+        cache=cache,
+        warnings=warnings,
+        qc_shots=qc_shots,
+    )
 
 
-def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher, search: SearchRange,
-                      cache: AnalysisCache, measured: dict[int, tuple[FrameStats, FrameQC | None]], on_frame) -> DecodeRecord:
+def _decode_and_match(
+    source: StereoSource,
+    settings: AnalysisSettings,
+    matcher,
+    search: SearchRange,
+    cache: AnalysisCache,
+    measured: dict[int, tuple[FrameStats, FrameQC | None]],
+    on_frame,
+) -> DecodeRecord:
     """One decode pass: cut detection on every frame, matching of the analysed ones (cached)."""
     fps = source.info.fps
     cuts = CutDetector(fps, settings.cut_threshold)
@@ -231,7 +282,18 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
                 if cached is not None:
                     measured[decoded.index] = cached
                 else:
-                    pending.append(pool.submit(_match_frame, source, decoded, matcher, search, settings.matching_width_px, cache, settings.qc))
+                    pending.append(
+                        pool.submit(
+                            _match_frame,
+                            source,
+                            decoded,
+                            matcher,
+                            search,
+                            settings.matching_width_px,
+                            cache,
+                            settings.qc,
+                        )
+                    )
             while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
                 result = pending.popleft().result()
                 measured[result[0].frame] = result
@@ -241,9 +303,15 @@ def _decode_and_match(source: StereoSource, settings: AnalysisSettings, matcher,
         for future in pending:
             result = future.result()
             measured[result[0].frame] = result
-    return DecodeRecord(frame_count=len(times_s), frame_times_s=times_s, cut_frames=cuts.cut_frames, errors=log.errors,
-                        missing_frames=[tuple(run) for run in log.missing_frames], comfortkit=__version__,
-                        eye_signals=signals.record() if signals else None)
+    return DecodeRecord(
+        frame_count=len(times_s),
+        frame_times_s=times_s,
+        cut_frames=cuts.cut_frames,
+        errors=log.errors,
+        missing_frames=[tuple(run) for run in log.missing_frames],
+        comfortkit=__version__,
+        eye_signals=signals.record() if signals else None,
+    )
 
 
 def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
@@ -252,19 +320,32 @@ def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
     return small if decoded.right_frame is not None else source.layout.split(small)[0]
 
 
-def _match_frame(source: StereoSource, decoded: DecodedFrame, matcher, search: SearchRange, width: int,
-                 cache: AnalysisCache, with_qc: bool = False) -> tuple[FrameStats, FrameQC | None]:
+def _match_frame(
+    source: StereoSource,
+    decoded: DecodedFrame,
+    matcher,
+    search: SearchRange,
+    width: int,
+    cache: AnalysisCache,
+    with_qc: bool = False,
+) -> tuple[FrameStats, FrameQC | None]:
     left, right = source.views_rgb(decoded, width)
     disparity = matcher.match(left, right, search)
     latitudes = _latitude_range(source)
     if latitudes is not None:  # equirectangular: degrees at every latitude, poles out of the statistics
         disparity = latitude_scaled(disparity, latitudes)
-    stats = frame_stats(decoded.index, decoded.time_s, disparity if latitudes is None else poles_masked(disparity, latitudes), search)
+    stats = frame_stats(
+        decoded.index, decoded.time_s, disparity if latitudes is None else poles_masked(disparity, latitudes), search
+    )
     preview_size = (PREVIEW_WIDTH_PX, max(2, int(round(left.shape[0] * PREVIEW_WIDTH_PX / left.shape[1]))))
     pct = np.where(disparity.valid, disparity.px * (100.0 / disparity.width_px), np.nan).astype(np.float32)
     frame_qc = qc.frame_qc(decoded.index, left, right, disparity, source.eye_height_px) if with_qc else None
-    cache.store_frame(stats, cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
-                      cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST), frame_qc)
+    cache.store_frame(
+        stats,
+        cv2.resize(left, preview_size, interpolation=cv2.INTER_AREA),
+        cv2.resize(pct, preview_size, interpolation=cv2.INTER_NEAREST),
+        frame_qc,
+    )
     return stats, frame_qc
 
 
@@ -274,9 +355,12 @@ def _latitude_range(source: StereoSource) -> tuple[float, float] | None:
     return fov.latitude_range_deg if fov is not None and fov.projection == "equirectangular" else None
 
 
-def _score_shots(shots: list[Shot], frames: FrameTable, limits: BudgetLimits, display: Display, fps: float,
-                 max_jump_pct: float) -> list[ShotScore]:
+def _score_shots(
+    shots: list[Shot], frames: FrameTable, limits: BudgetLimits, display: Display, fps: float, max_jump_pct: float
+) -> list[ShotScore]:
     """Each shot scored from its analysed frames, the shot before's frames judging the depth jump at its cut."""
     of = [frames.rows(shot.start_frame, shot.end_frame) for shot in shots]
-    return [score_shot(shot, rows, previous, limits, display, fps, max_jump_pct)
-            for shot, rows, previous in zip(shots, of, [None, *of[:-1]], strict=True)]
+    return [
+        score_shot(shot, rows, previous, limits, display, fps, max_jump_pct)
+        for shot, rows, previous in zip(shots, of, [None, *of[:-1]], strict=True)
+    ]

@@ -17,8 +17,8 @@ record per finished segment, so a rerun redoes only missing segments) and the ou
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Iterator
 
 import av
 import numpy as np
@@ -98,13 +98,17 @@ def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None
     decode_order = [pts for pts, _ in packets]
     before_max = np.maximum.accumulate([-math.inf] + decode_order[:-1])
     after_min = np.minimum.accumulate(decode_order[::-1])[::-1]
-    splits = sorted(index_of[pts] for j, (pts, key) in enumerate(packets) if key and before_max[j] < pts <= after_min[j])
+    splits = sorted(
+        index_of[pts] for j, (pts, key) in enumerate(packets) if key and before_max[j] < pts <= after_min[j]
+    )
     splits = [s for s in splits if s > 0]
     if starts is not None:
         wanted = sorted(set(starts) - {0})
         unfit = [s for s in wanted if s not in splits]
         if unfit:
-            raise UserError(f"Segments can start only at clean keyframes of '{info.path}' ({splits[:20]}…), not at frames {unfit}.")
+            raise UserError(
+                f"Segments can start only at clean keyframes of '{info.path}' ({splits[:20]}…), not at frames {unfit}."
+            )
         chosen = wanted
     else:
         targets = [round(k * len(shown) / count) for k in range(1, max(1, count))]
@@ -115,7 +119,9 @@ def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None
 
 def segment_count(source: StereoSource, workers: int) -> int:
     """Segments for ``workers``: SEGMENTS_PER_WORKER each, more for a film longer than that many minutes."""
-    return max(workers * SEGMENTS_PER_WORKER, math.ceil(source.info.frame_count / (SEGMENT_DURATION_S * source.info.fps)))
+    return max(
+        workers * SEGMENTS_PER_WORKER, math.ceil(source.info.frame_count / (SEGMENT_DURATION_S * source.info.fps))
+    )
 
 
 def analyse_segment(task: SegmentTask) -> SegmentRecord:
@@ -140,9 +146,15 @@ def analyse_segment(task: SegmentTask) -> SegmentRecord:
         if own:
             times_s.append(round(decoded.time_s, 6))
             last_time_s = decoded.time_s
-    record = {"first_frame": segment.first_frame, "frame_count": segment.frame_count, "frame_times_s": times_s,
-              "last_time_s": last_time_s, "changed_frames": changes.cut_frames, "errors": errors,
-              "eye_signals": signals.record() if signals else None}
+    record = {
+        "first_frame": segment.first_frame,
+        "frame_count": segment.frame_count,
+        "frame_times_s": times_s,
+        "last_time_s": last_time_s,
+        "changed_frames": changes.cut_frames,
+        "errors": errors,
+        "eye_signals": signals.record() if signals else None,
+    }
     return SegmentRecord(record, collected.frames)
 
 
@@ -152,7 +164,9 @@ class _Collected:
     def __init__(self):
         self.frames: list[tuple[FrameStats, np.ndarray, np.ndarray, FrameQC | None]] = []
 
-    def store_frame(self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray, qc: FrameQC | None = None) -> None:
+    def store_frame(
+        self, stats: FrameStats, thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray, qc: FrameQC | None = None
+    ) -> None:
         self.frames.append((stats, thumbnail_rgb, disparity_pct, qc))
 
 
@@ -194,7 +208,9 @@ def merge_segments(records: list[dict], info: VideoInfo) -> DecodeRecord | None:
     for record in records:
         own = record["frame_count"]
         times_s += record["frame_times_s"]
-        changed.update(record["changed_frames"])  # a segment's first frame has no change score (its previous frame is the segment before's)
+        changed.update(
+            record["changed_frames"]
+        )  # a segment's first frame has no change score (its previous frame is the segment before's)
         if signals is not None:
             rows = record["eye_signals"]
             for name, values in rows.items():
@@ -204,9 +220,15 @@ def merge_segments(records: list[dict], info: VideoInfo) -> DecodeRecord | None:
     log = DecodeLog()
     step_s = 1.0 / info.fps
     _log_missing_tail(info, len(times_s), records[-1]["last_time_s"] + step_s, step_s, log)
-    return DecodeRecord(frame_count=len(times_s), frame_times_s=times_s, cut_frames=cuts_from_changes(info.fps, frames, changed),
-                        errors=log.errors, missing_frames=[tuple(run) for run in log.missing_frames], comfortkit=__version__,
-                        eye_signals=signals)
+    return DecodeRecord(
+        frame_count=len(times_s),
+        frame_times_s=times_s,
+        cut_frames=cuts_from_changes(info.fps, frames, changed),
+        errors=log.errors,
+        missing_frames=[tuple(run) for run in log.missing_frames],
+        comfortkit=__version__,
+        eye_signals=signals,
+    )
 
 
 @dataclass(frozen=True)
@@ -222,8 +244,16 @@ class SegmentedDecode:
         if not (isinstance(self.workers, int) and self.workers >= 1):
             raise UserError(f"--workers must be a whole number of processes >= 1, not {self.workers}.")
 
-    def __call__(self, source: StereoSource, settings, matcher, search: SearchRange, cache,
-                 measured: dict[int, tuple[FrameStats, FrameQC | None]], on_frame: Callable[[int, int], None] | None) -> DecodeRecord:
+    def __call__(
+        self,
+        source: StereoSource,
+        settings,
+        matcher,
+        search: SearchRange,
+        cache,
+        measured: dict[int, tuple[FrameStats, FrameQC | None]],
+        on_frame: Callable[[int, int], None] | None,
+    ) -> DecodeRecord:
         from comfortkit.pipeline import _decode_and_match, analysed_frame
 
         plan = plan_segments(source, segment_count(source, self.workers), self.starts)
@@ -232,8 +262,11 @@ class SegmentedDecode:
         fps, total = source.info.fps, sum(s.frame_count for s in plan)
         records, tasks = [], []
         for segment in plan:
-            analysed = [i for i in range(segment.first_frame, segment.first_frame + segment.frame_count)
-                        if analysed_frame(i, fps, settings.analysis_fps)]
+            analysed = [
+                i
+                for i in range(segment.first_frame, segment.first_frame + segment.frame_count)
+                if analysed_frame(i, fps, settings.analysis_fps)
+            ]
             cached = {i: entry for i in analysed if (entry := cache.load_frame(i, settings.qc)) is not None}
             measured.update(cached)
             record = cache.load_segment(segment.name)
@@ -246,13 +279,19 @@ class SegmentedDecode:
             for stats_, thumbnail, disparity_pct, frame_qc in result.matched:
                 cache.store_frame(stats_, thumbnail, disparity_pct, frame_qc)
                 measured[stats_.frame] = (stats_, frame_qc)
-            cache.store_segment(f"segment_{result.decode['first_frame']:07d}_{result.decode['frame_count']:07d}", result.decode)
+            cache.store_segment(
+                f"segment_{result.decode['first_frame']:07d}_{result.decode['frame_count']:07d}", result.decode
+            )
             records.append(result.decode)
             done += result.decode["frame_count"]
             if on_frame:
                 on_frame(done, total)
         merged = merge_segments(records, source.info)
-        return merged if merged is not None else _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
+        return (
+            merged
+            if merged is not None
+            else _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
+        )
 
     def _run(self, tasks: list[SegmentTask]) -> Iterator[SegmentRecord]:
         """Records as the tasks finish (in any order)."""

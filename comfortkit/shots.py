@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 from scenedetect import ContentDetector
-from scenedetect.detector import FlashFilter
 from scenedetect.common import FrameTimecode
+from scenedetect.detector import FlashFilter
 
 from comfortkit.constants import CUT_THRESHOLD
 from comfortkit.editorial import EDIT_SUFFIXES, read_edit_cuts
@@ -41,7 +41,9 @@ class CutDetector:
 
     def __init__(self, fps: float, threshold: float = CUT_THRESHOLD, min_shot_frames: int = MIN_SHOT_FRAMES):
         self.fps = fps
-        self._detector = ContentDetector(threshold=threshold, min_scene_len=min_shot_frames, filter_mode=FlashFilter.Mode.MERGE)
+        self._detector = ContentDetector(
+            threshold=threshold, min_scene_len=min_shot_frames, filter_mode=FlashFilter.Mode.MERGE
+        )
         self.cut_frames: list[int] = []
 
     def feed(self, index: int, bgr: np.ndarray) -> None:
@@ -50,20 +52,24 @@ class CutDetector:
         self.cut_frames.extend(int(c.frame_num) for c in cuts if int(c.frame_num) > 0)
 
     @classmethod
-    def changes(cls, fps: float, threshold: float = CUT_THRESHOLD) -> "CutDetector":
+    def changes(cls, fps: float, threshold: float = CUT_THRESHOLD) -> CutDetector:
         """A detector without a shortest shot: ``cut_frames`` lists every frame whose change from the
         previous fed frame reaches ``threshold`` (what ``cuts_from_changes`` turns into cuts)."""
         return cls(fps, threshold, min_shot_frames=0)
 
 
-def cuts_from_changes(fps: float, frames: list[int], changed: set[int], min_shot_frames: int = MIN_SHOT_FRAMES) -> list[int]:
+def cuts_from_changes(
+    fps: float, frames: list[int], changed: set[int], min_shot_frames: int = MIN_SHOT_FRAMES
+) -> list[int]:
     """The cuts CutDetector finds when fed ``frames`` in order, from the frames whose change reached
     the threshold (``CutDetector.changes``): PySceneDetect's FlashFilter as ContentDetector applies it.
 
     So a video cut into segments (segments.py) gets exactly the cuts of one pass over it.
     """
     flashes = FlashFilter(mode=FlashFilter.Mode.MERGE, length=min_shot_frames)
-    cuts = [int(c.frame_num) for index in frames for c in flashes.filter(FrameTimecode(index, fps=fps), index in changed)]
+    cuts = [
+        int(c.frame_num) for index in frames for c in flashes.filter(FrameTimecode(index, fps=fps), index in changed)
+    ]
     return [c for c in cuts if c > 0]
 
 
@@ -83,7 +89,10 @@ def read_cut_list(path: str | Path, clock: Clock | None = None) -> list[int]:
         raise UserError(f"Cut list '{path}' does not exist.")
     if path.suffix.lower() in EDIT_SUFFIXES:
         if clock is None:
-            raise UserError(f"The edit '{path}' needs a video input to map its timecodes to frames; give a plain cut list with --sample.")
+            raise UserError(
+                f"The edit '{path}' needs a video input to map its timecodes to frames; "
+                "give a plain cut list with --sample."
+            )
         return read_edit_cuts(path, clock)
     try:
         text = path.read_bytes().decode("utf-8-sig")
@@ -97,7 +106,9 @@ def read_cut_list(path: str | Path, clock: Clock | None = None) -> list[int]:
         if not entry or entry.startswith("#"):
             continue
         if not (entry.isascii() and entry.isdigit() and len(entry) <= MAX_FRAME_DIGITS):
-            raise UserError(f"Line {number} of cut list '{path}' is {entry[:40]!r}, not a frame number (0-based, digits 0-9).")
+            raise UserError(
+                f"Line {number} of cut list '{path}' is {entry[:40]!r}, not a frame number (0-based, digits 0-9)."
+            )
         cuts.append(int(entry))
     return sorted(set(c for c in cuts if c > 0))
 

@@ -24,8 +24,6 @@ from comfortkit.io.pairs import StereoPair, load_shared_pair
 from comfortkit.matchers.fill import fill_from_background
 from comfortkit.writing import atomic_path
 
-
-
 DISOCCLUSIONS = ("repeat", "mirror")
 
 
@@ -58,10 +56,14 @@ def render_right_view(left: np.ndarray, disparity_px: np.ndarray, disocclusion: 
         interior = (previous >= 0) & (following < width)  # holes at the frame edges are not disocclusions
         background_right = d_following <= d_previous
         mirrored = np.where(background_right, 2 * following - 1 - columns, 2 * previous + 1 - columns)
-        mirrored = np.clip(mirrored, np.where(background_right, following, 0), np.where(background_right, width - 1, previous))
+        mirrored = np.clip(
+            mirrored, np.where(background_right, following, 0), np.where(background_right, width - 1, previous)
+        )
         mirrored = np.clip(mirrored, 0, width - 1)
         source_x = np.where(known | ~interior, source_x, mirrored).astype(np.float32)
-    map_x = (source_x + np.take_along_axis(right_disparity, np.rint(source_x).astype(np.int64), axis=1)).astype(np.float32)
+    map_x = (source_x + np.take_along_axis(right_disparity, np.rint(source_x).astype(np.int64), axis=1)).astype(
+        np.float32
+    )
     map_y = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None], (height, width)).astype(np.float32)
     return cv2.remap(left, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
@@ -112,7 +114,10 @@ class Pan:
         return x, self.vertical_px * math.sin(2 * math.pi * t_frames / self.period_frames)
 
     def margin_px(self, frames: int) -> tuple[int, int]:
-        return (int(math.ceil(abs(self.horizontal_px_per_frame) * (frames + 8) / 2)) + 4, int(math.ceil(abs(self.vertical_px))) + 4)
+        return (
+            int(math.ceil(abs(self.horizontal_px_per_frame) * (frames + 8) / 2)) + 4,
+            int(math.ceil(abs(self.vertical_px))) + 4,
+        )
 
 
 @dataclass(frozen=True)
@@ -170,7 +175,9 @@ def _fit_canvas(pair: StereoPair, width: int, height: int) -> tuple[np.ndarray, 
     scale = max(width / pair.left.shape[1], height / pair.left.shape[0])
     size = (int(math.ceil(pair.left.shape[1] * scale)), int(math.ceil(pair.left.shape[0] * scale)))
     left = cv2.resize(pair.left, size, interpolation=cv2.INTER_CUBIC)
-    disparity = cv2.resize(fill_from_background(pair.disparity_px, np.isfinite(pair.disparity_px)), size, interpolation=cv2.INTER_NEAREST) * np.float32(scale)
+    disparity = cv2.resize(
+        fill_from_background(pair.disparity_px, np.isfinite(pair.disparity_px)), size, interpolation=cv2.INTER_NEAREST
+    ) * np.float32(scale)
     x0, y0 = (size[0] - width) // 2, (size[1] - height) // 2
     return left[y0 : y0 + height, x0 : x0 + width], disparity[y0 : y0 + height, x0 : x0 + width]
 
@@ -182,10 +189,20 @@ def shipped_pair(name: str) -> StereoPair:
         return load_shared_pair(Path(path))
 
 
-def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 960, eye_height_px: int = 540,
-                  layout: str = "hsbs", fps: float = 24.0, crf: int = 16, pairs: dict[str, StereoPair] | None = None,
-                  grain_sigma: float = 0.0, disocclusion: str = "repeat", timecode: str | None = None,
-                  keyframe_interval: int | None = None) -> GeneratedClip:
+def generate_clip(
+    path: str | Path,
+    shots: list[ShotSpec],
+    eye_width_px: int = 960,
+    eye_height_px: int = 540,
+    layout: str = "hsbs",
+    fps: float = 24.0,
+    crf: int = 16,
+    pairs: dict[str, StereoPair] | None = None,
+    grain_sigma: float = 0.0,
+    disocclusion: str = "repeat",
+    timecode: str | None = None,
+    keyframe_interval: int | None = None,
+) -> GeneratedClip:
     """Write an H.264 stereo clip of the given shots and return its exact ground truth.
 
     Within a shot Δ moves linearly from ``start_shift_px`` to ``end_shift_px``; a ``Pan`` moves the
@@ -208,7 +225,10 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
             stream.width, stream.height, stream.pix_fmt = stream_w, stream_h, "yuv420p"
             stream.options = {"crf": str(crf), "preset": "veryfast"}
             if keyframe_interval:
-                stream.options = {**stream.options, "x264-params": f"keyint={keyframe_interval}:min-keyint={keyframe_interval}:scenecut=0"}
+                stream.options = {
+                    **stream.options,
+                    "x264-params": f"keyint={keyframe_interval}:min-keyint={keyframe_interval}:scenecut=0",
+                }
             if timecode:
                 stream.metadata["timecode"] = timecode
             frame_index = 0
@@ -226,17 +246,26 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
                         shifted = disparity - np.float32(shift)
                         right_canvas = render_right_view(left_canvas, shifted, disocclusion)
                     left_at = spec.pan.offset_px(i, spec.frames) if spec.pan else (0.0, 0.0)
-                    right_at = spec.pan.offset_px(i - spec.defects.delay_frames, spec.frames) if spec.pan else (0.0, 0.0)
+                    right_at = (
+                        spec.pan.offset_px(i - spec.defects.delay_frames, spec.frames) if spec.pan else (0.0, 0.0)
+                    )
                     view = (shift, left_at, right_at)
                     if view != rendered:  # a still shot is rendered once
                         origin = (margin_x, margin_y)
                         left = _crop(left_canvas, origin, left_at, eye_width_px, eye_height_px)
-                        right = _apply_defects(_crop(right_canvas, origin, right_at, eye_width_px, eye_height_px), spec.defects)
+                        right = _apply_defects(
+                            _crop(right_canvas, origin, right_at, eye_width_px, eye_height_px), spec.defects
+                        )
                         if spec.grade:
                             left, right = _graded(left, spec.grade), _graded(right, spec.grade)
                         packed = _pack(left, right, packing, stream_w, stream_h)
                         x0, y0 = margin_x + int(round(left_at[0])), margin_y + int(round(left_at[1]))
-                        shot_truth = _frame_truth(frame_index, shot_number, shifted[y0 : y0 + eye_height_px, x0 : x0 + eye_width_px], eye_width_px)
+                        shot_truth = _frame_truth(
+                            frame_index,
+                            shot_number,
+                            shifted[y0 : y0 + eye_height_px, x0 : x0 + eye_width_px],
+                            eye_width_px,
+                        )
                         rendered = view
                     truth.append(replace(shot_truth, frame=frame_index))
                     packed_frame = _with_grain(packed, grain_sigma) if grain_sigma > 0 else packed
@@ -250,13 +279,17 @@ def generate_clip(path: str | Path, shots: list[ShotSpec], eye_width_px: int = 9
     return GeneratedClip(path, eye_width_px, eye_height_px, fps, cut_frames, truth)
 
 
-def _crop(canvas: np.ndarray, origin: tuple[int, int], offset: tuple[float, float], width: int, height: int) -> np.ndarray:
+def _crop(
+    canvas: np.ndarray, origin: tuple[int, int], offset: tuple[float, float], width: int, height: int
+) -> np.ndarray:
     """The eye's window of ``canvas`` at ``origin + offset`` (sub-pixel: bicubic)."""
     x, y = origin[0] + offset[0], origin[1] + offset[1]
     if x == int(x) and y == int(y):
         return np.ascontiguousarray(canvas[int(y) : int(y) + height, int(x) : int(x) + width])
     matrix = np.float32([[1, 0, x], [0, 1, y]])
-    return cv2.warpAffine(canvas, matrix, (width, height), flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REFLECT)
+    return cv2.warpAffine(
+        canvas, matrix, (width, height), flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REFLECT
+    )
 
 
 def _apply_defects(right: np.ndarray, defects: EyeDefects) -> np.ndarray:
@@ -267,7 +300,9 @@ def _apply_defects(right: np.ndarray, defects: EyeDefects) -> np.ndarray:
         import colour
 
         linear = colour.models.eotf_sRGB(right.astype(np.float64) / 255.0) * np.asarray(defects.gain_rgb)
-        right = np.clip(np.rint(colour.models.eotf_inverse_sRGB(np.clip(linear, 0, 1)) * 255.0), 0, 255).astype(np.uint8)
+        right = np.clip(np.rint(colour.models.eotf_inverse_sRGB(np.clip(linear, 0, 1)) * 255.0), 0, 255).astype(
+            np.uint8
+        )
     if defects.blur_sigma_px > 0:
         right = cv2.GaussianBlur(right, (0, 0), defects.blur_sigma_px)
     return right
@@ -283,7 +318,13 @@ def _warped(image: np.ndarray, defects: EyeDefects) -> np.ndarray:
     # Forward (display CCW by theta, y down): X' = m(cos X + sin Y), Y' = m(-sin X + cos Y); inverse below.
     source_x = (math.cos(theta) * x - math.sin(theta) * y) / magnification + cx
     source_y = (math.sin(theta) * x + math.cos(theta) * y) / magnification + cy
-    return cv2.remap(image, source_x.astype(np.float32), source_y.astype(np.float32), cv2.INTER_LANCZOS4, borderMode=cv2.BORDER_REFLECT)
+    return cv2.remap(
+        image,
+        source_x.astype(np.float32),
+        source_y.astype(np.float32),
+        cv2.INTER_LANCZOS4,
+        borderMode=cv2.BORDER_REFLECT,
+    )
 
 
 def _graded(image: np.ndarray, grade: Grade) -> np.ndarray:
@@ -334,9 +375,16 @@ def _with_grain(image: np.ndarray, sigma: float) -> np.ndarray:
 def _frame_truth(frame: int, shot: int, disparity_px: np.ndarray, width: int) -> FrameTruth:
     p1, p50, p99 = np.percentile(disparity_px, [1, 50, 99]) * 100.0 / width
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
-    return FrameTruth(frame, shot, float(p1), float(p50), float(p99), float((disparity_px < BEHIND_THRESHOLD_PX).mean()),
-                      float((disparity_px[:, :band] > FRONT_THRESHOLD_PX).mean()),
-                      float((disparity_px[:, -band:] > FRONT_THRESHOLD_PX).mean()))
+    return FrameTruth(
+        frame,
+        shot,
+        float(p1),
+        float(p50),
+        float(p99),
+        float((disparity_px < BEHIND_THRESHOLD_PX).mean()),
+        float((disparity_px[:, :band] > FRONT_THRESHOLD_PX).mean()),
+        float((disparity_px[:, -band:] > FRONT_THRESHOLD_PX).mean()),
+    )
 
 
 SAMPLE_SHOTS = [

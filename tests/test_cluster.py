@@ -9,25 +9,28 @@ import threading
 import time
 
 import pytest
+from test_segments import SHOTS, outputs
 
 from comfortkit.errors import UserError
 from comfortkit.segments import SegmentedDecode
 from comfortkit.synth import generate_clip
-from test_segments import SHOTS, outputs
 
 distributed = pytest.importorskip("distributed", reason="needs the cluster extra: pip install 'comfortkit[cluster]'")
 
 
 @pytest.fixture(scope="module")
 def cluster():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  worker_dashboard_address=None) as local:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, worker_dashboard_address=None
+    ) as local:
         yield local
 
 
 @pytest.fixture(scope="module")
 def clip(tmp_path_factory):
-    return generate_clip(tmp_path_factory.mktemp("cluster") / "gop8.mp4", SHOTS, eye_width_px=256, eye_height_px=144, keyframe_interval=8)
+    return generate_clip(
+        tmp_path_factory.mktemp("cluster") / "gop8.mp4", SHOTS, eye_width_px=256, eye_height_px=144, keyframe_interval=8
+    )
 
 
 @pytest.fixture(scope="module")
@@ -37,15 +40,28 @@ def single_pass(clip, tmp_path_factory):
 
 
 def test_a_cluster_run_is_the_single_pass(cluster, clip, single_pass, tmp_path):
-    run = outputs(clip.path, tmp_path / "cache", tmp_path / "out", SegmentedDecode(scheduler=cluster.scheduler_address, starts=(8, 24, 40)))
+    run = outputs(
+        clip.path,
+        tmp_path / "cache",
+        tmp_path / "out",
+        SegmentedDecode(scheduler=cluster.scheduler_address, starts=(8, 24, 40)),
+    )
     assert run == single_pass
 
 
 def test_a_worker_killed_mid_segment_is_replaced_and_the_outputs_are_the_same(cluster, clip, single_pass, tmp_path):
     starts = tuple(range(8, 56, 8))
     result, killed = {}, {}
-    run = threading.Thread(target=lambda: result.update(outputs(clip.path, tmp_path / "cache", tmp_path / "out",
-                                                                SegmentedDecode(scheduler=cluster.scheduler_address, starts=starts))))
+    run = threading.Thread(
+        target=lambda: result.update(
+            outputs(
+                clip.path,
+                tmp_path / "cache",
+                tmp_path / "out",
+                SegmentedDecode(scheduler=cluster.scheduler_address, starts=starts),
+            )
+        )
+    )
     with distributed.Client(cluster.scheduler_address, set_as_default=False) as client:
         pids = client.run(os.getpid)
         run.start()

@@ -11,20 +11,37 @@ from comfortkit.report.tables import write_summary, write_tables
 from comfortkit.segments import SegmentedDecode, plan_segments
 from comfortkit.synth import ShotSpec, generate_clip
 
-SHOTS = [ShotSpec("tsukuba", 16, 10.0), ShotSpec("venus", 6, 20.0), ShotSpec("teddy", 18, 14.0), ShotSpec("tsukuba", 16, 4.0)]
+SHOTS = [
+    ShotSpec("tsukuba", 16, 10.0),
+    ShotSpec("venus", 6, 20.0),
+    ShotSpec("teddy", 18, 14.0),
+    ShotSpec("tsukuba", 16, 4.0),
+]
 """Cuts at 16, 22 (a 6-frame flash: PySceneDetect's shortest-shot filter decides) and 40; 56 frames."""
 
 
 @pytest.fixture(scope="module")
 def intra_clip(tmp_path_factory):
     """Every frame a keyframe, so a segment may start anywhere."""
-    return generate_clip(tmp_path_factory.mktemp("segments") / "intra.mp4", SHOTS, eye_width_px=256, eye_height_px=144, keyframe_interval=1)
+    return generate_clip(
+        tmp_path_factory.mktemp("segments") / "intra.mp4",
+        SHOTS,
+        eye_width_px=256,
+        eye_height_px=144,
+        keyframe_interval=1,
+    )
 
 
 @pytest.fixture(scope="module")
 def gop_clip(tmp_path_factory):
     """A keyframe every 8 frames, B-frames in between (decode order differs from display order)."""
-    return generate_clip(tmp_path_factory.mktemp("segments") / "gop8.mp4", SHOTS, eye_width_px=256, eye_height_px=144, keyframe_interval=8)
+    return generate_clip(
+        tmp_path_factory.mktemp("segments") / "gop8.mp4",
+        SHOTS,
+        eye_width_px=256,
+        eye_height_px=144,
+        keyframe_interval=8,
+    )
 
 
 def settings_for(cache_root) -> AnalysisSettings:
@@ -46,8 +63,11 @@ def single_pass(intra_clip, tmp_path_factory):
     return outputs(intra_clip.path, root / "cache", root / "out")
 
 
-@pytest.mark.parametrize("starts", [(16, 22, 40), (15, 23, 39), (17, 21, 41), (8, 30, 47), (1, 55)],
-                         ids=["on-cuts", "before-cuts", "after-cuts", "mid-shot", "first-and-last-frame"])
+@pytest.mark.parametrize(
+    "starts",
+    [(16, 22, 40), (15, 23, 39), (17, 21, 41), (8, 30, 47), (1, 55)],
+    ids=["on-cuts", "before-cuts", "after-cuts", "mid-shot", "first-and-last-frame"],
+)
 def test_segment_boundaries_give_the_single_pass(intra_clip, single_pass, tmp_path, starts):
     segmented = outputs(intra_clip.path, tmp_path / "cache", tmp_path / "out", SegmentedDecode(starts=starts))
     assert segmented["decode"].cut_frames == single_pass["decode"].cut_frames and 16 in single_pass["decode"].cut_frames
@@ -74,7 +94,9 @@ def test_a_rerun_redoes_only_missing_segments(intra_clip, single_pass, tmp_path)
     assert again == single_pass
     after = {p.name: p.stat().st_mtime_ns for p in folder.glob("segment_*.json")}
     assert lost.name in after
-    assert {name: t for name, t in after.items() if name != lost.name} == {name: t for name, t in kept.items() if name != lost.name}
+    assert {name: t for name, t in after.items() if name != lost.name} == {
+        name: t for name, t in kept.items() if name != lost.name
+    }
 
 
 def test_segments_start_only_at_clean_keyframes(gop_clip):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
 import typer
 from rich.markup import escape
@@ -13,9 +13,23 @@ from rich.table import Table
 
 from comfortkit import constants
 from comfortkit.commands.common import analyze_with_progress, read_cuts, warn_about_input
-from comfortkit.commands.options import (AnalysisFpsOption, BudgetOption, CacheDirOption, CutsOption, CutThresholdOption,
-                                         DisplayOption, EyeSeparationOption, LayoutOption, MatcherOption, RightOption,
-                                         ScreenWidthOption, SwapEyesOption, ViewingDistanceOption, WeightsOption, WidthOption)
+from comfortkit.commands.options import (
+    AnalysisFpsOption,
+    BudgetOption,
+    CacheDirOption,
+    CutsOption,
+    CutThresholdOption,
+    DisplayOption,
+    EyeSeparationOption,
+    LayoutOption,
+    MatcherOption,
+    RightOption,
+    ScreenWidthOption,
+    SwapEyesOption,
+    ViewingDistanceOption,
+    WeightsOption,
+    WidthOption,
+)
 from comfortkit.console import console, listing, progress_bar
 from comfortkit.errors import UserError
 from comfortkit.qc.limits import QCLimits
@@ -29,36 +43,72 @@ if TYPE_CHECKING:
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
 
-QcLimitOption = typer.Option([], "--qc-limit", help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.", show_default=False)
+QcLimitOption = typer.Option(
+    [],
+    "--qc-limit",
+    help=f"Override a QC limit, NAME=VALUE (repeatable): {', '.join(QCLimits.names())}.",
+    show_default=False,
+)
 """Declared once, outside the signature: its help lists the QC limits' names."""
 
 
 def analyze(
-    inputs: Optional[list[Path]] = typer.Argument(None, help="Stereo video (left eye's file with --right); or a catalogue: several videos, a folder of videos, or a manifest .csv.", show_default=False),
-    sample: bool = typer.Option(False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.comfort)."),
-    right: Optional[Path] = RightOption,
+    inputs: list[Path] | None = typer.Argument(
+        None,
+        help="Stereo video (left eye's file with --right); or a catalogue: several videos, a folder of videos, "
+        "or a manifest .csv.",
+        show_default=False,
+    ),
+    sample: bool = typer.Option(
+        False, "--sample", help="Analyse a built-in half-SBS clip rendered from the shipped Middlebury pairs."
+    ),
+    out: Path | None = typer.Option(None, "--out", "-o", help="Output folder (default: ./<input stem>.comfort)."),
+    right: Path | None = RightOption,
     layout: str = LayoutOption,
     swap_eyes: bool = SwapEyesOption,
     display: str = DisplayOption,
-    screen_width_m: Optional[float] = ScreenWidthOption,
-    viewing_distance_m: Optional[float] = ViewingDistanceOption,
-    eye_separation_m: Optional[float] = EyeSeparationOption,
+    screen_width_m: float | None = ScreenWidthOption,
+    viewing_distance_m: float | None = ViewingDistanceOption,
+    eye_separation_m: float | None = EyeSeparationOption,
     budget: str = BudgetOption,
     matcher: str = MatcherOption,
-    weights: Optional[Path] = WeightsOption,
+    weights: Path | None = WeightsOption,
     analysis_fps: float = AnalysisFpsOption,
     width: int = WidthOption,
-    cuts: Optional[Path] = CutsOption,
+    cuts: Path | None = CutsOption,
     cut_threshold: float = CutThresholdOption,
-    max_jump_pct: float = typer.Option(constants.MAX_JUMP_PCT, "--max-jump-pct", help="Median-disparity change at a cut (%W) above which a shot is flagged."),
-    cache_dir: Optional[Path] = CacheDirOption,
-    sheets: str = typer.Option("flagged", "--sheets", help="Full shot sheets (report/shot_NNN.png) for: flagged (warn/fail) shots, all or none; "
-                                                             "report/contact_sheet.png always shows every shot."),
-    fail_on: str = typer.Option("never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."),
-    no_qc: bool = typer.Option(False, "--no-qc", help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay)."),
-    workers: int = typer.Option(1, "--workers", help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler (tcp://host:port) to send the segments to; the input must be readable at the same path on every worker. Needs the extra comfortkit\\[cluster].", show_default=False),
+    max_jump_pct: float = typer.Option(
+        constants.MAX_JUMP_PCT,
+        "--max-jump-pct",
+        help="Median-disparity change at a cut (%W) above which a shot is flagged.",
+    ),
+    cache_dir: Path | None = CacheDirOption,
+    sheets: str = typer.Option(
+        "flagged",
+        "--sheets",
+        help="Full shot sheets (report/shot_NNN.png) for: flagged (warn/fail) shots, all or none; "
+        "report/contact_sheet.png always shows every shot.",
+    ),
+    fail_on: str = typer.Option(
+        "never", "--fail-on", help="Exit with status 3 if any shot is at least this bad: warn, fail or never."
+    ),
+    no_qc: bool = typer.Option(
+        False,
+        "--no-qc",
+        help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay).",
+    ),
+    workers: int = typer.Option(
+        1,
+        "--workers",
+        help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process).",
+    ),
+    scheduler: str | None = typer.Option(
+        None,
+        "--scheduler",
+        help="Dask scheduler (tcp://host:port) to send the segments to; the input must be readable at the same "
+        "path on every worker. Needs the extra comfortkit\\[cluster].",
+        show_default=False,
+    ),
     qc_limit: list[str] = QcLimitOption,
 ) -> None:
     """Measure how far each shot comes in front of and goes behind the screen, and score it against a budget.
@@ -84,16 +134,37 @@ def analyze(
         raise UserError("Give an input video (or a catalogue), or --sample for the built-in clip.")
     titles = read_titles(inputs or [])
     if titles is not None and (right is not None or cuts is not None):
-        raise UserError("In a catalogue --right and --cuts are per title: give them as a manifest's right and cuts columns.")
+        raise UserError(
+            "In a catalogue --right and --cuts are per title: give them as a manifest's right and cuts columns."
+        )
     qc_limits = QCLimits().overridden(qc_limit)
     decode_pass = _segmented_decode(workers, scheduler)
     target = display_from_options(display, screen_width_m, viewing_distance_m, eye_separation_m)
-    settings = AnalysisSettings(display=target, budget=budget, matcher=matcher, matcher_weights=weights, layout=layout, right=right, swap_eyes=swap_eyes,
-                                analysis_fps=analysis_fps, matching_width_px=width, cut_threshold=cut_threshold,
-                                max_jump_pct=max_jump_pct, cache_root=cache_dir, qc=not no_qc, qc_limits=qc_limits)
+    settings = AnalysisSettings(
+        display=target,
+        budget=budget,
+        matcher=matcher,
+        matcher_weights=weights,
+        layout=layout,
+        right=right,
+        swap_eyes=swap_eyes,
+        analysis_fps=analysis_fps,
+        matching_width_px=width,
+        cut_threshold=cut_threshold,
+        max_jump_pct=max_jump_pct,
+        cache_root=cache_dir,
+        qc=not no_qc,
+        qc_limits=qc_limits,
+    )
     if titles is not None:
-        worst = _analyze_catalogue(titles, settings, out or Path("catalogue.comfort"), sheets, decode_pass,
-                                   lambda name: display_from_options(name, screen_width_m, viewing_distance_m, eye_separation_m))
+        worst = _analyze_catalogue(
+            titles,
+            settings,
+            out or Path("catalogue.comfort"),
+            sheets,
+            decode_pass,
+            lambda name: display_from_options(name, screen_width_m, viewing_distance_m, eye_separation_m),
+        )
         _exit_for(worst, fail_on)
         return
     input = inputs[0] if inputs else None
@@ -120,9 +191,11 @@ def _exit_for(worst: str, fail_on: str) -> None:
         raise typer.Exit(3)
 
 
-def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource | None, out_dir: Path, sheets: str,
-                   decode_pass) -> Analysis:
-    """Analyse one title and write its outputs to ``out_dir`` (summary.json last; shot sheets per ``sheets``), listing its shots."""
+def _analyze_title(
+    input: Path, settings: AnalysisSettings, source: StereoSource | None, out_dir: Path, sheets: str, decode_pass
+) -> Analysis:
+    """Analyse one title and write its outputs to ``out_dir`` (summary.json last; shot sheets per ``sheets``),
+    listing its shots."""
     from comfortkit.editorial import write_editorial
     from comfortkit.report.html import write_html_report
     from comfortkit.report.plots import sheet_shots, write_plots  # matplotlib: once every setting has been checked
@@ -131,8 +204,11 @@ def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar, source, decode_pass)
         source = result.source
-        console.print(f"{source.info.path.name}: {source.info.description}; layout {source.layout.name} ({source.layout_reason}), "
-                      f"eye {source.eye_width_px}x{source.eye_height_px} px")
+        console.print(
+            f"{source.info.path.name}: {source.info.description}; "
+            f"layout {source.layout.name} ({source.layout_reason}), "
+            f"eye {source.eye_width_px}x{source.eye_height_px} px"
+        )
         plots = bar.add_task("writing report", total=len(sheet_shots(result, sheets)) + 1)
         written = write_tables(result, out_dir)
         bar.advance(plots)
@@ -148,7 +224,9 @@ def _analyze_title(input: Path, settings: AnalysisSettings, source: StereoSource
     return result
 
 
-def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, sheets: str, decode_pass, display_named) -> str:
+def _analyze_catalogue(
+    titles, settings: AnalysisSettings, out_root: Path, sheets: str, decode_pass, display_named
+) -> str:
     """Every unfinished title into its own folder under ``out_root``, then catalogue.csv; the worst verdict.
 
     All titles are opened and their settings checked before the first frame of any is decoded.
@@ -165,8 +243,13 @@ def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, sheet
             continue
         if not title.path.exists():
             raise UserError(f"Input '{title.path}' does not exist.")
-        own = replace(settings, display=display_named(title.display) if title.display else settings.display,
-                      budget=title.budget or settings.budget, layout=title.layout or settings.layout, right=title.right)
+        own = replace(
+            settings,
+            display=display_named(title.display) if title.display else settings.display,
+            budget=title.budget or settings.budget,
+            layout=title.layout or settings.layout,
+            right=title.right,
+        )
         source = open_stereo(title.path, own.layout, own.right, own.swap_eyes)
         planned.append((title, replace(own, cut_frames=read_cuts(title.cuts, source)), source))
     prepare_cache_root(settings.cache_root)
@@ -183,8 +266,9 @@ def _analyze_catalogue(titles, settings: AnalysisSettings, out_root: Path, sheet
     return worst_verdict(row["verdict"] for row in rows)
 
 
-def _segmented_decode(workers: int, scheduler: Optional[str]):
-    """The segmented decode pass for --workers/--scheduler (None: the single pass); a scheduler is reached now, before any decoding."""
+def _segmented_decode(workers: int, scheduler: str | None):
+    """The segmented decode pass for --workers/--scheduler (None: the single pass); a scheduler is reached now,
+    before any decoding."""
     if workers == 1 and scheduler is None:
         return None
     from comfortkit.segments import SegmentedDecode
@@ -202,7 +286,14 @@ def _shot_table(result) -> Table:
     for column in ("shot", "frames", "p1 %W", "p50 %W", "p99 %W", "angle p1..p99 °", "behind", "verdict"):
         table.add_column(column, no_wrap=True)
     for s in result.shots:
-        table.add_row(str(s.shot), f"{s.start_frame}–{s.end_frame}", f"{s.disp_p1_pct:+.2f}", f"{s.disp_p50_pct:+.2f}",
-                      f"{s.disp_p99_pct:+.2f}", f"{s.angle_p1_deg:+.2f}..{s.angle_p99_deg:+.2f}", f"{100 * s.behind_share:.0f} %",
-                      f"[{VERDICT_STYLES[s.verdict]}]{s.verdict}[/]")
+        table.add_row(
+            str(s.shot),
+            f"{s.start_frame}–{s.end_frame}",
+            f"{s.disp_p1_pct:+.2f}",
+            f"{s.disp_p50_pct:+.2f}",
+            f"{s.disp_p99_pct:+.2f}",
+            f"{s.angle_p1_deg:+.2f}..{s.angle_p99_deg:+.2f}",
+            f"{100 * s.behind_share:.0f} %",
+            f"[{VERDICT_STYLES[s.verdict]}]{s.verdict}[/]",
+        )
     return table

@@ -26,15 +26,19 @@ def read_cuts(path: Path | None, source: StereoSource | None) -> tuple[int, ...]
     return tuple(read_cut_list(path, clock))
 
 
-def analyze_with_progress(input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None,
-                          decode_pass=None) -> Analysis:
+def analyze_with_progress(
+    input: Path, settings: AnalysisSettings, bar, source: StereoSource | None = None, decode_pass=None
+) -> Analysis:
     """``pipeline.analyze`` (of the opened ``source`` if given; ``decode_pass``: segments.SegmentedDecode)
     with a task on the rich progress ``bar``."""
     from comfortkit.pipeline import analyze as run_analysis
 
     task = bar.add_task("analysing", total=None)
     return run_analysis(
-        input, settings, on_frame=lambda done, total: bar.update(task, completed=done, total=total), source=source,
+        input,
+        settings,
+        on_frame=lambda done, total: bar.update(task, completed=done, total=total),
+        source=source,
         decode_pass=decode_pass,
     )
 
