@@ -100,7 +100,7 @@ class AnalysisCache:
             return None  # a damaged entry is recomputed
         if with_qc and not qc:
             return None
-        return stats, FrameQC(**qc) if qc else None
+        return stats, FrameQC(**qc | {"colour_fit": tuple(qc.get("colour_fit", ()))}) if qc else None  # JSON gave a list
 
     def load_preview(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
         """(thumbnail RGB, disparity %W float32 with NaN) of an analysed frame."""

@@ -20,7 +20,7 @@ args = parser.parse_args()
 
 matchers = args.matcher or [comfortkit.matchers.DEFAULT_MATCHER]
 for name in matchers:
-    print(f"{name}: {comfortkit.matchers.describe(name)}")
+    print(f"{name}: {comfortkit.matchers.MATCHERS[name].description}")
 pairs = [comfortkit.synth.shipped_pair(name) for name in args.pair or ["tsukuba", "venus", "teddy"]]
 report = comfortkit.bench.run_bench(pairs, matchers, width_px=args.width_px)
 for result in report.results:

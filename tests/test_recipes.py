@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 from comfortkit.commands.recipes import recipes_app
 from comfortkit.errors import UserError
 from comfortkit.recipe import SCHEMA, load_recipe, parse_recipe, shipped_recipe_names
+from comfortkit.reposition import encode_settings
 
 SHIPPED = sorted(path.stem for path in (Path(__file__).resolve().parents[1] / "recipes").glob("*.toml"))
 """The checkout's recipes/*.toml: a new recipe is tested without editing this file."""
@@ -22,7 +23,7 @@ def test_every_shipped_recipe_loads_with_sane_limits_and_settings(name):
     limits = recipe.limits
     assert 0 <= limits.front_max_pct and 0 < limits.behind_max_pct <= recipe.display.divergence_pct + 1e-9
     assert recipe.trajectory_settings().behind_max_pct == limits.behind_max_pct
-    assert recipe.encode_settings().codec == recipe["render.codec"]
+    assert encode_settings(recipe).codec == recipe["render.codec"]
 
 
 def test_shipped_recipes_are_found_and_keep_their_intent():
