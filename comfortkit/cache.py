@@ -111,7 +111,8 @@ class AnalysisCache:
             return None  # a damaged entry is recomputed
         if with_qc and not qc:
             return None
-        return stats, FrameQC(**qc | {"colour_fit": tuple(qc.get("colour_fit", ()))}) if qc else None  # JSON gave a list
+        # JSON gave the colour fit as a list
+        return stats, FrameQC(**qc | {"colour_fit": tuple(qc.get("colour_fit", ()))}) if qc else None
 
     def load_preview(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
         """(thumbnail RGB, disparity %W float32 with NaN) of an analysed frame."""
