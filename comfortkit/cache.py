@@ -25,9 +25,10 @@ from comfortkit.qc.frame import FrameQC
 from comfortkit.statistics import from_source
 from comfortkit.writing import atomic_path, write_text_atomic
 
-CACHE_FORMAT = 4
+CACHE_FORMAT = 5
 """3: frames carry the between-the-eyes QC measures (qc/frame.py), the decode record the eye signals;
-4: the QC measures carry the per-channel colour fit (qc/colour.py) that ``correct.colour`` applies."""
+4: the QC measures carry the per-channel colour fit (qc/colour.py) that ``correct.colour`` applies;
+5: histograms are kept trimmed to their occupied bins (comfort/histograms.py)."""
 
 
 def default_cache_root() -> Path:
@@ -92,6 +93,7 @@ class AnalysisCache:
                     f,
                     scalars=json.dumps(scalars),
                     histogram=stats.histogram,
+                    histogram_first_bin=stats.histogram_first_bin,
                     thumbnail=thumbnail_rgb,
                     disparity_pct=disparity_pct.astype(np.float16),
                     qc=json.dumps(asdict(qc) if qc else None),
@@ -105,7 +107,11 @@ class AnalysisCache:
             return None
         try:
             with np.load(path) as data:
-                stats = FrameStats(**json.loads(str(data["scalars"])), histogram=data["histogram"])
+                stats = FrameStats(
+                    **json.loads(str(data["scalars"])),
+                    histogram_first_bin=int(data["histogram_first_bin"]),
+                    histogram=data["histogram"],
+                )
                 qc = json.loads(str(data["qc"])) if with_qc else None
         except (OSError, ValueError, KeyError, TypeError):
             return None  # a damaged entry is recomputed

@@ -11,17 +11,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT, FrameStats, pooled_percentiles_pct, share_below_pct
+from comfortkit.comfort.frame_stats import FrameStats
+from comfortkit.comfort.histograms import Histograms, pooled_percentiles_pct
 from comfortkit.geometry import Display
 from comfortkit.qc.frame import FrameQC
 from comfortkit.shots import Shot
 from comfortkit.statistics import STATISTICS, Statistic, from_source
 from comfortkit.timecode import Clock
 
-DERIVED: dict[str, Callable[[dict[str, np.ndarray], np.ndarray, Display], np.ndarray]] = {
+DERIVED: dict[str, Callable[[dict[str, np.ndarray], Histograms, Display], np.ndarray]] = {
     "angle_p1_deg": lambda columns, histograms, display: display.parallax_angle_deg(columns["disp_p1_pct"]),
     "angle_p99_deg": lambda columns, histograms, display: display.parallax_angle_deg(columns["disp_p99_pct"]),
-    "divergent_share": lambda columns, histograms, display: share_below_pct(histograms, -display.divergence_pct),
+    "divergent_share": lambda columns, histograms, display: histograms.share_below(-display.divergence_pct),
 }
 """The ``display`` statistics, from the depth columns and the histograms (columns, histograms, display)."""
 
@@ -29,10 +30,10 @@ DERIVED: dict[str, Callable[[dict[str, np.ndarray], np.ndarray, Display], np.nda
 @dataclass(frozen=True)
 class FrameTable:
     """Analysed frames in frame order: ``columns`` (name -> array, one per statistic; read as attributes too),
-    ``histograms`` (frames x bins of HISTOGRAM_EDGES_PCT), ``qc_reasons`` (per frame; None without QC)."""
+    ``histograms`` (one trimmed histogram per frame), ``qc_reasons`` (per frame; None without QC)."""
 
     columns: dict[str, np.ndarray]
-    histograms: np.ndarray
+    histograms: Histograms
     qc_reasons: tuple[str, ...] | None = None
 
     @classmethod
@@ -41,11 +42,7 @@ class FrameTable:
     ) -> FrameTable:
         """From each frame's depth statistics (sorted by frame) and its QC measures (the same frames, or None)."""
         frame = np.array([s.frame for s in stats], dtype=np.int64)
-        histograms = (
-            np.stack([s.histogram for s in stats])
-            if stats
-            else np.zeros((0, len(HISTOGRAM_EDGES_PCT) - 1), dtype=np.int32)
-        )
+        histograms = Histograms.of(stats)
         starts = np.array([s.start_frame for s in shots], dtype=np.int64)
         columns = {
             "frame": frame,
@@ -108,7 +105,8 @@ class FrameTable:
         usable = self.usable()
         out: dict[str, float] = {}
         percentiles = [s for s in from_source("depth") if s.pool == "percentile"]
-        values = pooled_percentiles_pct(self.histograms[usable], [s.percentile for s in percentiles])
+        pooled_histograms = self.histograms[usable]
+        values = pooled_percentiles_pct(pooled_histograms.summed(), [s.percentile for s in percentiles])
         out |= {s.name: float(v) for s, v in zip(percentiles, values, strict=True)}
         for statistic in self.statistics():
             if statistic.pool in (None, "percentile"):
@@ -118,7 +116,7 @@ class FrameTable:
                 chosen = column[np.isfinite(column)] if not statistic.integer else column
             else:
                 chosen = column if statistic.over_all_frames else column[usable]
-            out[statistic.name] = _pool(statistic.pool, chosen, self.histograms[usable].sum(axis=1))
+            out[statistic.name] = _pool(statistic.pool, chosen, pooled_histograms.totals())
         return out
 
 

@@ -83,6 +83,7 @@ def test_the_cache_keeps_a_frames_statistics_and_qc(tmp_path):
     loaded, qc = cache.load_frame(7, with_qc=True)
     assert loaded.disp_p99_pct == stats.disp_p99_pct and loaded.time_s == stats.time_s
     np.testing.assert_array_equal(loaded.histogram, stats.histogram)
+    assert loaded.histogram_first_bin == stats.histogram_first_bin
     assert qc == _qc(7, 0.25, (4, 1))
     cache.store_frame(_frame(8, -3.0, 5.0)[0], *preview)  # analysed without QC
     assert cache.load_frame(8, with_qc=False)[1] is None

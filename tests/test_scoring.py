@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from comfortkit.comfort import budget_limits
-from comfortkit.comfort.frame_stats import frame_stats, pooled_percentiles_pct, share_below_pct
+from comfortkit.comfort.frame_stats import frame_stats
+from comfortkit.comfort.histograms import BINS, Histograms, pooled_percentiles_pct
 from comfortkit.comfort.scoring import score_shot
 from comfortkit.disparity import Disparity
 from comfortkit.frame_table import FrameTable
@@ -60,16 +61,25 @@ def test_window_violation_is_content_in_front_at_the_edges():
 def test_pooled_percentiles_equal_percentiles_of_all_pixels():
     rng = np.random.default_rng(1)
     frames = [rng.normal(loc, 0.7, 4000) for loc in (-1.0, 0.0, 2.0)]
-    histograms = np.stack([_stats(i, v).histogram for i, v in enumerate(frames)])
+    histograms = Histograms.of([_stats(i, v) for i, v in enumerate(frames)])
     everything = np.concatenate(frames)
     np.testing.assert_allclose(
-        pooled_percentiles_pct(histograms, (1, 50, 99)), np.percentile(everything, [1, 50, 99]), atol=0.02
+        pooled_percentiles_pct(histograms.summed(), (1, 50, 99)), np.percentile(everything, [1, 50, 99]), atol=0.02
     )
+    assert histograms.summed().sum() == 10 * everything.size and list(histograms.totals()) == [40000] * 3  # 10 rows
+
+
+def test_histograms_are_trimmed_to_their_occupied_bins():
+    stats = _stats(0, _uniform(-1.0, 1.0))
+    assert len(stats.histogram) <= 101 < BINS, "±1 %W spans 100 bins of 0.02 %W, not all 5000"
+    assert stats.histogram[0] > 0 and stats.histogram[-1] > 0
 
 
 def test_share_below_counts_the_divergent_tail():
-    histogram = _stats(0, _uniform(-10.0, 0.0)).histogram
-    assert float(share_below_pct(histogram, -5.0)[0]) == pytest.approx(0.5, abs=0.01)
+    rows = [_stats(0, _uniform(-10.0, 0.0)), _stats(1, _uniform(2.0, 3.0)), _stats(2, _uniform(-20.0, -12.0))]
+    histograms = Histograms.of(rows)
+    np.testing.assert_allclose(histograms.share_below(-5.0), [0.5, 0.0, 1.0], atol=0.01)
+    np.testing.assert_allclose(histograms[np.array([False, True, True])].share_below(-5.0), [0.0, 1.0], atol=0.01)
 
 
 def _table(stats: list, shot: Shot) -> FrameTable:

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from comfortkit.comfort.histograms import trimmed_histogram
 from comfortkit.constants import BEHIND_THRESHOLD_PX
 from comfortkit.disparity import Disparity, SearchRange
 from comfortkit.statistics import from_source, record_class
 
 PERCENTILES = (1, 5, 50, 95, 99)
-HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
-"""0.02 %W bins over ±50 %W: fine enough to pool shot percentiles to well under 0.1 %W."""
 FRONT_THRESHOLD_PX = 0.5
 WINDOW_EDGE_BAND_PCT = 2.0
 """Width of the frame-edge band, in %W, in which in-front content violates the stereo window."""
@@ -29,8 +28,9 @@ FrameStats = record_class(
     __name__,
     "depth",
     "Depth statistics of one analysed frame (comfortkit/statistics.py); "
-    "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins.",
-    (("histogram", np.ndarray),),
+    "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins from bin "
+    "``histogram_first_bin`` on (histograms.trimmed_histogram).",
+    (("histogram_first_bin", int), ("histogram", np.ndarray)),
 )
 
 
@@ -45,14 +45,11 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     valid = disparity.valid & np.isfinite(pct)
     values = pct[valid]
     valid_share = float(valid.mean())
-    histogram = np.histogram(np.clip(values, HISTOGRAM_EDGES_PCT[0], HISTOGRAM_EDGES_PCT[-1]), HISTOGRAM_EDGES_PCT)[
-        0
-    ].astype(np.int32)
+    first_bin, histogram = trimmed_histogram(values)
+    kept = {"histogram_first_bin": first_bin, "histogram": histogram}
     if valid_share < MIN_VALID_SHARE:
         unmeasured = dict.fromkeys((s.name for s in from_source("depth")), float("nan"))
-        return FrameStats(
-            **unmeasured | {"frame": frame, "time_s": time_s, "valid_share": valid_share, "histogram": histogram}
-        )
+        return FrameStats(**unmeasured | kept | {"frame": frame, "time_s": time_s, "valid_share": valid_share})
     p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
     behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
@@ -73,7 +70,7 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
         window_left_share=_front_share(disparity, slice(0, band)),
         window_right_share=_front_share(disparity, slice(width - band, width)),
         range_edge_share=at_edge,
-        histogram=histogram,
+        **kept,
     )
 
 
@@ -83,24 +80,3 @@ def _front_share(disparity: Disparity, columns: slice) -> float:
     if not valid.any():
         return 0.0
     return float((disparity.px[:, columns][valid] > FRONT_THRESHOLD_PX).mean())
-
-
-def pooled_percentiles_pct(histograms: np.ndarray, percentiles=PERCENTILES) -> np.ndarray:
-    """Percentiles (%W) of all valid pixels of many frames, from their summed histograms.
-
-    Linear interpolation inside the 0.02 %W bin that holds each rank.
-    """
-    counts = np.asarray(histograms, dtype=np.int64).reshape(-1, len(HISTOGRAM_EDGES_PCT) - 1).sum(axis=0)
-    total = counts.sum()
-    if total == 0:
-        return np.full(len(percentiles), np.nan)
-    cumulative = np.concatenate([[0], np.cumsum(counts)])
-    ranks = np.asarray(percentiles, dtype=np.float64) / 100.0 * total
-    return np.interp(ranks, cumulative, HISTOGRAM_EDGES_PCT)
-
-
-def share_below_pct(histograms: np.ndarray, threshold_pct: float) -> np.ndarray:
-    """Per frame, the share of valid pixels with disparity below ``threshold_pct`` (bin resolution)."""
-    histograms = np.atleast_2d(histograms)
-    cut = max(0, int(np.searchsorted(HISTOGRAM_EDGES_PCT, threshold_pct)) - 1)
-    return histograms[:, :cut].sum(axis=1) / np.maximum(1, histograms.sum(axis=1))

@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT
+from comfortkit.comfort.histograms import HISTOGRAM_EDGES_PCT, Histograms
 from comfortkit.comfort.scoring import VERDICTS
 from comfortkit.pipeline import Analysis
 from comfortkit.report.tables import frame_columns, shot_records
@@ -45,13 +45,13 @@ def _clean(value):
     return value
 
 
-def _histogram(histograms: np.ndarray, shot: dict) -> dict | None:
+def _histogram(histograms: Histograms, shot: dict) -> dict | None:
     """The shot's pooled histogram (``histograms``: its analysed frames') as shares (%) of 0.1 %W bars around its
     p1..p99.
     """
     if not len(histograms) or not math.isfinite(shot["disp_p1_pct"]):
         return None
-    counts = np.sum(histograms, axis=0).astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
+    counts = histograms.summed().astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
     left = HISTOGRAM_EDGES_PCT[:-1].reshape(-1, HISTOGRAM_BAR_BINS)[:, 0]
     shown = np.flatnonzero(
         (left > shot["disp_p1_pct"] - HISTOGRAM_MARGIN_PCT) & (left < shot["disp_p99_pct"] + HISTOGRAM_MARGIN_PCT)

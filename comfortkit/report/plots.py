@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import TwoSlopeNorm  # noqa: E402
 
-from comfortkit.comfort.frame_stats import HISTOGRAM_EDGES_PCT  # noqa: E402
+from comfortkit.comfort.histograms import HISTOGRAM_EDGES_PCT  # noqa: E402
 from comfortkit.comfort.scoring import ShotScore  # noqa: E402
 from comfortkit.pipeline import Analysis  # noqa: E402
 from comfortkit.report import SHEETS  # noqa: E402
@@ -139,7 +139,7 @@ def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
     frames = analysis.frames.rows(shot.start_frame, shot.end_frame)
     centres = (HISTOGRAM_EDGES_PCT[:-1] + HISTOGRAM_EDGES_PCT[1:]) / 2
     if len(frames):
-        counts = np.sum(frames.histograms, axis=0).astype(np.float64)
+        counts = frames.histograms.summed().astype(np.float64)
         # Pool the 0.02 %W bins into 0.1 %W bars for readability.
         coarse = counts.reshape(-1, 5).sum(axis=1)
         x = centres.reshape(-1, 5).mean(axis=1)
