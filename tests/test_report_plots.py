@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.report import plots
 from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
 from comfortkit.synth import ShotSpec, generate_clip
 
@@ -57,3 +58,14 @@ def test_flagged_sheets_are_the_warn_and_fail_shots(analysis, tmp_path):
         "contact_sheet.png",
         "depth_script.png",
     ]
+
+
+def test_sheets_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_path, monkeypatch):
+    here = write_plots(analysis, tmp_path / "here", "all")
+    monkeypatch.setattr(plots, "SHEETS_PER_WORKER", 1)  # 3 sheets: a pool of 2 workers (forkserver)
+    monkeypatch.setattr(plots.os, "cpu_count", lambda: 2)
+    ticks = []
+    pooled = write_plots(analysis, tmp_path / "pool", "all", on_shot=lambda: ticks.append(1))
+    assert [p.name for p in pooled] == [p.name for p in here] and len(ticks) == 3
+    for a, b in zip(here, pooled):
+        assert a.read_bytes() == b.read_bytes(), f"{a.name} differs when drawn by a worker"

@@ -9,6 +9,7 @@ Colours: red = in front of the screen (d > 0), blue = behind (d < 0), as in dept
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import matplotlib
@@ -41,6 +42,9 @@ CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
 """Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
 CONTACT_CAPTION_PX = 22
 """Height of the verdict-coloured caption strip above each contact-sheet thumbnail."""
+SHEETS_PER_WORKER = 6
+"""Shot sheets are drawn in a process pool, one worker per this many sheets up to one per core: a worker's
+start-up (importing matplotlib, receiving the analysis) costs about as much as 2 sheets."""
 
 
 def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
@@ -269,11 +273,45 @@ def write_plots(analysis: Analysis, report_dir: Path, sheets: str = "flagged", o
     """depth_script.png, the contact sheet(s) and the shot sheets ``sheets`` selects; ``on_shot()`` after each sheet."""
     report_dir.mkdir(parents=True, exist_ok=True)
     paths = [depth_script(analysis, report_dir / "depth_script.png"), *contact_sheets(analysis, report_dir)]
-    for shot in sheet_shots(analysis, sheets):
-        paths.append(shot_sheet(analysis, shot, report_dir / f"shot_{shot.shot:03d}.png"))
-        if on_shot:
-            on_shot()
+    jobs = [(shot, report_dir / f"shot_{shot.shot:03d}.png") for shot in sheet_shots(analysis, sheets)]
+    workers = min(os.cpu_count() or 1, len(jobs) // SHEETS_PER_WORKER)
+    if workers < 2:
+        for shot, path in jobs:
+            paths.append(shot_sheet(analysis, shot, path))
+            if on_shot:
+                on_shot()
+    else:
+        paths += _sheets_in_pool(analysis, jobs, workers, on_shot)
     for stale in set(report_dir.glob("shot_[0-9][0-9][0-9].png")) - set(paths):
         stale.unlink(missing_ok=True)
         remove_stale_temporaries(stale)
     return paths
+
+
+_POOL_ANALYSIS: Analysis | None = None
+"""The analysis a sheet-drawing worker process received once, at its start."""
+
+
+def _receive_analysis(analysis: Analysis) -> None:
+    global _POOL_ANALYSIS
+    _POOL_ANALYSIS = analysis
+
+
+def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
+    return shot_sheet(_POOL_ANALYSIS, shot, path)
+
+
+def _sheets_in_pool(analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot) -> list[Path]:
+    """The shot sheets of ``jobs`` drawn by ``workers`` processes (forkserver: no threads of this one are copied),
+    in the order of ``jobs``; ``on_shot()`` as each is written."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    context = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_receive_analysis, initargs=(analysis,)) as pool:
+        futures = [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
+        for future in as_completed(futures):
+            future.result()
+            if on_shot:
+                on_shot()
+    return [future.result() for future in futures]
