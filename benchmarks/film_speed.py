@@ -2,15 +2,19 @@
 
     python benchmarks/film_speed.py [--quick] [--out benchmarks/results]
 
-Films (kept in benchmarks/.clips for reruns): a 36 s segment of four 9 s shots (teddy,
+Films (kept in benchmarks/.clips for reruns): a 9 s segment of four 2.25 s shots (teddy,
 motorcycle, venus, tsukuba; rendered by comfortkit.synth with fresh film grain on every frame,
-1920x1080 half-SBS H.264 at ~10 Mbit/s), and the long film: that segment repeated 50 times by
-stream copy (200 shots, 30 min; --quick: 5 times, 20 shots, 3 min). Timed on each film:
-  decode to RGB: PyAV decode of every frame (threaded, as the pipeline decodes) converted to RGB;
+1920x1080 half-SBS H.264 at ~10 Mbit/s) repeated by stream copy: 4 times for the short film (36 s,
+16 shots) and 50 times for the long one (7.5 min, 200 shots; --quick: 10 times, 90 s, 40 shots).
+Timed on each film:
+  decode only:   PyAV decode of every frame (threaded, as the pipeline decodes), no conversion;
+  decode to RGB: the same, every frame converted to RGB (the issue's baseline);
   analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
                  analysis and every report file), with its peak RSS (wait4);
-  rerun:         the same command again with the cache full: start-up + report alone.
-Report seconds per shot = (rerun long - rerun short) / (shots long - shots short).
+  rerun:         the same command again with the cache full: start-up + report alone;
+  rerun, no sheets: the same with --sheets none: the report without the shot sheets.
+Report seconds per shot = (rerun long - rerun short) / (shots long - shots short); the same without
+sheets; and each shot sheet's cost = (rerun - rerun without sheets) / sheets drawn.
 Targets (issue 11): analyze >= 10x real time and <= 1.5x decode-to-RGB; report growth <= 20 ms
 per shot; peak RSS of the long film within 10 % of the short one's.
 
@@ -37,18 +41,18 @@ from pathlib import Path
 import av
 
 HERE = Path(__file__).resolve().parent
-SHOT_S = 9.0
+SHOT_S = 2.25
 FPS = 24.0
 SHOTS = (("teddy", 45.0), ("motorcycle", 20.0), ("venus", 60.0), ("tsukuba", 40.0))
 """Pair and ZDP shift Δ (px at the 1920-px eye width) of the four shots of a segment."""
 
 
 def segment() -> Path:
-    """The 36 s four-shot film, rendered once."""
+    """The 9 s four-shot segment, rendered once."""
     from comfortkit.io.pairs import motorcycle
     from comfortkit.synth import ShotSpec, generate_clip
 
-    path = HERE / ".clips" / "film_hsbs_1080p_36s.mp4"
+    path = HERE / ".clips" / "film_hsbs_1080p_9s.mp4"
     if not path.exists():
         frames = int(SHOT_S * FPS)
         generate_clip(
@@ -86,14 +90,16 @@ def repeated(source: Path, times: int) -> Path:
     return path
 
 
-def decode_to_rgb(path: Path) -> tuple[float, int]:
+def decode(path: Path, to_rgb: bool) -> tuple[float, int]:
+    """Seconds to decode every frame (converted to RGB if ``to_rgb``) and the frame count."""
     start = time.perf_counter()
     count = 0
     with av.open(str(path)) as container:
         stream = container.streams.video[0]
         stream.thread_type = "AUTO"
         for frame in container.decode(stream):
-            frame.to_ndarray(format="rgb24")
+            if to_rgb:
+                frame.to_ndarray(format="rgb24")
             count += 1
     return time.perf_counter() - start, count
 
@@ -123,7 +129,8 @@ def measure(film: Path, extra: list[str]) -> dict:
     work = Path(tempfile.mkdtemp(prefix="comfortkit-film-"))
     try:
         load_before = load()
-        decode_s, frames = decode_to_rgb(film)
+        decode_only_s, _ = decode(film, to_rgb=False)
+        decode_s, frames = decode(film, to_rgb=True)
         command = [
             sys.executable,
             "-m",
@@ -138,8 +145,10 @@ def measure(film: Path, extra: list[str]) -> dict:
         ]
         analyze_s, rss_mib, _ = run_command(command)
         rerun_s, _, _ = run_command(command)
+        no_sheets_s, _, _ = run_command([*command, "--sheets", "none"])
         summary = json.loads((work / "out" / "summary.json").read_text())
         report_files = len(list((work / "out" / "report").glob("*.png")))
+        sheets = len(list((work / "out" / "report").glob("shot_*.png")))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     verdicts = [s["verdict"] for s in summary["shots"]]
@@ -151,9 +160,14 @@ def measure(film: Path, extra: list[str]) -> dict:
         "shots": len(verdicts),
         "flagged_shots": sum(v != "ok" for v in verdicts),
         "report_pngs": report_files,
+        "shot_sheets": sheets,
+        "decode_only_s": round(decode_only_s, 2),
         "decode_rgb_s": round(decode_s, 2),
         "analyze_s": round(analyze_s, 2),
         "rerun_s": round(rerun_s, 2),
+        "rerun_no_sheets_s": round(no_sheets_s, 2),
+        "sheet_s": round((rerun_s - no_sheets_s) / sheets, 3) if sheets else None,
+        "decode_only_realtime_factor": round(frames / FPS / decode_only_s, 2),
         "analyze_over_decode_rgb": round(analyze_s / decode_s, 2),
         "realtime_factor": round(frames / FPS / analyze_s, 2),
         "peak_rss_mib": round(rss_mib, 1),
@@ -213,7 +227,7 @@ def accuracy_by_width(widths: list[int], out: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true", help="a 5x repeat (3 min, 20 shots) instead of 50x")
+    parser.add_argument("--quick", action="store_true", help="a 10x repeat (90 s, 40 shots) instead of 50x")
     parser.add_argument("--sheets", default=None, help="pass --sheets to comfort analyze (default: its default)")
     parser.add_argument("--widths", help="comma-separated matching widths: measure their accuracy instead")
     parser.add_argument("--out", type=Path, default=HERE / "results")
@@ -221,15 +235,17 @@ def main() -> None:
     if args.widths:
         accuracy_by_width([int(w) for w in args.widths.split(",")], args.out)
         return
-    short = segment()
-    long = repeated(short, 5 if args.quick else 50)
+    short = repeated(segment(), 4)
+    long = repeated(segment(), 10 if args.quick else 50)
     extra = ["--sheets", args.sheets] if args.sheets else []
     rows = [measure(short, extra), measure(long, extra)]
     a, b = rows
     per_shot_ms = 1000 * (b["rerun_s"] - a["rerun_s"]) / max(1, b["shots"] - a["shots"])
+    per_shot_no_sheets_ms = 1000 * (b["rerun_no_sheets_s"] - a["rerun_no_sheets_s"]) / max(1, b["shots"] - a["shots"])
     numbers = {
         "rows": rows,
         "report_ms_per_shot": round(per_shot_ms, 1),
+        "report_ms_per_shot_without_sheets": round(per_shot_no_sheets_ms, 1),
         "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3),
         "sheets": args.sheets or "default",
         "machine": (
@@ -248,22 +264,24 @@ def main() -> None:
         f"1920x1080 half-SBS H.264 with film grain, 24 fps. Machine: {numbers['machine']}; shared with other jobs: "
         "load average (1/5/15 min) before and after each film is listed.",
         "",
-        "| film | frames | shots (flagged) | Mbit/s | decode to RGB s | analyze s | analyze / decode | real time | "
-        "rerun (full cache) s | report PNGs | peak RSS MiB | load before → after |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | decode to RGB s | analyze s | "
+        "analyze / decode to RGB | real time | rerun (full cache) s | rerun, --sheets none s | s per shot sheet | "
+        "report PNGs | peak RSS MiB | load before → after |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | "
-            f"{r['bitrate_mbps']} | "
+            f"{r['bitrate_mbps']} | {r['decode_only_s']} ({r['decode_only_realtime_factor']}x) | "
             f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
-            f"**{r['realtime_factor']}x** | "
-            f"{r['rerun_s']} | {r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |"
+            f"**{r['realtime_factor']}x** | {r['rerun_s']} | {r['rerun_no_sheets_s']} | {r['sheet_s']} | "
+            f"{r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |"
         )
     lines += [
         "",
         f"- report growth: **{per_shot_ms:.1f} ms per shot** "
-        "(rerun with a full cache, long minus short, per extra shot; target <= 20)",
+        "(rerun with a full cache, long minus short, per extra shot; target <= 20); "
+        f"without the shot sheets: **{per_shot_no_sheets_ms:.1f} ms per shot**",
         f"- peak RSS long / short: **{numbers['rss_long_over_short']}** (target <= 1.10)",
         "- targets: analyze / decode <= 1.5 and >= 10x real time",
         "",
