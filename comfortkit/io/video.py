@@ -85,6 +85,10 @@ class DecodedFrame:
     right_frame: av.VideoFrame | None = None
 
 
+TEXT_DEMUXERS = frozenset({"tty"})
+"""FFmpeg demuxers that turn any text file into 'video' (ANSI art rendered as frames): never stereo footage."""
+
+
 def probe(path: str | Path) -> VideoInfo:
     """Container facts of a video file; a UserError for a missing file or one with no video."""
     path = Path(path)
@@ -96,6 +100,8 @@ def probe(path: str | Path) -> VideoInfo:
         with av.open(str(path)) as container:
             if not container.streams.video:
                 raise UserError(f"'{path}' holds no video stream.")
+            if container.format.name in TEXT_DEMUXERS:
+                raise UserError(f"'{path}' is a text file, not a video (FFmpeg would draw its characters as frames).")
             stream = container.streams.video[0]
             fps = float(stream.average_rate or stream.guessed_rate or 0) or 25.0
             duration_s = (
