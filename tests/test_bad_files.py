@@ -272,7 +272,7 @@ def test_tiny_video_is_refused(tmp_path, cache_dir):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("name", ["NOTES.txt", "README"])
+@pytest.mark.parametrize("name", ["NOTES.txt", "release.nfo"])
 def test_a_text_file_is_not_taken_for_a_video(tmp_path, cache_dir, name):
     text = tmp_path / name  # FFmpeg's tty demuxer would draw it as 640x400 frames, whatever its name
     text.write_text("Stereo notes\n" * 400)
