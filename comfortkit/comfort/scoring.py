@@ -8,7 +8,7 @@ the cut (ITU-R BT.2160-2 §4.2), ``ok`` otherwise.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -56,6 +56,10 @@ class ShotScore:
     reasons: tuple[str, ...]
 
 
+MEASURES = tuple(f.name for f in fields(ShotScore))[6:-3]
+"""The ShotScore fields measured from the frames (disp_p1_pct … jump_pct)."""
+
+
 def score_shot(
     shot: Shot,
     frames: FrameTable,
@@ -67,31 +71,10 @@ def score_shot(
 ) -> ShotScore:
     """Score one shot from its analysed frames (``previous``: the frames of the shot before, if any)."""
     usable = frames.usable()
-    start_s, end_s = shot.start_frame / fps, (shot.end_frame + 1) / fps
     if not usable.any():
-        nan = float("nan")
-        return ShotScore(
-            shot.shot,
-            shot.start_frame,
-            shot.end_frame,
-            start_s,
-            end_s,
-            len(frames),
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            0.0,
-            nan,
-            nan,
-            shot.start_frame,
-            "warn",
-            ("no analysed frame with enough valid disparity: not scored",),
-        )
+        unmeasured = dict.fromkeys(MEASURES, float("nan")) | {"valid_share": 0.0}
+        reason = "no analysed frame with enough valid disparity: not scored"
+        return _score(shot, fps, len(frames), unmeasured, shot.start_frame, "warn", [reason])
     pooled = frames.pooled()
     p1, p99 = pooled["disp_p1_pct"], pooled["disp_p99_pct"]
     previous_p50 = previous.disp_p50_pct[previous.usable()] if previous is not None else np.empty(0)
@@ -150,27 +133,26 @@ def score_shot(
     worst = max(
         range(len(front)), key=lambda i: max(front[i] - limits.front_max_pct, behind[i] - limits.behind_max_pct)
     )
+    measures = {name: pooled[name] for name in MEASURES if name in pooled} | {"jump_pct": float(jump)}
+    measures |= {f"angle_{p}_deg": float(display.parallax_angle_deg(pooled[f"disp_{p}_pct"])) for p in ("p1", "p99")}
+    return _score(shot, fps, len(frames), measures, int(frames.frame[usable][worst]), verdict, reasons)
+
+
+def _score(
+    shot: Shot, fps: float, analysed_frames: int, measures: dict, worst_frame: int, verdict: str, reasons: list[str]
+) -> ShotScore:
+    """The ShotScore of ``shot`` with its MEASURES (name -> value)."""
     return ShotScore(
-        shot.shot,
-        shot.start_frame,
-        shot.end_frame,
-        start_s,
-        end_s,
-        len(frames),
-        p1,
-        pooled["disp_p5_pct"],
-        pooled["disp_p50_pct"],
-        pooled["disp_p95_pct"],
-        p99,
-        float(display.parallax_angle_deg(p1)),
-        float(display.parallax_angle_deg(p99)),
-        pooled["behind_share"],
-        pooled["valid_share"],
-        pooled["divergent_share"],
-        float(jump),
-        int(frames.frame[usable][worst]),
-        verdict,
-        tuple(reasons),
+        shot=shot.shot,
+        start_frame=shot.start_frame,
+        end_frame=shot.end_frame,
+        start_s=shot.start_frame / fps,
+        end_s=(shot.end_frame + 1) / fps,
+        analysed_frames=analysed_frames,
+        **measures,
+        worst_frame=worst_frame,
+        verdict=verdict,
+        reasons=tuple(reasons),
     )
 
 
