@@ -19,7 +19,7 @@ import av
 import numpy as np
 
 from comfortkit.geometry import ContentFieldOfView
-from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, VideoInfo
+from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, VideoInfo, decoded_packets
 
 MULTILAYER_DISPOSITION = 1 << 21
 """AV_DISPOSITION_MULTILAYER (libavformat/avformat.h): set by the mov demuxer for an lhvC sample entry."""
@@ -219,19 +219,11 @@ def decoded_views(path: Path, log_: DecodeLog) -> Iterator[av.VideoFrame]:
     with av.open(str(path)) as container:
         stream = container.streams.video[0]
         stream.codec_context.options = {"view_ids": "-1"}
-        packets = container.demux(stream)
-        while True:
-            try:
-                packet = next(packets)
-            except StopIteration:
-                return
-            except av.error.FFmpegError as error:
-                log_.errors.append(f"stream unreadable: {error}")
-                return
-            try:
-                yield from packet.decode()
-            except av.error.FFmpegError as error:
-                log_.errors.append(f"a packet at pts {packet.pts} failed to decode: {error}")
+        last_pts = None
+        where = lambda: f"pts {last_pts}"  # noqa: E731 (read when an error is logged: the last packet's pts)
+        for packet, frames in decoded_packets(container, stream, log_, where):
+            last_pts = packet.pts if packet.pts is not None else last_pts
+            yield from frames or ()
 
 
 def views_by_instant(frames: Iterable[av.VideoFrame]) -> Iterator[list[av.VideoFrame]]:

@@ -8,7 +8,7 @@ are numbered and logged as missing. Frames are converted (scaled + RGB) by FFmpe
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -169,19 +169,9 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
         index, previous_s, lost_packets, on_grid = 0, None, 0, True
         period_s = 1.0 / info.fps
         steps: list[float] = []
-        packets = container.demux(stream)
-        while True:
-            try:
-                packet = next(packets)
-            except StopIteration:
-                break
-            except av.error.FFmpegError as error:
-                log_.errors.append(f"stream unreadable after frame {index - 1}: {error}")
-                break
-            try:
-                frames = packet.decode()
-            except av.error.FFmpegError as error:
-                log_.errors.append(f"a packet near frame {index} failed to decode: {error}")
+        where = lambda: f"frame {index}"  # noqa: E731 (read when an error is logged: the frame decoding is at)
+        for packet, frames in decoded_packets(container, stream, log_, where):
+            if frames is None:
                 lost_packets += packet.size > 0
                 continue
             for frame in frames:
@@ -210,6 +200,28 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
                 index, previous_s = index + 1, time_s
         step_s = float(np.median(steps)) if steps else 1.0 / info.fps
         _log_missing_tail(info, index, None if previous_s is None else previous_s + step_s, step_s, log_)
+
+
+def decoded_packets(
+    container, stream, log_: DecodeLog, where: Callable[[], str]
+) -> Iterator[tuple[av.Packet, list[av.VideoFrame] | None]]:
+    """Each packet of ``stream`` with its decoded frames, None where it failed to decode; an unreadable container
+    tail ends the stream. Both are logged, placed by ``where()`` (e.g. "frame 12")."""
+    packets = container.demux(stream)
+    while True:
+        try:
+            packet = next(packets)
+        except StopIteration:
+            return
+        except av.error.FFmpegError as error:
+            log_.errors.append(f"stream unreadable from {where()} on: {error}")
+            return
+        try:
+            frames = packet.decode()
+        except av.error.FFmpegError as error:
+            log_.errors.append(f"a packet near {where()} failed to decode: {error}")
+            frames = None
+        yield packet, frames
 
 
 def _log_missing_tail(
