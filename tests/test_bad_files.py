@@ -243,7 +243,9 @@ def test_subtitles_mp4_cannot_hold_are_refused_up_front_or_dropped(subtitled_mkv
 )
 def test_bad_encoder_settings_are_refused_before_decoding(clip, tmp_path, cache_dir, options, fragment):
     out = tmp_path / "o"
-    refused(comfort("reposition", clip.path, "-o", out, *options, cache=cache_dir), fragment)
+    result = comfort("reposition", clip.path, "-o", out, *options, cache=cache_dir)
+    refused(result, fragment)
+    assert "[error]" not in result.stderr, "an encoder library printed its own error line"
     assert not out.exists()
 
 

@@ -59,6 +59,22 @@ _X264_FRAME_PACKING = {"sbs": 3, "tab": 4}
 """x264 ``frame-packing`` values (H.264 frame_packing_arrangement_type) by packing."""
 
 
+X26X_PRESETS = (
+    "ultrafast",
+    "superfast",
+    "veryfast",
+    "faster",
+    "fast",
+    "medium",
+    "slow",
+    "slower",
+    "veryslow",
+    "placebo",
+)
+"""The preset names libx264 and libx265 know (x264/x265 --help): checked here, since for any other name the library
+prints its own error line to the terminal before FFmpeg reports the failure."""
+
+
 @dataclass(frozen=True)
 class EncodeSettings:
     """Encoder, quality and speed: CRF (lower = better, x264 default 23) and x264/x265 preset names."""
@@ -80,6 +96,8 @@ class EncodeSettings:
             )
         if not 0 <= self.crf <= 63:
             raise UserError(f"CRF must be between 0 and 63, not {self.crf}.")
+        if self.codec in ("libx264", "libx265") and self.preset not in X26X_PRESETS:
+            raise UserError(f"{self.codec} has no preset '{self.preset}'; use one of {', '.join(X26X_PRESETS)}.")
 
 
 @dataclass(frozen=True)
