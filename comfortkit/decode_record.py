@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 
 @dataclass(frozen=True)
@@ -22,6 +22,8 @@ class DecodeRecord:
     """Version that decoded."""
     eye_signals: dict | None = None
     """``qc.motion.EyeSignals.record()``; None with QC off."""
+    warnings: list[str] = field(default_factory=list)
+    """How the pass went, for the run's warnings (e.g. segments that fell back to one pass, and why)."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))

@@ -103,7 +103,8 @@ class Analysis:
     missing_frames: list[tuple[int, int]]
     cache: AnalysisCache
     warnings: list[str] = field(default_factory=list)
-    """Problems with the settings found once the video was read (e.g. cuts beyond its last frame)."""
+    """The decode pass's (e.g. segments that fell back to one pass) and problems with the settings found once the
+    video was read (e.g. cuts beyond its last frame)."""
     qc_shots: list[ShotQC] = field(default_factory=list)
 
     @property
@@ -216,7 +217,7 @@ def analyze(
     if frame_count == 0:
         raise UserError(f"No frame of '{source.info.path}' could be decoded.")
     beyond = [c for c in cut_frames if c >= frame_count]
-    warnings = (
+    warnings = list(decode.warnings) + (
         [
             f"the cut list's cuts at frames {', '.join(map(str, beyond))} lie beyond the last frame "
             f"({frame_count - 1}) and were ignored"

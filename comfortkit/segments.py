@@ -7,8 +7,8 @@ first frame of the next segment, so the between-frame signals of that frame (the
 score, the eyes' vertical motion) are measured against their true previous frame; the merge takes that
 frame's signals from the segment before and replays PySceneDetect's shortest-shot filter over the whole
 film (``shots.cuts_from_changes``), so no cut is lost or doubled at a boundary. Segments that do not fit
-this exactly (two eye files, photos, timestamps off the frame grid, a decode error) fall back to the
-single pass (``pipeline._decode_and_match``).
+this exactly (two eye files, photos, timestamps off the frame grid, no clean keyframe to split at, a decode
+error) fall back to the single pass (``pipeline._decode_and_match``), saying why in the record's warnings.
 
 Workers only read the input and return records; the client writes the cache (per-frame entries and one
 record per finished segment, so a rerun redoes only missing segments) and the outputs.
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import av
 import numpy as np
@@ -38,6 +38,9 @@ SEGMENT_DURATION_S = 60.0
 enough that a lost worker loses little and the tasks balance across workers."""
 SEGMENTS_PER_WORKER = 3
 """At least this many segments per worker, so a slow segment does not leave the others idle."""
+POOL_ATTEMPTS = 2
+"""Process pools a segment is tried in: a pool whose worker process dies is broken, its unfinished segments
+are rerun in a fresh one (a segment that kills its worker each time is reported, not retried forever)."""
 
 
 @dataclass(frozen=True)
@@ -78,22 +81,35 @@ class SegmentRecord:
     matched: list[tuple[FrameStats, np.ndarray, np.ndarray, FrameQC | None]] = field(default_factory=list)
 
 
-def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None = None) -> list[Segment] | None:
+class SinglePass(Exception):
+    """Why segments could not reproduce the single pass for this input (the message: a clause for a warning)."""
+
+
+def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None = None) -> list[Segment]:
     """About ``count`` segments of the film (or starting at the frames ``starts``, each a clean split
-    point), None where segments could not reproduce the single pass exactly."""
-    if type(source) is not StereoSource or source.right_info is not None or source.shot_starts is not None:
-        return None
+    point); SinglePass, saying why, where segments could not reproduce the single pass exactly."""
+    from comfortkit.io.mvhevc import MvhevcSource
+    from comfortkit.io.photos import PhotoSource
+
+    if isinstance(source, PhotoSource) or source.shot_starts is not None:
+        raise SinglePass("stereo photos are not a video to cut at keyframes")
+    if isinstance(source, MvhevcSource):
+        raise SinglePass("its MV-HEVC second eye is decoded with the first, from the start")
+    if type(source) is not StereoSource:
+        raise SinglePass(f"segments do not know its kind of input ({type(source).__name__})")
+    if source.right_info is not None:
+        raise SinglePass("the eyes are in two files, which segments do not decode side by side")
     info = source.info
     with av.open(str(info.path)) as container:
         stream = container.streams.video[0]
         start_pts, time_base = stream.start_time or 0, float(stream.time_base)
         packets = [(p.pts, p.is_keyframe) for p in container.demux(stream) if p.size > 0]
     if not packets or any(pts is None for pts, _ in packets):
-        return None
+        raise SinglePass("its video packets carry no timestamps to number the frames by")
     shown = sorted(pts for pts, _ in packets)
     periods = np.diff((np.array(shown, dtype=np.float64) - start_pts) * time_base) * info.fps
     if len(set(shown)) != len(shown) or (len(periods) and np.abs(periods - 1.0).max() > ON_GRID_TOLERANCE):
-        return None  # off the frame grid: decode_frames may number frames with gaps
+        raise SinglePass("its frame timestamps are off the frame grid (variable or doubled frames)")
     index_of = {pts: i for i, pts in enumerate(shown)}
     decode_order = [pts for pts, _ in packets]
     before_max = np.maximum.accumulate([-math.inf] + decode_order[:-1])
@@ -110,9 +126,14 @@ def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None
                 f"Segments can start only at clean keyframes of '{info.path}' ({splits[:20]}…), not at frames {unfit}."
             )
         chosen = wanted
+    elif not splits:
+        raise SinglePass(
+            f"its {len(shown)} frames have no clean keyframe after the first to start a segment at "
+            "(one group of pictures, or open ones)"
+        )
     else:
         targets = [round(k * len(shown) / count) for k in range(1, max(1, count))]
-        chosen = sorted({min(splits, key=lambda s: abs(s - t)) for t in targets} if splits else set())
+        chosen = sorted({min(splits, key=lambda s: abs(s - t)) for t in targets})
     bounds = [0, *chosen, len(shown)]
     return [Segment(a, tuple(shown[a : b + 1]), b == len(shown)) for a, b in zip(bounds, bounds[1:])]
 
@@ -256,9 +277,15 @@ class SegmentedDecode:
     ) -> DecodeRecord:
         from comfortkit.pipeline import _decode_and_match, analysed_frame
 
-        plan = plan_segments(source, segment_count(source, self.workers), self.starts)
-        if plan is None or len(plan) == 1 and self.starts is None:
-            return _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
+        def single_pass(reason: str) -> DecodeRecord:
+            record = _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
+            note = f"analysed in one pass, not in segments: {reason}"
+            return replace(record, warnings=[*record.warnings, note])
+
+        try:
+            plan = plan_segments(source, segment_count(source, self.workers), self.starts)
+        except SinglePass as reason:
+            return single_pass(str(reason))
         fps, total = source.info.fps, sum(s.frame_count for s in plan)
         records, tasks = [], []
         for segment in plan:
@@ -275,7 +302,7 @@ class SegmentedDecode:
             else:
                 tasks.append(SegmentTask(source, settings, search, segment, frozenset(cached)))
         done = sum(r["frame_count"] for r in records)
-        for result in self._run(tasks):
+        for result in self._run(tasks, source.info.path):
             for stats_, thumbnail, disparity_pct, frame_qc in result.matched:
                 cache.store_frame(stats_, thumbnail, disparity_pct, frame_qc)
                 measured[stats_.frame] = (stats_, frame_qc)
@@ -287,13 +314,14 @@ class SegmentedDecode:
             if on_frame:
                 on_frame(done, total)
         merged = merge_segments(records, source.info)
-        return (
-            merged
-            if merged is not None
-            else _decode_and_match(source, settings, matcher, search, cache, measured, on_frame)
-        )
+        if merged is None:
+            errors = sorted({error for r in records for error in r["errors"]})
+            return single_pass(
+                f"a segment met a decode error ({'; '.join(errors)[:200]}), so the film was decoded again"
+            )
+        return merged
 
-    def _run(self, tasks: list[SegmentTask]) -> Iterator[SegmentRecord]:
+    def _run(self, tasks: list[SegmentTask], path) -> Iterator[SegmentRecord]:
         """Records as the tasks finish (in any order)."""
         if self.scheduler is not None:
             from comfortkit.cluster import run_on_cluster
@@ -302,10 +330,32 @@ class SegmentedDecode:
         elif self.workers == 1 or len(tasks) <= 1:
             yield from map(analyse_segment, tasks)
         else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
+            yield from _run_in_pools(tasks, self.workers, path)
 
-            context = multiprocessing.get_context("forkserver")
-            with ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), mp_context=context) as pool:
-                for future in as_completed([pool.submit(analyse_segment, task) for task in tasks]):
-                    yield future.result()
+
+def _run_in_pools(tasks: list[SegmentTask], workers: int, path) -> Iterator[SegmentRecord]:
+    """Records of ``tasks`` on a pool of ``workers`` processes, as they finish; the tasks of a pool broken by a
+    process that died (killed by a signal, out of memory) are rerun in a fresh pool, up to POOL_ATTEMPTS pools."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    context = multiprocessing.get_context("forkserver")
+    for _ in range(POOL_ATTEMPTS):
+        lost = []
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+            futures = {pool.submit(analyse_segment, task): task for task in tasks}
+            for future in as_completed(futures):
+                try:
+                    result = future.result()
+                except BrokenProcessPool:
+                    lost.append(futures[future])
+                    continue
+                yield result
+        if not lost:
+            return
+        tasks = sorted(lost, key=lambda task: task.segment.first_frame)
+    raise UserError(
+        f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} tries at "
+        f"{len(tasks)} segment(s) of '{path}'; rerun with fewer --workers (finished segments are kept)."
+    )

@@ -1,14 +1,25 @@
 """Segments (segments.py) give exactly the single pass: boundaries on cuts, beside cuts and mid-shot;
-local process workers; reruns that redo only missing segments."""
+local process workers, a pool worker killed mid-segment; reruns that redo only missing segments; a fallback to
+one pass that says why."""
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import psutil
 import pytest
 
 from comfortkit.io.video import open_stereo
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.report.tables import write_summary, write_tables
-from comfortkit.segments import SegmentedDecode, plan_segments
+from comfortkit.segments import POOL_ATTEMPTS, SegmentedDecode, SinglePass, plan_segments
 from comfortkit.synth import ShotSpec, generate_clip
 
 SHOTS = [
@@ -48,9 +59,9 @@ def settings_for(cache_root) -> AnalysisSettings:
     return AnalysisSettings(analysis_fps=4.0, matching_width_px=160, cache_root=cache_root)
 
 
-def outputs(clip_path, cache_root, out_dir, decode_pass=None) -> dict[str, bytes]:
+def outputs(clip_path, cache_root, out_dir, decode_pass=None, on_frame=None) -> dict[str, bytes]:
     """frames.csv, shots.csv, summary.json and the decode record of one analysis."""
-    result = analyze(clip_path, settings_for(cache_root), decode_pass=decode_pass)
+    result = analyze(clip_path, settings_for(cache_root), on_frame=on_frame, decode_pass=decode_pass)
     write_tables(result, out_dir)
     write_summary(result, out_dir)
     files = {name: (out_dir / name).read_bytes() for name in ("frames.csv", "shots.csv", "summary.json")}
@@ -104,3 +115,103 @@ def test_segments_start_only_at_clean_keyframes(gop_clip):
 
     with pytest.raises(UserError, match="clean keyframes"):
         plan_segments(open_stereo(gop_clip.path), 2, starts=(12,))
+
+
+def pool_workers(parent: psutil.Process) -> list[psutil.Process]:
+    """The live processes of ``parent``'s forkserver: the process pool's workers."""
+    workers = []
+    for process in parent.children():
+        try:
+            if "forkserver" in " ".join(process.cmdline()):
+                workers += [w for w in process.children() if w.status() != psutil.STATUS_ZOMBIE]
+        except psutil.Error:  # gone (or a zombie) while looked at
+            pass
+    return workers
+
+
+def test_a_pool_worker_killed_mid_segment_is_rerun_in_a_fresh_pool(intra_clip, single_pass, tmp_path):
+    killed = []
+
+    def kill_a_worker(done: int, total: int) -> None:  # after the first of 13 segments: the others are running
+        if not killed and done < total:
+            (worker, *_) = pool_workers(psutil.Process())
+            os.kill(worker.pid, signal.SIGKILL)
+            worker.wait(timeout=10)
+            killed.append(worker.pid)
+
+    pooled = outputs(
+        intra_clip.path,
+        tmp_path / "cache",
+        tmp_path / "out",
+        SegmentedDecode(workers=2, starts=tuple(range(4, 56, 4))),
+        on_frame=kill_a_worker,
+    )
+    assert len(killed) == 1 and not psutil.pid_exists(killed[0])
+    assert pooled == single_pass
+
+
+def test_a_worker_dying_in_every_pool_is_one_sentence(intra_clip, tmp_path):
+    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(tmp_path / "cache")}
+    command = [sys.executable, "-m", "comfortkit", "analyze", str(intra_clip.path), "-o", str(tmp_path / "out")]
+    run = subprocess.Popen([*command, "--workers", "2"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    killed: set[int] = set()
+
+    def kill_every_worker() -> None:
+        command = psutil.Process(run.pid)
+        while run.poll() is None:
+            time.sleep(0.005)
+            for worker in pool_workers(command):
+                with contextlib.suppress(psutil.Error):
+                    worker.send_signal(signal.SIGKILL)
+                    killed.add(worker.pid)
+
+    killer = threading.Thread(target=kill_every_worker, daemon=True)
+    killer.start()
+    _, stderr = run.communicate(timeout=120)
+    killer.join()
+    message = " ".join(stderr.decode().split())
+    assert run.returncode == 2 and "Traceback" not in message, message
+    assert f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} tries" in message
+    assert len(killed) >= POOL_ATTEMPTS and not (tmp_path / "out" / "summary.json").exists()
+
+
+@pytest.fixture(scope="module")
+def one_gop_clip(tmp_path_factory):
+    """One keyframe (frame 0) for the whole clip: nowhere to start a second segment."""
+    return generate_clip(
+        tmp_path_factory.mktemp("segments") / "one_gop.mp4",
+        SHOTS,
+        eye_width_px=256,
+        eye_height_px=144,
+        keyframe_interval=len(SHOTS) * 100,
+    )
+
+
+def test_a_film_segments_cannot_split_is_analysed_in_one_pass_with_a_warning(one_gop_clip, tmp_path):
+    with pytest.raises(SinglePass, match="no clean keyframe"):
+        plan_segments(open_stereo(one_gop_clip.path), 6)
+    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(tmp_path / "cache")}
+    runs = {}
+    for workers in ("1", "2"):
+        out = tmp_path / f"workers_{workers}"
+        command = [sys.executable, "-m", "comfortkit", "analyze", str(one_gop_clip.path), "-o", str(out)]
+        run = subprocess.run(
+            [*command, "--workers", workers, "--analysis-fps", "2", "--width", "128", "--sheets", "none"],
+            env=env | {"COMFORTKIT_CACHE_DIR": str(tmp_path / f"cache_{workers}")},
+            capture_output=True,
+            text=True,
+        )
+        assert run.returncode == 0, run.stderr
+        runs[workers] = (" ".join(run.stderr.split()), json.loads((out / "summary.json").read_text()), out)
+    note = "analysed in one pass, not in segments: its 56 frames have no clean keyframe after the first"
+    (stderr_1, summary_1, out_1), (stderr_2, summary_2, out_2) = runs["1"], runs["2"]
+    assert [w for w in summary_2["warnings"] if w.startswith(note)] == summary_2["warnings"][-1:]
+    assert f"warning: {note}" in stderr_2 and note not in stderr_1 and summary_1["warnings"] == []
+    assert (out_1 / "shots.csv").read_bytes() == (out_2 / "shots.csv").read_bytes()
+    assert (out_1 / "frames.csv").read_bytes() == (out_2 / "frames.csv").read_bytes()
+
+
+def test_two_eye_files_are_one_pass_and_say_so(tmp_path):
+    eye = generate_clip(tmp_path / "eye.mp4", SHOTS[:1], eye_width_px=256, eye_height_px=144)
+    with pytest.raises(SinglePass, match="the eyes are in two files"):
+        plan_segments(open_stereo(eye.path, "auto", eye.path, False), 6)
