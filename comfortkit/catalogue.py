@@ -49,16 +49,17 @@ class Title:
 
 def read_titles(inputs: list[Path]) -> list[Title] | None:
     """The titles of several inputs, a folder of videos or a manifest (.csv); None for one plain input."""
-    from comfortkit.io.photos import is_photo_input
+    from comfortkit.io.photos import PHOTO_SUFFIXES
 
     if len(inputs) == 1 and inputs[0].suffix.lower() == ".csv":
         titles = read_manifest(inputs[0])
-    elif len(inputs) == 1 and inputs[0].is_dir() and not is_photo_input(inputs[0]):
-        titles = [
-            Title(p.stem, p) for p in sorted(inputs[0].iterdir()) if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES
-        ]
-        if not titles:
+    elif len(inputs) == 1 and inputs[0].is_dir():
+        files = [p for p in sorted(inputs[0].iterdir()) if p.is_file()]
+        titles = [Title(p.stem, p) for p in files if p.suffix.lower() in VIDEO_SUFFIXES]
+        if not titles and not any(p.suffix.lower() in PHOTO_SUFFIXES for p in files):
             raise UserError(f"Folder '{inputs[0]}' holds no video ({', '.join(VIDEO_SUFFIXES)}) and no stereo photos.")
+        if not titles:
+            return None  # a folder of stereo photos: one title
     elif len(inputs) > 1:
         titles = [Title(p.stem, p) for p in inputs]
     else:

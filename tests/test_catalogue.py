@@ -1,14 +1,20 @@
-"""`comfort analyze` on a catalogue: a manifest, several inputs or a folder; catalogue.csv; resumable titles;
---workers/--scheduler refused up front."""
+"""`comfort analyze` on a catalogue: a manifest, several inputs or a folder; catalogue.csv and catalogue.html;
+resumable titles; --workers/--scheduler refused up front."""
 
 from __future__ import annotations
 
 import json
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote
 
 import pytest
+from browser import chromium, why_no_chromium
 from test_cli_analyze import comfort, rows
 
 from comfortkit.synth import ShotSpec, generate_clip
+
+NO_CHROMIUM = why_no_chromium()
 
 
 @pytest.fixture(scope="module")
@@ -111,3 +117,95 @@ def test_workers_and_scheduler_are_checked_before_decoding(films, tmp_path, cach
         and "Traceback" not in nowhere.stderr
     )
     assert not (tmp_path / "b").exists()
+
+
+class Page(HTMLParser):
+    """The rows of a page's table body (each cell's text and links) and every element's tag and attributes."""
+
+    def __init__(self):
+        super().__init__()
+        self.rows: list[list[dict]] = []
+        self.tags: list[tuple[str, dict]] = []
+        self.in_body = self.in_cell = False
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+        if tag == "tbody":
+            self.in_body = True
+        elif self.in_body and tag == "tr":
+            self.rows.append([])
+        elif self.in_body and tag == "td":
+            self.rows[-1].append({"text": "", "links": []})
+            self.in_cell = True
+        elif self.in_body and tag == "a":
+            self.rows[-1][-1]["links"].append(dict(attrs)["href"])
+
+    def handle_endtag(self, tag):
+        self.in_body &= tag != "tbody"
+        self.in_cell &= tag != "td"
+
+    def handle_data(self, data):
+        if self.in_body and self.in_cell:
+            self.rows[-1][-1]["text"] += data
+
+
+ODD = '<b>&"x'
+"""A title whose name is markup: it must stay text in catalogue.html."""
+
+
+@pytest.fixture(scope="module")
+def html_catalogue(films, tmp_path_factory) -> Path:
+    """A folder of two titles (one named ODD) analysed as a catalogue; its --out."""
+    root = tmp_path_factory.mktemp("html")
+    folder = root / "titles"
+    folder.mkdir()
+    (folder / f"{ODD}.mp4").write_bytes((films / "alpha.mp4").read_bytes())
+    (folder / "beta.mp4").write_bytes((films / "beta.mp4").read_bytes())
+    out = root / "out"
+    args = ("analyze", str(folder), "--out", str(out), "--analysis-fps", "2", "--width", "128", "--sheets", "none")
+    run = comfort(*args, "--budget", "zone-of-comfort", cache=root / "cache")  # ODD: 1 ok, 1 fail
+    assert run.returncode == 0, run.stderr
+    return out
+
+
+def test_catalogue_html_has_a_row_per_title_with_its_counts_links_and_escaped_text(html_catalogue):
+    out = html_catalogue
+    text = (out / "catalogue.html").read_text()
+    page = Page()
+    page.feed(text)
+    assert not any(tag == "b" for tag, _ in page.tags)  # the title's markup stayed text
+    assert not any("src" in attrs or tag == "link" for tag, attrs in page.tags) and "http" not in text
+    table = rows(out / "catalogue.csv")
+    assert [cells[0]["text"] for cells in page.rows] == [r["title"] for r in table] == [ODD, "beta"]
+    for cells, row in zip(page.rows, table):
+        summary = json.loads((out / row["title"] / "summary.json").read_text())
+        counts = [int(cells[i]["text"]) for i in (3, 4, 5, 6)]
+        assert counts == [len(summary["shots"]), *(summary["counts"][v] for v in ("ok", "warn", "fail"))]
+        assert cells[1]["text"] == summary["input"] and cells[7]["text"] == summary["verdict"]
+        assert (cells[8]["text"], cells[9]["text"]) == (row["worst_shot"], row["worst_reason"])
+        links = [link for cell in cells for link in cell["links"]]
+        assert (
+            links[0] == links[0].split("#")[0]
+            and (out / unquote(links[0])).resolve() == (out / row["title"] / "report" / "index.html").resolve()
+        )
+        assert all((out / unquote(link.split("#")[0])).is_file() for link in links)
+        assert len(links) == (2 if row["worst_shot"] else 1)
+    assert any(row["worst_shot"] for row in table), "no title has a flagged shot to link to"
+    assert any(row["ok_shots"] != "0" for row in table), "no ok shot: the ok column is not told from the others"
+
+
+@pytest.mark.skipif(NO_CHROMIUM is not None, reason=NO_CHROMIUM or "")
+def test_catalogue_html_sorts_by_a_clicked_column_in_a_browser(html_catalogue):
+    titles = "return [...document.querySelectorAll('#titles tbody tr')].map(r => r.cells[0].textContent);"
+    driver = chromium()
+    try:
+        driver.get((html_catalogue / "catalogue.html").resolve().as_uri())
+        assert driver.execute_script(titles) == [ODD, "beta"]
+        duration = driver.find_element("xpath", "//th[text()='duration s']")
+        duration.click()  # longest first: ODD has 32 frames, beta 20
+        assert driver.execute_script(titles) == [ODD, "beta"]
+        duration.click()
+        assert driver.execute_script(titles) == ["beta", ODD]
+        assert not [entry for entry in driver.get_log("browser") if entry["level"] == "SEVERE"]
+    finally:
+        driver.quit()

@@ -117,7 +117,7 @@ def analyze(
     for the chosen display. Writes frames.csv, shots.csv, summary.json, report/*.png (depth script, contact
     sheet, shot sheets), report/index.html and report/shots.otio + report/markers.edl (for the editor) to --out.
     A catalogue (several inputs, a folder of videos or a manifest .csv) gets one such folder per title under
-    --out and catalogue.csv.
+    --out, catalogue.csv and catalogue.html.
     """
     from comfortkit.cache import prepare_cache_root  # numpy, OpenCV, PyAV: loaded only when the command runs
     from comfortkit.catalogue import read_titles
@@ -235,6 +235,7 @@ def _analyze_catalogue(
     from comfortkit.catalogue import catalogue_row, finished_summary, write_catalogue
     from comfortkit.comfort.scoring import worst_verdict
     from comfortkit.io.video import open_stereo
+    from comfortkit.report.catalogue_html import write_catalogue_html
 
     planned = []
     for title in titles:
@@ -257,12 +258,13 @@ def _analyze_catalogue(
     for title, own, source in planned:
         folder = out_root / title.name
         if own is None:
-            console.print(f"{title.name}: finished by an earlier run ({folder / 'summary.json'}), skipped")
+            console.print(escape(f"{title.name}: finished by an earlier run ({folder / 'summary.json'}), skipped"))
             continue
         ensure_writable_folder(folder)
         _analyze_title(title.path, own, source, folder, sheets, decode_pass)
     rows = [catalogue_row(title, finished_summary(out_root / title.name)) for title, _, _ in planned]
-    console.print(f"Wrote {write_catalogue(rows, out_root)} ({len(rows)} titles)")
+    table, page = write_catalogue(rows, out_root), write_catalogue_html(rows, out_root)
+    console.print(f"Wrote {escape(str(table))} and {escape(str(page))} ({len(rows)} titles)")
     return worst_verdict(row["verdict"] for row in rows)
 
 
