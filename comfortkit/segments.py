@@ -16,6 +16,7 @@ record per finished segment, so a rerun redoes only missing segments) and the ou
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
@@ -342,9 +343,12 @@ def _run_in_pools(tasks: list[SegmentTask], workers: int, path) -> Iterator[Segm
 
     context = multiprocessing.get_context("forkserver")
     for _ in range(POOL_ATTEMPTS):
-        lost = []
+        futures = {}
         with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
-            futures = {pool.submit(analyse_segment, task): task for task in tasks}
+            with contextlib.suppress(BrokenProcessPool):  # broken already: the tasks not submitted are lost too
+                for task in tasks:
+                    futures[pool.submit(analyse_segment, task)] = task
+            lost = tasks[len(futures) :]
             for future in as_completed(futures):
                 try:
                     result = future.result()
@@ -356,6 +360,7 @@ def _run_in_pools(tasks: list[SegmentTask], workers: int, path) -> Iterator[Segm
             return
         tasks = sorted(lost, key=lambda task: task.segment.first_frame)
     raise UserError(
-        f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} tries at "
-        f"{len(tasks)} segment(s) of '{path}'; rerun with fewer --workers (finished segments are kept)."
+        f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} process pools, "
+        f"leaving {len(tasks)} segment(s) of '{path}' unanalysed; rerun with fewer --workers (the finished "
+        "segments are kept in the cache)."
     )

@@ -171,7 +171,10 @@ def test_a_worker_dying_in_every_pool_is_one_sentence(intra_clip, tmp_path):
     killer.join()
     message = " ".join(stderr.decode().split())
     assert run.returncode == 2 and "Traceback" not in message, message
-    assert f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} tries" in message
+    assert (
+        f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} process pools"
+        in message
+    )
     assert len(killed) >= POOL_ATTEMPTS and not (tmp_path / "out" / "summary.json").exists()
 
 
