@@ -9,8 +9,9 @@ H.264 with film grain and a keyframe every 2 s (as delivered films have), kept i
 Timed on the same file with an empty cache each time, in this order: the single pass (`comfort analyze`),
 `--workers 2` (segments.SegmentedDecode on a process pool) and `--scheduler` on a 2-process LocalCluster
 (started beforehand, its start-up timed apart). Every run's decode record and shots are checked equal to
-the single pass's. Peak RSS: of the single pass's process and of each Dask worker (getrusage ru_maxrss),
-of the pool's worker processes sampled every 0.1 s (psutil).
+the single pass's. Peak RSS, to show a worker's memory is bounded by its segment, not the film: of the
+single pass's process and of each Dask worker, idle and after the run (getrusage ru_maxrss), of each pool
+worker process (its kernel high-water mark VmHWM, read every 0.1 s) and of the pool's client (this process).
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from comfortkit.decode_record import DecodeRecord
+from comfortkit.io.video import open_stereo
 from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.segments import SegmentedDecode
+from comfortkit.segments import SegmentedDecode, plan_segments, segment_count
 from comfortkit.synth import ShotSpec, generate_clip
 
 HERE = Path(__file__).resolve().parent
@@ -61,8 +63,17 @@ def single_pass_in_child(film: Path, cache: Path) -> tuple[float, dict, list, fl
     return elapsed, decode, shots, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def sampled_peak_rss_mib(run):
-    """``run()``'s result and the largest RSS (MiB) any of this process's descendants reached, sampled every 0.1 s."""
+def high_water_mib(pid: int) -> float:
+    """The process's peak RSS so far (MiB): the kernel's high-water mark, VmHWM in /proc/PID/status."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return 0.0
+
+
+def pool_worker_peaks_mib(run):
+    """``run()``'s result and each pool worker's peak RSS (MiB; the children of this process's forkserver,
+    their VmHWM read every 0.1 s while they live, so only growth in a worker's last 0.1 s is missed)."""
     import psutil
 
     peaks: dict[int, float] = {}
@@ -70,11 +81,13 @@ def sampled_peak_rss_mib(run):
 
     def sample() -> None:
         while not done.wait(0.1):
-            for child in psutil.Process().children(recursive=True):
+            for server in psutil.Process().children():
                 try:
-                    peaks[child.pid] = max(peaks.get(child.pid, 0.0), child.memory_info().rss / 2**20)
-                except psutil.Error:
-                    pass
+                    if "forkserver" in " ".join(server.cmdline()):
+                        for worker in server.children():
+                            peaks[worker.pid] = max(peaks.get(worker.pid, 0.0), high_water_mib(worker.pid))
+                except (psutil.Error, OSError):
+                    pass  # gone while looked at
 
     sampler = threading.Thread(target=sample)
     sampler.start()
@@ -94,7 +107,8 @@ def main() -> None:
     parser.add_argument("--shots", type=int, default=24)
     parser.add_argument("--out", type=Path, default=HERE / "results")
     args = parser.parse_args()
-    film = make_film(args.shots)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver")) as maker:
+        film = maker.submit(make_film, args.shots).result()  # not here: this process's peak RSS is the client's
     load_before = " ".join(open("/proc/loadavg").read().split()[:3])
     scratch = Path(tempfile.mkdtemp(prefix="comfortkit-cluster-bench-"))
     try:
@@ -102,15 +116,16 @@ def main() -> None:
             single_s, single_decode, single_shots, single_rss = one.submit(
                 single_pass_in_child, film, scratch / "single"
             ).result()
-        (pool_s, pool_decode, pool_shots), pool_rss = sampled_peak_rss_mib(
+        (pool_s, pool_decode, pool_shots), pool_rss = pool_worker_peaks_mib(
             lambda: timed_run(film, scratch / "pool", SegmentedDecode(workers=2))
         )
+        client_rss = peak_rss_mib()  # this process has run only the pool's client so far
         from distributed import Client, LocalCluster
 
         start = time.perf_counter()
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
             with Client(cluster.scheduler_address, set_as_default=False) as client:
-                client.run(lambda: None)
+                idle_rss = sorted(client.run(peak_rss_mib).values())
                 startup_s = time.perf_counter() - start
                 dask_s, dask_decode, dask_shots = timed_run(
                     film, scratch / "dask", SegmentedDecode(scheduler=cluster.scheduler_address)
@@ -121,12 +136,14 @@ def main() -> None:
     assert pool_decode == single_decode and dask_decode == single_decode, "segments differ from the single pass"
     assert pool_shots == single_shots and dask_shots == single_shots
     frames = single_decode.frame_count
+    segments = plan_segments(open_stereo(film), segment_count(open_stereo(film), 2))
     numbers = {
         "film": film.name,
         "frames": frames,
         "duration_s": frames / 24.0,
         "shots_found": len(single_shots),
-        "segments_for_2_workers": 6,
+        "segments_for_2_workers": len(segments),
+        "segment_frames": [segment.frame_count for segment in segments],
         "single_pass_s": round(single_s, 2),
         "workers_2_s": round(pool_s, 2),
         "local_cluster_2_s": round(dask_s, 2),
@@ -134,7 +151,9 @@ def main() -> None:
         "single_over_workers_2": round(single_s / pool_s, 2),
         "single_over_local_cluster_2": round(single_s / dask_s, 2),
         "peak_rss_single_pass_mib": round(single_rss),
-        "peak_rss_pool_processes_mib": [round(v) for v in pool_rss],
+        "peak_rss_pool_workers_mib": [round(v) for v in pool_rss],
+        "peak_rss_pool_client_mib": round(client_rss),
+        "peak_rss_dask_workers_idle_mib": [round(v) for v in idle_rss],
         "peak_rss_dask_workers_mib": [round(v) for v in dask_rss],
         "load_average_1_5_15": load_before + " / " + " ".join(open("/proc/loadavg").read().split()[:3]),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores shared with other sessions, "
@@ -153,16 +172,18 @@ def main() -> None:
         "| run | seconds | single pass / run |",
         "|---|---|---|",
         f"| single pass (one process) | {single_s:.2f} | 1.00 |",
-        f"| --workers 2 (process pool, 6 segments) | {pool_s:.2f} | {single_s / pool_s:.2f} |",
+        f"| --workers 2 (process pool, {len(segments)} segments) | {pool_s:.2f} | {single_s / pool_s:.2f} |",
         f"| --scheduler: 2-worker LocalCluster (start-up {startup_s:.1f} s not counted) | {dask_s:.2f} "
         f"| {single_s / dask_s:.2f} |",
         "",
         "Outputs: decode record (frame times, cuts, eye signals) and shots of both segmented runs equal the "
         "single pass's.",
         "",
-        f"Peak RSS (MiB): single pass {numbers['peak_rss_single_pass_mib']}; "
-        f"pool processes (forkserver and workers) {numbers['peak_rss_pool_processes_mib']}; "
-        f"Dask workers {numbers['peak_rss_dask_workers_mib']}.",
+        f"Peak RSS (MiB) with segments of {min(numbers['segment_frames'])}–{max(numbers['segment_frames'])} "
+        f"of the film's {frames} frames: single pass {numbers['peak_rss_single_pass_mib']}; "
+        f"pool workers {numbers['peak_rss_pool_workers_mib']} (their client {numbers['peak_rss_pool_client_mib']}); "
+        f"Dask workers {numbers['peak_rss_dask_workers_mib']} "
+        f"({numbers['peak_rss_dask_workers_idle_mib']} once started, before any segment).",
         "",
         f"Load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}.",
         "",
