@@ -218,3 +218,8 @@ def test_two_eye_files_are_one_pass_and_say_so(tmp_path):
     eye = generate_clip(tmp_path / "eye.mp4", SHOTS[:1], eye_width_px=256, eye_height_px=144)
     with pytest.raises(SinglePass, match="the eyes are in two files"):
         plan_segments(open_stereo(eye.path, "auto", eye.path, False), 6)
+
+
+def test_an_mv_hevc_film_is_one_pass_and_says_so(mvhevc_spatial):
+    with pytest.raises(SinglePass, match="MV-HEVC"):
+        plan_segments(open_stereo(mvhevc_spatial), 6)
