@@ -48,18 +48,15 @@ class Title:
 
 
 def read_titles(inputs: list[Path]) -> list[Title] | None:
-    """The titles of several inputs, a folder of videos or a manifest (.csv); None for one plain input."""
-    from comfortkit.io.photos import PHOTO_SUFFIXES
-
+    """The titles of several inputs, a folder of videos or a manifest (.csv); None for one plain input (a video,
+    a photo or a folder without videos)."""
     if len(inputs) == 1 and inputs[0].suffix.lower() == ".csv":
         titles = read_manifest(inputs[0])
     elif len(inputs) == 1 and inputs[0].is_dir():
         files = [p for p in sorted(inputs[0].iterdir()) if p.is_file()]
         titles = [Title(p.stem, p) for p in files if p.suffix.lower() in VIDEO_SUFFIXES]
-        if not titles and not any(p.suffix.lower() in PHOTO_SUFFIXES for p in files):
-            raise UserError(f"Folder '{inputs[0]}' holds no video ({', '.join(VIDEO_SUFFIXES)}) and no stereo photos.")
         if not titles:
-            return None  # a folder of stereo photos: one title
+            return None  # a folder of stereo photos is one title (the photo reader refuses an empty one)
     elif len(inputs) > 1:
         titles = [Title(p.stem, p) for p in inputs]
     else:
