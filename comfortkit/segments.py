@@ -20,6 +20,7 @@ import contextlib
 import math
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import av
 import numpy as np
@@ -316,14 +317,15 @@ class SegmentedDecode:
                 on_frame(done, total)
         merged = merge_segments(records, source.info)
         if merged is None:
-            errors = sorted({error for r in records for error in r["errors"]})
+            first = min((r for r in records if r["errors"]), key=lambda r: r["first_frame"])
             return single_pass(
-                f"a segment met a decode error ({'; '.join(errors)[:200]}), so the film was decoded again"
+                f"the segment at frame {first['first_frame']} met a decode error ({first['errors'][0]}), "
+                "so the film was decoded again"
             )
         return merged
 
-    def _run(self, tasks: list[SegmentTask], path) -> Iterator[SegmentRecord]:
-        """Records as the tasks finish (in any order)."""
+    def _run(self, tasks: list[SegmentTask], path: Path) -> Iterator[SegmentRecord]:
+        """Records as the tasks finish (in any order); ``path``, the input's, for a message."""
         if self.scheduler is not None:
             from comfortkit.cluster import run_on_cluster
 
@@ -334,7 +336,7 @@ class SegmentedDecode:
             yield from _run_in_pools(tasks, self.workers, path)
 
 
-def _run_in_pools(tasks: list[SegmentTask], workers: int, path) -> Iterator[SegmentRecord]:
+def _run_in_pools(tasks: list[SegmentTask], workers: int, path: Path) -> Iterator[SegmentRecord]:
     """Records of ``tasks`` on a pool of ``workers`` processes, as they finish; the tasks of a pool broken by a
     process that died (killed by a signal, out of memory) are rerun in a fresh pool, up to POOL_ATTEMPTS pools."""
     import multiprocessing

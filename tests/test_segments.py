@@ -223,3 +223,11 @@ def test_two_eye_files_are_one_pass_and_say_so(tmp_path):
 def test_an_mv_hevc_film_is_one_pass_and_says_so(mvhevc_spatial):
     with pytest.raises(SinglePass, match="MV-HEVC"):
         plan_segments(open_stereo(mvhevc_spatial), 6)
+
+
+def test_a_variable_frame_rate_film_is_one_pass_and_says_so(intra_clip, tmp_path):
+    from test_bad_files import vfr_copy
+
+    vfr_copy(intra_clip.path, tmp_path / "vfr.mp4", "mp4")
+    with pytest.raises(SinglePass, match="off the frame grid"):
+        plan_segments(open_stereo(tmp_path / "vfr.mp4"), 6)
