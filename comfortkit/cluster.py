@@ -33,12 +33,20 @@ def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
 
 
 def run_on_cluster(address: str, task: Callable[[T], R], inputs: list[T]) -> Iterator[R]:
-    """``task`` of each input on the cluster; results as they finish (in any order)."""
-    from distributed import as_completed
+    """``task`` of each input on the cluster; results as they finish (in any order); a UserError once a task's
+    workers have died more often than the scheduler retries it."""
+    from distributed import KilledWorker, as_completed
 
     if not inputs:
         return
     with connect(address) as client, client.as_current():
         futures = client.map(task, inputs, pure=False)
-        for future in as_completed(futures):
-            yield future.result()
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        except KilledWorker:
+            raise UserError(
+                "The Dask workers running one segment died (killed, out of memory) more often than the scheduler's "
+                "distributed.scheduler.allowed-failures allows; rerun once the workers have the memory (the "
+                "finished segments are kept in the cache)."
+            ) from None

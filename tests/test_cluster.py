@@ -1,5 +1,5 @@
 """Segments on a real Dask LocalCluster (2 worker processes): outputs identical to one process, even when
-a worker is killed (SIGKILL, by its pid) in the middle of a segment."""
+a worker is killed (SIGKILL, by its pid) in the middle of a segment; one sentence once a segment is out of tries."""
 
 from __future__ import annotations
 
@@ -16,13 +16,14 @@ from comfortkit.segments import SegmentedDecode
 from comfortkit.synth import generate_clip
 
 distributed = pytest.importorskip("distributed", reason="needs the cluster extra: pip install 'comfortkit[cluster]'")
+dask = pytest.importorskip("dask")
+LOCAL_CLUSTER = {"n_workers": 2, "threads_per_worker": 1, "processes": True, "dashboard_address": ":0"}
+"""2 worker processes; the dashboard on any free port (None would still take 8787, which another run may hold)."""
 
 
 @pytest.fixture(scope="module")
 def cluster():
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, worker_dashboard_address=None
-    ) as local:
+    with distributed.LocalCluster(**LOCAL_CLUSTER) as local:
         yield local
 
 
@@ -49,33 +50,55 @@ def test_a_cluster_run_is_the_single_pass(cluster, clip, single_pass, tmp_path):
     assert run == single_pass
 
 
-def test_a_worker_killed_mid_segment_is_replaced_and_the_outputs_are_the_same(cluster, clip, single_pass, tmp_path):
-    starts = tuple(range(8, 56, 8))
-    result, killed = {}, {}
-    run = threading.Thread(
-        target=lambda: result.update(
-            outputs(
-                clip.path,
-                tmp_path / "cache",
-                tmp_path / "out",
-                SegmentedDecode(scheduler=cluster.scheduler_address, starts=starts),
-            )
-        )
-    )
-    with distributed.Client(cluster.scheduler_address, set_as_default=False) as client:
+def run_killing_a_busy_worker(address: str, analysis) -> tuple[dict, bool]:
+    """``analysis()`` in a thread while the first worker seen running a segment is killed (SIGKILL, by its pid):
+    what it returned or raised, and whether a worker was killed."""
+    outcome, killed = {}, False
+
+    def run() -> None:
+        try:
+            outcome["result"] = analysis()
+        except Exception as error:  # handed to the test
+            outcome["error"] = error
+
+    thread = threading.Thread(target=run)
+    with distributed.Client(address, set_as_default=False) as client:
         pids = client.run(os.getpid)
-        run.start()
+        thread.start()
         deadline = time.monotonic() + 60
-        while not killed and time.monotonic() < deadline and run.is_alive():
+        while not killed and time.monotonic() < deadline and thread.is_alive():
             busy = [address for address, keys in client.processing().items() if keys and "analyse_segment" in str(keys)]
             if busy:
                 os.kill(pids[busy[0]], signal.SIGKILL)
-                killed[busy[0]] = pids[busy[0]]
+                killed = True
             time.sleep(0.01)
-        run.join(timeout=120)
+        thread.join(timeout=120)
+    assert not thread.is_alive()
+    return outcome, killed
+
+
+def test_a_worker_killed_mid_segment_is_replaced_and_the_outputs_are_the_same(cluster, clip, single_pass, tmp_path):
+    starts = tuple(range(8, 56, 8))
+    decode = SegmentedDecode(scheduler=cluster.scheduler_address, starts=starts)
+    outcome, killed = run_killing_a_busy_worker(
+        cluster.scheduler_address, lambda: outputs(clip.path, tmp_path / "cache", tmp_path / "out", decode)
+    )
     assert killed, "no segment was seen running to kill its worker"
-    assert not run.is_alive()
-    assert result == single_pass
+    assert outcome == {"result": single_pass}
+
+
+def test_a_segment_out_of_tries_is_one_sentence(clip, tmp_path):
+    with (
+        dask.config.set({"distributed.scheduler.allowed-failures": 0}),
+        distributed.LocalCluster(**LOCAL_CLUSTER) as strict,
+    ):
+        decode = SegmentedDecode(scheduler=strict.scheduler_address, starts=tuple(range(8, 56, 8)))
+        outcome, killed = run_killing_a_busy_worker(
+            strict.scheduler_address, lambda: outputs(clip.path, tmp_path / "cache", tmp_path / "out", decode)
+        )
+    assert killed, "no segment was seen running to kill its worker"
+    assert isinstance(outcome.get("error"), UserError), outcome
+    assert "allowed-failures" in str(outcome["error"]) and not (tmp_path / "out" / "summary.json").exists()
 
 
 def test_an_unreachable_scheduler_is_one_sentence():
