@@ -100,7 +100,8 @@ def analyze(
     workers: int = typer.Option(
         1,
         "--workers",
-        help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process).",
+        help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process; "
+        "a film segments cannot split is analysed in one pass, with a warning saying why).",
     ),
     scheduler: str | None = typer.Option(
         None,
