@@ -130,14 +130,17 @@ def pool_workers(parent: psutil.Process) -> list[psutil.Process]:
 
 
 def test_a_pool_worker_killed_mid_segment_is_rerun_in_a_fresh_pool(intra_clip, single_pass, tmp_path):
-    killed = []
+    killed, first_pool, later = [], set(), set()
 
-    def kill_a_worker(done: int, total: int) -> None:  # after the first of 13 segments: the others are running
+    def kill_a_worker(done: int, total: int) -> None:  # after the first of 14 segments: the others are running
+        workers = pool_workers(psutil.Process())
         if not killed and done < total:
-            (worker, *_) = pool_workers(psutil.Process())
-            os.kill(worker.pid, signal.SIGKILL)
-            worker.wait(timeout=10)
-            killed.append(worker.pid)
+            first_pool.update(w.pid for w in workers)
+            os.kill(workers[0].pid, signal.SIGKILL)
+            workers[0].wait(timeout=10)
+            killed.append(workers[0].pid)
+        else:
+            later.update(w.pid for w in workers)
 
     pooled = outputs(
         intra_clip.path,
@@ -147,6 +150,7 @@ def test_a_pool_worker_killed_mid_segment_is_rerun_in_a_fresh_pool(intra_clip, s
         on_frame=kill_a_worker,
     )
     assert len(killed) == 1 and not psutil.pid_exists(killed[0])
+    assert later - first_pool, "the segments left did not run in a fresh pool"
     assert pooled == single_pass
 
 
