@@ -123,7 +123,7 @@ def main() -> None:
         from distributed import Client, LocalCluster
 
         start = time.perf_counter()
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
             with Client(cluster.scheduler_address, set_as_default=False) as client:
                 idle_rss = sorted(client.run(peak_rss_mib).values())
                 startup_s = time.perf_counter() - start
