@@ -1,8 +1,8 @@
 """Segments on workers: one process vs 2 local worker processes vs a 2-worker Dask LocalCluster, on a many-shot film.
 
-    python benchmarks/cluster_speed.py [--shots 24] [--out benchmarks/results]
+    python benchmarks/cluster_speed.py [--shots 24 | --film FILM] [--out benchmarks/results]
 
-writes cluster_speed_<shots>shots.md/.json.
+writes cluster_speed_<shots>shots.md/.json (with --film: cluster_speed_<film stem>.md/.json).
 
 The film: ``--shots`` 2 s shots cycling through the shipped Middlebury pairs, 960x540 per eye half-SBS
 H.264 with film grain and a keyframe every 2 s (as delivered films have), kept in benchmarks/.clips.
@@ -105,10 +105,16 @@ def peak_rss_mib() -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--shots", type=int, default=24)
+    parser.add_argument(
+        "--film", type=Path, help="time this film instead (e.g. film_speed.py's 1080p ones in benchmarks/.clips)"
+    )
     parser.add_argument("--out", type=Path, default=HERE / "results")
     args = parser.parse_args()
-    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver")) as maker:
-        film = maker.submit(make_film, args.shots).result()  # not here: this process's peak RSS is the client's
+    if args.film is not None:
+        film = args.film
+    else:
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver")) as maker:
+            film = maker.submit(make_film, args.shots).result()  # not here: this process's peak RSS is the client's
     load_before = " ".join(open("/proc/loadavg").read().split()[:3])
     scratch = Path(tempfile.mkdtemp(prefix="comfortkit-cluster-bench-"))
     try:
@@ -161,13 +167,14 @@ def main() -> None:
         f"{platform.python_version()}, no GPU",
     }
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"cluster_speed_{args.shots}shots.json").write_text(json.dumps(numbers, indent=2) + "\n")
+    name = f"cluster_speed_{film.stem}" if args.film else f"cluster_speed_{args.shots}shots"
+    (args.out / f"{name}.json").write_text(json.dumps(numbers, indent=2) + "\n")
     lines = [
         "# Segments on workers (benchmarks/cluster_speed.py)",
         "",
         f"Film: {film.name}, {frames} frames ({frames / 24:.0f} s at 24 fps), {len(single_shots)} shots, "
-        "960x540 per eye half-SBS, "
-        f"keyframe every 2 s. Default analysis settings, empty cache each run. Machine: {numbers['machine']}.",
+        f"{open_stereo(film).eye_width_px}x{open_stereo(film).eye_height_px} per eye half-SBS. "
+        f"Default analysis settings, empty cache each run. Machine: {numbers['machine']}.",
         "",
         "| run | seconds | single pass / run |",
         "|---|---|---|",
@@ -188,7 +195,7 @@ def main() -> None:
         f"Load average (1/5/15 min) before / after: {numbers['load_average_1_5_15']}.",
         "",
     ]
-    (args.out / f"cluster_speed_{args.shots}shots.md").write_text("\n".join(lines))
+    (args.out / f"{name}.md").write_text("\n".join(lines))
     print("\n".join(lines))
 
 
