@@ -121,22 +121,17 @@ def lanczos_taps(fraction: float) -> np.ndarray:
 def translate(view: np.ndarray, shift_px: float, out: np.ndarray | None = None) -> np.ndarray:
     """``view`` moved right by ``shift_px`` (sub-pixel: Lanczos-3, normalised), black where nothing comes in.
 
-    ``out(x) = view(x - shift_px)``: the fraction is a 6-tap horizontal filter, run on the rows as
-    one interleaved channel (taps spaced by the channel count: OpenCV's fastest path), the integer
-    part a copy into ``out`` (a new array if None; it may be a strided view).
+    ``out(x) = view(x - shift_px)``: the fraction is a 6-tap horizontal filter on each channel (OpenCV
+    5: twice as fast as the same taps spread over the interleaved row, same result), the integer part a
+    copy into ``out`` (a new array if None; it may be a strided view).
     """
     whole = int(np.floor(shift_px))
     fraction = shift_px - whole
     if out is None:
         out = np.empty_like(view)
     if fraction > 1e-6:
-        channels = view.shape[2] if view.ndim == 3 else 1
-        kernel = np.zeros((1, channels * 2 * LANCZOS_LOBES - channels + 1), np.float32)
-        kernel[0, ::channels] = lanczos_taps(fraction)
-        rows = np.ascontiguousarray(view).reshape(view.shape[0], -1)
-        view = cv2.filter2D(
-            rows, -1, kernel, anchor=(channels * LANCZOS_LOBES, 0), borderType=cv2.BORDER_CONSTANT
-        ).reshape(view.shape)
+        kernel = lanczos_taps(fraction).astype(np.float32)[None, :]
+        view = cv2.filter2D(view, -1, kernel, anchor=(LANCZOS_LOBES, 0), borderType=cv2.BORDER_CONSTANT)
     width = view.shape[1]
     if abs(whole) >= width:
         out[...] = 0
