@@ -7,11 +7,12 @@ cached per frame (cache.py), so a re-run or ``reposition`` reuses them.
 
 from __future__ import annotations
 
+import json
 import math
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import cv2
@@ -84,6 +85,15 @@ class AnalysisSettings:
         )  # an unknown budget is a UserError (a headset's limits wait for the content's field of view)
         check(self.matcher)
 
+    def record(self) -> dict:
+        """JSON-ready: every setting that shapes the results (not the cache folder; the cut list's frames aside,
+        which summary.json's shots show), as summary.json keeps it so a catalogue rerun can tell a title analysed
+        otherwise."""
+        chosen = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("cache_root", "cut_frames")}
+        chosen["display"] = {"kind": type(self.display).__name__} | asdict(self.display)
+        chosen["qc_limits"] = asdict(self.qc_limits)
+        return json.loads(json.dumps(chosen, default=str))
+
 
 @dataclass(frozen=True)
 class Analysis:
@@ -106,6 +116,8 @@ class Analysis:
     """The decode pass's (e.g. segments that fell back to one pass) and problems with the settings found once the
     video was read (e.g. cuts beyond its last frame)."""
     qc_shots: list[ShotQC] = field(default_factory=list)
+    settings_record: dict = field(default_factory=dict)
+    """``AnalysisSettings.record()`` of the settings as given (before a headset's display met the content)."""
 
     @property
     def display(self) -> Display:
@@ -163,6 +175,7 @@ def analyze(
     pass ``_decode_and_match`` (same arguments, same record): ``segments.SegmentedDecode``.
     """
     source = source or open_stereo(input_path, settings.layout, settings.right, settings.swap_eyes)
+    settings_record = settings.record()
     if isinstance(settings.display, HeadsetDisplay):
         settings = replace(settings, display=settings.display.for_content(source.field_of_view, source.info.path.name))
     display = settings.display
@@ -252,6 +265,7 @@ def analyze(
         cache=cache,
         warnings=warnings,
         qc_shots=qc_shots,
+        settings_record=settings_record,
     )
 
 

@@ -58,6 +58,28 @@ def test_a_manifest_gives_one_folder_per_title_and_a_catalogue_that_resumes(film
     assert rows(out / "catalogue.csv") == table
 
 
+def test_a_title_finished_with_other_settings_or_an_older_cut_list_is_analysed_again(films, tmp_path, cache_dir):
+    cuts = films / "beta_cuts.txt"
+    cuts.write_text("10\n")
+    manifest = films / "with_cuts.csv"
+    manifest.write_text("path,cuts\nalpha.mp4,\nbeta.mp4,beta_cuts.txt\n")
+    out = tmp_path / "catalogue"
+    args = ("analyze", str(manifest), "--out", str(out), "--analysis-fps", "2", "--width", "128")
+    assert comfort(*args, cache=cache_dir).returncode == 0
+    said = lambda run: " ".join(run.stderr.split())  # noqa: E731 (rich wraps its lines)
+    budget = comfort(*args, "--budget", "one-degree", cache=cache_dir)  # every title's verdicts may change
+    assert budget.returncode == 0, budget.stderr
+    assert said(budget).count("with other settings or an older cut list: analysing again") == 2, budget.stderr
+    for title in ("alpha", "beta"):
+        assert json.loads((out / title / "summary.json").read_text())["budget"]["rule"] == "one-degree"
+    same = comfort(*args, "--budget", "one-degree", cache=cache_dir)
+    assert said(same).count("finished by an earlier run") == 2, same.stderr
+    cuts.write_text("5\n")  # edited after beta's run
+    edited = comfort(*args, "--budget", "one-degree", cache=cache_dir)
+    assert "alpha: finished by an earlier run" in said(edited) and "beta: analysed by an earlier run" in said(edited)
+    assert [s["start_frame"] for s in json.loads((out / "beta" / "summary.json").read_text())["shots"]] == [0, 5]
+
+
 def test_several_inputs_with_one_name_get_folders_apart(films, tmp_path, cache_dir):
     twin = tmp_path / "again"
     twin.mkdir()

@@ -240,11 +240,6 @@ def _analyze_catalogue(
 
     planned = []
     for title in titles:
-        if finished_summary(out_root / title.name) is not None:
-            planned.append((title, None, None))
-            continue
-        if not title.path.exists():
-            raise UserError(f"Input '{title.path}' does not exist.")
         own = replace(
             settings,
             display=display_named(title.display) if title.display else settings.display,
@@ -252,6 +247,15 @@ def _analyze_catalogue(
             layout=title.layout or settings.layout,
             right=title.right,
         )
+        if finished_summary(out_root / title.name, own.record(), title.cuts) is not None:
+            planned.append((title, None, None))
+            continue
+        if finished_summary(out_root / title.name) is not None:
+            console.print(
+                f"{title.name}: analysed by an earlier run with other settings or an older cut list: analysing again"
+            )
+        if not title.path.exists():
+            raise UserError(f"Input '{title.path}' does not exist.")
         source = open_stereo(title.path, own.layout, own.right, own.swap_eyes)
         planned.append((title, replace(own, cut_frames=read_cuts(title.cuts, source)), source))
     prepare_cache_root(settings.cache_root)

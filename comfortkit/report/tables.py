@@ -172,6 +172,7 @@ def summary(analysis: Analysis) -> dict:
             "search_max_px": analysis.search_range_px.max_px,
         },
         "analysis_fps": settings.analysis_fps,
+        "settings": analysis.settings_record,
         "analysed_frames": len(analysis.frames),
         "decode_errors": analysis.decode_errors,
         "missing_frames": [list(r) for r in analysis.missing_frames],
