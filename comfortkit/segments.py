@@ -140,6 +140,19 @@ def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None
     return [Segment(a, tuple(shown[a : b + 1]), b == len(shown)) for a, b in zip(bounds, bounds[1:])]
 
 
+CORES_PER_PASS = 2
+"""Cores one analysis keeps busy: FFmpeg's threaded decoding and the matcher's thread (benchmarks/cluster_speed.py:
+on 2 cores a second worker process only adds its own costs)."""
+
+
+def default_workers() -> int:
+    """``--workers`` when not given: one process per CORES_PER_PASS cores this process may use (1 on 2 cores)."""
+    import os
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return max(1, cores // CORES_PER_PASS)
+
+
 def segment_count(source: StereoSource, workers: int) -> int:
     """Segments for ``workers``: SEGMENTS_PER_WORKER each, more for a film longer than that many minutes."""
     return max(

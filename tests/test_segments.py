@@ -235,3 +235,13 @@ def test_a_variable_frame_rate_film_is_one_pass_and_says_so(intra_clip, tmp_path
     vfr_copy(intra_clip.path, tmp_path / "vfr.mp4", "mp4")
     with pytest.raises(SinglePass, match="off the frame grid"):
         plan_segments(open_stereo(tmp_path / "vfr.mp4"), 6)
+
+
+@pytest.mark.parametrize("cores,workers", [(1, 1), (2, 1), (3, 1), (8, 4), (16, 8)])
+def test_the_default_worker_count_is_one_per_two_usable_cores(monkeypatch, cores, workers):
+    import os
+
+    from comfortkit.segments import default_workers
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)))
+    assert default_workers() == workers

@@ -97,11 +97,13 @@ def analyze(
         "--no-qc",
         help="Skip the between-the-eyes QC (vertical offset, roll, scale, colour, eye order, not-3D, eye delay).",
     ),
-    workers: int = typer.Option(
-        1,
+    workers: int | None = typer.Option(
+        None,
         "--workers",
         help="Local processes analysing keyframe-aligned segments of the film (outputs identical to one process; "
-        "a film segments cannot split is analysed in one pass, with a warning saying why).",
+        "a film segments cannot split is analysed in one pass, with a warning saying why). "
+        "Default: one per 2 usable cores (a single pass keeps about 2 busy).",
+        show_default=False,
     ),
     scheduler: str | None = typer.Option(
         None,
@@ -273,12 +275,15 @@ def _analyze_catalogue(
     return worst_verdict(row["verdict"] for row in rows)
 
 
-def _segmented_decode(workers: int, scheduler: str | None):
-    """The segmented decode pass for --workers/--scheduler (None: the single pass); a scheduler is reached now,
-    before any decoding."""
+def _segmented_decode(workers: int | None, scheduler: str | None):
+    """The segmented decode pass for --workers (None: segments.default_workers()) or --scheduler, None for the
+    single pass; a scheduler is reached now, before any decoding."""
+    from comfortkit.segments import SegmentedDecode, default_workers
+
+    if workers is None:
+        workers = default_workers() if scheduler is None else 1
     if workers == 1 and scheduler is None:
         return None
-    from comfortkit.segments import SegmentedDecode
 
     decode_pass = SegmentedDecode(workers=workers, scheduler=scheduler)
     if scheduler is not None:
