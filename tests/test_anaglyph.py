@@ -92,6 +92,8 @@ def test_gamma_methods_equal_the_integer_formula_at_the_extremes(method):
     matrix = np.array(METHODS[method].fixed_point, dtype=np.int64)
     expected = np.clip((values.astype(np.int64) @ matrix.T) >> 16, 0, 255).reshape(64, 64, 3)
     assert np.array_equal(anaglyph(left, right, method), expected)
+    tiles = (13, 11, 1)  # 832x704 px: converted in two halves on two threads, split mid-tile
+    assert np.array_equal(anaglyph(np.tile(left, tiles), np.tile(right, tiles), method), np.tile(expected, tiles))
 
 
 @pytest.mark.parametrize("method", LINEAR_METHODS)

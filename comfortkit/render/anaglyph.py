@@ -9,6 +9,7 @@ encode (colour-science): the two Dubois variants differ by about 14/255 per chan
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
 import cv2
@@ -19,6 +20,8 @@ from comfortkit.render.anaglyph_methods import METHODS
 
 STRIP_ROWS = 16
 """Rows converted at a time, so that one strip's float32 scratch stays in the CPU cache."""
+PARALLEL_MIN_PIXELS = 500_000
+"""Views at least this large (about 960x540) are converted on two threads."""
 
 
 def anaglyph(left: np.ndarray, right: np.ndarray, method: str = "dubois") -> np.ndarray:
@@ -41,16 +44,40 @@ def fixed_point_anaglyph(left: np.ndarray, right: np.ndarray, matrix: np.ndarray
     128``; ``round(A/128 - 1/2 + 2^-17)`` saturated to int8 is the floor minus 128 (exact: below 128
     in magnitude it needs 24 bits, never a tie), and an XOR with 0x80 gives the uint8 level. The
     tests check every corner of the value cube, where the sums are largest. Strips of STRIP_ROWS
-    rows keep the float32 scratch in cache.
+    rows keep the float32 scratch in cache; views of PARALLEL_MIN_PIXELS or more are converted in
+    two halves on two threads (OpenCV releases the GIL), as FFmpeg's filter runs on slice threads.
     """
     coefficients = matrix.astype(np.float64)
     left_part = (coefficients[:, :3] / 512.0).astype(np.float32)
     right_part = np.c_[coefficients[:, 3:] / 512.0, coefficients.sum(axis=1) / 4.0 - 16384.0].astype(np.float32)
+    result = np.empty(left.shape, np.uint8)
+    height = left.shape[0]
+    if left.shape[0] * left.shape[1] < PARALLEL_MIN_PIXELS or height < 2 * STRIP_ROWS:
+        _fixed_point_rows(left, right, left_part, right_part, result)
+        return result
+    middle = height // 2
+    halves = [
+        _pool().submit(_fixed_point_rows, left[a:b], right[a:b], left_part, right_part, result[a:b])
+        for a, b in ((0, middle), (middle, height))
+    ]
+    for half in halves:
+        half.result()
+    return result
+
+
+@lru_cache(maxsize=1)
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=2, thread_name_prefix="comfortkit-anaglyph")
+
+
+def _fixed_point_rows(
+    left: np.ndarray, right: np.ndarray, left_part: np.ndarray, right_part: np.ndarray, result: np.ndarray
+) -> None:
+    """fixed_point_anaglyph of these rows into ``result``, a strip at a time."""
     height, width = left.shape[:2]
     rows = min(STRIP_ROWS, height)
     centred_left, centred_right, total = (np.empty((rows, width, 3), np.float32) for _ in range(3))
     signed = np.empty((rows, width, 3), np.int8)
-    result = np.empty(left.shape, np.uint8)
     centre = (128.0, 128.0, 128.0, 0.0)
     for top in range(0, height, rows):
         n = min(rows, height - top)
@@ -62,7 +89,6 @@ def fixed_point_anaglyph(left: np.ndarray, right: np.ndarray, matrix: np.ndarray
         cv2.add(x, a, dst=x)
         cv2.addWeighted(x, 1.0 / 128.0, x, 0.0, 2.0**-17 - 0.5, dst=o, dtype=cv2.CV_8S)
         cv2.bitwise_xor(o.view(np.uint8), (128, 128, 128, 0), dst=result[top : top + n])
-    return result
 
 
 @lru_cache(maxsize=1)
