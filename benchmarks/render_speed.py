@@ -32,7 +32,7 @@ from comfortkit.io.writer import EncodeSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.hit import shift_views
-from comfortkit.render.rerender import FramePlan, rerender, stored_views, wide_views
+from comfortkit.render.rerender import FramePlan, rerender, wide_views
 
 DEFAULT_CLIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
 FFMPEG_INPUT_FORMATS = {"sbs": "sbsl", "hsbs": "sbs2l", "tab": "abl", "htab": "ab2l"}
@@ -84,7 +84,7 @@ def our_anaglyph(source, method: str, convert: list[float]):
     def run():
         spent = 0.0
         for decoded in source.frames(DecodeLog()):
-            left, right = stored_views(source, decoded)
+            left, right = source.stored_views(decoded)
             start = time.perf_counter()
             anaglyph(left, right, method)
             spent += time.perf_counter() - start
@@ -99,7 +99,7 @@ def rendered_frames(source, plan: FramePlan, with_anaglyph: bool) -> list[tuple[
     eye_size = source.layout.stored_eye_size(*source.layout.frame_size(n, h))
     frames = []
     for decoded in source.frames(DecodeLog()):
-        left, right = stored_views(source, decoded)
+        left, right = source.stored_views(decoded)
         settings = plan.frame_settings(decoded.index, n, h)
         packed = np.empty((eye_size[1] * source.layout.rows, eye_size[0] * source.layout.columns, 3), np.uint8)
         halves = source.layout.split(packed)
@@ -124,7 +124,7 @@ def encode_rendered(source, frames, folder: Path, encode: EncodeSettings):
                 if frame is not None
             ]
             for decoded, pictures in zip(source.frames(DecodeLog()), frames):
-                stored_views(source, decoded)
+                source.stored_views(decoded)
                 for writer, picture in zip(writers, pictures):
                     writer.write(picture, decoded.frame.pts)
 
