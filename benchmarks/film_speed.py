@@ -145,10 +145,10 @@ def measure(film: Path, extra: list[str]) -> dict:
         ]
         analyze_s, rss_mib, _ = run_command(command)
         rerun_s, _, _ = run_command(command)
-        no_sheets_s, _, _ = run_command([*command, "--sheets", "none"])
         summary = json.loads((work / "out" / "summary.json").read_text())
         report_files = len(list((work / "out" / "report").glob("*.png")))
         sheets = len(list((work / "out" / "report").glob("shot_*.png")))
+        no_sheets_s, _, _ = run_command([*command, "--sheets", "none"])  # removes the sheets: counted before
     finally:
         shutil.rmtree(work, ignore_errors=True)
     verdicts = [s["verdict"] for s in summary["shots"]]
