@@ -145,3 +145,31 @@ def test_kill_during_rendering(clip, reference, tmp_path, signum):
         ours, theirs = decoded(out / name), decoded(reference / "reposition" / name)
         assert len(ours) == len(theirs) == 96
         assert all(np.array_equal(a, b) for a, b in zip(ours, theirs))
+
+
+@pytest.fixture(scope="module")
+def many_shots(tmp_path_factory):
+    """14 shots of 16 frames, 256x144 per eye: with --sheets all, 14 sheets drawn by a pool of 2 workers."""
+    pairs = ("venus", "tsukuba", "teddy")
+    return generate_clip(
+        tmp_path_factory.mktemp("many") / "many.mp4",
+        [ShotSpec(pairs[i % 3], 16, 10.0 + 4 * i) for i in range(14)],
+        eye_width_px=256,
+        eye_height_px=144,
+    ).path
+
+
+def test_sigterm_while_the_pool_draws_sheets_stops_before_the_rest(many_shots, tmp_path):
+    out, cache = tmp_path / "o", tmp_path / "cache"
+    args = [str(COMFORT), "analyze", str(many_shots), "-o", str(out), "--sheets", "all", "--width", "256"]
+    run(args, cache)  # analysed once: the second run goes straight to the report
+    assert len(list((out / "report").glob("shot_*.png"))) == 14
+    shutil.rmtree(out)
+    started = time.time()
+    result = kill_when(args, cache, lambda: any((out / "report").glob("shot_*.png")), signal.SIGTERM)
+    assert result.returncode == 128 + signal.SIGTERM, result.stderr
+    assert "Traceback" not in result.stderr
+    drawn = len(list((out / "report").glob("shot_*.png")))
+    assert drawn < 14, f"{drawn} sheets: the pool went on drawing after SIGTERM"
+    assert time.time() - started < 60
+    assert not (out / "summary.json").exists() and not temporaries(out)

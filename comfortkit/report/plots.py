@@ -308,10 +308,15 @@ def _sheets_in_pool(analysis: Analysis, jobs: list[tuple[ShotScore, Path]], work
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_receive_analysis, initargs=(analysis,)) as pool:
+    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_receive_analysis, initargs=(analysis,))
+    try:
         futures = [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
         for future in as_completed(futures):
             future.result()
             if on_shot:
                 on_shot()
+    except BaseException:  # Ctrl-C, SIGTERM, a failed sheet: the sheets not yet begun are not drawn
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown()
     return [future.result() for future in futures]
