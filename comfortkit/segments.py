@@ -352,14 +352,14 @@ class SegmentedDecode:
 def _run_in_pools(tasks: list[SegmentTask], workers: int, path: Path) -> Iterator[SegmentRecord]:
     """Records of ``tasks`` on a pool of ``workers`` processes, as they finish; the tasks of a pool broken by a
     process that died (killed by a signal, out of memory) are rerun in a fresh pool, up to POOL_ATTEMPTS pools."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    context = multiprocessing.get_context("forkserver")
+    from comfortkit.pools import process_pool
+
     for _ in range(POOL_ATTEMPTS):
         futures = {}
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+        with process_pool(min(workers, len(tasks))) as pool:
             with contextlib.suppress(BrokenProcessPool):  # broken already: the tasks not submitted are lost too
                 for task in tasks:
                     futures[pool.submit(analyse_segment, task)] = task

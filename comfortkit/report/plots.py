@@ -302,21 +302,16 @@ def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
 
 
 def _sheets_in_pool(analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot) -> list[Path]:
-    """The shot sheets of ``jobs`` drawn by ``workers`` processes (forkserver: no threads of this one are copied),
-    in the order of ``jobs``; ``on_shot()`` as each is written."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    """The shot sheets of ``jobs`` drawn by ``workers`` processes, in the order of ``jobs``; ``on_shot()`` as each
+    is written."""
+    from concurrent.futures import as_completed
 
-    context = multiprocessing.get_context("forkserver")
-    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_receive_analysis, initargs=(analysis,))
-    try:
+    from comfortkit.pools import process_pool
+
+    with process_pool(workers, initializer=_receive_analysis, initargs=(analysis,)) as pool:
         futures = [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
         for future in as_completed(futures):
             future.result()
             if on_shot:
                 on_shot()
-    except BaseException:  # Ctrl-C, SIGTERM, a failed sheet: the sheets not yet begun are not drawn
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown()
     return [future.result() for future in futures]
