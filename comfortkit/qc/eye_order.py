@@ -40,12 +40,11 @@ def order_votes(left_rgb: np.ndarray, disparity: Disparity) -> tuple[int, int]:
     """(votes for eyes in order, votes for swapped eyes) of one analysed frame."""
     valid = disparity.valid
     height, width = valid.shape
-    padded = np.pad(~valid, ((0, 0), (1, 1)), constant_values=False).astype(np.int8)
-    change = np.diff(padded, axis=1)
-    rows_s, starts = np.nonzero(change == 1)
-    rows_e, ends = np.nonzero(change == -1)  # run [start, end) in columns
-    order = np.lexsort((starts, rows_s)), np.lexsort((ends, rows_e))
-    rows, starts, ends = rows_s[order[0]], starts[order[0]], ends[order[1]]
+    padded = np.zeros((height, width + 2), np.int8)
+    padded[:, 1:-1] = ~valid
+    # Row-major, each row's changes alternate: a run's start (invalid begins), then its end; run = [start, end)
+    rows, columns = np.nonzero(np.diff(padded, axis=1))
+    rows, starts, ends = rows[0::2], columns[0::2], columns[1::2]
     run = ends - starts
     keep = (run >= 2) & (run <= MAX_RUN_PX) & (starts >= SIDE_PX + 1) & (ends <= width - SIDE_PX - 1)
     rows, starts, ends, run = rows[keep], starts[keep], ends[keep], run[keep]

@@ -28,7 +28,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-ORB_FEATURES = 1000
+ORB_FEATURES = 500
+ORB_LEVELS = 2
+"""Pyramid levels of ORB (scale factor 1.2): the eyes differ in size by a few % at most, and every level past
+the second cost time without adding accuracy (benchmarks/results/analyze_speed_qc.md)."""
 RATIO_TEST = 0.75
 """Lowe's ratio: a match is kept when its distance is below 0.75 x the second best's."""
 INLIER_PX = 1.0
@@ -58,7 +61,7 @@ class Geometry:
 
 def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Corresponding points (N x 2, px) of two grey views: ORB + ratio test, refined by Lucas–Kanade."""
-    orb = cv2.ORB_create(ORB_FEATURES)
+    orb = cv2.ORB_create(ORB_FEATURES, nlevels=ORB_LEVELS)
     left_keys, left_desc = orb.detectAndCompute(left_grey, None)
     right_keys, right_desc = orb.detectAndCompute(right_grey, None)
     empty = np.zeros((0, 2), np.float32)
@@ -123,9 +126,12 @@ def measure_geometry(left_rgb: np.ndarray, right_rgb: np.ndarray, eye_height_px:
 
 
 def _ransac(design: np.ndarray, target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Inliers of the best of RANSAC_ITERATIONS exact fits to three random matches."""
+    """Inliers of the best of (up to) RANSAC_ITERATIONS exact fits to three distinct random matches."""
     n = len(target)
-    samples = np.array([rng.choice(n, 3, replace=False) for _ in range(RANSAC_ITERATIONS)])
+    samples = rng.integers(0, n, (RANSAC_ITERATIONS, 3))
+    samples = samples[
+        (samples[:, 0] != samples[:, 1]) & (samples[:, 0] != samples[:, 2]) & (samples[:, 1] != samples[:, 2])
+    ]
     systems, rhs = design[samples], target[samples]
     solvable = np.abs(np.linalg.det(systems)) > 1e-6
     solutions = np.linalg.solve(systems[solvable], rhs[solvable][..., None])[..., 0]
