@@ -39,7 +39,9 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         plane = frame.planes[0]
         luma = np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
         step = max(1, frame.width // width)
-        return luma[::PROFILE_ROW_STEP, ::step]
+        size = (plane.width // step, plane.height // PROFILE_ROW_STEP)  # every step-th column, every 2nd row
+        cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
+        return cv2.resize(cropped, size, interpolation=cv2.INTER_NEAREST)  # a contiguous copy, faster than slicing
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
 
 
@@ -53,7 +55,7 @@ class EyeSignals:
         self._previous: tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def feed(self, index: int, left: np.ndarray, right: np.ndarray) -> None:
-        left_s, right_s = (cv2.blur(v, (5, 5)).astype(np.float32) for v in (left, right))
+        left_s, right_s = (cv2.blur(v, (5, 5)) for v in (left, right))  # 8-bit, as are the levels compared
         profiles = [_row_profile(v) for v in (left_s, right_s)]
         to_h = self.eye_height_px / left.shape[0]
         nan = float("nan")
@@ -62,9 +64,9 @@ class EyeSignals:
             _, prev_left, prev_right, prev_pl, prev_pr = self._previous
             row["dy_left_px"] = _vertical_shift(prev_pl, profiles[0]) * to_h
             row["dy_right_px"] = _vertical_shift(prev_pr, profiles[1]) * to_h
-            row["change_left"] = float(cv2.absdiff(left_s, prev_left).mean())
-            row["change_right"] = float(cv2.absdiff(right_s, prev_right).mean())
-        row["eye_difference"] = float(cv2.absdiff(left_s, right_s).mean())
+            row["change_left"] = cv2.mean(cv2.absdiff(left_s, prev_left))[0]
+            row["change_right"] = cv2.mean(cv2.absdiff(right_s, prev_right))[0]
+        row["eye_difference"] = cv2.mean(cv2.absdiff(left_s, right_s))[0]
         row["peak_left"], row["peak_right"] = float(left_s.max()), float(right_s.max())
         self._previous = (index, left_s, right_s, *profiles)
         self.frames.append(index)
@@ -87,7 +89,7 @@ def signals_from_record(record: dict) -> dict[str, np.ndarray]:
 
 def _row_profile(luma: np.ndarray) -> np.ndarray:
     """Mean-free row means' gradient: what a vertical move shifts, whatever moves sideways."""
-    profile = np.diff(luma.mean(axis=1))
+    profile = np.diff(cv2.reduce(luma, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)[:, 0] / luma.shape[1])
     return profile - profile.mean()
 
 
@@ -96,7 +98,7 @@ def _vertical_shift(before: np.ndarray, after: np.ndarray) -> float:
     n = len(before)
     reach = min(MAX_MOTION_ROWS, n // 4)
     core = after[reach : n - reach]
-    scores = np.array([np.dot(core, before[reach - s : n - reach - s]) for s in range(-reach, reach + 1)])
+    scores = np.correlate(before, core, "valid")[::-1]  # scores[reach + s] = core · before shifted down by s
     k = int(np.argmax(scores))
     if 0 < k < len(scores) - 1:
         a, b, c = scores[k - 1], scores[k], scores[k + 1]
