@@ -84,6 +84,26 @@ def test_luma_ratio_blur_and_delay_are_recovered(qc_run):
     )
 
 
+def test_a_soft_right_eye_fails_the_sharpness_limit_and_a_clean_one_passes(qc_run):
+    from comfortkit.qc.verdicts import qc_reasons
+    from comfortkit.recipe import parse_recipe
+
+    _, result = qc_run
+    blur, score = _shot(result, "blur")  # Gaussian blur, sigma 1.5 px, on the right eye only
+    limit = QCLimits().sharpness_ratio_tolerance
+    assert score.verdict == "fail" and any(
+        r.startswith("fail: sharpness ratio 0.") and "right eye softer" in r and f"limit {limit:.2f}" in r
+        for r in score.reasons
+    )
+    assert "OTHER" in csv_row(qc_run, "blur")["qc_terms"]
+    for name in ("clean", "geometry", "luma", "delay"):  # sharp eyes, whatever else is wrong with them
+        assert not any("sharpness" in r for r in _shot(result, name)[1].reasons), name
+    loose = QCLimits().overridden({"sharpness_ratio_tolerance": 0.95})
+    assert not any("sharpness" in r for r in qc_reasons(blur, loose, EYE_H))
+    recipe_limits = parse_recipe("[budget]\nsharpness_ratio_tolerance = 0.95\n", "qc", "test").qc_limits
+    assert recipe_limits == loose
+
+
 def test_swapped_and_not_3d_shots_are_found(qc_run):
     _, result = qc_run
     swapped, score = _shot(result, "swapped")

@@ -33,6 +33,12 @@ MEANINGS = {
         "Median CIEDE2000 between matched pixels (house default; clean generated clips measure 1-2, the real "
         "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it)."
     ),
+    "sharpness_ratio_tolerance": (
+        "Allowed 1 - min(sharpness_ratio, 1 / sharpness_ratio): how much less focus the softer eye may have "
+        "(house default; clean generated clips and the real top-bottom clip measure 0.89-1.07, i.e. within 0.11; "
+        "a Gaussian blur of the right eye of sigma 0.6 px at the 640 px matching width measures about 0.3, "
+        "1.5 px about 0.85; binocular vision largely masks one soft eye, Stelmach et al. 2000)."
+    ),
     "eye_delay_max_frames": (
         "Eye delay, frames, past which a shot fails (house default: past half a frame it rounds to a whole "
         "frame; MSU, Ploshkin & Vatolin 2018, put the least noticeable shift at 0.10 frame, below this "
@@ -51,6 +57,7 @@ class QCLimits:
     scale_max_pct: float = 1.2
     luma_ratio_tolerance: float = 0.1
     delta_e_max: float = 5.0
+    sharpness_ratio_tolerance: float = 0.3
     eye_delay_max_frames: float = 0.5
 
     def vertical_limit_px(self, eye_height_px: int) -> float:

@@ -26,6 +26,7 @@ TERM_OF_REASON = (
     ("scale", "OTHER"),
     ("luma ratio", "OTHER"),
     ("CIEDE2000", "OTHER"),
+    ("sharpness ratio", "OTHER"),
     ("eye delay", "OTHER"),
 )
 """First matching phrase of a reason → its MovieLabs QC term."""
@@ -37,6 +38,7 @@ QC_PHRASES = (
     "scale",
     "luma ratio",
     "CIEDE2000",
+    "sharpness ratio",
     "eye delay",
     "swapped eyes",
     "not 3-D",
@@ -60,7 +62,9 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
         if not math.isfinite(value) or excess <= limit:
             return
         level = "fail" if excess > FAIL_FACTOR * limit else "warn"
-        reasons.append(f"{level}: {measure} {shown} {unit} beyond the limit {limit:.2f} {unit}".replace("  ", " "))
+        reasons.append(
+            f"{level}: {measure} {shown} {unit} beyond the limit {limit:.2f} {unit}".replace("  ", " ").rstrip()
+        )
 
     vertical_limit = limits.vertical_limit_px(eye_height_px)
     against("vertical offset", qc.vertical_px, abs(qc.vertical_px), vertical_limit, "px", f"{qc.vertical_px:+.2f}")
@@ -82,6 +86,17 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
         "",
         f"{qc.colour_delta_e2000:.2f}",
     )
+    if math.isfinite(qc.sharpness_ratio) and qc.sharpness_ratio > 0:
+        ratio = qc.sharpness_ratio
+        softer, kept = ("right", ratio) if ratio < 1 else ("left", 1.0 / ratio)
+        against(
+            "sharpness ratio",
+            ratio,
+            1.0 - kept,
+            limits.sharpness_ratio_tolerance,
+            "",
+            f"{ratio:.2f} (the {softer} eye softer by {1 - kept:.2f})",
+        )
     if math.isfinite(qc.eye_delay_frames) and abs(qc.eye_delay_frames) > limits.eye_delay_max_frames:
         side = "right" if qc.eye_delay_frames > 0 else "left"
         reasons.append(
