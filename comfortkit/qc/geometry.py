@@ -16,8 +16,9 @@ the offset, roll and scale (keystone and lens distortion stay in it). All px are
 per-eye height H.
 
 Features: ORB (Rublee et al. 2011) on both views, Hamming matches kept by Lowe's ratio test,
-positions refined to sub-pixel by pyramidal Lucas–Kanade from the left to the right view, then
-RANSAC on (a, b, g) and a least-squares refit of all four terms on the inliers.
+positions refined to sub-pixel by Lucas–Kanade from the left to the right view (one level: the
+matched corners are within a pixel or two), then RANSAC on (a, b, g) and a least-squares refit
+of all four terms on the inliers.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ ORB_FEATURES = 500
 ORB_LEVELS = 2
 """Pyramid levels of ORB (scale factor 1.2): the eyes differ in size by a few % at most, and every level past
 the second cost time without adding accuracy (benchmarks/results/analyze_speed_qc.md)."""
+LK_WINDOW_PX = 11
+"""Lucas–Kanade window: smaller windows straddle fewer depth edges (11 px measured as accurate as 15, and faster)."""
 RATIO_TEST = 0.75
 """Lowe's ratio: a match is kept when its distance is below 0.75 x the second best's."""
 INLIER_PX = 1.0
@@ -78,8 +81,8 @@ def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.nd
         right_grey,
         left_pts,
         right_pts.copy(),
-        winSize=(15, 15),
-        maxLevel=1,
+        winSize=(LK_WINDOW_PX, LK_WINDOW_PX),
+        maxLevel=0,
         flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
         criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.01),
     )
