@@ -31,13 +31,7 @@ def frame_qc(
 ) -> FrameQC:
     """Geometry from features, colour and focus over matched pixels, eye-order votes; views at the matching width."""
     geometry = measure_geometry(left_rgb, right_rgb, eye_height_px)
-    step = COLOUR_STEP
-    coarse = Disparity(
-        np.ascontiguousarray(disparity.px[::step, ::step]) / step, np.ascontiguousarray(disparity.valid[::step, ::step])
-    )
-    colour = measure_colour(
-        np.ascontiguousarray(left_rgb[::step, ::step]), np.ascontiguousarray(right_rgb[::step, ::step]), coarse
-    )
+    colour = measure_colour(*colour_views(left_rgb, right_rgb, disparity))
     votes = order_votes(left_rgb, disparity)
     reason = "; ".join(r for r in (geometry.reason, colour.reason) if r)
     return FrameQC(
@@ -56,3 +50,13 @@ def frame_qc(
         reason=reason,
         colour_fit=colour.colour_fit,
     )
+
+
+def colour_views(
+    left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, step: int = COLOUR_STEP
+) -> tuple[np.ndarray, np.ndarray, Disparity]:
+    """The views and the disparity (px at that size) on every ``step``-th pixel of every ``step``-th row."""
+    coarse = Disparity(
+        np.ascontiguousarray(disparity.px[::step, ::step]) / step, np.ascontiguousarray(disparity.valid[::step, ::step])
+    )
+    return np.ascontiguousarray(left_rgb[::step, ::step]), np.ascontiguousarray(right_rgb[::step, ::step]), coarse
