@@ -109,9 +109,10 @@ def sharpness_ratio(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disp
     inner = cv2.erode(matched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     if inner.sum() < MIN_PIXELS:
         return float("nan")
-    left_grey, right_grey = (cv2.cvtColor(v, cv2.COLOR_RGB2GRAY).astype(np.float32) for v in (left_rgb, right_rgb))
-    left_laplacian, right_laplacian = (cv2.Laplacian(v, cv2.CV_32F) for v in (left_grey, right_grey))
-    right_laplacian, _ = warped_right(right_laplacian, disparity, cv2.INTER_NEAREST)
-    right_grey, _ = warped_right(right_grey, disparity, cv2.INTER_NEAREST)
-    focus = float(right_laplacian[inner].var() / max(1e-9, left_laplacian[inner].var()))
-    return focus / max(1e-9, float(right_grey[inner].var() / max(1e-9, left_grey[inner].var())))
+    left, right = (
+        cv2.merge([grey, cv2.Laplacian(grey, cv2.CV_32F)])
+        for grey in (cv2.cvtColor(v, cv2.COLOR_RGB2GRAY).astype(np.float32) for v in (left_rgb, right_rgb))
+    )
+    right, _ = warped_right(right, disparity, cv2.INTER_NEAREST)
+    picture, focus = (float(right[..., c][inner].var() / max(1e-9, left[..., c][inner].var())) for c in (0, 1))
+    return focus / max(1e-9, picture)

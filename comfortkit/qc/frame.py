@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import field
 
+import cv2
 import numpy as np
 
 from comfortkit.disparity import Disparity
@@ -56,7 +57,11 @@ def colour_views(
     left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, step: int = COLOUR_STEP
 ) -> tuple[np.ndarray, np.ndarray, Disparity]:
     """The views and the disparity (px at that size) on every ``step``-th pixel of every ``step``-th row."""
-    coarse = Disparity(
-        np.ascontiguousarray(disparity.px[::step, ::step]) / step, np.ascontiguousarray(disparity.valid[::step, ::step])
-    )
-    return np.ascontiguousarray(left_rgb[::step, ::step]), np.ascontiguousarray(right_rgb[::step, ::step]), coarse
+    height, width = disparity.px.shape
+    size = (width // step, height // step)
+
+    def every(image: np.ndarray) -> np.ndarray:  # nearest at an exact integer factor: image[::step, ::step]
+        return cv2.resize(image[: size[1] * step, : size[0] * step], size, interpolation=cv2.INTER_NEAREST)
+
+    coarse = Disparity(every(disparity.px) / step, every(disparity.valid.view(np.uint8)).view(bool))
+    return every(left_rgb), every(right_rgb), coarse
