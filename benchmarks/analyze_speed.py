@@ -10,13 +10,13 @@ benchmarks/.clips for reruns (rendering it takes a few minutes, once). Timed, on
   analyze:     `comfortkit.pipeline.analyze` at default settings (QC on) with an empty cache;
   report:      writing the CSV/JSON/PNG report.
   QC on / off: `analyze` with the between-the-eyes QC (the default) and without (`--no-qc`),
-               alternately twice each (off, on, off, on; fresh caches), the faster of each kept;
+               alternately, QC_RUNS times each (off, on, off, on, ...; fresh caches), the fastest kept;
                wall and process CPU seconds (the CPU ratio is the steadier one on a shared machine).
   QC measures: each per-frame QC measure alone on the first analysed frames' matching views
                (process CPU ms, median), and the eye signals per decoded frame.
 Targets: analyze / decode-only <= 2.0 and analyze >= 4x real time at 24 fps (issue 2); QC on /
 off <= 1.25 (issue 10). Writes analyze_speed.{json,md} (not with --qc-only) and
-analyze_speed_qc.{json,md}. About 2 minutes on an idle 2-core machine once the clip exists.
+analyze_speed_qc.{json,md}. About 2 minutes on an idle 2-core machine once the clip exists (--qc-only: 1.5).
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ from comfortkit.synth import ShotSpec, generate_clip
 HERE = Path(__file__).resolve().parent
 MEASURED_FRAMES = 30
 """Analysed frames on which each QC measure is timed alone."""
+QC_RUNS = 3
+"""Runs of `analyze` with QC on and with QC off, alternating."""
 
 
 def make_clip(seconds: float) -> Path:
@@ -93,9 +95,9 @@ def timed_analyze(clip: Path, cache: Path, qc: bool):
 
 
 def qc_on_off(clip: Path, cache: Path) -> dict:
-    """The faster of two alternating runs each, QC off then on (so neither always runs first)."""
+    """The fastest of QC_RUNS alternating runs each, QC off then on (so neither always runs first)."""
     runs: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
-    for n, qc in enumerate((False, True, False, True)):
+    for n, qc in enumerate((False, True) * QC_RUNS):
         wall, cpu, _ = timed_analyze(clip, cache / f"run{n}", qc)
         runs[qc].append((wall, cpu))
     best = {qc: (min(w for w, _ in r), min(c for _, c in r)) for qc, r in runs.items()}
@@ -229,12 +231,12 @@ def main() -> None:
         f"width {settings.matching_width_px} px), empty cache. Machine: {machine}; load average (1/5/15 min) "
         f"before / after: {numbers['load_average_1_5_15']}.",
         "",
-        "| analyze | wall s (run 1, run 2) | process CPU s (run 1, run 2) |",
+        "| analyze | wall s, each run | process CPU s, each run |",
         "|---|---|---|",
         f"| --no-qc | {', '.join(map(str, on_off['no_qc_wall_s']))} | {', '.join(map(str, on_off['no_qc_cpu_s']))} |",
         f"| QC on (default) | {', '.join(map(str, on_off['qc_wall_s']))} | {', '.join(map(str, on_off['qc_cpu_s']))} |",
         "",
-        f"- QC on / QC off (faster run of each): wall **{on_off['qc_over_no_qc_wall']}**, "
+        f"- QC on / QC off (fastest run of each): wall **{on_off['qc_over_no_qc_wall']}**, "
         f"CPU **{on_off['qc_over_no_qc_cpu']}** (target <= 1.25)",
         "",
         f"Each measure alone, median process CPU ms on the first {measures['measured_frames']} analysed frames "
