@@ -35,7 +35,7 @@ ORB_LEVELS = 2
 
 With 500 features on 2 levels and an 11 px one-level Lucas–Kanade window, the per-shot medians of
 generated clips (640x360, and 1080p matched at 640 px; known offset, roll, scale, gain, blur,
-swapped eyes) and of the real top-bottom clip erred by at most 0.15 px at H, 0.02 deg and 0.16 %,
+swapped eyes) and of the real top-bottom clip erred by at most 0.11 px at H, 0.02 deg and 0.16 %,
 in a third of the time of 1000 features on 8 levels with a 15 px two-level window (at most 0.51 px,
 0.05 deg and 0.14 %: a 0.8 gain shot drew its vertical offset off by 0.5 px)."""
 LK_WINDOW_PX = 11
