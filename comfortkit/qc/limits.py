@@ -31,7 +31,7 @@ MEANINGS = {
     ),
     "delta_e_max": (
         "Median CIEDE2000 between matched pixels (house default; clean generated clips measure 1-2, the real "
-        "top-bottom clip gvr_congo_TB360 2.95: matching errors and coding add to it)."
+        "top-bottom clip gvr_congo_TB360 3.1: matching errors and coding add to it)."
     ),
     "sharpness_ratio_tolerance": (
         "Allowed 1 - min(sharpness_ratio, 1 / sharpness_ratio): how much less focus the softer eye may have "
