@@ -16,8 +16,9 @@ the offset, roll and scale (keystone and lens distortion stay in it). All px are
 per-eye height H.
 
 Features: ORB (Rublee et al. 2011) on both views, Hamming matches kept by Lowe's ratio test,
-positions refined to sub-pixel by pyramidal Lucas–Kanade from the left to the right view, then
-RANSAC on (a, b, g) and a least-squares refit of all four terms on the inliers.
+positions refined to sub-pixel by Lucas–Kanade from the left to the right view (one level: the
+matched corners are within a pixel or two), then RANSAC on (a, b, g) and a least-squares refit
+of all four terms on the inliers.
 """
 
 from __future__ import annotations
@@ -28,7 +29,17 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-ORB_FEATURES = 1000
+ORB_FEATURES = 500
+ORB_LEVELS = 2
+"""Pyramid levels of ORB (scale factor 1.2): the eyes differ in size by a few % at most.
+
+With 500 features on 2 levels and an 11 px one-level Lucas–Kanade window, the per-shot medians of
+generated clips (640x360, and 1080p matched at 640 px; known offset, roll, scale, gain, blur,
+swapped eyes) and of the real top-bottom clip erred by at most 0.11 px at H, 0.02 deg and 0.16 %,
+in a third of the time of 1000 features on 8 levels with a 15 px two-level window (at most 0.51 px,
+0.05 deg and 0.14 %: a 0.8 gain shot drew its vertical offset off by 0.5 px)."""
+LK_WINDOW_PX = 11
+"""Lucas–Kanade window, px at the matching size (smaller windows straddle fewer depth edges)."""
 RATIO_TEST = 0.75
 """Lowe's ratio: a match is kept when its distance is below 0.75 x the second best's."""
 INLIER_PX = 1.0
@@ -58,7 +69,7 @@ class Geometry:
 
 def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Corresponding points (N x 2, px) of two grey views: ORB + ratio test, refined by Lucas–Kanade."""
-    orb = cv2.ORB_create(ORB_FEATURES)
+    orb = cv2.ORB_create(ORB_FEATURES, nlevels=ORB_LEVELS)
     left_keys, left_desc = orb.detectAndCompute(left_grey, None)
     right_keys, right_desc = orb.detectAndCompute(right_grey, None)
     empty = np.zeros((0, 2), np.float32)
@@ -75,8 +86,8 @@ def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.nd
         right_grey,
         left_pts,
         right_pts.copy(),
-        winSize=(15, 15),
-        maxLevel=1,
+        winSize=(LK_WINDOW_PX, LK_WINDOW_PX),
+        maxLevel=0,
         flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
         criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.01),
     )
@@ -123,9 +134,12 @@ def measure_geometry(left_rgb: np.ndarray, right_rgb: np.ndarray, eye_height_px:
 
 
 def _ransac(design: np.ndarray, target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Inliers of the best of RANSAC_ITERATIONS exact fits to three random matches."""
+    """Inliers of the best of (up to) RANSAC_ITERATIONS exact fits to three distinct random matches."""
     n = len(target)
-    samples = np.array([rng.choice(n, 3, replace=False) for _ in range(RANSAC_ITERATIONS)])
+    samples = rng.integers(0, n, (RANSAC_ITERATIONS, 3))
+    samples = samples[
+        (samples[:, 0] != samples[:, 1]) & (samples[:, 0] != samples[:, 2]) & (samples[:, 1] != samples[:, 2])
+    ]
     systems, rhs = design[samples], target[samples]
     solvable = np.abs(np.linalg.det(systems)) > 1e-6
     solutions = np.linalg.solve(systems[solvable], rhs[solvable][..., None])[..., 0]
