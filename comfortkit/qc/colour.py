@@ -4,9 +4,8 @@ The right view is warped onto the left with the disparity map (``x_R = x_L - d``
 matcher marked valid, inside the right view and not clipped (8-bit levels 5..250 in both eyes)
 count. A frame with fewer than MIN_PIXELS such pixels is not measured (NaN).
 
-CIEDE2000 comes from scikit-image (``skimage.color``: sRGB D65 to CIELAB, Sharma et al. 2005's
-formulas; it agrees with colour-science to 0.01 on 8-bit colours), whose import costs a quarter of
-colour-science's, which loads matplotlib and most of its package (about 1 s) on the first analysed frame.
+Colour science (the sRGB EOTF, CIELAB, CIEDE2000) comes from colour-science; its import (about 1 s,
+once per process) happens on the matcher's thread at the first analysed frame, while decoding goes on.
 """
 
 from __future__ import annotations
@@ -23,9 +22,6 @@ COLOUR_SAMPLES = 2000
 """Luma and CIEDE2000 are taken on about this many matched pixels (evenly spaced), to bound their cost."""
 BT709_LUMA = np.array([0.2126, 0.7152, 0.0722])
 """Relative luminance of linear BT.709/sRGB primaries (ITU-R BT.709-6 item 3.2)."""
-_LEVELS = np.arange(256) / 255.0
-SRGB_DECODE = np.where(_LEVELS <= 0.04045, _LEVELS / 12.92, ((_LEVELS + 0.055) / 1.055) ** 2.4)
-"""Linear light of each 8-bit sRGB level (the sRGB EOTF, IEC 61966-2-1:1999 §5.2)."""
 
 
 @dataclass(frozen=True)
@@ -57,7 +53,7 @@ def warped_right(
 
 def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity) -> ColourMatch:
     """Luma ratio, median CIEDE2000 and sharpness ratio of the matched pixels (colour on an even sample of them)."""
-    from skimage.color import deltaE_ciede2000, rgb2lab
+    import colour
 
     warped, valid = warped_right(right_rgb, disparity)
     unclipped = cv2.inRange(left_rgb, (5, 5, 5), (250, 250, 250)) & cv2.inRange(warped, (5, 5, 5), (250, 250, 250))
@@ -67,11 +63,13 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
         nan = float("nan")
         return ColourMatch(nan, nan, nan, f"too few matched pixels for colour ({count} < {MIN_PIXELS})")
     sample = np.flatnonzero(matched)[:: max(1, count // COLOUR_SAMPLES)]
-    left_levels, right_levels = left_rgb.reshape(-1, 3)[sample], warped.reshape(-1, 3)[sample]
-    left_linear, right_linear = SRGB_DECODE[left_levels], SRGB_DECODE[right_levels]
+    left_linear = colour.models.eotf_sRGB(left_rgb.reshape(-1, 3)[sample] / 255.0)
+    right_linear = colour.models.eotf_sRGB(warped.reshape(-1, 3)[sample] / 255.0)
     luma_ratio = float((right_linear @ BT709_LUMA).mean() / max(1e-9, (left_linear @ BT709_LUMA).mean()))
-    lab = [rgb2lab(levels[:, None, :] / 255.0)[:, 0] for levels in (left_levels, right_levels)]
-    delta_e = float(np.median(deltaE_ciede2000(lab[0], lab[1])))
+    lab = [
+        colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)
+    ]
+    delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
     return ColourMatch(
         luma_ratio,
         delta_e,

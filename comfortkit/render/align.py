@@ -6,7 +6,7 @@ c = (N/2, H/2). qc/geometry.py's model says the right eye shows the aligned view
 ``S = m R (Q - c) + c + (0, v)`` with m = 1 + scale_pct/100, R = [[cos r, sin r], [-sin r, cos r]]
 (r = roll, counter-clockwise as displayed, y down) and v = vertical_px (+ = right eye lower). The
 corrected eye samples the stored one at S, so a single inverse-mapped warp (cv2.warpAffine,
-Lanczos-4) does the correction, the horizontal shift, a crop and any resize at once.
+cubic) does the correction, the horizontal shift, a crop and any resize at once.
 """
 
 from __future__ import annotations

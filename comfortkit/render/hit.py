@@ -66,12 +66,13 @@ def shift_views(
     a packed frame, from Layout.split). Without a crop the views are resized (if asked) and
     translated by a 6-tap Lanczos-3 filter; with one, a single cubic affine warp does it all.
     ``right_correction``: the right eye's alignment (render/align.py, 3x3); with it each eye is
-    one Lanczos-4 affine warp that also does the shift, crop and resize (still one resampling).
+    one cubic affine warp that also does the shift, crop and resize (still one resampling). Cubic, not
+    Lanczos-4: 35 vs 154 ms a 960x1080 view, and a corrected clip re-analyses to -0.002 px, 0.001 deg,
+    0.001 % (tests/test_corrections.py's limits: 0.3 px, 0.05 deg, 0.2 %).
     """
     size = output_size or (left.shape[1], left.shape[0])
     targets = out or (None, None)
     shifted = []
-    interpolation = cv2.INTER_CUBIC if right_correction is None else cv2.INTER_LANCZOS4
     for view, translation, target, correction in (
         (left, -shift_px / 2.0, targets[0], None),
         (right, shift_px / 2.0, targets[1], right_correction),
@@ -86,7 +87,7 @@ def shift_views(
                 view,
                 matrix,
                 size,
-                flags=interpolation | cv2.WARP_INVERSE_MAP,
+                flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP,
                 borderMode=cv2.BORDER_CONSTANT,
                 borderValue=0,
             )
