@@ -349,31 +349,53 @@ class SegmentedDecode:
             yield from _run_in_pools(tasks, self.workers, path)
 
 
+def _segment_to_file(task: SegmentTask, folder: str) -> str:
+    """``analyse_segment`` on a pool worker, its record pickled into ``folder``; the path goes back.
+
+    A worker killed while it sends a result can leave a partial message in the pool's result pipe, on
+    which the pool then waits for ever instead of reporting it broken; a path is shorter than the pipe's
+    atomic write size (PIPE_BUF, 4 KiB on Linux), so it arrives whole or not at all.
+    """
+    import pickle
+    import tempfile
+
+    record = analyse_segment(task)
+    with tempfile.NamedTemporaryFile(dir=folder, suffix=".pickle", delete=False) as f:
+        pickle.dump(record, f, protocol=pickle.HIGHEST_PROTOCOL)
+    return f.name
+
+
 def _run_in_pools(tasks: list[SegmentTask], workers: int, path: Path) -> Iterator[SegmentRecord]:
     """Records of ``tasks`` on a pool of ``workers`` processes, as they finish; the tasks of a pool broken by a
     process that died (killed by a signal, out of memory) are rerun in a fresh pool, up to POOL_ATTEMPTS pools."""
+    import pickle
+    import tempfile
     from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
 
     from comfortkit.pools import process_pool
 
-    for _ in range(POOL_ATTEMPTS):
-        futures = {}
-        with process_pool(min(workers, len(tasks))) as pool:
-            with contextlib.suppress(BrokenProcessPool):  # broken already: the tasks not submitted are lost too
-                for task in tasks:
-                    futures[pool.submit(analyse_segment, task)] = task
-            lost = tasks[len(futures) :]
-            for future in as_completed(futures):
-                try:
-                    result = future.result()
-                except BrokenProcessPool:
-                    lost.append(futures[future])
-                    continue
-                yield result
-        if not lost:
-            return
-        tasks = sorted(lost, key=lambda task: task.segment.first_frame)
+    with tempfile.TemporaryDirectory(prefix="comfortkit-segments-") as folder:
+        for _ in range(POOL_ATTEMPTS):
+            futures = {}
+            with process_pool(min(workers, len(tasks))) as pool:
+                with contextlib.suppress(BrokenProcessPool):  # broken already: the tasks not submitted are lost too
+                    for task in tasks:
+                        futures[pool.submit(_segment_to_file, task, folder)] = task
+                lost = tasks[len(futures) :]
+                for future in as_completed(futures):
+                    try:
+                        record_path = Path(future.result())
+                    except BrokenProcessPool:
+                        lost.append(futures[future])
+                        continue
+                    with open(record_path, "rb") as f:
+                        result = pickle.load(f)
+                    record_path.unlink()
+                    yield result
+            if not lost:
+                return
+            tasks = sorted(lost, key=lambda task: task.segment.first_frame)
     raise UserError(
         f"A worker process died (killed by a signal or out of memory) in each of {POOL_ATTEMPTS} process pools, "
         f"leaving {len(tasks)} segment(s) of '{path}' unanalysed; rerun with fewer --workers (the finished "
