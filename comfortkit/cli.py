@@ -20,6 +20,7 @@ from comfortkit.commands.reposition import reposition
 from comfortkit.commands.train import train
 from comfortkit.console import console, print_error
 from comfortkit.errors import UserError, environment_error
+from comfortkit.interrupts import interrupt
 
 INTERRUPTED = 130
 TERMINATED = 128 + signal.SIGTERM
@@ -64,9 +65,11 @@ def main() -> None:
 
     def on_sigterm(signum, frame):
         terminated.append(signum)
-        raise KeyboardInterrupt
+        interrupt()
 
     signal.signal(signal.SIGTERM, on_sigterm)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where the shell ignores it
+        signal.signal(signal.SIGINT, lambda signum, frame: interrupt())
     try:
         status = command.main(prog_name="comfort", standalone_mode=False)
     except UserError as error:

@@ -18,7 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from comfortkit import __version__, constants
+from comfortkit import __version__, constants, interrupts
 from comfortkit.cache import AnalysisCache, default_cache_root, file_identity
 from comfortkit.comfort import BudgetLimits, budget_limits, create_rule
 from comfortkit.comfort.frame_stats import FrameStats, frame_stats
@@ -297,25 +297,27 @@ def _decode_and_match(
                 if cached is not None:
                     measured[decoded.index] = cached
                 else:
-                    pending.append(
-                        pool.submit(
-                            _match_frame,
-                            source,
-                            decoded,
-                            matcher,
-                            search,
-                            settings.matching_width_px,
-                            cache,
-                            settings.qc,
+                    with interrupts.deferred():  # the pool's and the Futures' locks are shared with its thread
+                        pending.append(
+                            pool.submit(
+                                _match_frame,
+                                source,
+                                decoded,
+                                matcher,
+                                search,
+                                settings.matching_width_px,
+                                cache,
+                                settings.qc,
+                            )
                         )
-                    )
-            while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
-                result = pending.popleft().result()
-                measured[result[0].frame] = result
+            with interrupts.deferred():
+                while pending and (len(pending) > MAX_FRAMES_IN_FLIGHT or pending[0].done()):
+                    result = pending.popleft().result()
+                    measured[result[0].frame] = result
             times_s += [None] * (decoded.index - len(times_s)) + [round(decoded.time_s, 6)]
             if on_frame:
                 on_frame(decoded.index + 1, max(total, decoded.index + 1))
-        for future in pending:
+        for future in interrupts.as_completed(pending):
             result = future.result()
             measured[result[0].frame] = result
     return DecodeRecord(

@@ -370,16 +370,16 @@ def _run_in_pools(tasks: list[SegmentTask], workers: int, path: Path) -> Iterato
     process that died (killed by a signal, out of memory) are rerun in a fresh pool, up to POOL_ATTEMPTS pools."""
     import pickle
     import tempfile
-    from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
 
+    from comfortkit.interrupts import as_completed, deferred
     from comfortkit.pools import process_pool
 
     with tempfile.TemporaryDirectory(prefix="comfortkit-segments-") as folder:
         for _ in range(POOL_ATTEMPTS):
             futures = {}
             with process_pool(min(workers, len(tasks))) as pool:
-                with contextlib.suppress(BrokenProcessPool):  # broken already: the tasks not submitted are lost too
+                with contextlib.suppress(BrokenProcessPool), deferred():  # broken: the ones not submitted are lost too
                     for task in tasks:
                         futures[pool.submit(_segment_to_file, task, folder)] = task
                 lost = tasks[len(futures) :]

@@ -15,6 +15,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from comfortkit.interrupts import deferred
 from comfortkit.registry import lookup
 from comfortkit.render.anaglyph_methods import METHODS
 
@@ -56,12 +57,13 @@ def fixed_point_anaglyph(left: np.ndarray, right: np.ndarray, matrix: np.ndarray
         _fixed_point_rows(left, right, left_part, right_part, result)
         return result
     middle = height // 2
-    halves = [
-        _pool().submit(_fixed_point_rows, left[a:b], right[a:b], left_part, right_part, result[a:b])
-        for a, b in ((0, middle), (middle, height))
-    ]
-    for half in halves:
-        half.result()
+    with deferred():  # a few ms: Ctrl-C waits for the halves rather than strand a thread's lock
+        halves = [
+            _pool().submit(_fixed_point_rows, left[a:b], right[a:b], left_part, right_part, result[a:b])
+            for a, b in ((0, middle), (middle, height))
+        ]
+        for half in halves:
+            half.result()
     return result
 
 

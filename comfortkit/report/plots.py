@@ -304,12 +304,12 @@ def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
 def _sheets_in_pool(analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot) -> list[Path]:
     """The shot sheets of ``jobs`` drawn by ``workers`` processes, in the order of ``jobs``; ``on_shot()`` as each
     is written."""
-    from concurrent.futures import as_completed
-
+    from comfortkit.interrupts import as_completed, deferred
     from comfortkit.pools import process_pool
 
     with process_pool(workers, initializer=_receive_analysis, initargs=(analysis,)) as pool:
-        futures = [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
+        with deferred():
+            futures = [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
         for future in as_completed(futures):
             future.result()
             if on_shot:
