@@ -243,19 +243,19 @@ def contact_sheets(
     per_page = columns * rows
     gap = 4
     paths = []
+    tile_h, tile_w = height + CONTACT_CAPTION_PX, width
     for page, first in enumerate(range(0, max(1, len(analysis.shots)), per_page), start=1):
-        tiles = [_contact_tile(analysis, shot, width, height) for shot in analysis.shots[first : first + per_page]]
-        across = min(columns, max(1, len(tiles)))
-        down = max(1, math.ceil(len(tiles) / across))
-        tile_h, tile_w = tiles[0].shape[:2] if tiles else (height, width)
+        shots = analysis.shots[first : first + per_page]
+        across = min(columns, max(1, len(shots)))
+        down = max(1, math.ceil(len(shots) / across))
         sheet = np.full((down * (tile_h + gap) + gap, across * (tile_w + gap) + gap, 3), 255, dtype=np.uint8)
-        for n, tile in enumerate(tiles):
+        for n, shot in enumerate(shots):  # each tile drawn straight into the page: one page in memory at a time
             y, x = gap + (n // across) * (tile_h + gap), gap + (n % across) * (tile_w + gap)
-            sheet[y : y + tile_h, x : x + tile_w] = tile
+            sheet[y : y + tile_h, x : x + tile_w] = _contact_tile(analysis, shot, width, height)
         path = report_dir / ("contact_sheet.png" if page == 1 else f"contact_sheet_{page}.png")
         with atomic_path(path) as temporary:
-            ok, data = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
-            Path(temporary).write_bytes(data.tobytes())
+            ok, data = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR, dst=sheet))  # in place
+            Path(temporary).write_bytes(data)
         paths.append(path)
     return paths
 
