@@ -115,24 +115,23 @@ def _named_apart(titles: list[Title]) -> list[Title]:
     return named
 
 
-def finished_summary(out_dir: Path, wanted: dict | None = None, cut_list: Path | None = None) -> dict | None:
-    """The title's summary.json if its run finished (the file is complete JSON with its shots), else None.
-
-    With ``wanted`` (``AnalysisSettings.record()``) also None when the run used other settings, or when
-    ``cut_list`` changed after it: such a title is analysed again.
-    """
+def finished_summary(out_dir: Path) -> dict | None:
+    """The title's summary.json if its run finished (the file is complete JSON with its shots), else None."""
     path = out_dir / "summary.json"
     try:
         summary = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    if not (isinstance(summary, dict) and "shots" in summary):
-        return None
-    if wanted is not None and summary.get("settings") != wanted:
-        return None
-    if cut_list is not None and cut_list.exists() and cut_list.stat().st_mtime > path.stat().st_mtime:
-        return None
-    return summary
+    return summary if isinstance(summary, dict) and "shots" in summary else None
+
+
+def made_as_wanted(summary: dict, out_dir: Path, wanted: dict, cut_list: Path | None) -> bool:
+    """Whether a finished title's run used the ``wanted`` settings (``AnalysisSettings.record()``) and its
+    ``cut_list`` has not changed since; otherwise the title is analysed again."""
+    if summary.get("settings") != wanted:
+        return False
+    written = (out_dir / "summary.json").stat().st_mtime
+    return cut_list is None or not cut_list.exists() or cut_list.stat().st_mtime <= written
 
 
 def catalogue_row(title: Title, summary: dict) -> dict:

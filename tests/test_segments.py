@@ -31,28 +31,27 @@ SHOTS = [
 """Cuts at 16, 22 (a 6-frame flash: PySceneDetect's shortest-shot filter decides) and 40; 56 frames."""
 
 
-@pytest.fixture(scope="module")
-def intra_clip(tmp_path_factory):
-    """Every frame a keyframe, so a segment may start anywhere."""
+def shots_clip(tmp_path_factory, name: str, keyframe_interval: int):
+    """SHOTS at 256x144 per eye, a keyframe every ``keyframe_interval`` frames."""
     return generate_clip(
-        tmp_path_factory.mktemp("segments") / "intra.mp4",
+        tmp_path_factory.mktemp("segments") / name,
         SHOTS,
         eye_width_px=256,
         eye_height_px=144,
-        keyframe_interval=1,
+        keyframe_interval=keyframe_interval,
     )
+
+
+@pytest.fixture(scope="module")
+def intra_clip(tmp_path_factory):
+    """Every frame a keyframe, so a segment may start anywhere."""
+    return shots_clip(tmp_path_factory, "intra.mp4", keyframe_interval=1)
 
 
 @pytest.fixture(scope="module")
 def gop_clip(tmp_path_factory):
     """A keyframe every 8 frames, B-frames in between (decode order differs from display order)."""
-    return generate_clip(
-        tmp_path_factory.mktemp("segments") / "gop8.mp4",
-        SHOTS,
-        eye_width_px=256,
-        eye_height_px=144,
-        keyframe_interval=8,
-    )
+    return shots_clip(tmp_path_factory, "gop8.mp4", keyframe_interval=8)
 
 
 def settings_for(cache_root) -> AnalysisSettings:
@@ -185,13 +184,7 @@ def test_a_worker_dying_in_every_pool_is_one_sentence(intra_clip, tmp_path):
 @pytest.fixture(scope="module")
 def one_gop_clip(tmp_path_factory):
     """One keyframe (frame 0) for the whole clip: nowhere to start a second segment."""
-    return generate_clip(
-        tmp_path_factory.mktemp("segments") / "one_gop.mp4",
-        SHOTS,
-        eye_width_px=256,
-        eye_height_px=144,
-        keyframe_interval=len(SHOTS) * 100,
-    )
+    return shots_clip(tmp_path_factory, "one_gop.mp4", keyframe_interval=len(SHOTS) * 100)
 
 
 def test_a_film_segments_cannot_split_is_analysed_in_one_pass_with_a_warning(one_gop_clip, tmp_path):

@@ -235,7 +235,7 @@ def _analyze_catalogue(
     All titles are opened and their settings checked before the first frame of any is decoded.
     """
     from comfortkit.cache import prepare_cache_root
-    from comfortkit.catalogue import catalogue_row, finished_summary, write_catalogue
+    from comfortkit.catalogue import catalogue_row, finished_summary, made_as_wanted, write_catalogue
     from comfortkit.comfort.scoring import worst_verdict
     from comfortkit.io.video import open_stereo
     from comfortkit.report.catalogue_html import write_catalogue_html
@@ -249,10 +249,11 @@ def _analyze_catalogue(
             layout=title.layout or settings.layout,
             right=title.right,
         )
-        if finished_summary(out_root / title.name, own.record(), title.cuts) is not None:
+        finished = finished_summary(out_root / title.name)
+        if finished is not None and made_as_wanted(finished, out_root / title.name, own.record(), title.cuts):
             planned.append((title, None, None))
             continue
-        if finished_summary(out_root / title.name) is not None:
+        if finished is not None:
             console.print(
                 f"{title.name}: analysed by an earlier run with other settings or an older cut list: analysing again"
             )
