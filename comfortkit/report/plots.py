@@ -34,7 +34,7 @@ SHEET_AXES = (
     (0.045, 0.12, 0.26, 0.62),
     (0.35, 0.12, 0.27, 0.62),
     (0.625, 0.12, 0.008, 0.62),
-    (0.715, 0.12, 0.275, 0.62),
+    (0.755, 0.12, 0.235, 0.62),
 )
 """Shot-sheet boxes (figure fractions): histogram, worst frame, its colour bar, angle over time. Fixed
 rather than constrained layout, which took a third of a sheet's time."""

@@ -36,7 +36,7 @@ def sheet_figure(analysis: Analysis, depth_boxes, depth_height_in: float = 4.2, 
     ]
     if not analysis.qc_shots:
         return figure, axes, None
-    cell = figure.add_gridspec(1, 1, left=0.045, right=0.99, bottom=0.35 / height, top=(extra - 0.45) / height)[0]
+    cell = figure.add_gridspec(1, 1, left=0.045, right=0.99, bottom=0.6 / height, top=(extra - 0.45) / height)[0]
     return figure, axes, cell
 
 
