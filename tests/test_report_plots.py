@@ -1,4 +1,5 @@
-"""Report pictures: the contact sheet's tiles, pages and verdict colours; which shots get a sheet."""
+"""Report pictures: the contact sheet's tiles, pages and verdict colours; which shots get a sheet; a reused sheet
+figure."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ import pytest
 
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.report import plots
+from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR
 from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
+from comfortkit.report.shot_sheet import ShotSheet
 from comfortkit.synth import ShotSpec, generate_clip
 
 
@@ -69,3 +72,20 @@ def test_sheets_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_path
     assert [p.name for p in pooled] == [p.name for p in here] and len(ticks) == 3
     for a, b in zip(here, pooled):
         assert a.read_bytes() == b.read_bytes(), f"{a.name} differs when drawn by a worker"
+
+
+def _colour_share(image_rgb: np.ndarray, hex_colour: str) -> float:
+    return float(np.all(np.abs(image_rgb.astype(int) - _rgb(hex_colour)) <= 8, axis=2).mean())
+
+
+def test_a_reused_sheet_figure_draws_a_shot_as_a_fresh_one_does(analysis, tmp_path):
+    """One figure serves every sheet a process draws: nothing of the shot before may stay on it."""
+    behind, in_budget = analysis.shots[0], analysis.shots[1]  # venus all behind (fail); tsukuba (ok)
+    reused = ShotSheet(analysis)
+    first = reused.write(behind, tmp_path / "first.png")
+    again = reused.write(in_budget, tmp_path / "reused.png")
+    fresh = ShotSheet(analysis).write(in_budget, tmp_path / "fresh.png")
+    np.testing.assert_array_equal(cv2.imread(str(again)), cv2.imread(str(fresh)))
+    histogram = cv2.cvtColor(cv2.imread(str(first)), cv2.COLOR_BGR2RGB)[:, : int(0.31 * 1650)]
+    assert _colour_share(histogram, BEHIND_COLOUR) > 0.01, "venus lies behind the screen: blue bars"
+    assert _colour_share(histogram, FRONT_COLOUR) < 0.002, "no red bars, only the front limit line and the title"

@@ -1,9 +1,8 @@
-"""Report pictures: the whole-video depth script, a contact sheet of every shot and shot sheets.
+"""Report pictures: the whole-video depth script, a contact sheet of every shot and the shot sheets
+(report/shot_sheet.py) of the shots ``--sheets`` picks.
 
-The depth script and shot sheets are drawn with matplotlib (Agg); the contact sheet is composed
-from the cached thumbnails with OpenCV, so it costs about a millisecond a shot.
-
-Colours: red = in front of the screen (d > 0), blue = behind (d < 0), as in depth scripts.
+The depth script is drawn with matplotlib (Agg), the shot sheets too, in a process pool for many;
+the contact sheet is composed from the cached thumbnails with OpenCV, about a millisecond a shot.
 """
 
 from __future__ import annotations
@@ -12,32 +11,27 @@ import math
 import os
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import TwoSlopeNorm  # noqa: E402
+from comfortkit.comfort.scoring import ShotScore
+from comfortkit.pipeline import Analysis
+from comfortkit.report import SHEETS
+from comfortkit.report.figures import (
+    BEHIND_COLOUR,
+    DPI,
+    FRONT_COLOUR,
+    VERDICT_COLOURS,
+    budget_lines,
+    png_bytes,
+    save_png,
+)
+from comfortkit.report.qc_plots import draw_qc_strip
+from comfortkit.report.shot_sheet import ShotSheet
+from comfortkit.writing import atomic_path, remove_stale_temporaries
 
-from comfortkit.comfort.histograms import HISTOGRAM_EDGES_PCT  # noqa: E402
-from comfortkit.comfort.scoring import ShotScore  # noqa: E402
-from comfortkit.pipeline import Analysis  # noqa: E402
-from comfortkit.report import SHEETS  # noqa: E402
-from comfortkit.report.qc_plots import draw_qc_panel, draw_qc_strip, sheet_figure  # noqa: E402
-from comfortkit.writing import atomic_path, remove_stale_temporaries  # noqa: E402
-
-FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
-VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
 MAX_LABELLED_SHOTS = 40
 """The depth script names its shots only up to this many (beyond, the labels would overlap)."""
-SHEET_AXES = (
-    (0.045, 0.12, 0.26, 0.62),
-    (0.35, 0.12, 0.27, 0.62),
-    (0.625, 0.12, 0.008, 0.62),
-    (0.755, 0.12, 0.235, 0.62),
-)
-"""Shot-sheet boxes (figure fractions): histogram, worst frame, its colour bar, angle over time. Fixed
-rather than constrained layout, which took a third of a sheet's time."""
 CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
 """Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
 CONTACT_CAPTION_PX = 22
@@ -61,57 +55,18 @@ def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
     ax.step(t, p50, where="post", color="black", linewidth=1, label="median (p50)")
 
 
-def _budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
-    """Budget limits and divergence as lines at their %W values."""
-    limits = analysis.limits
-    line = ax.axhline if horizontal else ax.axvline
-    line(0.0, color="black", linewidth=0.8)
-    if math.isfinite(limits.front_max_pct):
-        line(
-            limits.front_max_pct,
-            color=FRONT_COLOUR,
-            linestyle="--",
-            linewidth=1,
-            label=f"{limits.rule} front {limits.front_max_pct:.2f} %W",
-        )
-    if math.isfinite(limits.behind_max_pct):
-        line(
-            -limits.behind_max_pct,
-            color=BEHIND_COLOUR,
-            linestyle="--",
-            linewidth=1,
-            label=f"{limits.rule} behind {limits.behind_max_pct:.2f} %W",
-        )
-    line(
-        -analysis.display.divergence_pct,
-        color="purple",
-        linestyle=":",
-        linewidth=1,
-        label=f"divergence {analysis.display.divergence_pct:.2f} %W",
-    )
-
-
-def _save(figure, path: Path) -> Path:
-    with atomic_path(path) as temporary:
-        figure.savefig(
-            temporary, dpi=110, format="png", pil_kwargs={"compress_level": 1}
-        )  # 3x faster than level 6, ~15 % larger
-    plt.close(figure)
-    return path
-
-
 def depth_script(analysis: Analysis, path: Path) -> Path:
     """p1-p99 band over time (red in front, blue behind), p50, budget lines, cuts, shot verdicts."""
     table = analysis.frames
     fps = analysis.source.info.fps
     end_s = analysis.frame_count / fps
-    figure, ax = plt.subplots(figsize=(12, 4.5), layout="constrained")
+    figure, ax = plt.subplots(figsize=(12, 4.5), dpi=DPI, layout="constrained")
     draw_depth_band(ax, table.time_s, table.disp_p1_pct, table.disp_p50_pct, table.disp_p99_pct, end_s)
     for n, (first, last) in enumerate(analysis.missing_frames):
         ax.axvspan(
             first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable"
         )
-    _budget_lines(ax, analysis)
+    budget_lines(ax, analysis)
     shots = analysis.shots
     ax.vlines(
         [s.start_frame / fps for s in shots[1:]], 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8
@@ -134,74 +89,9 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     ax.legend(loc="lower left", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
     draw_qc_strip(ax, analysis)
-    return _save(figure, path)
-
-
-def shot_sheet(analysis: Analysis, shot: ShotScore, path: Path) -> Path:
-    """Histogram against the budget, the worst frame with a signed disparity map, parallax over time."""
-    figure, (hist_ax, image_ax, colour_ax, time_ax), qc_cell = sheet_figure(analysis, SHEET_AXES)
-    frames = analysis.frames.rows(shot.start_frame, shot.end_frame)
-    centres = (HISTOGRAM_EDGES_PCT[:-1] + HISTOGRAM_EDGES_PCT[1:]) / 2
-    if len(frames):
-        counts = frames.histograms.summed().astype(np.float64)
-        # Pool the 0.02 %W bins into 0.1 %W bars for readability.
-        coarse = counts.reshape(-1, 5).sum(axis=1)
-        x = centres.reshape(-1, 5).mean(axis=1)
-        shown = (
-            (x > shot.disp_p1_pct - 1.5) & (x < shot.disp_p99_pct + 1.5)
-            if math.isfinite(shot.disp_p1_pct)
-            else coarse > 0
-        )
-        share = coarse / max(1.0, coarse.sum()) * 100
-        hist_ax.bar(x[shown], share[shown], width=0.1, color=np.where(x[shown] > 0, FRONT_COLOUR, BEHIND_COLOUR))
-    _budget_lines(hist_ax, analysis, horizontal=False)
-    if math.isfinite(shot.disp_p1_pct):
-        limits = analysis.limits
-        near_limits = [v for v in (limits.front_max_pct, -limits.behind_max_pct) if math.isfinite(v)]
-        hist_ax.set_xlim(min([shot.disp_p1_pct, *near_limits]) - 1.0, max([shot.disp_p99_pct, *near_limits]) + 1.0)
-    for value, name in ((shot.disp_p1_pct, "p1"), (shot.disp_p99_pct, "p99")):
-        if math.isfinite(value):
-            hist_ax.axvline(value, color="black", linestyle="-.", linewidth=0.8)
-            hist_ax.text(value, hist_ax.get_ylim()[1] * 0.95, name, fontsize=7, ha="center")
-    hist_ax.set_xlabel("disparity (%W)   + in front / − behind")
-    hist_ax.set_ylabel("pixels (%)")
-    hist_ax.set_title(f"Shot {shot.shot}: {shot.verdict.upper()}", color=VERDICT_COLOURS[shot.verdict])
-    hist_ax.legend(fontsize=6, loc="upper left")
-
-    preview = analysis.cache.load_preview(shot.worst_frame)
-    if preview is not None:
-        thumbnail, disparity = preview
-        image_ax.imshow(thumbnail)
-        finite = np.abs(disparity[np.isfinite(disparity)])
-        limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
-        overlay = image_ax.imshow(
-            np.ma.masked_invalid(disparity), cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), alpha=0.6
-        )
-        figure.colorbar(overlay, cax=colour_ax, label="disparity (%W)")
-    else:
-        colour_ax.axis("off")
-    image_ax.set_title(f"worst frame {shot.worst_frame} (red in front, blue behind)", fontsize=9)
-    image_ax.axis("off")
-
-    if len(frames):
-        display = analysis.display
-        time_ax.plot(frames.time_s, frames.angle_p99_deg, color=FRONT_COLOUR, marker=".", label="p99 angle")
-        time_ax.plot(frames.time_s, frames.angle_p1_deg, color=BEHIND_COLOUR, marker=".", label="p1 angle")
-        limits = analysis.limits
-        for pct, colour in ((limits.front_max_pct, FRONT_COLOUR), (-limits.behind_max_pct, BEHIND_COLOUR)):
-            if math.isfinite(pct):
-                time_ax.axhline(float(display.parallax_angle_deg(pct)), color=colour, linestyle="--", linewidth=1)
-        time_ax.axhline(0, color="black", linewidth=0.8)
-    time_ax.set_xlabel("time (s)")
-    time_ax.set_ylabel("parallax angle (deg)")
-    time_ax.set_title(f"frames {shot.start_frame}–{shot.end_frame} ({shot.start_s:.2f}–{shot.end_s:.2f} s)", fontsize=9)
-    time_ax.legend(fontsize=7)
-    time_ax.grid(alpha=0.3)
-    reasons = "\n".join(shot.reasons) if shot.reasons else "within budget"
-    figure.suptitle(reasons, fontsize=7, x=0.01, y=0.99, ha="left", va="top")
-    if qc_cell is not None:
-        draw_qc_panel(figure, qc_cell, analysis, shot)
-    return _save(figure, path)
+    save_png(figure, path)
+    plt.close(figure)
+    return path
 
 
 def _contact_tile(analysis: Analysis, shot: ShotScore, width: int, height: int) -> np.ndarray:
@@ -254,8 +144,7 @@ def contact_sheets(
             sheet[y : y + tile_h, x : x + tile_w] = _contact_tile(analysis, shot, width, height)
         path = report_dir / ("contact_sheet.png" if page == 1 else f"contact_sheet_{page}.png")
         with atomic_path(path) as temporary:
-            ok, data = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR, dst=sheet))  # in place
-            Path(temporary).write_bytes(data)
+            Path(temporary).write_bytes(png_bytes(cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR, dst=sheet)))  # in place
         paths.append(path)
     return paths
 
@@ -276,10 +165,12 @@ def write_plots(analysis: Analysis, report_dir: Path, sheets: str = "flagged", o
     jobs = [(shot, report_dir / f"shot_{shot.shot:03d}.png") for shot in sheet_shots(analysis, sheets)]
     workers = min(os.cpu_count() or 1, len(jobs) // SHEETS_PER_WORKER)
     if workers < 2:
+        sheet = ShotSheet(analysis)
         for shot, path in jobs:
-            paths.append(shot_sheet(analysis, shot, path))
+            paths.append(sheet.write(shot, path))
             if on_shot:
                 on_shot()
+        sheet.close()
     else:
         paths += _sheets_in_pool(analysis, jobs, workers, on_shot)
     for stale in set(report_dir.glob("shot_[0-9][0-9][0-9].png")) - set(paths):
@@ -288,17 +179,17 @@ def write_plots(analysis: Analysis, report_dir: Path, sheets: str = "flagged", o
     return paths
 
 
-_POOL_ANALYSIS: Analysis | None = None
-"""The analysis a sheet-drawing worker process received once, at its start."""
+_POOL_SHEET: ShotSheet | None = None
+"""A sheet-drawing worker process's sheet figure, made at its start for the analysis it received."""
 
 
 def _receive_analysis(analysis: Analysis) -> None:
-    global _POOL_ANALYSIS
-    _POOL_ANALYSIS = analysis
+    global _POOL_SHEET
+    _POOL_SHEET = ShotSheet(analysis)
 
 
 def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
-    return shot_sheet(_POOL_ANALYSIS, shot, path)
+    return _POOL_SHEET.write(shot, path)
 
 
 def _sheets_in_pool(analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot) -> list[Path]:

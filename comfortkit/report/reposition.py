@@ -17,7 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from comfortkit.comfort import BudgetLimits  # noqa: E402
-from comfortkit.report.plots import BEHIND_COLOUR, FRONT_COLOUR, draw_depth_band  # noqa: E402
+from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR  # noqa: E402
+from comfortkit.report.plots import draw_depth_band  # noqa: E402
 from comfortkit.report.tables import csv_text  # noqa: E402
 from comfortkit.writing import atomic_path, write_text_atomic  # noqa: E402
 from comfortkit.zdp import Trajectory  # noqa: E402

@@ -1,0 +1,177 @@
+"""Shot sheets: the histogram against the budget, the worst frame with its signed disparity map and the
+parallax angle over time; with QC, the QC panel below (report/qc_plots.py).
+
+One figure serves every sheet a process draws: its axes, budget lines, legends and labels are made
+once and each shot only updates the data, texts and limits. Making a new figure each time took
+about 0.55 s a sheet, reusing one 0.25 s (1650x836 px; benchmarks/results/film_speed.md).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import TwoSlopeNorm
+
+from comfortkit.comfort.histograms import HISTOGRAM_EDGES_PCT
+from comfortkit.comfort.scoring import ShotScore
+from comfortkit.pipeline import Analysis
+from comfortkit.report.figures import BEHIND_COLOUR, DPI, FRONT_COLOUR, VERDICT_COLOURS, budget_lines, save_png
+from comfortkit.report.qc_plots import QCPanel
+
+SHEET_AXES = (
+    (0.045, 0.12, 0.26, 0.62),
+    (0.35, 0.12, 0.27, 0.62),
+    (0.625, 0.12, 0.008, 0.62),
+    (0.755, 0.12, 0.235, 0.62),
+)
+"""Boxes of the depth panels (fractions of their 4.2 in band): histogram, worst frame, its colour bar, angle over
+time. Fixed rather than constrained layout, which took a third of a sheet's time."""
+DEPTH_HEIGHT_IN, QC_HEIGHT_IN, WIDTH_IN = 4.2, 3.4, 15.0
+"""The sheet's size (in): the depth panels' band, the QC panel's below it, the width."""
+SHEET_RC = {"text.hinting": "no_hinting"}
+"""Matplotlib settings a sheet is drawn with: text unhinted, a fifth of a sheet's time less (its ~900 glyphs
+dominate), no change worth seeing at 110 dpi."""
+HISTOGRAM_POOLING = 5
+"""The histograms' 0.02 %W bins are shown pooled into 0.1 %W bars."""
+HISTOGRAM_MARGIN_PCT = 1.5
+"""Bars are shown this far (%W) beyond the shot's p1 and p99."""
+
+
+class ShotSheet:
+    """The sheet figure for ``analysis``; ``write(shot, path)`` draws one shot's sheet into it and saves it."""
+
+    def __init__(self, analysis: Analysis):
+        self.analysis = analysis
+        extra = QC_HEIGHT_IN if analysis.qc_shots else 0.0
+        height = DEPTH_HEIGHT_IN + extra
+        self.figure = plt.figure(figsize=(WIDTH_IN, height), dpi=DPI)
+        self.hist_ax, self.image_ax, self.colour_ax, self.time_ax = (
+            self.figure.add_axes(
+                (left, (bottom * DEPTH_HEIGHT_IN + extra) / height, width, box_h * DEPTH_HEIGHT_IN / height)
+            )
+            for left, bottom, width, box_h in SHEET_AXES
+        )
+        self.reasons = self.figure.suptitle("", fontsize=7, x=0.01, y=0.99, ha="left", va="top")
+        self._build_histogram()
+        self._build_worst_frame()
+        self._build_angles()
+        self.qc = None
+        if analysis.qc_shots:
+            cell = self.figure.add_gridspec(
+                1, 1, left=0.045, right=0.99, bottom=0.6 / height, top=(extra - 0.45) / height
+            )[0]
+            self.qc = QCPanel(self.figure, cell, analysis)
+
+    def _build_histogram(self) -> None:
+        ax = self.hist_ax
+        edges = HISTOGRAM_EDGES_PCT[::HISTOGRAM_POOLING]
+        self.bar_centres_pct = (edges[:-1] + edges[1:]) / 2
+        empty = np.zeros(len(edges) - 1)
+        self.front_bars = ax.stairs(empty, edges, fill=True, color=FRONT_COLOUR)
+        self.behind_bars = ax.stairs(empty, edges, fill=True, color=BEHIND_COLOUR)
+        budget_lines(ax, self.analysis, horizontal=False)
+        ax.legend(fontsize=6, loc="upper left")
+        self.extreme_marks = [
+            (ax.axvline(0, color="black", linestyle="-.", linewidth=0.8), ax.text(0, 0, name, fontsize=7, ha="center"))
+            for name in ("p1", "p99")
+        ]
+        ax.set_xlabel("disparity (%W)   + in front / − behind")
+        ax.set_ylabel("pixels (%)")
+        self.hist_title = ax.set_title("", y=1.0)  # a given y: no title placement at each draw
+
+    def _build_worst_frame(self) -> None:
+        self.thumbnail = self.image_ax.imshow(np.zeros((2, 2, 3), np.uint8))
+        self.overlay = self.image_ax.imshow(np.zeros((2, 2), np.float32), cmap="RdBu_r", alpha=0.6)
+        self.colour_bar = self.figure.colorbar(self.overlay, cax=self.colour_ax, label="disparity (%W)")
+        self.image_ax.axis("off")
+
+    def _build_angles(self) -> None:
+        ax, analysis = self.time_ax, self.analysis
+        self.p99_line = ax.plot([], [], color=FRONT_COLOUR, marker=".", label="p99 angle")[0]
+        self.p1_line = ax.plot([], [], color=BEHIND_COLOUR, marker=".", label="p1 angle")[0]
+        limits = analysis.limits
+        for pct, colour in ((limits.front_max_pct, FRONT_COLOUR), (-limits.behind_max_pct, BEHIND_COLOUR)):
+            if math.isfinite(pct):
+                ax.axhline(float(analysis.display.parallax_angle_deg(pct)), color=colour, linestyle="--", linewidth=1)
+        ax.axhline(0, color="black", linewidth=0.8)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("parallax angle (deg)")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+
+    def write(self, shot: ShotScore, path: Path) -> Path:
+        frames = self.analysis.frames.rows(shot.start_frame, shot.end_frame)
+        self._show_histogram(shot, frames)
+        self._show_worst_frame(shot)
+        self._show_angles(shot, frames)
+        self.reasons.set_text("\n".join(shot.reasons) if shot.reasons else "within budget")
+        if self.qc is not None:
+            self.qc.show(shot)
+        with matplotlib.rc_context(SHEET_RC):
+            return save_png(self.figure, path)
+
+    def close(self) -> None:
+        plt.close(self.figure)
+
+    def _show_histogram(self, shot: ShotScore, frames) -> None:
+        ax, x = self.hist_ax, self.bar_centres_pct
+        share = np.zeros_like(x)
+        if len(frames):
+            counts = frames.histograms.summed().astype(np.float64).reshape(-1, HISTOGRAM_POOLING).sum(axis=1)
+            share = counts / max(1.0, counts.sum()) * 100
+        p1, p99 = shot.disp_p1_pct, shot.disp_p99_pct
+        if math.isfinite(p1):
+            share = np.where((x > p1 - HISTOGRAM_MARGIN_PCT) & (x < p99 + HISTOGRAM_MARGIN_PCT), share, 0.0)
+        self.front_bars.set_data(np.where(x > 0, share, 0.0))
+        self.behind_bars.set_data(np.where(x > 0, 0.0, share))
+        limits = self.analysis.limits
+        span = [v for v in (limits.front_max_pct, -limits.behind_max_pct) if math.isfinite(v)]
+        span += [p1, p99] if math.isfinite(p1) else list(x[share > 0][[0, -1]]) if share.any() else []
+        ax.set_xlim(min(span, default=-1.0) - 1.0, max(span, default=1.0) + 1.0)
+        top = 1.05 * float(share.max()) if share.any() else 1.0
+        ax.set_ylim(0.0, top)
+        for value, (line, label) in zip((p1, p99), self.extreme_marks, strict=True):
+            shown = math.isfinite(value)
+            line.set_visible(shown)
+            label.set_visible(shown)
+            if shown:
+                line.set_xdata([value, value])
+                label.set_position((value, top * 0.95))
+        self.hist_title.set_text(f"Shot {shot.shot}: {shot.verdict.upper()}")
+        self.hist_title.set_color(VERDICT_COLOURS[shot.verdict])
+
+    def _show_worst_frame(self, shot: ShotScore) -> None:
+        preview = self.analysis.cache.load_preview(shot.worst_frame)
+        for artist in (self.thumbnail, self.overlay, self.colour_ax):
+            artist.set_visible(preview is not None)
+        if preview is not None:
+            thumbnail, disparity = preview
+            height, width = thumbnail.shape[:2]
+            extent = (-0.5, width - 0.5, height - 0.5, -0.5)
+            self.thumbnail.set_data(thumbnail)
+            self.thumbnail.set_extent(extent)
+            finite = np.abs(disparity[np.isfinite(disparity)])
+            limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
+            self.overlay.set_data(np.ma.masked_invalid(disparity))
+            self.overlay.set_extent(extent)
+            self.overlay.set_norm(TwoSlopeNorm(0.0, -limit, limit))
+            self.colour_bar.update_normal(self.overlay)
+            self.image_ax.set_xlim(extent[0], extent[1])
+            self.image_ax.set_ylim(extent[2], extent[3])
+        self.image_ax.set_title(f"worst frame {shot.worst_frame} (red in front, blue behind)", fontsize=9, y=1.0)
+
+    def _show_angles(self, shot: ShotScore, frames) -> None:
+        ax = self.time_ax
+        self.p99_line.set_data(frames.time_s, frames.angle_p99_deg)
+        self.p1_line.set_data(frames.time_s, frames.angle_p1_deg)
+        ax.relim()
+        ax.autoscale_view()
+        if not len(frames):
+            ax.set_xlim(shot.start_s, shot.end_s)
+        ax.set_title(
+            f"frames {shot.start_frame}–{shot.end_frame} ({shot.start_s:.2f}–{shot.end_s:.2f} s)", fontsize=9, y=1.0
+        )
