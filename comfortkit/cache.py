@@ -25,10 +25,11 @@ from comfortkit.qc.frame import FrameQC
 from comfortkit.statistics import from_source
 from comfortkit.writing import atomic_path, write_text_atomic
 
-CACHE_FORMAT = 5
+CACHE_FORMAT = 6
 """3: frames carry the between-the-eyes QC measures (qc/frame.py), the decode record the eye signals;
 4: the QC measures carry the per-channel colour fit (qc/colour.py) that ``correct.colour`` applies;
-5: histograms are kept trimmed to their occupied bins (comfort/histograms.py)."""
+5: histograms are kept trimmed to their occupied bins (comfort/histograms.py);
+6: frames carry ``measured_frame``, the frame matched for them (sampling.py: held frames)."""
 
 
 def default_cache_root() -> Path:

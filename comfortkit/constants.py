@@ -36,6 +36,8 @@ LAYOUT = "auto"
 """Input packing: container metadata, else the halves compared."""
 ANALYSIS_FPS = 2.0
 """Frames per second of video that are matched (every frame still goes through the cut detector)."""
+SAMPLING = "adaptive"
+"""Frames due for matching in a still stretch hold the last matched frame's measures (comfortkit/sampling.py)."""
 MATCHING_WIDTH_PX = 640
 """Width each eye is scaled to for matching, px: a third of 960 px's SGBM work (cost ~ width³), the median
 p1/p99 error on the ground-truth clips still <= 0.05 %W (README, 'Speed'; benchmarks/results/matching_width.md)."""

@@ -37,6 +37,7 @@ from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.limits import QCLimits
 from comfortkit.qc.shot import ShotQC
 from comfortkit.registry import spelled_out
+from comfortkit.sampling import SAMPLING_MODES, StillFrames, store_held
 from comfortkit.shots import CUT_DETECTOR_WIDTH_PX, CutDetector, Shot, shots_from_cuts
 from comfortkit.timecode import Clock
 
@@ -58,6 +59,9 @@ class AnalysisSettings:
     right: Path | None = None
     swap_eyes: bool = False
     analysis_fps: float = constants.ANALYSIS_FPS
+    sampling: str = constants.SAMPLING
+    """``adaptive``: a due frame in a still stretch holds the last matched frame's measures (sampling.py);
+    ``fixed``: every frame ``analysis_fps`` picks is matched."""
     matching_width_px: int = constants.MATCHING_WIDTH_PX
     cut_frames: tuple[int, ...] | None = None
     """Cuts from a cut list (``shots.read_cut_list``, read before any decoding), else detected."""
@@ -71,6 +75,8 @@ class AnalysisSettings:
         """Every setting is checked here, before a file is opened or a frame decoded."""
         if not (self.analysis_fps > 0 and math.isfinite(self.analysis_fps)):
             raise UserError(f"--analysis-fps must be a positive number of frames per second, not {self.analysis_fps}.")
+        if self.sampling not in SAMPLING_MODES:
+            raise UserError(f"--sampling must be {' or '.join(SAMPLING_MODES)}, not '{self.sampling}'.")
         if not 64 <= self.matching_width_px <= 7680:
             raise UserError(f"--width must be between 64 and 7680 px, not {self.matching_width_px}.")
         if not (math.isfinite(self.cut_threshold) and self.cut_threshold > 0):
@@ -195,6 +201,7 @@ def analyze(
         "width_px": width,
         "search_px": [search.min_px, search.max_px],
         "analysis_fps": settings.analysis_fps,
+        "sampling": settings.sampling,
         "cut_threshold": settings.cut_threshold,
         "qc": settings.qc,
     }
@@ -278,7 +285,8 @@ def _decode_and_match(
     measured: dict[int, tuple[FrameStats, FrameQC | None]],
     on_frame,
 ) -> DecodeRecord:
-    """One decode pass: cut detection on every frame, matching of the analysed ones (cached)."""
+    """One decode pass: cut detection on every frame, matching of the analysed ones (cached), those of still
+    stretches held (sampling.py)."""
     fps = source.info.fps
     cuts = CutDetector(fps, settings.cut_threshold)
     log = DecodeLog()
@@ -286,16 +294,20 @@ def _decode_and_match(
     times_s: list[float | None] = []
     total = source.info.frame_count
     signals = qc.EyeSignals(source.eye_height_px) if settings.qc else None
+    still = still_frames(source, settings)
+    held: list[tuple[int, float, int]] = []
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
         for decoded in source.frames(log):
             if source.shot_starts is None:  # shots fixed by the input (photos) need no detector
                 cuts.feed(decoded.index, _cut_view(source, decoded))
-            if signals:
-                signals.feed(decoded.index, *qc.eye_lumas(source, decoded))
-            if analysed_frame(decoded.index, fps, settings.analysis_fps):
+            due = analysed_frame(decoded.index, fps, settings.analysis_fps)
+            matched_for = _eye_views(source, decoded, signals, still, due)
+            if due:
                 cached = cache.load_frame(decoded.index, settings.qc)
                 if cached is not None:
                     measured[decoded.index] = cached
+                elif matched_for is not None:
+                    held.append((decoded.index, decoded.time_s, matched_for))
                 else:
                     with interrupts.deferred():  # the pool's and the Futures' locks are shared with its thread
                         pending.append(
@@ -320,6 +332,7 @@ def _decode_and_match(
         for future in interrupts.as_completed(pending):
             result = future.result()
             measured[result[0].frame] = result
+    store_held(held, measured, cache)
     return DecodeRecord(
         frame_count=len(times_s),
         frame_times_s=times_s,
@@ -329,6 +342,27 @@ def _decode_and_match(
         comfortkit=__version__,
         eye_signals=signals.record() if signals else None,
     )
+
+
+def still_frames(source: StereoSource, settings: AnalysisSettings) -> StillFrames | None:
+    """The adaptive sampler of a video analysed with ``sampling = "adaptive"``; None for fixed sampling and for
+    photos (every photo is its own shot)."""
+    if settings.sampling != "adaptive" or source.shot_starts is not None:
+        return None
+    return StillFrames(source.eye_width_px)
+
+
+def _eye_views(
+    source: StereoSource, decoded: DecodedFrame, signals: qc.EyeSignals | None, still: StillFrames | None, due: bool
+) -> int | None:
+    """Feeds the frame's small eye views to the QC eye signals and the adaptive sampler; returns the frame whose
+    measures this due frame holds (None: match it)."""
+    if signals is None and still is None:
+        return None
+    lumas = qc.eye_lumas(source, decoded)
+    if signals is not None:
+        signals.feed(decoded.index, *lumas)
+    return None if still is None else still.feed(decoded.index, *lumas, keyframe=decoded.frame.key_frame, due=due)
 
 
 def _cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:

@@ -33,6 +33,7 @@ from comfortkit.errors import UserError
 from comfortkit.io.video import ON_GRID_TOLERANCE, DecodedFrame, DecodeLog, StereoSource, VideoInfo, _log_missing_tail
 from comfortkit.qc import pipeline as qc
 from comfortkit.qc.frame import FrameQC
+from comfortkit.sampling import store_held
 from comfortkit.shots import CutDetector, cuts_from_changes
 
 SEGMENT_DURATION_S = 60.0
@@ -77,10 +78,12 @@ class SegmentTask:
 
 @dataclass
 class SegmentRecord:
-    """A segment's share of the decode record (JSON-ready, cached as is) and the frames it matched."""
+    """A segment's share of the decode record (JSON-ready, cached as is), the frames it matched and those it held
+    (frame, time (s), frame matched; sampling.py)."""
 
     decode: dict
     matched: list[tuple[FrameStats, np.ndarray, np.ndarray, FrameQC | None]] = field(default_factory=list)
+    held: list[tuple[int, float, int]] = field(default_factory=list)
 
 
 class SinglePass(Exception):
@@ -162,23 +165,27 @@ def segment_count(source: StereoSource, workers: int) -> int:
 
 def analyse_segment(task: SegmentTask) -> SegmentRecord:
     """Decode one segment and measure it as the single pass does (runs on a worker; writes nothing)."""
-    from comfortkit.pipeline import _create_matcher, _cut_view, _match_frame, analysed_frame
+    from comfortkit.pipeline import _create_matcher, _cut_view, _eye_views, _match_frame, analysed_frame, still_frames
 
     source, settings, segment = task.source, task.settings, task.segment
     fps = source.info.fps
     changes = CutDetector.changes(fps, settings.cut_threshold)
     signals = qc.EyeSignals(source.eye_height_px) if settings.qc else None
+    still = still_frames(source, settings)
     matcher = _create_matcher(settings)
     collected = _Collected()
-    times_s, errors = [], []
+    times_s, errors, held = [], [], []
     last_time_s = None
     for decoded in _segment_frames(source.info, segment, errors):
         changes.feed(decoded.index, _cut_view(source, decoded))
-        if signals:
-            signals.feed(decoded.index, *qc.eye_lumas(source, decoded))
         own = decoded.index < segment.first_frame + segment.frame_count
-        if own and analysed_frame(decoded.index, fps, settings.analysis_fps) and decoded.index not in task.cached:
-            _match_frame(source, decoded, matcher, task.search, settings.matching_width_px, collected, settings.qc)
+        due = own and analysed_frame(decoded.index, fps, settings.analysis_fps)
+        matched_for = _eye_views(source, decoded, signals, still, due)
+        if due and decoded.index not in task.cached:
+            if matched_for is not None:
+                held.append((decoded.index, decoded.time_s, matched_for))
+            else:
+                _match_frame(source, decoded, matcher, task.search, settings.matching_width_px, collected, settings.qc)
         if own:
             times_s.append(round(decoded.time_s, 6))
             last_time_s = decoded.time_s
@@ -191,7 +198,7 @@ def analyse_segment(task: SegmentTask) -> SegmentRecord:
         "errors": errors,
         "eye_signals": signals.record() if signals else None,
     }
-    return SegmentRecord(record, collected.frames)
+    return SegmentRecord(record, collected.frames, held)
 
 
 class _Collected:
@@ -321,6 +328,7 @@ class SegmentedDecode:
             for stats_, thumbnail, disparity_pct, frame_qc in result.matched:
                 cache.store_frame(stats_, thumbnail, disparity_pct, frame_qc)
                 measured[stats_.frame] = (stats_, frame_qc)
+            store_held(result.held, measured, cache)
             cache.store_segment(
                 f"segment_{result.decode['first_frame']:07d}_{result.decode['frame_count']:07d}", result.decode
             )

@@ -44,6 +44,7 @@ class Statistic:
 STATISTICS = (
     Statistic("frame", "frame", "key", integer=True),
     Statistic("time_s", "s", "depth"),
+    Statistic("measured_frame", "frame", "depth", integer=True),
     Statistic("timecode", "text", "clock"),
     Statistic("shot", "count", "shot", integer=True),
     Statistic("disp_p1_pct", "%W", "depth", "percentile", percentile=1),

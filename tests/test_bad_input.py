@@ -142,6 +142,7 @@ def test_a_missing_cut_list_is_reported_before_decoding(tiny_clip, tmp_path):
         (("--cut-threshold", "-5"), ["--cut-threshold"]),
         (("--cut-threshold", "inf"), ["--cut-threshold"]),
         (("--analysis-fps", "nan"), ["--analysis-fps"]),
+        (("--sampling", "sometimes"), ["--sampling must be adaptive or fixed"]),
         (("--width", "10"), ["--width"]),
         (("--budget", "lenient"), ["Unknown budget"]),
         (("--matcher", "magic"), ["Unknown matcher"]),

@@ -111,6 +111,19 @@ def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir)
     )
 
 
+def test_sampling_is_recorded_and_fixed_sampling_matches_every_due_frame(two_shot_clip, tmp_path, cache_dir):
+    held = {}
+    for sampling in ("adaptive", "fixed"):
+        out = tmp_path / sampling
+        args = ("analyze", str(two_shot_clip.path), "-o", str(out), "--analysis-fps", "8", "--sampling", sampling)
+        result = comfort(*args, cache=cache_dir)
+        assert result.returncode == 0, result.stderr
+        assert json.loads((out / "summary.json").read_text())["settings"]["sampling"] == sampling
+        with open(out / "frames.csv", newline="") as f:
+            held[sampling] = [r["frame"] for r in csv.DictReader(f) if r["measured_frame"] != r["frame"]]
+    assert held["adaptive"] and not held["fixed"], "the still shots hold frames, unless sampling is fixed"
+
+
 def test_a_rerun_reuses_the_cache_and_a_lost_entry_is_recomputed(two_shot_clip, tmp_path, cache_dir):
     out = tmp_path / "out"
     assert comfort("analyze", str(two_shot_clip.path), "-o", str(out), cache=cache_dir).returncode == 0

@@ -5,6 +5,8 @@ one pass that says why."""
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import os
 import signal
@@ -90,6 +92,8 @@ def test_segments_of_a_coded_gop_and_a_process_pool(gop_clip, tmp_path):
     single = outputs(gop_clip.path, tmp_path / "single", tmp_path / "a")
     pooled = outputs(gop_clip.path, tmp_path / "pooled", tmp_path / "b", SegmentedDecode(workers=2, starts=(8, 24, 40)))
     assert pooled == single
+    rows = list(csv.DictReader(io.StringIO(single["frames.csv"].decode())))
+    assert any(r["measured_frame"] != r["frame"] for r in rows), "still frames held within a GOP, by segments too"
 
 
 def test_a_rerun_redoes_only_missing_segments(intra_clip, single_pass, tmp_path):

@@ -49,7 +49,11 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     kept = {"histogram_first_bin": first_bin, "histogram": histogram}
     if valid_share < MIN_VALID_SHARE:
         unmeasured = dict.fromkeys((s.name for s in from_source("depth")), float("nan"))
-        return FrameStats(**unmeasured | kept | {"frame": frame, "time_s": time_s, "valid_share": valid_share})
+        return FrameStats(
+            **unmeasured
+            | kept
+            | {"frame": frame, "time_s": time_s, "measured_frame": frame, "valid_share": valid_share}
+        )
     p1, p5, p50, p95, p99 = (float(v) for v in np.percentile(values, PERCENTILES))
     behind = float((values < BEHIND_THRESHOLD_PX * 100.0 / width).mean())
     band = max(1, int(round(width * WINDOW_EDGE_BAND_PCT / 100.0)))
@@ -60,6 +64,7 @@ def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchR
     return FrameStats(
         frame=frame,
         time_s=time_s,
+        measured_frame=frame,
         disp_p1_pct=p1,
         disp_p5_pct=p5,
         disp_p50_pct=p50,

@@ -58,6 +58,12 @@ AnalysisFpsOption = typer.Option(
     "--analysis-fps",
     help="Frames per second of video that are matched (every frame is still seen by the cut detector).",
 )
+SamplingOption = typer.Option(
+    constants.SAMPLING,
+    "--sampling",
+    help="adaptive: a frame due for matching in a still stretch holds the last matched frame's measures "
+    "(frames.csv: measured_frame); fixed: every due frame is matched.",
+)
 WidthOption = typer.Option(
     constants.MATCHING_WIDTH_PX, "--width", "--width-px", help="Matching width in px (each eye is scaled to it)."
 )

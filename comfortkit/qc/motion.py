@@ -62,8 +62,8 @@ class EyeSignals:
         row = dict.fromkeys(SIGNALS, nan)
         if self._previous is not None and self._previous[0] == index - 1:
             _, prev_left, prev_right, prev_pl, prev_pr = self._previous
-            row["dy_left_px"] = _vertical_shift(prev_pl, profiles[0]) * to_h
-            row["dy_right_px"] = _vertical_shift(prev_pr, profiles[1]) * to_h
+            row["dy_left_px"] = profile_shift(prev_pl, profiles[0]) * to_h
+            row["dy_right_px"] = profile_shift(prev_pr, profiles[1]) * to_h
             row["change_left"] = cv2.mean(cv2.absdiff(left_s, prev_left))[0]
             row["change_right"] = cv2.mean(cv2.absdiff(right_s, prev_right))[0]
         row["eye_difference"] = cv2.mean(cv2.absdiff(left_s, right_s))[0]
@@ -93,8 +93,9 @@ def _row_profile(luma: np.ndarray) -> np.ndarray:
     return profile - profile.mean()
 
 
-def _vertical_shift(before: np.ndarray, after: np.ndarray) -> float:
-    """Rows ``after`` is shifted down from ``before`` (sub-row, parabolic peak of the cross-correlation)."""
+def profile_shift(before: np.ndarray, after: np.ndarray) -> float:
+    """How far ``after`` is shifted toward higher indices from ``before``, two profiles (row profiles: rows down;
+    column profiles: columns right), sub-sample from the parabolic peak of the cross-correlation."""
     n = len(before)
     reach = min(MAX_MOTION_ROWS, n // 4)
     core = after[reach : n - reach]

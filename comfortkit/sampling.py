@@ -1,0 +1,111 @@
+"""Adaptive temporal sampling: in a still stretch, a frame due for matching holds the last matched frame's measures.
+
+``analysis_fps`` picks the frames due for matching (pipeline.analysed_frame). With ``sampling = "adaptive"``
+(the default) a due frame is *held* instead of matched when, against the last frame matched since the latest
+keyframe, on the small luma views every frame already has (qc/motion.eye_lumas, 5x5 blurred):
+
+- the horizontal offset between the eyes (column-profile cross-correlation, px at the unsqueezed eye width N)
+  moved by at most OFFSET_TOLERANCE_PCT: a convergence pull or a drifting ZDP shift always moves it;
+- each eye changed by at most CHANGE_FACTOR times its change from the frame before plus CHANGE_FLOOR levels
+  (grain changes every frame; motion piles up against the reference);
+- at most MAX_HELD due frames in a row are held (at 2 fps: a match every 2 s or sooner).
+
+A held frame's depth statistics are the matched frame's, with its own frame number and time and
+``measured_frame`` naming the frame measured (frames.csv); its QC measures likewise, without the eye-order votes,
+which are not counted twice. Decisions restart at every keyframe, where segments (segments.py) start, so a
+segmented analysis holds the same frames as one pass. ``sampling = "fixed"`` matches every due frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import cv2
+import numpy as np
+
+from comfortkit.comfort.frame_stats import FrameStats
+from comfortkit.qc.frame import FrameQC
+from comfortkit.qc.motion import profile_shift
+
+SAMPLING_MODES = ("adaptive", "fixed")
+OFFSET_TOLERANCE_PCT = 0.05
+"""Largest move of the eyes' horizontal offset (%W) over which a due frame is still held: the accuracy target
+for p1/p99 (README, 'Accuracy')."""
+CHANGE_FACTOR, CHANGE_FLOOR = 2.0, 0.5
+"""A held frame differs from the reference by at most CHANGE_FACTOR x its change from the frame before
++ CHANGE_FLOOR 8-bit levels (mean |difference| of the blurred views), in each eye."""
+MAX_HELD = 3
+"""Due frames held in a row at most, before one is matched again."""
+BLUR_PX = 5
+
+
+class StillFrames:
+    """Fed every decoded frame's eye views in order; says which due frames can hold a matched frame's measures."""
+
+    def __init__(self, eye_width_px: int):
+        self.eye_width_px = eye_width_px
+        self._reference: tuple[int, np.ndarray, np.ndarray, float] | None = None
+        self._previous: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._held = 0
+
+    def feed(self, index: int, left: np.ndarray, right: np.ndarray, keyframe: bool, due: bool) -> int | None:
+        """The frame whose measures due frame ``index`` holds, or None when it must be matched (also when not
+        ``due``); ``left``/``right``: its 8-bit luma views as stored (qc.motion.eye_lumas)."""
+        if keyframe:
+            self._reference, self._held = None, 0
+        if not due and self._reference is None:
+            self._previous = None
+            return None
+        left_s, right_s = (cv2.blur(v, (BLUR_PX, BLUR_PX)) for v in (left, right))
+        previous, self._previous = self._previous, (index, left_s, right_s)
+        if not due:
+            return None
+        offset_px = profile_shift(_column_profile(left_s), _column_profile(right_s)) * self.eye_width_px / left.shape[1]
+        held = self._holds(index, left_s, right_s, offset_px, previous)
+        if held is None:
+            self._reference, self._held = (index, left_s, right_s, offset_px), 0
+        else:
+            self._held += 1
+        return held
+
+    def _holds(self, index, left_s, right_s, offset_px, previous) -> int | None:
+        reference = self._reference
+        if reference is None or self._held >= MAX_HELD or previous is None or previous[0] != index - 1:
+            return None
+        first, ref_left, ref_right, ref_offset_px = reference
+        if abs(offset_px - ref_offset_px) > OFFSET_TOLERANCE_PCT / 100 * self.eye_width_px:
+            return None
+        for now, before, ref in ((left_s, previous[1], ref_left), (right_s, previous[2], ref_right)):
+            if _change(now, ref) > CHANGE_FACTOR * _change(now, before) + CHANGE_FLOOR:
+                return None
+        return first
+
+
+def _change(a: np.ndarray, b: np.ndarray) -> float:
+    return cv2.mean(cv2.absdiff(a, b))[0]
+
+
+def _column_profile(luma: np.ndarray) -> np.ndarray:
+    """Mean-free gradient of the column means: what a horizontal move shifts."""
+    profile = np.diff(cv2.reduce(luma, 0, cv2.REDUCE_SUM, dtype=cv2.CV_32S)[0] / luma.shape[0])
+    return profile - profile.mean()
+
+
+def held_entry(
+    index: int, time_s: float, measured: tuple[FrameStats, FrameQC | None]
+) -> tuple[FrameStats, FrameQC | None]:
+    """Frame ``index``'s entry holding ``measured``'s measures (measured_frame = the frame matched)."""
+    stats, qc = measured
+    held_stats = replace(stats, frame=index, time_s=time_s, measured_frame=stats.frame)
+    held_qc = None if qc is None else replace(qc, frame=index, order_votes_in=0, order_votes_swapped=0)
+    return held_stats, held_qc
+
+
+def store_held(held: list[tuple[int, float, int]], measured: dict, cache) -> None:
+    """Each (frame, time (s), frame matched) of ``held`` into ``measured`` and the cache (the matched frame's
+    thumbnail and disparity preview with it)."""
+    for index, time_s, source in held:
+        entry = held_entry(index, time_s, measured[source])
+        thumbnail, disparity_pct = cache.load_preview(source)
+        cache.store_frame(entry[0], thumbnail, disparity_pct, entry[1])
+        measured[index] = entry
