@@ -8,7 +8,7 @@ import pytest
 
 from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.sampling import MAX_HELD, OFFSET_TOLERANCE_PCT, StillFrames
-from comfortkit.synth import shipped_pair
+from comfortkit.synth import Pan, ShotSpec, generate_clip, shipped_pair
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +46,28 @@ def test_held_frames_keep_the_error_against_ground_truth(sampled, ground_truth_c
             assert np.median(errors[mode]) <= 0.05, f"{mode}: median |{column} error| {np.median(errors[mode]):.3f}"
         assert errors["adaptive"].max() <= errors["fixed"].max() + OFFSET_TOLERANCE_PCT
     for adaptive, fixed in zip(sampled["adaptive"].shots, sampled["fixed"].shots, strict=True):
+        assert abs(adaptive.disp_p1_pct - fixed.disp_p1_pct) <= 0.05
+        assert abs(adaptive.disp_p99_pct - fixed.disp_p99_pct) <= 0.05
+
+
+def test_a_slow_pan_may_hold_frames_but_not_lose_accuracy(tmp_path):
+    """A 0.5 px/frame pan with grain: the content hardly changes between due frames, nor do the depth measures."""
+    shots = [ShotSpec("teddy", 48, 30.0, pan=Pan(0.5, 0.0)), ShotSpec("tsukuba", 48, 20.0, pan=Pan(0.5, 0.0))]
+    clip = generate_clip(tmp_path / "pan.mp4", shots, eye_width_px=960, eye_height_px=540, grain_sigma=3.0)
+    truth = {t.frame: t for t in clip.truth}
+    runs = {
+        mode: analyze(clip.path, AnalysisSettings(analysis_fps=8.0, sampling=mode, cache_root=tmp_path / mode))
+        for mode in ("adaptive", "fixed")
+    }
+    frames = runs["adaptive"].frames
+    assert (frames.measured_frame != frames.frame).any()
+    for column in ("disp_p1_pct", "disp_p99_pct"):
+        worst = {
+            mode: np.abs(getattr(r.frames, column) - [getattr(truth[int(f)], column) for f in r.frames.frame]).max()
+            for mode, r in runs.items()
+        }
+        assert worst["adaptive"] <= worst["fixed"] + OFFSET_TOLERANCE_PCT, worst
+    for adaptive, fixed in zip(runs["adaptive"].shots, runs["fixed"].shots, strict=True):
         assert abs(adaptive.disp_p1_pct - fixed.disp_p1_pct) <= 0.05
         assert abs(adaptive.disp_p99_pct - fixed.disp_p99_pct) <= 0.05
 
