@@ -12,7 +12,10 @@ Timed on each film:
   analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
                  analysis and every report file), with its peak RSS (wait4);
   rerun:         the same command again with the cache full: start-up + report alone;
-  rerun, no sheets: the same with --sheets none: the report without the shot sheets.
+  rerun, no sheets: the same with --sheets none: the report without the shot sheets;
+  fixed sampling: the analyze command with --sampling fixed (every due frame matched), empty cache,
+                 with how many due frames the default (adaptive) held and how far its shots' p1/p99
+                 moved against this run's.
 Report seconds per shot = (rerun long - rerun short) / (shots long - shots short); the same without
 sheets; and each shot sheet's cost = (rerun - rerun without sheets) / sheets drawn.
 Targets (issue 11): analyze >= 10x real time and <= 1.5x decode-to-RGB; report growth <= 20 ms
@@ -28,6 +31,7 @@ benchmarks/results/matching_width.md.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import platform
@@ -149,9 +153,19 @@ def measure(film: Path, extra: list[str]) -> dict:
         report_files = len(list((work / "out" / "report").glob("*.png")))
         sheets = len(list((work / "out" / "report").glob("shot_*.png")))
         no_sheets_s, _, _ = run_command([*command, "--sheets", "none"])  # removes the sheets: counted before
+        fixed = [*command[:5], "--cache-dir", str(work / "cache_fixed"), "-o", str(work / "fixed"), *extra]
+        fixed_s, _, _ = run_command([*fixed, "--sampling", "fixed"])
+        fixed_summary = json.loads((work / "fixed" / "summary.json").read_text())
+        with open(work / "out" / "frames.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     verdicts = [s["verdict"] for s in summary["shots"]]
+    shot_change_pct = max(
+        abs(a[column] - b[column])
+        for a, b in zip(summary["shots"], fixed_summary["shots"], strict=True)
+        for column in ("disp_p1_pct", "disp_p99_pct")
+    )
     return {
         "film": film.name,
         "frames": frames,
@@ -164,6 +178,11 @@ def measure(film: Path, extra: list[str]) -> dict:
         "decode_only_s": round(decode_only_s, 2),
         "decode_rgb_s": round(decode_s, 2),
         "analyze_s": round(analyze_s, 2),
+        "analyze_fixed_sampling_s": round(fixed_s, 2),
+        "held_frames": sum(r["measured_frame"] != r["frame"] for r in rows),
+        "analysed_frames": len(rows),
+        "max_shot_p1_p99_change_vs_fixed_pct": round(shot_change_pct, 4),
+        "verdicts_as_fixed": verdicts == [s["verdict"] for s in fixed_summary["shots"]],
         "rerun_s": round(rerun_s, 2),
         "rerun_no_sheets_s": round(no_sheets_s, 2),
         "sheet_s": round((rerun_s - no_sheets_s) / sheets, 3) if sheets else None,
@@ -266,8 +285,9 @@ def main() -> None:
         "",
         "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | decode to RGB s | analyze s | "
         "analyze / decode to RGB | real time | rerun (full cache) s | rerun, --sheets none s | s per shot sheet | "
-        "report PNGs | peak RSS MiB | load before → after |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "report PNGs | peak RSS MiB | --sampling fixed s (/ decode to RGB) | held / due frames | "
+        "max shot p1/p99 change vs fixed %W (verdicts same) | load before → after |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
@@ -275,7 +295,11 @@ def main() -> None:
             f"{r['bitrate_mbps']} | {r['decode_only_s']} ({r['decode_only_realtime_factor']}x) | "
             f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
             f"**{r['realtime_factor']}x** | {r['rerun_s']} | {r['rerun_no_sheets_s']} | {r['sheet_s']} | "
-            f"{r['report_pngs']} | {r['peak_rss_mib']} | {r['load_before']} → {r['load_after']} |"
+            f"{r['report_pngs']} | {r['peak_rss_mib']} | {r['analyze_fixed_sampling_s']} "
+            f"({r['analyze_fixed_sampling_s'] / r['decode_rgb_s']:.2f}) | "
+            f"{r['held_frames']} / {r['analysed_frames']} | "
+            f"{r['max_shot_p1_p99_change_vs_fixed_pct']} ({'yes' if r['verdicts_as_fixed'] else 'NO'}) | "
+            f"{r['load_before']} → {r['load_after']} |"
         )
     lines += [
         "",

@@ -44,7 +44,6 @@ class Statistic:
 STATISTICS = (
     Statistic("frame", "frame", "key", integer=True),
     Statistic("time_s", "s", "depth"),
-    Statistic("measured_frame", "frame", "depth", integer=True),
     Statistic("timecode", "text", "clock"),
     Statistic("shot", "count", "shot", integer=True),
     Statistic("disp_p1_pct", "%W", "depth", "percentile", percentile=1),
@@ -60,6 +59,7 @@ STATISTICS = (
     Statistic("window_left_share", "share", "depth", "max"),
     Statistic("window_right_share", "share", "depth", "max"),
     Statistic("range_edge_share", "share", "depth", "max"),
+    Statistic("measured_frame", "frame", "depth", integer=True),
     Statistic("vertical_px", "px", "qc", "median"),
     Statistic("vertical_p95_px", "px", "qc", "median"),
     Statistic("roll_deg", "deg", "qc", "median"),
