@@ -2,7 +2,7 @@
 
 ``analysis_fps`` picks the frames due for matching (pipeline.analysed_frame). With ``sampling = "adaptive"``
 (the default) a due frame is *held* instead of matched when, against the last frame matched since the latest
-keyframe, on the small luma views every frame already has (qc/motion.eye_lumas, 5x5 blurred):
+keyframe, on the small blurred luma views every frame already has (qc/motion.eye_lumas):
 
 - the horizontal offset between the eyes (column-profile cross-correlation, px at the unsqueezed eye width N)
   moved by at most OFFSET_TOLERANCE_PCT: a convergence pull or a drifting ZDP shift always moves it;
@@ -36,7 +36,6 @@ CHANGE_FACTOR, CHANGE_FLOOR = 2.0, 0.5
 + CHANGE_FLOOR 8-bit levels (mean |difference| of the blurred views), in each eye."""
 MAX_HELD = 3
 """Due frames held in a row at most, before one is matched again."""
-BLUR_PX = 5
 
 
 class StillFrames:
@@ -50,32 +49,28 @@ class StillFrames:
 
     def feed(self, index: int, left: np.ndarray, right: np.ndarray, keyframe: bool, due: bool) -> int | None:
         """The frame whose measures due frame ``index`` holds, or None when it must be matched (also when not
-        ``due``); ``left``/``right``: its 8-bit luma views as stored (qc.motion.eye_lumas)."""
+        ``due``); ``left``/``right``: its blurred 8-bit luma views as stored (qc.motion.eye_lumas)."""
         if keyframe:
             self._reference, self._held = None, 0
-        if not due and self._reference is None:
-            self._previous = None
-            return None
-        left_s, right_s = (cv2.blur(v, (BLUR_PX, BLUR_PX)) for v in (left, right))
-        previous, self._previous = self._previous, (index, left_s, right_s)
+        previous, self._previous = self._previous, (index, left, right)
         if not due:
             return None
-        offset_px = profile_shift(_column_profile(left_s), _column_profile(right_s)) * self.eye_width_px / left.shape[1]
-        held = self._holds(index, left_s, right_s, offset_px, previous)
+        offset_px = profile_shift(_column_profile(left), _column_profile(right)) * self.eye_width_px / left.shape[1]
+        held = self._holds(index, left, right, offset_px, previous)
         if held is None:
-            self._reference, self._held = (index, left_s, right_s, offset_px), 0
+            self._reference, self._held = (index, left, right, offset_px), 0
         else:
             self._held += 1
         return held
 
-    def _holds(self, index, left_s, right_s, offset_px, previous) -> int | None:
+    def _holds(self, index, left, right, offset_px, previous) -> int | None:
         reference = self._reference
         if reference is None or self._held >= MAX_HELD or previous is None or previous[0] != index - 1:
             return None
         first, ref_left, ref_right, ref_offset_px = reference
         if abs(offset_px - ref_offset_px) > OFFSET_TOLERANCE_PCT / 100 * self.eye_width_px:
             return None
-        for now, before, ref in ((left_s, previous[1], ref_left), (right_s, previous[2], ref_right)):
+        for now, before, ref in ((left, previous[1], ref_left), (right, previous[2], ref_right)):
             if _change(now, ref) > CHANGE_FACTOR * _change(now, before) + CHANGE_FLOOR:
                 return None
         return first

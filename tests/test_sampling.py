@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.qc.motion import BLUR_PX
 from comfortkit.sampling import MAX_HELD, OFFSET_TOLERANCE_PCT, StillFrames
 from comfortkit.synth import Pan, ShotSpec, generate_clip, shipped_pair
 
@@ -80,10 +81,12 @@ def test_held_frames_do_not_count_the_eye_order_votes_twice(sampled):
 
 
 def _views(left: np.ndarray, shift_px: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """The left view and the right one moved ``shift_px`` to the right, each with fresh grain (sigma 3 levels)."""
+    """The left view and the right one moved ``shift_px`` to the right, each with fresh grain (sigma 3 levels),
+    blurred as qc.motion.eye_lumas gives them."""
     noise = np.random.default_rng(seed).normal(0, 3, (2, *left.shape))
     moved = cv2.warpAffine(left, np.float32([[1, 0, shift_px], [0, 1, 0]]), left.shape[::-1], flags=cv2.INTER_CUBIC)
-    return tuple(np.clip(v + n, 0, 255).astype(np.uint8) for v, n in zip((left, moved), noise))
+    grainy = (np.clip(v + n, 0, 255).astype(np.uint8) for v, n in zip((left, moved), noise))
+    return tuple(cv2.blur(v, (BLUR_PX, BLUR_PX)) for v in grainy)
 
 
 def _decisions(shift_per_frame_px: float, keyframes=(0,), frames: int = 24, due_every: int = 3) -> list:

@@ -18,6 +18,8 @@ from comfortkit.io.video import DecodedFrame, StereoSource, frame_thumbnail_bgr
 
 THUMBNAIL_WIDTH_PX = 160
 """Width of each eye's luma view (as stored), about the cut detector's."""
+BLUR_PX = 5
+"""Box blur of the luma views (px of the view), against film grain."""
 PROFILE_ROW_STEP = 2
 """Row profiles keep every 2nd luma row (sub-sampled columns are averaged away)."""
 MAX_MOTION_ROWS = 24
@@ -26,12 +28,14 @@ SIGNALS = ("dy_left_px", "dy_right_px", "change_left", "change_right", "eye_diff
 
 
 def eye_lumas(source: StereoSource, decoded: DecodedFrame) -> tuple[np.ndarray, np.ndarray]:
-    """(left, right) luma views of a decoded frame, 8-bit, as stored (squeezed halves stay squeezed)."""
+    """(left, right) luma views of a decoded frame, 8-bit, as stored (squeezed halves stay squeezed), blurred
+    BLUR_PX x BLUR_PX against grain: what EyeSignals and the adaptive sampler (sampling.py) compare."""
     if decoded.right_frame is not None:
         first, second = _luma(decoded.frame, THUMBNAIL_WIDTH_PX), _luma(decoded.right_frame, THUMBNAIL_WIDTH_PX)
     else:
         first, second = source.layout.split(_luma(decoded.frame, THUMBNAIL_WIDTH_PX * source.layout.columns))
-    return source.eyes(first, second)
+    left, right = source.eyes(first, second)
+    return cv2.blur(left, (BLUR_PX, BLUR_PX)), cv2.blur(right, (BLUR_PX, BLUR_PX))
 
 
 def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
@@ -54,10 +58,10 @@ class EyeSignals:
         self.values: dict[str, list[float]] = {name: [] for name in SIGNALS}
         self._previous: tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def feed(self, index: int, left: np.ndarray, right: np.ndarray) -> None:
-        left_s, right_s = (cv2.blur(v, (5, 5)) for v in (left, right))  # 8-bit, as are the levels compared
+    def feed(self, index: int, left_s: np.ndarray, right_s: np.ndarray) -> None:
+        """Frame ``index``'s blurred 8-bit eye views (eye_lumas): 8-bit, as are the levels compared."""
         profiles = [_row_profile(v) for v in (left_s, right_s)]
-        to_h = self.eye_height_px / left.shape[0]
+        to_h = self.eye_height_px / left_s.shape[0]
         nan = float("nan")
         row = dict.fromkeys(SIGNALS, nan)
         if self._previous is not None and self._previous[0] == index - 1:

@@ -38,7 +38,7 @@ CONTACT_CAPTION_PX = 22
 """Height of the verdict-coloured caption strip above each contact-sheet thumbnail."""
 SHEETS_PER_WORKER = 6
 """Shot sheets are drawn in a process pool, one worker per this many sheets up to one per core: a worker's
-start-up (importing matplotlib, receiving the analysis) costs about as much as 2 sheets."""
+start-up (importing matplotlib, receiving the analysis, making its sheet figure) costs a few sheets."""
 
 
 def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:

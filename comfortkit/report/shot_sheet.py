@@ -2,8 +2,9 @@
 parallax angle over time; with QC, the QC panel below (report/qc_plots.py).
 
 One figure serves every sheet a process draws: its axes, budget lines, legends and labels are made
-once and each shot only updates the data, texts and limits. Making a new figure each time took
-about 0.55 s a sheet, reusing one 0.25 s (1650x836 px; benchmarks/results/film_speed.md).
+once and each shot only updates the data, texts and limits. A sheet (1650x836 px) took 0.55 s with a
+new figure each time; reused, with unhinted text and OpenCV's PNG encoder, 0.27-0.29 s (one process,
+2-core x86_64; the whole report: benchmarks/results/film_speed.md).
 """
 
 from __future__ import annotations
