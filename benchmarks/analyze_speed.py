@@ -267,6 +267,7 @@ def write_analyze_speed(folder, clip, width, height, frames, bitrate_mbps, setti
         "analysis_fps": settings.analysis_fps,
         "matching_width_px": settings.matching_width_px,
         "analysed_frames": len(result.frames),
+        "held_frames": int((result.frames.measured_frame != result.frames.frame).sum()),
         "shots_found": len(result.shots),
         **{name: round(value, 2) for name, value in seconds.items()},
         "analyze_over_decode_only": round(analyze_s / decode_s, 2),
@@ -284,7 +285,8 @@ def write_analyze_speed(folder, clip, width, height, frames, bitrate_mbps, setti
         f"Clip: {clip.name}, {width}x{height} half-SBS H.264, {frames} frames ({duration_s:.1f} s at 24 fps), "
         f"{numbers['bitrate_mbps']} Mbit/s with film grain; {numbers['shots_found']} shots found (4 rendered).",
         f"Settings: defaults (matcher {settings.matcher}, {settings.analysis_fps:g} analysed frames/s, matching width "
-        f"{settings.matching_width_px} px; {numbers['analysed_frames']} frames matched). Machine: {machine}.",
+        f"{settings.matching_width_px} px; {numbers['analysed_frames']} frames due, "
+        f"{numbers['held_frames']} of them held by adaptive sampling). Machine: {machine}.",
         "",
         "| step | seconds | frames/s |",
         "|---|---|---|",
