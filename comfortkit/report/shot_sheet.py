@@ -107,7 +107,7 @@ class ShotSheet:
     def write(self, shot: ShotScore, path: Path) -> Path:
         frames = self.analysis.frames.rows(shot.start_frame, shot.end_frame)
         self._show_histogram(shot, frames)
-        self._show_worst_frame(shot)
+        self._show_worst_frame(shot, frames)
         self._show_angles(shot, frames)
         self.reasons.set_text("\n".join(shot.reasons) if shot.reasons else "within budget")
         if self.qc is not None:
@@ -145,8 +145,10 @@ class ShotSheet:
         self.hist_title.set_text(f"Shot {shot.shot}: {shot.verdict.upper()}")
         self.hist_title.set_color(VERDICT_COLOURS[shot.verdict])
 
-    def _show_worst_frame(self, shot: ShotScore) -> None:
+    def _show_worst_frame(self, shot: ShotScore, frames) -> None:
         preview = self.analysis.cache.load_preview(shot.worst_frame)
+        measured = frames.measured_frame[frames.frame == shot.worst_frame]
+        held = f", held: frame {int(measured[0])}'s" if len(measured) and measured[0] != shot.worst_frame else ""
         for artist in (self.thumbnail, self.overlay, self.colour_ax):
             artist.set_visible(preview is not None)
         if preview is not None:
@@ -163,7 +165,7 @@ class ShotSheet:
             self.colour_bar.update_normal(self.overlay)
             self.image_ax.set_xlim(extent[0], extent[1])
             self.image_ax.set_ylim(extent[2], extent[3])
-        self.image_ax.set_title(f"worst frame {shot.worst_frame} (red in front, blue behind)", fontsize=9, y=1.0)
+        self.image_ax.set_title(f"worst frame {shot.worst_frame}{held} (red in front, blue behind)", fontsize=9, y=1.0)
 
     def _show_angles(self, shot: ShotScore, frames) -> None:
         ax = self.time_ax
@@ -173,6 +175,10 @@ class ShotSheet:
         ax.autoscale_view()
         if not len(frames):
             ax.set_xlim(shot.start_s, shot.end_s)
+        held = int((frames.measured_frame != frames.frame).sum())
+        held_note = f"; {held} of {len(frames)} held" if held else ""
         ax.set_title(
-            f"frames {shot.start_frame}–{shot.end_frame} ({shot.start_s:.2f}–{shot.end_s:.2f} s)", fontsize=9, y=1.0
+            f"frames {shot.start_frame}–{shot.end_frame} ({shot.start_s:.2f}–{shot.end_s:.2f} s){held_note}",
+            fontsize=9,
+            y=1.0,
         )
