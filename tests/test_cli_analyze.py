@@ -118,9 +118,10 @@ def test_sampling_is_recorded_and_fixed_sampling_matches_every_due_frame(two_sho
         args = ("analyze", str(two_shot_clip.path), "-o", str(out), "--analysis-fps", "8", "--sampling", sampling)
         result = comfort(*args, cache=cache_dir)
         assert result.returncode == 0, result.stderr
-        assert json.loads((out / "summary.json").read_text())["settings"]["sampling"] == sampling
+        summary = json.loads((out / "summary.json").read_text())
         with open(out / "frames.csv", newline="") as f:
             held[sampling] = [r["frame"] for r in csv.DictReader(f) if r["measured_frame"] != r["frame"]]
+        assert summary["settings"]["sampling"] == sampling and summary["held_frames"] == len(held[sampling])
     assert held["adaptive"] and not held["fixed"], "the still shots hold frames, unless sampling is fixed"
 
 
