@@ -29,8 +29,8 @@ from comfortkit.qc.motion import profile_shift
 
 SAMPLING_MODES = ("adaptive", "fixed")
 OFFSET_TOLERANCE_PCT = 0.05
-"""Largest move of the eyes' horizontal offset (%W) over which a due frame is still held: the accuracy target
-for p1/p99 (README, 'Accuracy')."""
+"""Largest move of the eyes' horizontal offset (%W) over which a due frame is still held: issue 11's accuracy
+bound (median p1/p99 error <= 0.05 %W on the ground-truth clips)."""
 CHANGE_FACTOR, CHANGE_FLOOR = 2.0, 0.5
 """A held frame differs from the reference by at most CHANGE_FACTOR x its change from the frame before
 + CHANGE_FLOOR 8-bit levels (mean |difference| of the blurred views), in each eye."""
