@@ -122,6 +122,9 @@ def test_sampling_is_recorded_and_fixed_sampling_matches_every_due_frame(two_sho
         with open(out / "frames.csv", newline="") as f:
             held[sampling] = [r["frame"] for r in csv.DictReader(f) if r["measured_frame"] != r["frame"]]
         assert summary["settings"]["sampling"] == sampling and summary["held_frames"] == len(held[sampling])
+        said = " ".join((result.stdout + result.stderr).split())
+        told = f"{len(held[sampling])} of the {summary['analysed_frames']} analysed frames lie in still stretches"
+        assert (told in said) == bool(held[sampling]), said
     assert held["adaptive"] and not held["fixed"], "the still shots hold frames, unless sampling is fixed"
 
 
