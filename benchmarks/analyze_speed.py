@@ -267,7 +267,7 @@ def write_analyze_speed(folder, clip, width, height, frames, bitrate_mbps, setti
         "analysis_fps": settings.analysis_fps,
         "matching_width_px": settings.matching_width_px,
         "analysed_frames": len(result.frames),
-        "held_frames": int((result.frames.measured_frame != result.frames.frame).sum()),
+        "held_frames": int(result.frames.held().sum()),
         "shots_found": len(result.shots),
         **{name: round(value, 2) for name, value in seconds.items()},
         "analyze_over_decode_only": round(analyze_s / decode_s, 2),

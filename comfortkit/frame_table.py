@@ -100,6 +100,10 @@ class FrameTable:
         """Rows with depth statistics (enough valid pixels)."""
         return np.isfinite(self.columns["disp_p50_pct"])
 
+    def held(self) -> np.ndarray:
+        """Rows holding the measures of an earlier matched frame (``measured_frame``; sampling.py)."""
+        return self.columns["measured_frame"] != self.columns["frame"]
+
     def pooled(self) -> dict[str, float]:
         """Each pooled statistic over these rows (a shot's), as its declaration says; NaN where nothing to pool."""
         usable = self.usable()

@@ -25,7 +25,7 @@ import numpy as np
 
 from comfortkit.comfort.frame_stats import FrameStats
 from comfortkit.qc.frame import FrameQC
-from comfortkit.qc.motion import profile_shift
+from comfortkit.qc.motion import mean_profile, profile_shift
 
 SAMPLING_MODES = ("adaptive", "fixed")
 OFFSET_TOLERANCE_PCT = 0.05
@@ -55,7 +55,9 @@ class StillFrames:
         previous, self._previous = self._previous, (index, left, right)
         if not due:
             return None
-        offset_px = profile_shift(_column_profile(left), _column_profile(right)) * self.eye_width_px / left.shape[1]
+        offset_px = (
+            profile_shift(mean_profile(left, axis=0), mean_profile(right, axis=0)) * self.eye_width_px / left.shape[1]
+        )
         held = self._holds(index, left, right, offset_px, previous)
         if held is None:
             self._reference, self._held = (index, left, right, offset_px), 0
@@ -78,12 +80,6 @@ class StillFrames:
 
 def _change(a: np.ndarray, b: np.ndarray) -> float:
     return cv2.mean(cv2.absdiff(a, b))[0]
-
-
-def _column_profile(luma: np.ndarray) -> np.ndarray:
-    """Mean-free gradient of the column means: what a horizontal move shifts."""
-    profile = np.diff(cv2.reduce(luma, 0, cv2.REDUCE_SUM, dtype=cv2.CV_32S)[0] / luma.shape[0])
-    return profile - profile.mean()
 
 
 def held_entry(

@@ -13,6 +13,11 @@ import numpy as np
 HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
 """0.02 %W bins over ±50 %W: fine enough to pool shot percentiles to well under 0.1 %W."""
 BINS = len(HISTOGRAM_EDGES_PCT) - 1
+BAR_BINS = 5
+"""Bins pooled into one bar where the reports draw a histogram (0.02 %W bins -> 0.1 %W bars)."""
+BAR_EDGES_PCT = HISTOGRAM_EDGES_PCT[::BAR_BINS]
+BAR_MARGIN_PCT = 1.5
+"""A drawn histogram shows the shot's p1..p99 and this much either side (%W)."""
 
 
 def trimmed_histogram(values_pct: np.ndarray) -> tuple[int, np.ndarray]:
@@ -83,6 +88,13 @@ class Histograms:
 
     def _cumulative(self) -> np.ndarray:
         return np.concatenate([[0], np.cumsum(self.counts, dtype=np.int64)])
+
+
+def bar_shares_pct(counts: np.ndarray) -> np.ndarray:
+    """Share (%) of the pixels counted in ``counts`` (BINS bins, e.g. ``Histograms.summed()``) in each bar between
+    BAR_EDGES_PCT; zeros when nothing was counted."""
+    bars = np.asarray(counts, dtype=np.float64).reshape(-1, BAR_BINS).sum(axis=1)
+    return bars / max(1.0, bars.sum()) * 100
 
 
 def pooled_percentiles_pct(counts: np.ndarray, percentiles) -> np.ndarray:

@@ -226,12 +226,11 @@ def _analyze_title(
     for shot in result.shots:
         for reason in shot.reasons:
             listing.print(f"  shot {shot.shot}: {escape(reason)}", highlight=False)
-    frames = result.frames
-    held = int((frames.measured_frame != frames.frame).sum())
+    held = int(result.frames.held().sum())
     if held:
         console.print(
-            f"{held} of the {len(frames)} analysed frames lie in still stretches and hold the measures of the frame "
-            "matched before them (frames.csv: measured_frame; --sampling fixed matches them all)"
+            f"{held} of the {len(result.frames)} analysed frames lie in still stretches and hold the measures of "
+            "the frame matched before them (frames.csv: measured_frame; --sampling fixed matches them all)"
         )
     console.print(f"Wrote {len(written)} files to {out_dir}{os.sep}")
     return result

@@ -60,7 +60,7 @@ class EyeSignals:
 
     def feed(self, index: int, left_s: np.ndarray, right_s: np.ndarray) -> None:
         """Frame ``index``'s blurred 8-bit eye views (eye_lumas): 8-bit, as are the levels compared."""
-        profiles = [_row_profile(v) for v in (left_s, right_s)]
+        profiles = [mean_profile(v, axis=1) for v in (left_s, right_s)]
         to_h = self.eye_height_px / left_s.shape[0]
         nan = float("nan")
         row = dict.fromkeys(SIGNALS, nan)
@@ -91,9 +91,10 @@ def signals_from_record(record: dict) -> dict[str, np.ndarray]:
     return out
 
 
-def _row_profile(luma: np.ndarray) -> np.ndarray:
-    """Mean-free row means' gradient: what a vertical move shifts, whatever moves sideways."""
-    profile = np.diff(cv2.reduce(luma, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)[:, 0] / luma.shape[1])
+def mean_profile(luma: np.ndarray, axis: int) -> np.ndarray:
+    """Mean-free gradient of the means along ``axis``: of each row (axis 1: what a vertical move shifts, whatever
+    moves sideways) or of each column (axis 0: what a horizontal move shifts)."""
+    profile = np.diff(cv2.reduce(luma, axis, cv2.REDUCE_SUM, dtype=cv2.CV_32S).ravel() / luma.shape[axis])
     return profile - profile.mean()
 
 

@@ -52,6 +52,16 @@ def budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
     )
 
 
+def show_picture(image, picture: np.ndarray) -> None:
+    """``image`` (an AxesImage made once, reused for every shot) shows ``picture`` pixel for pixel, its axes fitted
+    to it."""
+    height, width = picture.shape[:2]
+    image.set_data(picture)
+    image.set_extent((-0.5, width - 0.5, height - 0.5, -0.5))
+    image.axes.set_xlim(-0.5, width - 0.5)
+    image.axes.set_ylim(height - 0.5, -0.5)
+
+
 def png_bytes(bgr: np.ndarray) -> bytes:
     """A BGR uint8 picture as PNG: zlib level 1, Paeth filter, run-length strategy. On a 1650x836 shot sheet
     28 ms and 452 KiB, against 47 ms and 491 KiB for level 1's defaults, 60-75 ms through matplotlib's Pillow."""

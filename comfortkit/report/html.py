@@ -15,16 +15,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from comfortkit.comfort.histograms import HISTOGRAM_EDGES_PCT, Histograms
+from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, Histograms, bar_shares_pct
 from comfortkit.comfort.scoring import VERDICTS
 from comfortkit.pipeline import Analysis
 from comfortkit.report.tables import frame_columns, shot_records
 from comfortkit.writing import atomic_path, write_text_atomic
 
-HISTOGRAM_BAR_BINS = 5
-"""Histogram bins pooled into one bar of the card (0.02 %W bins -> 0.1 %W bars)."""
-HISTOGRAM_MARGIN_PCT = 1.5
-"""The card's histogram spans the shot's p1..p99 and this much either side (%W)."""
 JPEG_QUALITY = 82
 OVERLAY_ALPHA = 0.6
 """Weight of the disparity colour over the worst frame's left view."""
@@ -51,13 +47,12 @@ def _histogram(histograms: Histograms, shot: dict) -> dict | None:
     """
     if not len(histograms) or not math.isfinite(shot["disp_p1_pct"]):
         return None
-    counts = histograms.summed().astype(np.float64).reshape(-1, HISTOGRAM_BAR_BINS).sum(axis=1)
-    left = HISTOGRAM_EDGES_PCT[:-1].reshape(-1, HISTOGRAM_BAR_BINS)[:, 0]
+    left = BAR_EDGES_PCT[:-1]
     shown = np.flatnonzero(
-        (left > shot["disp_p1_pct"] - HISTOGRAM_MARGIN_PCT) & (left < shot["disp_p99_pct"] + HISTOGRAM_MARGIN_PCT)
+        (left > shot["disp_p1_pct"] - BAR_MARGIN_PCT) & (left < shot["disp_p99_pct"] + BAR_MARGIN_PCT)
     )
-    share = counts / max(1.0, counts.sum()) * 100
-    step = float(HISTOGRAM_EDGES_PCT[HISTOGRAM_BAR_BINS] - HISTOGRAM_EDGES_PCT[0])
+    share = bar_shares_pct(histograms.summed())
+    step = float(BAR_EDGES_PCT[1] - BAR_EDGES_PCT[0])
     return {
         "start_pct": round(float(left[shown[0]]), 4),
         "step_pct": step,

@@ -13,7 +13,7 @@ import numpy as np
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
 from comfortkit.pipeline import Analysis
 from comfortkit.qc.verdicts import is_qc_reason
-from comfortkit.report.figures import VERDICT_COLOURS
+from comfortkit.report.figures import VERDICT_COLOURS, show_picture
 
 
 def qc_verdict(shot: ShotScore) -> str:
@@ -90,11 +90,8 @@ class QCPanel:
     def _vector_field(self, thumbnail: np.ndarray, qc: dict[str, float]) -> float:
         """The model's y_R - y_L (geometry.py; ``qc``: a frame's measures by name) on a 9x6 grid over the
         thumbnail, magnified so the largest is 1/8 of the height; returns the magnification."""
+        show_picture(self.thumbnail, thumbnail)
         height, width = thumbnail.shape[:2]
-        self.thumbnail.set_data(thumbnail)
-        self.thumbnail.set_extent((-0.5, width - 0.5, height - 0.5, -0.5))
-        self.image_ax.set_xlim(-0.5, width - 0.5)
-        self.image_ax.set_ylim(height - 0.5, -0.5)
         x, y = np.meshgrid(np.linspace(0.08, 0.92, 9) * width, np.linspace(0.1, 0.9, 6) * height)
         cx, cy = (width - 1) / 2, (height - 1) / 2
         theta, magnification = math.radians(qc["roll_deg"]), 1 + qc["scale_pct"] / 100

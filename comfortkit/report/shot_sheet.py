@@ -17,10 +17,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
-from comfortkit.comfort.histograms import HISTOGRAM_EDGES_PCT
+from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, bar_shares_pct
 from comfortkit.comfort.scoring import ShotScore
 from comfortkit.pipeline import Analysis
-from comfortkit.report.figures import BEHIND_COLOUR, DPI, FRONT_COLOUR, VERDICT_COLOURS, budget_lines, save_png
+from comfortkit.report.figures import (
+    BEHIND_COLOUR,
+    DPI,
+    FRONT_COLOUR,
+    VERDICT_COLOURS,
+    budget_lines,
+    save_png,
+    show_picture,
+)
 from comfortkit.report.qc_plots import QCPanel
 
 SHEET_AXES = (
@@ -36,10 +44,6 @@ DEPTH_HEIGHT_IN, QC_HEIGHT_IN, WIDTH_IN = 4.2, 3.4, 15.0
 SHEET_RC = {"text.hinting": "no_hinting"}
 """Matplotlib settings a sheet is drawn with: text unhinted, a fifth of a sheet's time less (its ~900 glyphs
 dominate), no change worth seeing at 110 dpi."""
-HISTOGRAM_POOLING = 5
-"""The histograms' 0.02 %W bins are shown pooled into 0.1 %W bars."""
-HISTOGRAM_MARGIN_PCT = 1.5
-"""Bars are shown this far (%W) beyond the shot's p1 and p99."""
 
 
 class ShotSheet:
@@ -69,11 +73,10 @@ class ShotSheet:
 
     def _build_histogram(self) -> None:
         ax = self.hist_ax
-        edges = HISTOGRAM_EDGES_PCT[::HISTOGRAM_POOLING]
-        self.bar_centres_pct = (edges[:-1] + edges[1:]) / 2
-        empty = np.zeros(len(edges) - 1)
-        self.front_bars = ax.stairs(empty, edges, fill=True, color=FRONT_COLOUR)
-        self.behind_bars = ax.stairs(empty, edges, fill=True, color=BEHIND_COLOUR)
+        self.bar_centres_pct = (BAR_EDGES_PCT[:-1] + BAR_EDGES_PCT[1:]) / 2
+        empty = np.zeros(len(BAR_EDGES_PCT) - 1)
+        self.front_bars = ax.stairs(empty, BAR_EDGES_PCT, fill=True, color=FRONT_COLOUR)
+        self.behind_bars = ax.stairs(empty, BAR_EDGES_PCT, fill=True, color=BEHIND_COLOUR)
         budget_lines(ax, self.analysis, horizontal=False)
         ax.legend(fontsize=6, loc="upper left")
         self.extreme_marks = [
@@ -120,13 +123,10 @@ class ShotSheet:
 
     def _show_histogram(self, shot: ShotScore, frames) -> None:
         ax, x = self.hist_ax, self.bar_centres_pct
-        share = np.zeros_like(x)
-        if len(frames):
-            counts = frames.histograms.summed().astype(np.float64).reshape(-1, HISTOGRAM_POOLING).sum(axis=1)
-            share = counts / max(1.0, counts.sum()) * 100
+        share = bar_shares_pct(frames.histograms.summed())
         p1, p99 = shot.disp_p1_pct, shot.disp_p99_pct
         if math.isfinite(p1):
-            share = np.where((x > p1 - HISTOGRAM_MARGIN_PCT) & (x < p99 + HISTOGRAM_MARGIN_PCT), share, 0.0)
+            share = np.where((x > p1 - BAR_MARGIN_PCT) & (x < p99 + BAR_MARGIN_PCT), share, 0.0)
         self.front_bars.set_data(np.where(x > 0, share, 0.0))
         self.behind_bars.set_data(np.where(x > 0, 0.0, share))
         limits = self.analysis.limits
@@ -153,18 +153,12 @@ class ShotSheet:
             artist.set_visible(preview is not None)
         if preview is not None:
             thumbnail, disparity = preview
-            height, width = thumbnail.shape[:2]
-            extent = (-0.5, width - 0.5, height - 0.5, -0.5)
-            self.thumbnail.set_data(thumbnail)
-            self.thumbnail.set_extent(extent)
+            show_picture(self.thumbnail, thumbnail)
             finite = np.abs(disparity[np.isfinite(disparity)])
             limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
-            self.overlay.set_data(np.ma.masked_invalid(disparity))
-            self.overlay.set_extent(extent)
+            show_picture(self.overlay, np.ma.masked_invalid(disparity))
             self.overlay.set_norm(TwoSlopeNorm(0.0, -limit, limit))
             self.colour_bar.update_normal(self.overlay)
-            self.image_ax.set_xlim(extent[0], extent[1])
-            self.image_ax.set_ylim(extent[2], extent[3])
         self.image_ax.set_title(f"worst frame {shot.worst_frame}{held} (red in front, blue behind)", fontsize=9, y=1.0)
 
     def _show_angles(self, shot: ShotScore, frames) -> None:
@@ -175,7 +169,7 @@ class ShotSheet:
         ax.autoscale_view()
         if not len(frames):
             ax.set_xlim(shot.start_s, shot.end_s)
-        held = int((frames.measured_frame != frames.frame).sum())
+        held = int(frames.held().sum())
         held_note = f"; {held} of {len(frames)} held" if held else ""
         ax.set_title(
             f"frames {shot.start_frame}–{shot.end_frame} ({shot.start_s:.2f}–{shot.end_s:.2f} s){held_note}",

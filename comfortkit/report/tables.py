@@ -174,7 +174,7 @@ def summary(analysis: Analysis) -> dict:
         "analysis_fps": settings.analysis_fps,
         "settings": analysis.settings_record,
         "analysed_frames": len(analysis.frames),
-        "held_frames": int((analysis.frames.measured_frame != analysis.frames.frame).sum()),
+        "held_frames": int(analysis.frames.held().sum()),
         "decode_errors": analysis.decode_errors,
         "missing_frames": [list(r) for r in analysis.missing_frames],
         "verdict": worst_verdict(verdicts),
