@@ -32,6 +32,7 @@ from pathlib import Path
 
 import av
 import numpy as np
+from measuring import decode_seconds, load_average
 
 from comfortkit.comfort.budget import budget_limits
 from comfortkit.disparity import SearchRange
@@ -72,19 +73,6 @@ def make_clip(seconds: float) -> Path:
         pairs={"motorcycle": motorcycle()},
     )
     return path
-
-
-def decode_only(path: Path, to_rgb: bool) -> tuple[float, int]:
-    start = time.perf_counter()
-    count = 0
-    with av.open(str(path)) as container:
-        stream = container.streams.video[0]
-        stream.thread_type = "AUTO"
-        for decoded in container.decode(stream):
-            if to_rgb:
-                decoded.to_ndarray(format="rgb24")
-            count += 1
-    return time.perf_counter() - start, count
 
 
 def timed_analyze(clip: Path, cache: Path, qc: bool):
@@ -153,10 +141,6 @@ def qc_measures(clip: Path) -> dict:
     return {"measured_frames": measured, **per_frame}
 
 
-def load() -> str:
-    return " ".join(open("/proc/loadavg").read().split()[:3])
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=60.0)
@@ -164,7 +148,7 @@ def main() -> None:
     parser.add_argument("--qc-only", action="store_true", help="only QC on vs off and the QC measures")
     args = parser.parse_args()
     clip = make_clip(args.seconds)
-    load_before = load()
+    load_before = load_average()
     with av.open(str(clip)) as container:
         stream = container.streams.video[0]
         bitrate_mbps = clip.stat().st_size * 8 / float(stream.duration * stream.time_base) / 1e6
@@ -179,8 +163,8 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     try:
         if not args.qc_only:
-            decode_s, frames = decode_only(clip, to_rgb=False)
-            decode_rgb_s, _ = decode_only(clip, to_rgb=True)
+            decode_s, frames = decode_seconds(clip, to_rgb=False)
+            decode_rgb_s, _ = decode_seconds(clip, to_rgb=True)
             analyze_s, _, result = timed_analyze(clip, cache / "analyze", qc=True)
             start = time.perf_counter()
             write_tables(result, out)
@@ -219,7 +203,7 @@ def main() -> None:
         "matching_width_px": settings.matching_width_px,
         **on_off,
         **measures,
-        "load_average_1_5_15": f"{load_before}/{load()}",
+        "load_average_1_5_15": f"{load_before}/{load_average()}",
         "machine": machine,
     }
     (args.out / "analyze_speed_qc.json").write_text(json.dumps(numbers, indent=2) + "\n")
@@ -275,7 +259,7 @@ def write_analyze_speed(folder, clip, width, height, frames, bitrate_mbps, setti
         "realtime_factor": round(duration_s / analyze_s, 2),
         "decode_fps": round(frames / decode_s, 1),
         "analyze_fps": round(frames / analyze_s, 1),
-        "load_average_1_5_15": load(),
+        "load_average_1_5_15": load_average(),
         "machine": machine,
     }
     (folder / "analyze_speed.json").write_text(json.dumps(numbers, indent=2) + "\n")

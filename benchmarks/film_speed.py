@@ -43,6 +43,7 @@ import time
 from pathlib import Path
 
 import av
+from measuring import decode_seconds, load_average
 
 HERE = Path(__file__).resolve().parent
 SHOT_S = 2.25
@@ -94,20 +95,6 @@ def repeated(source: Path, times: int) -> Path:
     return path
 
 
-def decode(path: Path, to_rgb: bool) -> tuple[float, int]:
-    """Seconds to decode every frame (converted to RGB if ``to_rgb``) and the frame count."""
-    start = time.perf_counter()
-    count = 0
-    with av.open(str(path)) as container:
-        stream = container.streams.video[0]
-        stream.thread_type = "AUTO"
-        for frame in container.decode(stream):
-            if to_rgb:
-                frame.to_ndarray(format="rgb24")
-            count += 1
-    return time.perf_counter() - start, count
-
-
 def run_command(arguments: list[str]) -> tuple[float, float, str]:
     """Wall seconds, peak RSS (MiB) and stdout of one command."""
     start = time.perf_counter()
@@ -121,10 +108,6 @@ def run_command(arguments: list[str]) -> tuple[float, float, str]:
     return seconds, usage.ru_maxrss / 1024.0, output
 
 
-def load() -> str:
-    return " ".join(Path("/proc/loadavg").read_text().split()[:3])
-
-
 def measure(film: Path, extra: list[str]) -> dict:
     with av.open(str(film)) as container:
         stream = container.streams.video[0]
@@ -132,9 +115,9 @@ def measure(film: Path, extra: list[str]) -> dict:
     bitrate = film.stat().st_size * 8 / duration_s / 1e6
     work = Path(tempfile.mkdtemp(prefix="comfortkit-film-"))
     try:
-        load_before = load()
-        decode_only_s, _ = decode(film, to_rgb=False)
-        decode_s, frames = decode(film, to_rgb=True)
+        load_before = load_average()
+        decode_only_s, _ = decode_seconds(film, to_rgb=False)
+        decode_s, frames = decode_seconds(film, to_rgb=True)
         command = [
             sys.executable,
             "-m",
@@ -191,7 +174,7 @@ def measure(film: Path, extra: list[str]) -> dict:
         "realtime_factor": round(frames / FPS / analyze_s, 2),
         "peak_rss_mib": round(rss_mib, 1),
         "load_before": load_before,
-        "load_after": load(),
+        "load_after": load_average(),
     }
 
 
@@ -211,7 +194,7 @@ def accuracy_by_width(widths: list[int], out: Path) -> None:
         "",
         "Ground-truth clip of tests/test_analyze_accuracy.py (tsukuba, venus drifting, teddy; "
         "960x540 half-SBS, 8 analysed "
-        f"frames/s). Median |measured - true| in %W. Load average before: {load()}.",
+        f"frames/s). Median |measured - true| in %W. Load average before: {load_average()}.",
         "",
         "| width px | p1 all | p1 per shot | p99 all | p99 per shot | cuts | analyse s |",
         "|---|---|---|---|---|---|---|",
@@ -238,7 +221,7 @@ def accuracy_by_width(widths: list[int], out: Path) -> None:
             lines.append(f"| {width} | {' | '.join(cells)} | {cuts} | {seconds:.1f} |")
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    lines += ["", f"Load average after: {load()}.", ""]
+    lines += ["", f"Load average after: {load_average()}.", ""]
     out.mkdir(parents=True, exist_ok=True)
     (out / "matching_width.md").write_text("\n".join(lines))
     print("\n".join(lines))
