@@ -94,9 +94,11 @@ def held_entry(
 
 def store_held(held: list[tuple[int, float, int]], measured: dict, cache) -> None:
     """Each (frame, time (s), frame matched) of ``held`` into ``measured`` and the cache (the matched frame's
-    thumbnail and disparity preview with it)."""
+    thumbnail and disparity preview with it, read once for the frames held in a row from it)."""
+    previews: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for index, time_s, source in held:
+        if source not in previews:
+            previews = {source: cache.load_preview(source)}
         entry = held_entry(index, time_s, measured[source])
-        thumbnail, disparity_pct = cache.load_preview(source)
-        cache.store_frame(entry[0], thumbnail, disparity_pct, entry[1])
+        cache.store_frame(entry[0], *previews[source], entry[1])
         measured[index] = entry
