@@ -82,9 +82,10 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     ax.set_xlim(0, end_s)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
-    ax.set_title(
-        f"Depth script (strips: shot verdict, then QC verdict, ok/warn/fail): {analysis.source.info.path.name} "
-        f"on {analysis.display.describe()} — budget {analysis.limits.rule}"
+    ax.set_title(  # two lines: one ran past the figure's edges with a long file name and display
+        f"Depth script: {analysis.source.info.path.name} on {analysis.display.describe()} — budget "
+        f"{analysis.limits.rule}\n(strips at the top: shot verdict, then QC verdict; ok/warn/fail)",
+        fontsize=10,
     )
     ax.legend(loc="lower left", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
