@@ -32,7 +32,8 @@ from comfortkit.io.writer import EncodeSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.hit import shift_views
-from comfortkit.render.rerender import FramePlan, rerender, wide_views
+from comfortkit.render.rerender import RENDER_AHEAD, FramePlan, rerender, wide_views
+from comfortkit.threads import mapped_ahead
 
 DEFAULT_CLIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
 FFMPEG_INPUT_FORMATS = {"sbs": "sbsl", "hsbs": "sbs2l", "tab": "abl", "htab": "ab2l"}
@@ -76,19 +77,20 @@ def ffmpeg_run(ffmpeg: str, clip: Path, video_filter: str):
 
 
 def our_anaglyph(source, method: str, convert: list[float]):
-    """Decode to RGB and convert every frame: the same stored per-eye views FFmpeg's filter sees.
+    """Decode to RGB and convert every frame: the same stored per-eye views FFmpeg's filter sees, the RGB
+    conversion and the anaglyph on the render thread while the main thread decodes, as in a re-render.
 
     Appends each run's conversion-only time to ``convert``.
     """
 
+    def converted(decoded) -> float:
+        left, right = source.stored_views(decoded)
+        start = time.perf_counter()
+        anaglyph(left, right, method)
+        return time.perf_counter() - start
+
     def run():
-        spent = 0.0
-        for decoded in source.frames(DecodeLog()):
-            left, right = source.stored_views(decoded)
-            start = time.perf_counter()
-            anaglyph(left, right, method)
-            spent += time.perf_counter() - start
-        convert.append(spent)
+        convert.append(sum(mapped_ahead(converted, source.frames(DecodeLog()), RENDER_AHEAD, "bench-anaglyph")))
 
     return run
 
@@ -111,7 +113,8 @@ def rendered_frames(source, plan: FramePlan, with_anaglyph: bool) -> list[tuple[
 
 
 def encode_rendered(source, frames, folder: Path, encode: EncodeSettings):
-    """Decode the clip (to RGB, as a re-render does) and encode the frames rendered beforehand."""
+    """Decode the clip (to RGB, as a re-render does) and encode the frames rendered beforehand, the conversions
+    overlapped with decoding and encoding as in a re-render."""
 
     def run():
         with contextlib.ExitStack() as stack:
@@ -123,10 +126,16 @@ def encode_rendered(source, frames, folder: Path, encode: EncodeSettings):
                 for name, frame in (("r.mp4", packed), ("r.ana.mp4", wide))
                 if frame is not None
             ]
-            for decoded, pictures in zip(source.frames(DecodeLog()), frames):
+
+            def prepared(item):
+                decoded, pictures = item
                 source.stored_views(decoded)
-                for writer, picture in zip(writers, pictures):
-                    writer.write(picture, decoded.frame.pts)
+                return [writer.prepare(picture, decoded.frame.pts) for writer, picture in zip(writers, pictures)]
+
+            rendered = zip(source.frames(DecodeLog()), frames)
+            for ready in mapped_ahead(prepared, rendered, RENDER_AHEAD, "bench-render"):
+                for writer, frame in zip(writers, ready):
+                    writer.encode(frame)
 
     return run
 

@@ -11,6 +11,7 @@ shutdown that joins that thread waits for ever. The main thread therefore touche
 from __future__ import annotations
 
 import concurrent.futures
+import threading
 from collections.abc import Iterable, Iterator
 from concurrent.futures import Future
 from contextlib import contextmanager
@@ -33,8 +34,13 @@ def interrupt() -> None:
 
 @contextmanager
 def deferred() -> Iterator[None]:
-    """A block of the main thread in which ``interrupt()`` waits for the block's end (nests)."""
+    """A block of the main thread in which ``interrupt()`` waits for the block's end (nests). Elsewhere (code
+    that also runs on a worker thread, e.g. the anaglyph on the render thread) it does nothing: signals only
+    ever reach the main thread."""
     global _deferring, _held
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     _deferring += 1
     try:
         yield

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -47,3 +48,23 @@ def test_as_completed_yields_every_future_and_lets_ctrl_c_through_between_waits(
             finally:
                 signal.signal(signal.SIGALRM, previous)
         assert time.monotonic() - started < 0.3 + 2 * interrupts.POLL_S, "Ctrl-C waited for the Future"
+
+
+def test_deferred_on_a_worker_thread_does_not_hold_back_the_main_threads_ctrl_c(handler):
+    inside, leave = threading.Event(), threading.Event()
+
+    def worker_block():
+        with interrupts.deferred():
+            inside.set()
+            leave.wait(5)
+
+    with ThreadPoolExecutor(1) as pool:
+        running = pool.submit(worker_block)
+        inside.wait(5)
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1)  # the worker is inside deferred(), the main thread is not: raised at once
+        finally:
+            leave.set()
+        running.result()

@@ -337,6 +337,11 @@ class VideoWriter:
 
     def write(self, rgb: np.ndarray, pts: int | None) -> None:
         """Encode one HxWx3 frame (uint8, or uint16 for a deep ``picture``) shown at ``pts`` (input video time base)."""
+        self.encode(self.prepare(rgb, pts))
+
+    def prepare(self, rgb: np.ndarray, pts: int | None) -> av.VideoFrame:
+        """``rgb`` (as for ``write``) as the encoder's frame: copied, converted, tagged. Touches neither the file
+        nor the encoder, so it may run on another thread than ``encode``."""
         picture = self.picture
         rgb_frame = av.VideoFrame.from_ndarray(
             np.ascontiguousarray(rgb), format="rgb48le" if rgb.dtype == np.uint16 else "rgb24"
@@ -350,6 +355,11 @@ class VideoWriter:
         frame.pts, frame.time_base = pts, self._time_base
         frame.color_primaries, frame.color_trc = picture.color_primaries, picture.color_trc
         frame.colorspace, frame.color_range = picture.colorspace, picture.color_range
+        return frame
+
+    def encode(self, frame: av.VideoFrame) -> None:
+        """Encode a frame from ``prepare`` and mux it, with the other streams' packets up to its time."""
+        pts = frame.pts
         for packet in self._video.encode(frame):
             self._container.mux(packet)
         if pts is not None:

@@ -12,16 +12,22 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import av
 import cv2
 import numpy as np
 
 from comfortkit.io.layout import Layout
 from comfortkit.io.video import DecodeLog, StereoSource, rgb48_to_rgb24
-from comfortkit.io.writer import EncodeSettings, OutputSettings, video_writer
+from comfortkit.io.writer import EncodeSettings, OutputSettings, VideoWriter, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import shift_views
+from comfortkit.threads import mapped_ahead
 from comfortkit.writing import refuse_input_as_output
+
+RENDER_AHEAD = 2
+"""Frames the render thread (convert, shift, anaglyph, convert for the encoder) may be ahead of the main thread
+(decode, encode): the two overlap, which keeps both cores busy (benchmarks/results/render_speed.md)."""
 
 
 @dataclass(frozen=True)
@@ -132,20 +138,29 @@ def rerender(
         depth = np.uint16 if packed_out and packed_out.picture.deep else np.uint8
         packed_frame = np.empty((packed_size[1], packed_size[0], 3), depth) if packed_out else None
         halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
-        for decoded in source.frames(log):
+
+        def pictures(decoded) -> list[tuple[VideoWriter, av.VideoFrame]]:
+            """The encoder's frames for one decoded frame, each with its writer (on the render thread, one frame
+            at a time: ``packed_frame`` and the eye corrections' state are its alone)."""
             left, right = source.stored_views(decoded)
             settings = plan.frame_settings(decoded.index, n, h)
             if corrections is not None:
                 left, right = corrections.views(decoded.index, left, right)
                 settings["right_correction"] = corrections.right_correction(decoded.index)
+            frames = []
             if packed_out is not None:
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
-                packed_out.write(packed_frame, decoded.frame.pts)
+                frames.append((packed_out, packed_out.prepare(packed_frame, decoded.frame.pts)))
             if anaglyph_out is not None:
                 wide = wide_views(left, right, halves, eye_size, settings)
                 if wide[0].dtype == np.uint16:  # the anaglyph is 8-bit: a viewing aid, not a master
                     wide = tuple(rgb48_to_rgb24(view) for view in wide)
-                anaglyph_out.write(anaglyph(*wide, anaglyph_method), decoded.frame.pts)
+                frames.append((anaglyph_out, anaglyph_out.prepare(anaglyph(*wide, anaglyph_method), decoded.frame.pts)))
+            return frames
+
+        for frames in mapped_ahead(pictures, source.frames(log), RENDER_AHEAD, "comfortkit-render"):
+            for writer, frame in frames:
+                writer.encode(frame)
             result.frames += 1
             if on_frame:
                 on_frame(result.frames)
