@@ -89,3 +89,28 @@ def test_a_reused_sheet_figure_draws_a_shot_as_a_fresh_one_does(analysis, tmp_pa
     histogram = cv2.cvtColor(cv2.imread(str(first)), cv2.COLOR_BGR2RGB)[:, : int(0.31 * 1650)]
     assert _colour_share(histogram, BEHIND_COLOUR) > 0.01, "venus lies behind the screen: blue bars"
     assert _colour_share(histogram, FRONT_COLOUR) < 0.002, "no red bars, only the front limit line and the title"
+
+
+def test_depth_bands_hold_each_value_to_the_next_analysed_frame_but_never_across_a_cut():
+    """Analysed at 0.2, 0.7, 1.2 s (shot 1, to the cut at 1.5 s) and 3.1, 3.6 s (shot 4 from 3.0 s); shots 2 and 3
+    (1.5-2.0 s, 2.0-3.0 s) have no analysed frame: nothing is drawn there."""
+    x, (value,) = plots.held_steps([0.2, 0.7, 1.2, 3.1, 3.6], [[1.0, 2.0, 3.0, 4.0, 5.0]], [1.5, 2.0, 3.0], 4.0)
+
+    def shown_at(time_s):
+        inside = [i for i in range(0, len(x) - 1) if x[i] <= time_s < x[i + 1] and x[i] < x[i + 1]]
+        return value[inside[0]] if inside else None
+
+    assert [shown_at(t) for t in (0.0, 0.5, 0.9, 1.4)] == [1.0, 1.0, 2.0, 3.0]  # the shot's first from its start
+    assert shown_at(1.6) is None and shown_at(2.5) is None  # shot 1's last value stops at its cut
+    assert [shown_at(t) for t in (3.0, 3.5, 3.9)] == [4.0, 4.0, 5.0]
+
+
+def test_qc_arrows_keep_one_scale_so_a_field_near_zero_is_not_blown_up(analysis):
+    panel = ShotSheet(analysis).qc
+    thumbnail = np.zeros((90, 160, 3), np.uint8)
+    limit_px = analysis.settings.qc_limits.vertical_limit_px(analysis.source.eye_height_px)
+    field = lambda vertical_px: dict(roll_deg=0.0, scale_pct=0.0, keystone=0.0, vertical_px=vertical_px)  # noqa: E731
+    near_zero, at_limit = panel._vector_field(thumbnail, field(0.001)), panel._vector_field(thumbnail, field(limit_px))
+    assert near_zero == at_limit  # the limit is drawn 1/8 of the height long: 0.001 px stays invisible
+    assert at_limit * limit_px * 90 / analysis.source.eye_height_px == pytest.approx(90 / 8)
+    assert panel._vector_field(thumbnail, field(10 * limit_px)) == pytest.approx(at_limit / 5)  # kept in the picture

@@ -41,18 +41,31 @@ SHEETS_PER_WORKER = 6
 start-up (importing matplotlib, receiving the analysis, making its sheet figure) costs a few sheets."""
 
 
-def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, end_s: float) -> None:
-    """The p1–p99 band (red part in front, blue part behind) and the median, as steps: each
-    analysed value holds until the next one, the last one to ``end_s``."""
-    t = np.append(time_s, end_s)
-    p1, p50, p99 = (np.append(v, v[-1:]) for v in (np.asarray(p1_pct), np.asarray(p50_pct), np.asarray(p99_pct)))
-    ax.fill_between(
-        t, np.maximum(p1, 0), np.maximum(p99, 0), color=FRONT_COLOUR, alpha=0.35, step="post", label="p1–p99 in front"
-    )
-    ax.fill_between(
-        t, np.minimum(p1, 0), np.minimum(p99, 0), color=BEHIND_COLOUR, alpha=0.35, step="post", label="p1–p99 behind"
-    )
-    ax.step(t, p50, where="post", color="black", linewidth=1, label="median (p50)")
+def held_steps(time_s, values: list, cuts_s, end_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Each analysed value held from its time until the next analysed frame, but never across a cut: a shot's
+    first value from the shot's start, its last one to the shot's end (``cuts_s``: the times shots start, after
+    the first; ``end_s``: the video's end). Returns x and each of ``values`` as a polyline of flat segments,
+    NaN-broken over shots without an analysed frame."""
+    t = np.asarray(time_s, dtype=np.float64)
+    edges = np.r_[0.0, np.asarray(cuts_s, dtype=np.float64), end_s]
+    shot = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(edges) - 2)
+    first = np.r_[True, shot[1:] != shot[:-1]]
+    last = np.r_[shot[1:] != shot[:-1], True]
+    starts = np.where(first, edges[shot], t)
+    ends = np.where(last, edges[shot + 1], np.r_[t[1:], end_s])
+    gap = np.r_[starts[1:] > ends[:-1], False]  # a shot with no analysed frame lies between
+    pieces = lambda a, b: np.column_stack([a, b, np.where(gap, np.nan, b)]).ravel()  # noqa: E731
+    x = pieces(starts, ends)
+    return x, [pieces(*(np.asarray(v, dtype=np.float64),) * 2) for v in values]
+
+
+def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, cuts_s, end_s: float) -> None:
+    """The p1–p99 band (red part in front, blue part behind) and the median, each analysed value held until the
+    next one and never across a cut (held_steps)."""
+    t, (p1, p50, p99) = held_steps(time_s, [p1_pct, p50_pct, p99_pct], cuts_s, end_s)
+    ax.fill_between(t, np.fmax(p1, 0), np.fmax(p99, 0), color=FRONT_COLOUR, alpha=0.35, label="p1–p99 in front")
+    ax.fill_between(t, np.fmin(p1, 0), np.fmin(p99, 0), color=BEHIND_COLOUR, alpha=0.35, label="p1–p99 behind")
+    ax.plot(t, p50, color="black", linewidth=1, label="median (p50)")
 
 
 def depth_script(analysis: Analysis, path: Path) -> Path:
@@ -61,7 +74,8 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     fps = analysis.source.info.fps
     end_s = analysis.frame_count / fps
     figure, ax = plt.subplots(figsize=(12, 4.5), dpi=DPI, layout="constrained")
-    draw_depth_band(ax, table.time_s, table.disp_p1_pct, table.disp_p50_pct, table.disp_p99_pct, end_s)
+    cuts_s = [s.start_frame / fps for s in analysis.shots[1:]]
+    draw_depth_band(ax, table.time_s, table.disp_p1_pct, table.disp_p50_pct, table.disp_p99_pct, cuts_s, end_s)
     for n, (first, last) in enumerate(analysis.missing_frames):
         ax.axvspan(
             first / fps, (last + 1) / fps, color="gray", alpha=0.3, hatch="//", label=None if n else "not decodable"

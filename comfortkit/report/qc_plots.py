@@ -89,7 +89,9 @@ class QCPanel:
 
     def _vector_field(self, thumbnail: np.ndarray, qc: dict[str, float]) -> float:
         """The model's y_R - y_L (geometry.py; ``qc``: a frame's measures by name) on a 9x6 grid over the
-        thumbnail, magnified so the largest is 1/8 of the height; returns the magnification."""
+        thumbnail, magnified so that the vertical limit (``vertical_max_px``) is 1/8 of the height: one scale for
+        every shot, so a near-zero field stays near zero rather than noise blown up. A field past twice the limit
+        is scaled down to keep the largest arrow at 1/4 of the height. Returns the magnification."""
         show_picture(self.thumbnail, thumbnail)
         height, width = thumbnail.shape[:2]
         x, y = np.meshgrid(np.linspace(0.08, 0.92, 9) * width, np.linspace(0.1, 0.9, 6) * height)
@@ -100,12 +102,13 @@ class QCPanel:
         shift = (magnification * (-math.sin(theta) * (x - cx) + math.cos(theta) * (y - cy)) - (y - cy)) + (
             qc["vertical_px"] + qc["keystone"] * ((x - cx) / (width / 2)) * ((y - cy) / (height / 2))
         ) * to_thumb
-        largest = max(1e-6, float(np.abs(shift).max()))
+        limit = self.analysis.settings.qc_limits.vertical_limit_px(self.analysis.source.eye_height_px) * to_thumb
+        reference = max(limit, float(np.abs(shift).max()) / 2)  # thumbnail px drawn 1/8 of the height long
         if self.arrows is None:
             self.arrows = self.image_ax.quiver(
                 x, y, np.zeros_like(shift), shift, angles="xy", scale_units="xy", color="yellow", width=0.004
             )
         self.arrows.set_offsets(np.c_[x.ravel(), y.ravel()])
         self.arrows.set_UVC(np.zeros_like(shift), shift)
-        self.arrows.scale = largest / (height / 8)
-        return height / 8 / largest
+        self.arrows.scale = reference / (height / 8)
+        return height / 8 / reference

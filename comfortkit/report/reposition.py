@@ -139,6 +139,7 @@ def depth_script_before_after(plan: Trajectory, limits: BudgetLimits, title: str
     """Before and after p1-p99 bands (red in front, blue behind) and the shift Δ in %W, on one time axis."""
     pct = 100.0 / plan.eye_width_px
     t = plan.sample_frame / plan.fps
+    cuts_s = (np.flatnonzero(np.diff(plan.shot)) + 1) / plan.fps
     figure, axes = plt.subplots(
         3, 1, figsize=(12, 8), sharex=True, layout="constrained", gridspec_kw={"height_ratios": [3, 3, 2]}
     )
@@ -147,7 +148,7 @@ def depth_script_before_after(plan: Trajectory, limits: BudgetLimits, title: str
         (axes[1], plan.lo_after_px, plan.hi_after_px, plan.median_after_px, "after"),
     ):
         lo, hi, median = lo * pct, hi * pct, median * pct
-        draw_depth_band(ax, t, lo, median, hi, len(plan.shift_px) / plan.fps)
+        draw_depth_band(ax, t, lo, median, hi, cuts_s, len(plan.shift_px) / plan.fps)
         ax.axhline(0.0, color="black", linewidth=0.8)
         ax.axhline(
             limits.front_max_pct,
