@@ -19,7 +19,8 @@ def mapped_ahead(
 ) -> Iterator[Result]:
     """``map(function, items)`` with ``function`` run on one worker thread, at most ``ahead`` items ahead of the
     one the caller has; ``items`` are drawn on the caller's thread. An exception of ``function`` is raised here at
-    its item; left early, the items not yet begun are cancelled (the running one finishes)."""
+    its item; closed early (``contextlib.closing``), the items not yet begun are cancelled and the running one
+    finishes before the close returns."""
     pending: deque[Future] = deque()
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix=thread_name) as worker:
         try:

@@ -158,7 +158,10 @@ def rerender(
                 frames.append((anaglyph_out, anaglyph_out.prepare(anaglyph(*wide, anaglyph_method), decoded.frame.pts)))
             return frames
 
-        for frames in mapped_ahead(pictures, source.frames(log), RENDER_AHEAD, "comfortkit-render"):
+        rendered = stack.enter_context(
+            contextlib.closing(mapped_ahead(pictures, source.frames(log), RENDER_AHEAD, "comfortkit-render"))
+        )  # closed as the block is left, also by an error here: the render thread stops then, not when collected
+        for frames in rendered:
             for writer, frame in frames:
                 writer.encode(frame)
             result.frames += 1
