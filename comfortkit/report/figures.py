@@ -52,6 +52,19 @@ def budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
     )
 
 
+SHEET_TICKS = 5
+"""Most tick intervals on a shot sheet's axes (matplotlib's default allows ~9 on a wide axis): each tick is three
+lines and a label, redrawn for every shot; five cut a tenth of a sheet's time."""
+
+
+def few_ticks(*axes) -> None:
+    """At most SHEET_TICKS intervals on each of ``axes`` (matplotlib Axis objects), at round steps."""
+    from matplotlib.ticker import MaxNLocator
+
+    for axis in axes:
+        axis.set_major_locator(MaxNLocator(nbins=SHEET_TICKS, steps=[1, 2, 2.5, 5, 10]))
+
+
 def show_picture(image, picture: np.ndarray) -> None:
     """``image`` (an AxesImage made once, reused for every shot) shows ``picture`` pixel for pixel, its axes fitted
     to it."""

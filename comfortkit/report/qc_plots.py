@@ -13,7 +13,7 @@ import numpy as np
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
 from comfortkit.pipeline import Analysis
 from comfortkit.qc.verdicts import is_qc_reason
-from comfortkit.report.figures import VERDICT_COLOURS, show_picture
+from comfortkit.report.figures import VERDICT_COLOURS, few_ticks, show_picture
 
 
 def qc_verdict(shot: ShotScore) -> str:
@@ -59,6 +59,7 @@ class QCPanel:
         self.time_ax.set_xlabel("time (s)")
         self.time_ax.set_title("QC measures over the shot", fontsize=8, y=1.0)
         self.time_ax.grid(alpha=0.3)
+        few_ticks(self.time_ax.xaxis, self.time_ax.yaxis)
 
     def show(self, shot: ShotScore) -> None:
         frames = self.analysis.frames.rows(shot.start_frame, shot.end_frame)

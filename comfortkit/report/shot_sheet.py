@@ -3,8 +3,9 @@ parallax angle over time; with QC, the QC panel below (report/qc_plots.py).
 
 One figure serves every sheet a process draws: its axes, budget lines, legends and labels are made
 once and each shot only updates the data, texts and limits. A sheet (1650x836 px) took 0.55 s with a
-new figure each time; reused, with unhinted text and OpenCV's PNG encoder, 0.27-0.29 s (one process,
-2-core x86_64; the whole report: benchmarks/results/film_speed.md).
+new figure each time; reused, with unhinted text and OpenCV's PNG encoder, 0.27-0.29 s; with at most five
+tick intervals an axis (figures.few_ticks), 15-20 % less CPU again (one process, 2-core x86_64; the whole
+report: benchmarks/results/film_speed.md).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from comfortkit.report.figures import (
     FRONT_COLOUR,
     VERDICT_COLOURS,
     budget_lines,
+    few_ticks,
     save_png,
     show_picture,
 )
@@ -70,6 +72,7 @@ class ShotSheet:
                 1, 1, left=0.045, right=0.99, bottom=0.6 / height, top=(extra - 0.45) / height
             )[0]
             self.qc = QCPanel(self.figure, cell, analysis)
+        few_ticks(self.hist_ax.xaxis, self.hist_ax.yaxis, self.colour_ax.yaxis, self.time_ax.xaxis, self.time_ax.yaxis)
 
     def _build_histogram(self) -> None:
         ax = self.hist_ax
