@@ -20,12 +20,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import cv2
 import numpy as np
 
 from comfortkit.comfort.frame_stats import FrameStats
 from comfortkit.qc.frame import FrameQC
-from comfortkit.qc.motion import mean_profile, profile_shift
+from comfortkit.qc.motion import mean_difference, mean_profile, profile_shift
 
 SAMPLING_MODES = ("adaptive", "fixed")
 OFFSET_TOLERANCE_PCT = 0.05
@@ -73,13 +72,9 @@ class StillFrames:
         if abs(offset_px - ref_offset_px) > OFFSET_TOLERANCE_PCT / 100 * self.eye_width_px:
             return None
         for now, before, ref in ((left, previous[1], ref_left), (right, previous[2], ref_right)):
-            if _change(now, ref) > CHANGE_FACTOR * _change(now, before) + CHANGE_FLOOR:
+            if mean_difference(now, ref) > CHANGE_FACTOR * mean_difference(now, before) + CHANGE_FLOOR:
                 return None
         return first
-
-
-def _change(a: np.ndarray, b: np.ndarray) -> float:
-    return cv2.mean(cv2.absdiff(a, b))[0]
 
 
 def held_entry(

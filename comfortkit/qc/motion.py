@@ -68,9 +68,9 @@ class EyeSignals:
             _, prev_left, prev_right, prev_pl, prev_pr = self._previous
             row["dy_left_px"] = profile_shift(prev_pl, profiles[0]) * to_h
             row["dy_right_px"] = profile_shift(prev_pr, profiles[1]) * to_h
-            row["change_left"] = cv2.mean(cv2.absdiff(left_s, prev_left))[0]
-            row["change_right"] = cv2.mean(cv2.absdiff(right_s, prev_right))[0]
-        row["eye_difference"] = cv2.mean(cv2.absdiff(left_s, right_s))[0]
+            row["change_left"] = mean_difference(left_s, prev_left)
+            row["change_right"] = mean_difference(right_s, prev_right)
+        row["eye_difference"] = mean_difference(left_s, right_s)
         row["peak_left"], row["peak_right"] = float(left_s.max()), float(right_s.max())
         self._previous = (index, left_s, right_s, *profiles)
         self.frames.append(index)
@@ -89,6 +89,11 @@ def signals_from_record(record: dict) -> dict[str, np.ndarray]:
     for name in SIGNALS:
         out[name] = np.array([np.nan if v is None else v for v in record[name]], dtype=np.float64)
     return out
+
+
+def mean_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean |a - b| of two 8-bit views, in levels: how much one view changed against the other."""
+    return cv2.mean(cv2.absdiff(a, b))[0]
 
 
 def mean_profile(luma: np.ndarray, axis: int) -> np.ndarray:

@@ -55,8 +55,7 @@ def held_steps(time_s, values: list, cuts_s, end_s: float) -> tuple[np.ndarray, 
     ends = np.where(last, edges[shot + 1], np.r_[t[1:], end_s])
     gap = np.r_[starts[1:] > ends[:-1], False]  # a shot with no analysed frame lies between
     pieces = lambda a, b: np.column_stack([a, b, np.where(gap, np.nan, b)]).ravel()  # noqa: E731
-    x = pieces(starts, ends)
-    return x, [pieces(*(np.asarray(v, dtype=np.float64),) * 2) for v in values]
+    return pieces(starts, ends), [pieces(v, v) for v in (np.asarray(v, dtype=np.float64) for v in values)]
 
 
 def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, cuts_s, end_s: float) -> None:
@@ -82,9 +81,7 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
         )
     budget_lines(ax, analysis)
     shots = analysis.shots
-    ax.vlines(
-        [s.start_frame / fps for s in shots[1:]], 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8
-    )
+    ax.vlines(cuts_s, 0, 1, transform=ax.get_xaxis_transform(), color="gray", linewidth=0.8)
     for verdict, colour in VERDICT_COLOURS.items():  # one collection per verdict: fast for thousands of shots
         spans = [(s.start_s, s.end_s - s.start_s) for s in shots if s.verdict == verdict]
         if spans:
