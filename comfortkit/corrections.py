@@ -19,10 +19,12 @@ shot is the exception it does not follow.)
   other measures are then of the first stored eye relative to the second and are inverted, and the
   shot's disparity statistics are negated for the ZDP plan (``swapped_shots``).
 - eye timing (``correct.delay``): a right eye k frames late (``eye_delay_frames`` rounded to whole
-  frames) is met by delaying the *left* eye by k frames (an early right eye: the right eye by
-  |k|), so only past frames are needed; the first |k| frames of the shot repeat its first frame of
-  that eye (``repeated_frames``). The vertical offset of such a shot is not corrected: it was
-  measured between frames k apart, so the eyes' vertical motion is in it.
+  frames, only where the delay is past half a frame by two standard errors: a shift resting on an
+  unsure delay would put a real desync into the master) is met by delaying the *left* eye by k
+  frames (an early right eye: the right eye by |k|), so only past frames are needed; the first |k|
+  frames of the shot repeat its first frame of that eye (``repeated_frames``). The vertical offset
+  of such a shot is not corrected: it was measured between frames k apart, so the eyes' vertical
+  motion is in it.
 
 A correction below DEADBANDS (within the measurement's own scatter) is not made; a measure the QC
 could not make gives no correction and a note saying so.
@@ -36,9 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from comfortkit.errors import UserError
+from comfortkit.qc.eye_delay import is_sure_beyond
 
 CORRECTIONS = ("vertical", "roll", "scale", "colour", "swap", "delay")
 """The recipe's ``correct.*`` switches."""
+WHOLE_FRAME_DEADBAND = 0.5
+"""A delay is corrected only when it is surely past this (frames), i.e. surely rounds to a whole frame or more."""
 DEADBANDS = {"vertical_px": 0.1, "roll_deg": 0.02, "scale_pct": 0.05, "colour": 0.005}
 """House defaults: measured errors below these (px at H, degrees, %, relative gain) are left alone."""
 COLUMNS = (
@@ -147,10 +152,15 @@ def plan_corrections(analysis, enabled: tuple[str, ...]) -> list[ShotCorrection]
         if "colour" in enabled:
             values |= _colour(analysis, score, swapped, notes)
         if "delay" in enabled:
-            if math.isfinite(qc.eye_delay_frames):
+            if is_sure_beyond(qc.eye_delay_frames, qc.eye_delay_se_frames, WHOLE_FRAME_DEADBAND):
                 values["delay_frames"] = int(round(-qc.eye_delay_frames if swapped else qc.eye_delay_frames))
-            else:
+            elif not math.isfinite(qc.eye_delay_frames):
                 notes.append("eye delay not measured: not corrected")
+            elif abs(qc.eye_delay_frames) > WHOLE_FRAME_DEADBAND:
+                notes.append(
+                    f"eye delay {qc.eye_delay_frames:+.2f} ± {qc.eye_delay_se_frames:.2f} frames not surely past "
+                    "half a frame: not corrected"
+                )
         if values.get("delay_frames") and values.pop("vertical_px", None) is not None:
             notes.append(
                 "vertical not corrected: measured with the eyes frames apart (the eyes' vertical motion is in it); "

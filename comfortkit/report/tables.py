@@ -117,11 +117,11 @@ def shot_records(analysis: Analysis) -> list[dict]:
 
 
 def shots_csv(analysis: Analysis) -> str:
-    """One row per shot (SHOT_COLUMNS); ``reasons`` joined with '; '; with QC its pooled measures and ``qc_terms``
-    (MovieLabs).
+    """One row per shot (SHOT_COLUMNS); ``reasons`` and ``notes`` joined with '; '; with QC its pooled measures and
+    ``qc_terms`` (MovieLabs).
     """
     records = shot_records(analysis)
-    rows = [[r[c] if c != "reasons" else "; ".join(r[c]) for c in SHOT_COLUMNS] for r in records]
+    rows = [[r[c] if c not in ("reasons", "notes") else "; ".join(r[c]) for c in SHOT_COLUMNS] for r in records]
     if not analysis.qc_shots:
         return csv_text(SHOT_COLUMNS, rows)
     cell = lambda v: "" if v is None else str(v).lower() if isinstance(v, bool) else v  # noqa: E731
