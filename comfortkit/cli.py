@@ -11,6 +11,7 @@ import warnings
 import typer
 from rich.markup import escape
 
+from comfortkit import interrupts
 from comfortkit.commands.anaglyph import anaglyph
 from comfortkit.commands.analyze import analyze
 from comfortkit.commands.bench import bench
@@ -20,7 +21,6 @@ from comfortkit.commands.reposition import reposition
 from comfortkit.commands.train import train
 from comfortkit.console import console, print_error
 from comfortkit.errors import UserError, environment_error
-from comfortkit.interrupts import interrupt
 
 INTERRUPTED = 130
 TERMINATED = 128 + signal.SIGTERM
@@ -61,17 +61,18 @@ def main() -> None:
     """Entry point: runs the app; bad input prints one sentence and exits with status 2."""
     quiet_libraries()
     command = typer.main.get_command(app)
-    terminated = []
-
-    def on_sigterm(signum, frame):
-        terminated.append(signum)
-        interrupt()
-
-    signal.signal(signal.SIGTERM, on_sigterm)
+    stops = [signal.SIGTERM]
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where the shell ignores it
-        signal.signal(signal.SIGINT, lambda signum, frame: interrupt())
+        stops.append(signal.SIGINT)
+    for signum in stops:
+        signal.signal(signum, interrupts.interrupt)
+    sys.unraisablehook = interrupts.unraisable_hook
     try:
-        status = command.main(prog_name="comfort", standalone_mode=False)
+        try:
+            status = command.main(prog_name="comfort", standalone_mode=False)
+        finally:  # the command has ended: a stop request from here on only sets the exit status
+            for signum in stops:
+                signal.signal(signum, interrupts.record)
     except UserError as error:
         print_error(str(error))
         sys.exit(2)
@@ -95,9 +96,11 @@ def main() -> None:
             highlight=False,
         )
         sys.exit(1)
-    # Without standalone mode, typer returns the status of typer.Exit, and 130 for Ctrl-C.
-    if status == INTERRUPTED:
+    # Without standalone mode, typer returns the status of typer.Exit, and 130 for Ctrl-C. A stop request whose
+    # KeyboardInterrupt was swallowed (interrupts.py) still ends the command with the signal's status.
+    if (signum := interrupts.consume()) is not None:
+        status = 128 + signum
+    if status in (INTERRUPTED, TERMINATED):
         console.print("interrupted: finished outputs and cached frames were kept, nothing half-written was left behind")
-        status = TERMINATED if terminated else status
     if isinstance(status, int) and status:
         sys.exit(status)

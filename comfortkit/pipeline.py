@@ -293,7 +293,7 @@ def _decode_and_match(
     pending: deque[Future] = deque()
     times_s: list[float | None] = []
     total = source.info.frame_count
-    signals = qc.EyeSignals(source.eye_height_px) if settings.qc else None
+    signals = qc.EyeSignals(source.eye_width_px, source.eye_height_px) if settings.qc else None
     still = still_frames(source, settings)
     held: list[tuple[int, float, int]] = []
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
@@ -329,6 +329,7 @@ def _decode_and_match(
             times_s += [None] * (decoded.index - len(times_s)) + [round(decoded.time_s, 6)]
             if on_frame:
                 on_frame(decoded.index + 1, max(total, decoded.index + 1))
+            interrupts.check()
         for future in interrupts.as_completed(pending):
             result = future.result()
             measured[result[0].frame] = result

@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from comfortkit.errors import UserError
+from comfortkit.interrupts import check
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -24,7 +25,7 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     """A temporary path beside ``target`` (same suffix); renamed onto it if the block succeeds.
 
     On any exception, KeyboardInterrupt included, the temporary file is removed and ``target``
-    is left as it was.
+    is left as it was; the rename is a safe point for a stop request (``interrupts.check()``).
     """
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -36,6 +37,7 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     temporary = Path(name)
     try:
         yield temporary
+        check()
         os.chmod(temporary, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual permissions
         os.replace(temporary, target)
     except BaseException:

@@ -18,6 +18,7 @@ import numpy as np
 
 from comfortkit.constants import PAPER_DELTAS_PX
 from comfortkit.errors import UserError
+from comfortkit.interrupts import check
 from comfortkit.io.pairs import StereoPair
 from comfortkit.neural import require_torch
 from comfortkit.neural.checkpoint import read_checkpoint, save_checkpoint
@@ -162,6 +163,7 @@ def train(
             bar.update(task, completed=step, description=f"training  loss {loss.item():.2f}  EPE {epe.item():.2f} px")
             if step % settings.checkpoint_every == 0 or step == settings.steps:
                 save_checkpoint(checkpoint_path, model, optimizer, scheduler, step, settings.to_dict())
+            check()
     return checkpoint_path
 
 

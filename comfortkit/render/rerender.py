@@ -16,6 +16,7 @@ import av
 import cv2
 import numpy as np
 
+from comfortkit.interrupts import check
 from comfortkit.io.layout import Layout
 from comfortkit.io.video import DecodeLog, StereoSource, rgb48_to_rgb24
 from comfortkit.io.writer import EncodeSettings, OutputSettings, VideoWriter, video_writer
@@ -167,6 +168,7 @@ def rerender(
             result.frames += 1
             if on_frame:
                 on_frame(result.frames)
+            check()
     result.decode_errors = log.errors
     result.missing_frames = log.missing_frames
     return result
