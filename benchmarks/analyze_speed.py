@@ -107,7 +107,7 @@ def qc_measures(clip: Path) -> dict:
     width = settings.matching_width_px
     search = SearchRange(lo_pct * width / 100.0, hi_pct * width / 100.0)
     matcher = _create_matcher(settings)
-    signals = motion.EyeSignals(source.eye_height_px)
+    signals = motion.EyeSignals(source.eye_width_px, source.eye_height_px)
     times: dict[str, list[float]] = {
         "matcher": [],
         "geometry": [],

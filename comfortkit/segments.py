@@ -30,7 +30,16 @@ from comfortkit.comfort.frame_stats import FrameStats
 from comfortkit.decode_record import DecodeRecord
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
-from comfortkit.io.video import ON_GRID_TOLERANCE, DecodedFrame, DecodeLog, StereoSource, VideoInfo, _log_missing_tail
+from comfortkit.io.video import (
+    ON_GRID_TOLERANCE,
+    DecodedFrame,
+    DecodeLog,
+    StereoSource,
+    VideoInfo,
+    _coded_after,
+    _holds_promised,
+    _log_missing_tail,
+)
 from comfortkit.qc import pipeline as qc
 from comfortkit.qc.frame import FrameQC
 from comfortkit.sampling import store_held
@@ -108,12 +117,21 @@ def plan_segments(source: StereoSource, count: int, starts: Iterable[int] | None
     with av.open(str(info.path)) as container:
         stream = container.streams.video[0]
         start_pts, time_base = stream.start_time or 0, float(stream.time_base)
-        packets = [(p.pts, p.is_keyframe) for p in container.demux(stream) if p.size > 0]
+        coded = [p for p in container.demux(stream) if p.size > 0]
+        packets = [(p.pts, p.is_keyframe) for p in coded if not p.is_discard]  # discard: trimmed by the edit list
+        last_dts = max((p.dts for p in coded if p.dts is not None), default=None)
     if not packets or any(pts is None for pts, _ in packets):
         raise SinglePass("its video packets carry no timestamps to number the frames by")
     shown = sorted(pts for pts, _ in packets)
-    periods = np.diff((np.array(shown, dtype=np.float64) - start_pts) * time_base) * info.fps
-    if len(set(shown)) != len(shown) or (len(periods) and np.abs(periods - 1.0).max() > ON_GRID_TOLERANCE):
+    times_s = (np.array(shown, dtype=np.float64) - start_pts) * time_base
+    periods = np.diff(times_s) * info.fps
+    off_grid = np.abs(periods - 1.0) > ON_GRID_TOLERANCE
+    if last_dts is not None and _holds_promised(info, len(shown), times_s[-1], []):
+        cut_frames = 0  # gaps a stream-copy cut left after its last packet lose nothing (decode_frames)
+        for i in np.flatnonzero(off_grid & (np.abs(periods - np.round(periods)) <= ON_GRID_TOLERANCE)):
+            if _coded_after(times_s[i], (last_dts - start_pts) * time_base, cut_frames, 1.0 / info.fps):
+                off_grid[i], cut_frames = False, cut_frames + int(round(periods[i])) - 1
+    if len(set(shown)) != len(shown) or off_grid.any():
         raise SinglePass("its frame timestamps are off the frame grid (variable or doubled frames)")
     index_of = {pts: i for i, pts in enumerate(shown)}
     decode_order = [pts for pts, _ in packets]
@@ -170,7 +188,7 @@ def analyse_segment(task: SegmentTask) -> SegmentRecord:
     source, settings, segment = task.source, task.settings, task.segment
     fps = source.info.fps
     changes = CutDetector.changes(fps, settings.cut_threshold)
-    signals = qc.EyeSignals(source.eye_height_px) if settings.qc else None
+    signals = qc.EyeSignals(source.eye_width_px, source.eye_height_px) if settings.qc else None
     still = still_frames(source, settings)
     matcher = _create_matcher(settings)
     collected = _Collected()

@@ -98,25 +98,47 @@ class EyeDefects:
         return any((self.vertical_px, self.roll_deg, self.scale_pct, self.keystone_px))
 
 
+JITTER_PERIODS_FRAMES = (5.3, 8.9, 14.1)
+"""Periods of the three sines a hand-held shake sums per axis (incommensurate, so it never repeats in a shot)."""
+
+
 @dataclass(frozen=True)
 class Pan:
     """A camera move over the scene (px at the eye size): a steady horizontal pan plus a vertical
     sway ``vertical_px * sin(2 pi t / period_frames)`` (vertical motion that changes speed, so an eye
-    delay shows)."""
+    delay shows); optionally a hand-held shake of up to ``jitter_px`` on each axis (three sines of
+    JITTER_PERIODS_FRAMES with phases drawn from ``seed``) and a zoom by ``zoom_pct`` over the shot
+    (about the eye's centre; disparity scales with it)."""
 
     horizontal_px_per_frame: float = 2.0
     vertical_px: float = 12.0
     period_frames: float = 40.0
+    jitter_px: float = 0.0
+    zoom_pct: float = 0.0
+    seed: int = 0
 
     def offset_px(self, t_frames: float, frames: int) -> tuple[float, float]:
         """Camera offset (x, y) at time ``t_frames``, centred over the shot."""
         x = self.horizontal_px_per_frame * (t_frames - (frames - 1) / 2)
-        return x, self.vertical_px * math.sin(2 * math.pi * t_frames / self.period_frames)
+        y = self.vertical_px * math.sin(2 * math.pi * t_frames / self.period_frames) if self.vertical_px else 0.0
+        if self.jitter_px:
+            phases = np.random.default_rng(self.seed).uniform(0, 2 * math.pi, (2, len(JITTER_PERIODS_FRAMES)))
+            shake = [
+                sum(math.sin(2 * math.pi * t_frames / p + f) for p, f in zip(JITTER_PERIODS_FRAMES, axis))
+                for axis in phases
+            ]
+            x += self.jitter_px * shake[0] / len(JITTER_PERIODS_FRAMES)
+            y += self.jitter_px * shake[1] / len(JITTER_PERIODS_FRAMES)
+        return x, y
+
+    def scale_at(self, t_frames: float, frames: int) -> float:
+        """Magnification at time ``t_frames`` (1 at the shot's start)."""
+        return 1.0 + self.zoom_pct / 100.0 * t_frames / max(1, frames - 1)
 
     def margin_px(self, frames: int) -> tuple[int, int]:
         return (
-            int(math.ceil(abs(self.horizontal_px_per_frame) * (frames + 8) / 2)) + 4,
-            int(math.ceil(abs(self.vertical_px))) + 4,
+            int(math.ceil(abs(self.horizontal_px_per_frame) * (frames + 8) / 2 + abs(self.jitter_px))) + 4,
+            int(math.ceil(abs(self.vertical_px) + abs(self.jitter_px))) + 4,
         )
 
 
@@ -249,23 +271,25 @@ def generate_clip(
                     right_at = (
                         spec.pan.offset_px(i - spec.defects.delay_frames, spec.frames) if spec.pan else (0.0, 0.0)
                     )
-                    view = (shift, left_at, right_at)
+                    zoom = spec.pan.scale_at(i, spec.frames) if spec.pan else 1.0
+                    right_zoom = spec.pan.scale_at(i - spec.defects.delay_frames, spec.frames) if spec.pan else 1.0
+                    view = (shift, left_at, right_at, zoom, right_zoom)
                     if view != rendered:  # a still shot is rendered once
                         origin = (margin_x, margin_y)
-                        left = _crop(left_canvas, origin, left_at, eye_width_px, eye_height_px)
+                        left = _crop(left_canvas, origin, left_at, eye_width_px, eye_height_px, zoom)
                         right = _apply_defects(
-                            _crop(right_canvas, origin, right_at, eye_width_px, eye_height_px), spec.defects
+                            _crop(right_canvas, origin, right_at, eye_width_px, eye_height_px, right_zoom),
+                            spec.defects,
                         )
                         if spec.grade:
                             left, right = _graded(left, spec.grade), _graded(right, spec.grade)
                         packed = _pack(left, right, packing, stream_w, stream_h)
-                        x0, y0 = margin_x + int(round(left_at[0])), margin_y + int(round(left_at[1]))
-                        shot_truth = _frame_truth(
-                            frame_index,
-                            shot_number,
-                            shifted[y0 : y0 + eye_height_px, x0 : x0 + eye_width_px],
-                            eye_width_px,
-                        )
+                        if zoom == 1.0:
+                            x0, y0 = margin_x + int(round(left_at[0])), margin_y + int(round(left_at[1]))
+                            seen = shifted[y0 : y0 + eye_height_px, x0 : x0 + eye_width_px]
+                        else:
+                            seen = _crop(shifted, origin, left_at, eye_width_px, eye_height_px, zoom) * np.float32(zoom)
+                        shot_truth = _frame_truth(frame_index, shot_number, seen, eye_width_px)
                         rendered = view
                     truth.append(replace(shot_truth, frame=frame_index))
                     packed_frame = _with_grain(packed, grain_sigma) if grain_sigma > 0 else packed
@@ -280,13 +304,20 @@ def generate_clip(
 
 
 def _crop(
-    canvas: np.ndarray, origin: tuple[int, int], offset: tuple[float, float], width: int, height: int
+    canvas: np.ndarray,
+    origin: tuple[int, int],
+    offset: tuple[float, float],
+    width: int,
+    height: int,
+    scale: float = 1.0,
 ) -> np.ndarray:
-    """The eye's window of ``canvas`` at ``origin + offset`` (sub-pixel: bicubic)."""
+    """The eye's window of ``canvas`` at ``origin + offset``, magnified ``scale`` x about its centre (sub-pixel:
+    bicubic)."""
     x, y = origin[0] + offset[0], origin[1] + offset[1]
-    if x == int(x) and y == int(y):
+    if x == int(x) and y == int(y) and scale == 1.0:
         return np.ascontiguousarray(canvas[int(y) : int(y) + height, int(x) : int(x) + width])
-    matrix = np.float32([[1, 0, x], [0, 1, y]])
+    cx, cy = (width - 1) / 2, (height - 1) / 2
+    matrix = np.float32([[1 / scale, 0, x + cx - cx / scale], [0, 1 / scale, y + cy - cy / scale]])
     return cv2.warpAffine(
         canvas, matrix, (width, height), flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REFLECT
     )

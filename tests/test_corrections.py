@@ -121,7 +121,7 @@ def test_reanalysis_shows_the_errors_corrected(corrected):
         assert abs(shot.vertical_px) <= 0.3 and abs(shot.roll_deg) <= 0.05 and abs(shot.scale_pct) <= 0.2, (name, shot)
         assert abs(shot.luma_ratio - 1.0) <= 0.01, (name, shot.luma_ratio)
         assert shot.eyes_swapped is False, name
-    assert qc["delay"].eye_delay_frames == pytest.approx(0.0, abs=0.25)
+    assert qc["delay"].eye_delay_frames == pytest.approx(0.0, abs=0.25), qc["delay"]
 
 
 def test_the_depth_lands_where_the_plan_put_it(corrected):

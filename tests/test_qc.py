@@ -55,7 +55,7 @@ def qc_run(tmp_path_factory):
 def _qc_alarms(score) -> list[str]:
     """The shot's warn/fail reasons that come from the QC, not from the depth budget."""
     depth = ("%W", "window violation", "search range")
-    return [r for r in score.reasons if not r.startswith("not measured") and not any(p in r for p in depth)]
+    return [r for r in score.reasons if not any(p in r for p in depth)]
 
 
 def _shot(result, name: str):
@@ -99,7 +99,7 @@ def test_a_soft_right_eye_fails_the_sharpness_limit_and_a_clean_one_passes(qc_ru
     for name in ("clean", "geometry", "luma", "delay"):  # sharp eyes, whatever else is wrong with them
         assert not any("sharpness" in r for r in _shot(result, name)[1].reasons), name
     loose = QCLimits().overridden({"sharpness_ratio_tolerance": 0.95})
-    assert not any("sharpness" in r for r in qc_reasons(blur, loose, EYE_H))
+    assert not any("sharpness" in r for r in qc_reasons(blur, loose, EYE_H)[0])
     recipe_limits = parse_recipe("[budget]\nsharpness_ratio_tolerance = 0.95\n", "qc", "test").qc_limits
     assert recipe_limits == loose
 
@@ -186,8 +186,9 @@ def test_a_shot_without_features_is_not_measured(tmp_path):
     )
     qc, score = result.qc_shots[0], result.shots[0]
     assert math.isnan(qc.vertical_px) and math.isnan(qc.roll_deg)
-    assert any(r.startswith("not measured: geometry") and "too few feature matches" in r for r in score.reasons)
-    assert any(r.startswith("not measured: eye order") for r in score.reasons)
+    assert any(r.startswith("not measured: geometry") and "too few feature matches" in r for r in score.notes)
+    assert any(r.startswith("not measured: eye order") for r in score.notes)
+    assert not any("not measured" in r for r in score.reasons), "notes are not reasons"
 
 
 def test_no_qc_switches_it_off(qc_run, tmp_path):

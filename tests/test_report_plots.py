@@ -11,7 +11,7 @@ from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.report import plots
 from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR
 from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
-from comfortkit.report.shot_sheet import ShotSheet
+from comfortkit.report.shot_sheet import DEPTH_HEIGHT_IN, QC_HEIGHT_IN, SHEET_AXES, ShotSheet
 from comfortkit.synth import ShotSpec, generate_clip
 
 
@@ -86,9 +86,14 @@ def test_a_reused_sheet_figure_draws_a_shot_as_a_fresh_one_does(analysis, tmp_pa
     again = reused.write(in_budget, tmp_path / "reused.png")
     fresh = ShotSheet(analysis).write(in_budget, tmp_path / "fresh.png")
     np.testing.assert_array_equal(cv2.imread(str(again)), cv2.imread(str(fresh)))
-    histogram = cv2.cvtColor(cv2.imread(str(first)), cv2.COLOR_BGR2RGB)[:, : int(0.31 * 1650)]
+    sheet = cv2.cvtColor(cv2.imread(str(first)), cv2.COLOR_BGR2RGB)
+    left, bottom, width, box_h = SHEET_AXES[0]  # the histogram's box in the depth band at the sheet's top
+    height_in = DEPTH_HEIGHT_IN + QC_HEIGHT_IN
+    top_row = int((1 - ((bottom + box_h) * DEPTH_HEIGHT_IN + QC_HEIGHT_IN) / height_in) * sheet.shape[0])
+    bottom_row = int((1 - (bottom * DEPTH_HEIGHT_IN + QC_HEIGHT_IN) / height_in) * sheet.shape[0])
+    histogram = sheet[top_row:bottom_row, int(left * sheet.shape[1]) : int((left + width) * sheet.shape[1])]
     assert _colour_share(histogram, BEHIND_COLOUR) > 0.01, "venus lies behind the screen: blue bars"
-    assert _colour_share(histogram, FRONT_COLOUR) < 0.002, "no red bars, only the front limit line and the title"
+    assert _colour_share(histogram, FRONT_COLOUR) < 0.002, "no red bars, only the front limit line"
 
 
 def test_depth_bands_hold_each_value_to_the_next_analysed_frame_but_never_across_a_cut():

@@ -1,7 +1,8 @@
-"""Video input: layout detection, container metadata, mono refusal, broken streams, two files."""
+"""Video input: layout detection, container metadata, mono refusal, broken streams, stream-copy cuts, two files."""
 
 from __future__ import annotations
 
+from fractions import Fraction
 from pathlib import Path
 
 import av
@@ -10,7 +11,8 @@ import pytest
 
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, PACKINGS
-from comfortkit.io.video import DecodeLog, open_stereo
+from comfortkit.io.video import DecodeLog, decode_frames, open_stereo, probe
+from comfortkit.segments import plan_segments
 from comfortkit.synth import ShotSpec, generate_clip, shipped_pair
 
 SHORT = [ShotSpec("venus", 8, 10.0)]
@@ -87,6 +89,50 @@ def test_a_gap_in_a_broken_stream_is_reported_and_the_rest_kept(tmp_path):
     assert not missing & set(indices)
     assert missing | set(indices) == set(range(indices[-1] + 1)), "every index is either decoded or reported missing"
     assert indices[-1] == 47, "frames after the gap are kept"
+
+
+def stream_copy_cut(film: Path, cut: Path, start_s: Fraction, end_s: Fraction) -> Path:
+    """What ``ffmpeg -ss START -i FILM -t END-START -c copy CUT`` writes (times in s): the packets from the keyframe
+    before ``start_s`` that decode before ``end_s``, shifted so those shown before ``start_s`` are trimmed by the
+    edit list."""
+    with av.open(str(film)) as source, av.open(str(cut), "w") as target:
+        stream = source.streams.video[0]
+        copy = target.add_stream_from_template(stream)
+        shift = int(start_s / stream.time_base)
+        if shift:
+            source.seek(shift, stream=stream, backward=True, any_frame=False)
+        for packet in source.demux(stream):
+            if packet.dts is None or packet.dts * stream.time_base >= end_s:
+                continue
+            packet.pts, packet.dts, packet.stream = packet.pts - shift, packet.dts - shift, copy
+            target.mux(packet)
+    return cut
+
+
+@pytest.mark.parametrize("start_s,end_s", [(0, Fraction(3, 2)), (Fraction(3, 5), Fraction(9, 5))], ids=["-t", "-ss-t"])
+def test_a_stream_copy_cut_has_no_missing_frames(tmp_path, start_s, end_s):
+    film = generate_clip(
+        tmp_path / "film.mp4",
+        [ShotSpec("venus", 24, 10.0), ShotSpec("teddy", 24, 10.0)],
+        eye_width_px=320,
+        eye_height_px=180,
+    )
+    cut = stream_copy_cut(film.path, tmp_path / "cut.mp4", start_s, end_s)
+    with av.open(str(cut)) as container:
+        stream = container.streams.video[0]
+        trimmed = sum(entry.is_discard for entry in stream.index_entries)
+        shown = [frame.pts for frame in container.decode(stream)]  # what FFmpeg (ffprobe -count_frames) decodes
+        times_s = [float((pts - (stream.start_time or 0)) * stream.time_base) for pts in shown]
+    steps = np.diff(times_s) * 24
+    assert steps.max() > 1.5, "the cut ends mid-GOP: B-frames shown before its last frames are left out"
+    assert (trimmed > 0) == (start_s > 0), "frames before the start are in the file, trimmed by the edit list"
+    info, log = probe(cut), DecodeLog()
+    assert info.frame_count == len(shown)
+    decoded = list(decode_frames(info, log))
+    assert [d.index for d in decoded] == list(range(len(shown))) and not log.missing_frames and not log.errors
+    assert [d.time_s for d in decoded] == pytest.approx(times_s)
+    plan = plan_segments(open_stereo(cut, layout="hsbs"), 2)
+    assert len(plan) == 2 and sum(segment.frame_count for segment in plan) == len(shown)
 
 
 def test_two_files_are_paired_by_frame_index(tmp_path):

@@ -54,9 +54,13 @@ class ShotScore:
     worst_frame: int
     verdict: str
     reasons: tuple[str, ...]
+    """What made the verdict: ``warn: …`` / ``fail: …``, each naming measure, value and limit."""
+    notes: tuple[str, ...] = ()
+    """What changes no verdict: measures not made (and why), values too unsure to judge."""
 
 
-MEASURES = tuple(f.name for f in fields(ShotScore))[6:-3]
+_NAMES = tuple(f.name for f in fields(ShotScore))
+MEASURES = _NAMES[_NAMES.index("analysed_frames") + 1 : _NAMES.index("worst_frame")]
 """The ShotScore fields measured from the frames (disp_p1_pct … jump_pct)."""
 
 

@@ -147,8 +147,13 @@ SHARED_PAIRS = {
     "tsukuba": ("disp_left_x16.pgm", 16.0),
     "venus": ("disp_left_x8.pgm", 8.0),
     "teddy": ("disp_left_x4.png", 4.0),
+    "art": ("disp_left_x3.png", 3.0),
+    "books": ("disp_left_x3.png", 3.0),
+    "dolls": ("disp_left_x3.png", 3.0),
+    "laundry": ("disp_left_x3.png", 3.0),
 }
-"""The Middlebury pairs laid out as ../shared/data/pairs/NAME/{left,right}.png + ground truth."""
+"""The Middlebury pairs laid out as ../shared/data/pairs/NAME/{left,right}.png + ground truth (2001/2003: tsukuba,
+venus, teddy; 2005 third-size: art, books, dolls, laundry)."""
 
 
 def load_shared_pair(folder: str | Path) -> StereoPair:

@@ -50,6 +50,8 @@ class VideoInfo:
     frame_height: int
     fps: float
     frame_count: int
+    """Frames the file shows: the container's count less the samples its edit list trims, else duration x
+    average rate."""
     duration_s: float
     codec: str
     audio_streams: int
@@ -109,7 +111,7 @@ def probe(path: str | Path) -> VideoInfo:
                 if stream.duration
                 else (container.duration / av.time_base if container.duration else 0.0)
             )
-            frames = stream.frames or int(round(duration_s * fps))
+            frames = _shown_samples(stream) or int(round(duration_s * fps))
             info = VideoInfo(
                 path,
                 stream.codec_context.width,
@@ -127,6 +129,18 @@ def probe(path: str | Path) -> VideoInfo:
     if info.frame_width < 16 or info.frame_height < 16:
         raise UserError(f"'{path}' is {info.frame_width}x{info.frame_height}: too small to hold a stereo pair.")
     return info
+
+
+def _shown_samples(stream) -> int:
+    """The container's frame count less the samples its edit list trims (0 where it gives no count).
+
+    A clip cut from a film without re-encoding (ffmpeg -ss 1.3 -t 2 -c copy) keeps the samples from the
+    keyframe before its start, which the frames it shows are decoded from; FFmpeg's index marks the trimmed
+    ones discard, and they decode to nothing.
+    """
+    if not stream.frames:
+        return 0
+    return stream.frames - sum(entry.is_discard for entry in stream.index_entries)
 
 
 def _start_timecode(container) -> str | None:
@@ -159,6 +173,9 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
     whole number of periods of the average rate (constant rate), else one of
     TIMESTAMP_GAP_FACTOR median steps or more (variable rate); and, at
     the end, frames the container promised (its frame count, else its duration) that never came.
+    A gap among the decoder's final frames loses nothing when the file holds all its container
+    promises and the gap's frames would all have been decoded after its last packet: a stream-copy
+    cut ending mid-GOP (ffmpeg -t 3 -c copy) leaves out the B-frames coded after its last packet.
     All are logged; an unreadable container tail ends the stream with what was decoded.
     """
     with av.open(str(info.path)) as container:
@@ -166,7 +183,7 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
         stream.thread_type = "AUTO"
         start_pts = stream.start_time or 0
         time_base = float(stream.time_base)
-        index, previous_s, lost_packets, on_grid = 0, None, 0, True
+        index, previous_s, lost_packets, on_grid, last_dts_s, cut_frames = 0, None, 0, True, None, 0
         period_s = 1.0 / info.fps
         steps: list[float] = []
         where = lambda: f"frame {index}"  # noqa: E731 (read when an error is logged: the frame decoding is at)
@@ -174,6 +191,16 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
             if frames is None:
                 lost_packets += packet.size > 0
                 continue
+            if packet.dts is not None:
+                dts_s = (packet.dts - start_pts) * time_base
+                last_dts_s = dts_s if last_dts_s is None else max(last_dts_s, dts_s)
+            cut_tail = (  # the decoder's final frames, numbered on without gaps, are all the container promises
+                packet.size == 0
+                and last_dts_s is not None
+                and bool(frames)
+                and frames[-1].pts is not None
+                and _holds_promised(info, index + len(frames), (frames[-1].pts - start_pts) * time_base, steps)
+            )
             for frame in frames:
                 step_s = float(np.median(steps)) if steps else 1.0 / info.fps
                 time_s = (
@@ -181,17 +208,20 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
                     if frame.pts is not None
                     else (0.0 if previous_s is None else previous_s + step_s)
                 )
-                lost = lost_packets
+                gap = 0
                 if previous_s is not None and time_s > previous_s:
                     periods = (time_s - previous_s) / period_s
                     on_grid = on_grid and round(periods) >= 1 and abs(periods - round(periods)) <= ON_GRID_TOLERANCE
                     if on_grid:
-                        lost = max(lost, int(round(periods)) - 1)
+                        gap = int(round(periods)) - 1
                     elif time_s - previous_s >= TIMESTAMP_GAP_FACTOR * step_s:
-                        lost = max(lost, int(round((time_s - previous_s) / step_s)) - 1)
+                        gap = int(round((time_s - previous_s) / step_s)) - 1
                     else:
                         steps.append(time_s - previous_s)
                         del steps[:-64]  # the recent steps: the rate may change along the file
+                if gap and cut_tail and _coded_after(previous_s, last_dts_s, cut_frames, step_s):
+                    cut_frames, gap = cut_frames + gap, 0
+                lost = max(lost_packets, gap)
                 if lost:
                     log_.missing_frames.append((index, index + lost - 1))
                     index += lost
@@ -200,6 +230,20 @@ def decode_frames(info: VideoInfo, log_: DecodeLog) -> Iterator[DecodedFrame]:
                 index, previous_s = index + 1, time_s
         step_s = float(np.median(steps)) if steps else 1.0 / info.fps
         _log_missing_tail(info, index, None if previous_s is None else previous_s + step_s, step_s, log_)
+
+
+def _holds_promised(info: VideoInfo, frames: int, last_s: float, steps: list[float]) -> bool:
+    """Whether ``frames`` frames, the last shown at ``last_s`` (s), are all the container promises; ``steps``: the
+    recent timestamp steps (s), whose median is a frame's duration (else the average rate's period)."""
+    step_s = float(np.median(steps)) if steps else 1.0 / info.fps
+    return _promised_frames(info, frames, last_s + step_s, step_s)[0] <= frames
+
+
+def _coded_after(previous_s: float, last_dts_s: float, earlier: int, step_s: float) -> bool:
+    """Whether the frames of a gap after the frame shown at ``previous_s`` (s) can all be coded after the file's last
+    packet (decoded at ``last_dts_s``, s) and the ``earlier`` frames of such gaps before it, a decode step of
+    ``step_s`` (s) each: no frame is shown before it is decoded."""
+    return previous_s >= last_dts_s + (earlier - ON_GRID_TOLERANCE) * step_s
 
 
 def decoded_packets(
@@ -224,17 +268,21 @@ def decoded_packets(
         yield packet, frames
 
 
+def _promised_frames(info: VideoInfo, decoded_frames: int, end_s: float | None, step_s: float) -> tuple[int, str]:
+    """The frames the container promises and the clause saying so: its frame count, else ``decoded_frames`` and
+    those its duration lasts past ``end_s`` (s, the end of the last decoded frame) at ``step_s`` (s) a frame."""
+    if info.frames_from_container:
+        return info.frame_count, f"its container promises {info.frame_count} frames"
+    shortfall_s = info.duration_s - (end_s or 0.0)
+    promised = decoded_frames + (int(round(shortfall_s / step_s)) if shortfall_s > 1.5 * step_s else 0)
+    return promised, f"its container promises {info.duration_s:.2f} s"
+
+
 def _log_missing_tail(
     info: VideoInfo, decoded_frames: int, end_s: float | None, step_s: float, log_: DecodeLog
 ) -> None:
     """Log the frames the container promised past the last decoded one (a truncated file)."""
-    if info.frames_from_container:
-        promised = info.frame_count
-        why = f"its container promises {promised} frames"
-    else:
-        shortfall_s = info.duration_s - (end_s or 0.0)
-        promised = decoded_frames + (int(round(shortfall_s / step_s)) if shortfall_s > 1.5 * step_s else 0)
-        why = f"its container promises {info.duration_s:.2f} s"
+    promised, why = _promised_frames(info, decoded_frames, end_s, step_s)
     if promised > decoded_frames:
         log_.errors.append(
             f"the video ends after {decoded_frames} frames ({end_s or 0.0:.2f} s) but {why}: "

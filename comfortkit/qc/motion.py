@@ -1,13 +1,15 @@
 """Per-frame signals of each eye from small luma views of every decoded frame (not just the analysed ones).
 
-For each frame: the vertical motion of each eye since the previous frame (px at the eye height H,
-from the row profiles, so horizontal pans and disparity do not enter), how much each eye changed
-(mean |difference| in 8-bit levels), how much the eyes differ, and each eye's brightest level.
-``not_3d.py`` and ``eye_delay.py`` read them per shot.
+For each frame: the motion of each eye's picture since the previous frame (a global translation, px
+at the eye size N x H: phase correlation for the coarse shift, then Lucas-Kanade refinement to a
+few hundredths of a pixel; the two eyes of one camera move alike whatever the depth), how much each
+eye changed (mean |difference| in 8-bit levels), how much the eyes differ, and each eye's brightest
+level. ``not_3d.py`` and ``eye_delay.py`` read them per shot.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import av
@@ -24,7 +26,21 @@ PROFILE_ROW_STEP = 2
 """Row profiles keep every 2nd luma row (sub-sampled columns are averaged away)."""
 MAX_MOTION_ROWS = 24
 """Largest vertical motion between two frames that is looked for, in profile rows."""
-SIGNALS = ("dy_left_px", "dy_right_px", "change_left", "change_right", "eye_difference", "peak_left", "peak_right")
+REFINE_STEPS = 6
+"""Most Lucas-Kanade steps of a frame's translation; it stops sooner once a step is below REFINE_DONE_PX."""
+REFINE_DONE_PX = 0.01
+"""px of the views."""
+SIGNALS = (
+    "dx_left_px",
+    "dx_right_px",
+    "dy_left_px",
+    "dy_right_px",
+    "change_left",
+    "change_right",
+    "eye_difference",
+    "peak_left",
+    "peak_right",
+)
 
 
 def eye_lumas(source: StereoSource, decoded: DecodedFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -45,34 +61,35 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         step = max(1, frame.width // width)
         size = (plane.width // step, plane.height // PROFILE_ROW_STEP)  # every step-th column, every 2nd row
         cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
-        return cv2.resize(cropped, size, interpolation=cv2.INTER_NEAREST)  # a contiguous copy, faster than slicing
+        return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
 
 
 class EyeSignals:
-    """Collects SIGNALS for every fed frame; ``eye_height_px`` is H (per eye, unsqueezed)."""
+    """Collects SIGNALS for every fed frame; ``eye_width_px`` x ``eye_height_px`` is N x H (per eye, unsqueezed)."""
 
-    def __init__(self, eye_height_px: int):
-        self.eye_height_px = eye_height_px
+    def __init__(self, eye_width_px: int, eye_height_px: int):
+        self.eye_width_px, self.eye_height_px = eye_width_px, eye_height_px
         self.frames: list[int] = []
         self.values: dict[str, list[float]] = {name: [] for name in SIGNALS}
-        self._previous: tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._previous: tuple[int, np.ndarray, np.ndarray, MotionTemplate, MotionTemplate] | None = None
 
     def feed(self, index: int, left_s: np.ndarray, right_s: np.ndarray) -> None:
         """Frame ``index``'s blurred 8-bit eye views (eye_lumas): 8-bit, as are the levels compared."""
-        profiles = [mean_profile(v, axis=1) for v in (left_s, right_s)]
-        to_h = self.eye_height_px / left_s.shape[0]
+        templates = MotionTemplate(left_s), MotionTemplate(right_s)
+        to_w, to_h = self.eye_width_px / left_s.shape[1], self.eye_height_px / left_s.shape[0]
         nan = float("nan")
         row = dict.fromkeys(SIGNALS, nan)
         if self._previous is not None and self._previous[0] == index - 1:
-            _, prev_left, prev_right, prev_pl, prev_pr = self._previous
-            row["dy_left_px"] = profile_shift(prev_pl, profiles[0]) * to_h
-            row["dy_right_px"] = profile_shift(prev_pr, profiles[1]) * to_h
+            _, prev_left, prev_right, *previous = self._previous
+            for side, before, after in zip(("left", "right"), previous, templates):
+                dx, dy = before.motion_to(after)
+                row[f"dx_{side}_px"], row[f"dy_{side}_px"] = dx * to_w, dy * to_h
             row["change_left"] = mean_difference(left_s, prev_left)
             row["change_right"] = mean_difference(right_s, prev_right)
         row["eye_difference"] = mean_difference(left_s, right_s)
         row["peak_left"], row["peak_right"] = float(left_s.max()), float(right_s.max())
-        self._previous = (index, left_s, right_s, *profiles)
+        self._previous = (index, left_s, right_s, *templates)
         self.frames.append(index)
         for name in SIGNALS:
             self.values[name].append(row[name])
@@ -89,6 +106,67 @@ def signals_from_record(record: dict) -> dict[str, np.ndarray]:
     for name in SIGNALS:
         out[name] = np.array([np.nan if v is None else v for v in record[name]], dtype=np.float64)
     return out
+
+
+class MotionTemplate:
+    """One eye view prepared as the earlier frame of a global-translation estimate (its gradients, a half-size copy)."""
+
+    def __init__(self, view: np.ndarray):
+        self.view = view.astype(np.float32)
+        self.half = cv2.pyrDown(self.view)
+        self.gx = cv2.Sobel(self.view, cv2.CV_32F, 1, 0, ksize=3, scale=1 / 8)
+        self.gy = cv2.Sobel(self.view, cv2.CV_32F, 0, 1, ksize=3, scale=1 / 8)
+        self._hessians: dict[int, tuple[float, float, float]] = {}
+
+    def motion_to(self, later: MotionTemplate) -> tuple[float, float]:
+        """(dx, dy): how far the picture moved right and down from this view to ``later``'s (px of the views).
+
+        Phase correlation of the half-size views (Hann-windowed, so content entering at the edges weighs
+        little) gives the shift to about a pixel; inverse-compositional Lucas-Kanade for a translation
+        (Baker & Matthews 2004) on the full views refines it, over the interior both views still cover
+        and with the mean level difference removed at each step. NaN where the picture has no texture.
+        """
+        (hx, hy), _ = cv2.phaseCorrelate(self.half, later.half, _hann(self.half.shape))
+        px, py = 2.0 * hx, 2.0 * hy
+        height, width = self.view.shape
+        for _ in range(REFINE_STEPS):
+            margin = 2 + int(math.ceil(max(abs(px), abs(py))))
+            if 2 * margin + 8 > min(height, width):
+                return float("nan"), float("nan")
+            inner = (slice(margin, height - margin), slice(margin, width - margin))
+            a, b, c = self._hessian(margin, inner)
+            determinant = a * c - b * b
+            if not determinant > 1e-6 * a * c:
+                return float("nan"), float("nan")
+            warped = cv2.warpAffine(
+                later.view,
+                np.float32([[1, 0, px], [0, 1, py]]),
+                (width, height),
+                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                borderMode=cv2.BORDER_REPLICATE,
+            )
+            error = cv2.subtract(warped[inner], self.view[inner])
+            ex = cv2.sumElems(cv2.multiply(self.gx[inner], error))[0]
+            ey = cv2.sumElems(cv2.multiply(self.gy[inner], error))[0]
+            step_x, step_y = (c * ex - b * ey) / determinant, (a * ey - b * ex) / determinant
+            px, py = px - step_x, py - step_y
+            if abs(step_x) < REFINE_DONE_PX and abs(step_y) < REFINE_DONE_PX:
+                break
+        return float(px), float(py)
+
+    def _hessian(self, margin: int, inner: tuple[slice, slice]) -> tuple[float, float, float]:
+        """(sum gx², sum gx gy, sum gy²) over the interior ``margin`` px in from each edge."""
+        if margin not in self._hessians:
+            gx, gy = self.gx[inner], self.gy[inner]
+            self._hessians[margin] = tuple(
+                cv2.sumElems(cv2.multiply(p, q))[0] for p, q in ((gx, gx), (gx, gy), (gy, gy))
+            )
+        return self._hessians[margin]
+
+
+@functools.cache
+def _hann(shape: tuple[int, int]) -> np.ndarray:
+    return cv2.createHanningWindow(shape[::-1], cv2.CV_32F)
 
 
 def mean_difference(a: np.ndarray, b: np.ndarray) -> float:

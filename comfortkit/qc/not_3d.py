@@ -3,7 +3,11 @@
 Judged on every decoded frame from ``motion.py``'s signals (8-bit luma, 5x5-blurred small views):
 
 - identical: the eyes differ by less than IDENTICAL_LEVELS on average (grain and coding noise
-  leave about 1 level; any real disparity leaves several at the outlines);
+  leave about 1 level; real disparity usually leaves several at the outlines), and the matcher
+  found no depth there: a smooth picture with little texture (sky, water) can differ by less than
+  a level between real 3-D eyes, but its disparity is not zero. A frame counts as having depth
+  when the last analysed frame up to it (or the first, before any) had p1 or p99 beyond
+  DEPTH_PCT;
 - frozen: one eye changed by less than FROZEN_SHARE of what the other changed since the previous
   frame, while the other changed by more than MOVING_LEVELS (a still shot is not frozen);
 - black: one eye's brightest level is below BLACK_LEVEL while the other's is above 2x it.
@@ -16,14 +20,22 @@ import numpy as np
 IDENTICAL_LEVELS = 1.0
 FROZEN_SHARE = 0.1
 MOVING_LEVELS = 1.5
+DEPTH_PCT = 0.3
+"""|disparity| (%W) of the p1 or p99 past which a frame's eyes are not identical (identical eyes match at 0 but
+for sub-pixel noise)."""
 BLACK_LEVEL = 32.0
 """Brightest level of an eye counted as black (video black is 16 in limited range)."""
 
 
-def not_3d_frames(signals: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Per fed frame, boolean arrays ``identical``, ``frozen``, ``black`` and their union ``not_3d``."""
+def not_3d_frames(signals: dict[str, np.ndarray], depth: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+    """Per fed frame, boolean arrays ``identical``, ``frozen``, ``black`` and their union ``not_3d``; ``depth``:
+    (analysed frame indices, their largest |p1|, |p99| in %W), ascending."""
     with np.errstate(invalid="ignore"):
         identical = signals["eye_difference"] < IDENTICAL_LEVELS
+        if depth is not None and len(depth[0]):
+            analysed, extent_pct = depth
+            last = np.clip(np.searchsorted(analysed, signals["frames"], side="right") - 1, 0, len(analysed) - 1)
+            identical &= ~(extent_pct[last] > DEPTH_PCT)
         left, right = signals["change_left"], signals["change_right"]
         frozen = ((right < FROZEN_SHARE * left) & (left > MOVING_LEVELS)) | (
             (left < FROZEN_SHARE * right) & (right > MOVING_LEVELS)

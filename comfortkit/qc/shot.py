@@ -9,19 +9,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from comfortkit.frame_table import FrameTable
-from comfortkit.qc.eye_delay import eye_delay_frames
+from comfortkit.qc.eye_delay import EyeDelay, eye_delay
 from comfortkit.qc.eye_order import eye_order
 from comfortkit.qc.not_3d import not_3d_frames
 from comfortkit.shots import Shot
 
+MOTION = ("dx_left_px", "dx_right_px", "dy_left_px", "dy_right_px")
 NOT_3D_ORDER_SHARE = 0.5
 """In a shot mostly not 3-D (an eye identical, frozen or black) the eye order means nothing and is not judged."""
 
 
 @dataclass(frozen=True)
 class ShotQC:
-    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided; ``not_measured``:
-    reasons.
+    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided;
+    ``eye_delay_se_frames``: the delay's standard error (eye_delay.py); ``not_measured``: reasons.
     """
 
     shot: int
@@ -37,6 +38,7 @@ class ShotQC:
     eyes_swapped_confidence: float
     not_3d_share: float
     eye_delay_frames: float
+    eye_delay_se_frames: float
     not_measured: tuple[str, ...]
 
 
@@ -55,24 +57,25 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
         if not math.isfinite(pooled[name]):
             why = Counter(r for reason in frames.qc_reasons for r in reason.split("; ") if topic in r).most_common(1)
             missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
-    not_3d_share, delay = float("nan"), float("nan")
+    not_3d_share, delay = float("nan"), EyeDelay(float("nan"), float("nan"))
     if signals is not None:
         inside = (signals["frames"] >= shot.start_frame) & (signals["frames"] <= shot.end_frame)
         shot_signals = {k: v[inside] for k, v in signals.items()}
         first = shot_signals["frames"] == shot.start_frame  # motion across the cut is not this shot's
-        for name in ("dy_left_px", "dy_right_px", "change_left", "change_right"):
+        for name in (*MOTION, "change_left", "change_right"):
             shot_signals[name] = np.where(first, np.nan, shot_signals[name])
         if inside.any():
-            faults = not_3d_frames(shot_signals)
+            extent_pct = np.fmax(np.abs(frames.disp_p1_pct), np.abs(frames.disp_p99_pct))
+            faults = not_3d_frames(shot_signals, (np.asarray(frames.frame), extent_pct))
             not_3d_share = float(faults["not_3d"].mean())
-            for name in (
-                "dy_left_px",
-                "dy_right_px",
-            ):  # a frozen eye's frame (e.g. one a delay correction repeats) has no timing
+            for name in MOTION:  # a frozen eye's frame (e.g. one a delay correction repeats) has no timing
                 shot_signals[name] = np.where(faults["frozen"], np.nan, shot_signals[name])
-        delay, why = eye_delay_frames(shot_signals["dy_left_px"], shot_signals["dy_right_px"])
-        if why:
-            missing.append(f"eye delay: {why}")
+        delay = eye_delay(
+            np.stack([shot_signals["dx_left_px"], shot_signals["dy_left_px"]], axis=1),
+            np.stack([shot_signals["dx_right_px"], shot_signals["dy_right_px"]], axis=1),
+        )
+        if delay.reason:
+            missing.append(f"eye delay: {delay.reason}")
     if not_3d_share > NOT_3D_ORDER_SHARE:
         swapped, confidence, why = None, float("nan"), f"not judged in a shot {100 * not_3d_share:.0f} % not 3-D"
     else:
@@ -86,6 +89,7 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
         eyes_swapped=swapped,
         eyes_swapped_confidence=confidence,
         not_3d_share=not_3d_share,
-        eye_delay_frames=delay,
+        eye_delay_frames=delay.frames,
+        eye_delay_se_frames=delay.se_frames,
         not_measured=tuple(missing),
     )

@@ -11,6 +11,7 @@ import math
 from dataclasses import replace
 
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
+from comfortkit.qc.eye_delay import is_sure_beyond
 from comfortkit.qc.limits import FAIL_FACTOR, NOT_3D_FAIL_SHARE, QCLimits
 from comfortkit.qc.shot import ShotQC
 
@@ -53,9 +54,11 @@ def is_qc_reason(reason: str) -> bool:
     return any(phrase in reason for phrase in QC_PHRASES)
 
 
-def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
-    """``level: text`` reasons of a shot's QC measures (``not measured: …`` changes no verdict)."""
+def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> tuple[list[str], list[str]]:
+    """(``level: text`` reasons of a shot's QC measures, notes that change no verdict: ``not measured: …`` and
+    values too unsure to judge)."""
     reasons: list[str] = []
+    notes: list[str] = []
 
     def against(measure: str, value: float, excess: float, limit: float, unit: str, shown: str) -> None:
         """``excess`` (>= 0) is compared with ``limit``: warn past it, fail past FAIL_FACTOR x it."""
@@ -97,11 +100,16 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
             "",
             f"{ratio:.2f} (the {softer} eye softer by {1 - kept:.2f})",
         )
-    if math.isfinite(qc.eye_delay_frames) and abs(qc.eye_delay_frames) > limits.eye_delay_max_frames:
-        side = "right" if qc.eye_delay_frames > 0 else "left"
+    delay, delay_se, delay_limit = qc.eye_delay_frames, qc.eye_delay_se_frames, limits.eye_delay_max_frames
+    if is_sure_beyond(delay, delay_se, delay_limit):
+        side = "right" if delay > 0 else "left"
         reasons.append(
-            f"fail: eye delay {qc.eye_delay_frames:+.2f} frames ({side} eye late) beyond the limit "
-            f"{limits.eye_delay_max_frames:.2f} frames"
+            f"fail: eye delay {delay:+.2f} ± {delay_se:.2f} frames ({side} eye late) beyond the limit "
+            f"{delay_limit:.2f} frames"
+        )
+    elif math.isfinite(delay) and abs(delay) > delay_limit:
+        notes.append(
+            f"eye delay {delay:+.2f} ± {delay_se:.2f} frames: too close to the limit {delay_limit:.2f} frames to judge"
         )
     if qc.eyes_swapped:
         reasons.append(
@@ -112,23 +120,26 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> list[str]:
             f"fail: not 3-D in {100 * qc.not_3d_share:.0f} % of the frames (an eye identical, frozen or black; "
             f"limit {100 * NOT_3D_FAIL_SHARE:.0f} %)"
         )
-    reasons += [f"not measured: {text}" for text in qc.not_measured]
-    return reasons
+    notes += [f"not measured: {text}" for text in qc.not_measured]
+    return reasons, notes
 
 
 def with_qc(score: ShotScore, qc: ShotQC, limits: QCLimits, eye_height_px: int) -> ShotScore:
-    """``score`` with the QC reasons added and its verdict the worse of both."""
-    extra = qc_reasons(qc, limits, eye_height_px)
-    levels = [r.split(":", 1)[0] for r in extra if not r.startswith("not measured")]
-    return replace(score, verdict=worst_verdict([score.verdict, *levels]), reasons=score.reasons + tuple(extra))
+    """``score`` with the QC reasons and notes added and its verdict the worse of both."""
+    reasons, notes = qc_reasons(qc, limits, eye_height_px)
+    levels = [r.split(":", 1)[0] for r in reasons]
+    return replace(
+        score,
+        verdict=worst_verdict([score.verdict, *levels]),
+        reasons=score.reasons + tuple(reasons),
+        notes=score.notes + tuple(notes),
+    )
 
 
 def qc_terms(reasons) -> str:
     """The MovieLabs terms of the verdict-changing reasons, each once, joined with ';'."""
     terms: list[str] = []
     for reason in reasons:
-        if reason.startswith("not measured"):
-            continue
         term = next((t for phrase, t in TERM_OF_REASON if phrase in reason), "OTHER")
         if term not in terms:
             terms.append(term)

@@ -18,9 +18,7 @@ from comfortkit.report.figures import VERDICT_COLOURS, few_ticks, show_picture
 
 def qc_verdict(shot: ShotScore) -> str:
     """The worst verdict among a shot's QC reasons ('ok' when none warns or fails)."""
-    return worst_verdict(
-        r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r) and not r.startswith("not measured")
-    )
+    return worst_verdict(r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r))
 
 
 def draw_qc_strip(ax, analysis: Analysis) -> None:

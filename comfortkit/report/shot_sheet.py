@@ -11,6 +11,7 @@ report: benchmarks/results/film_speed.md).
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -34,15 +35,19 @@ from comfortkit.report.figures import (
 from comfortkit.report.qc_plots import QCPanel
 
 SHEET_AXES = (
-    (0.045, 0.12, 0.26, 0.62),
-    (0.35, 0.12, 0.27, 0.62),
-    (0.625, 0.12, 0.008, 0.62),
-    (0.755, 0.12, 0.235, 0.62),
+    (0.045, 0.1, 0.26, 0.54),
+    (0.35, 0.1, 0.27, 0.54),
+    (0.625, 0.1, 0.008, 0.54),
+    (0.755, 0.1, 0.235, 0.54),
 )
-"""Boxes of the depth panels (fractions of their 4.2 in band): histogram, worst frame, its colour bar, angle over
-time. Fixed rather than constrained layout, which took a third of a sheet's time."""
-DEPTH_HEIGHT_IN, QC_HEIGHT_IN, WIDTH_IN = 4.2, 3.4, 15.0
+"""Boxes of the depth panels (fractions of their 4.8 in band): histogram, worst frame, its colour bar, angle over
+time; above them the title and the reasons. Fixed rather than constrained layout, which took a third of a sheet's
+time."""
+DEPTH_HEIGHT_IN, QC_HEIGHT_IN, WIDTH_IN = 4.8, 3.4, 15.0
 """The sheet's size (in): the depth panels' band, the QC panel's below it, the width."""
+REASON_LINES, REASON_WRAP_CHARS, REASON_FONT_PT = 7, 190, 8.5
+"""Reasons under the title: at most 7 lines of at most 190 characters (about the sheet's width at 8.5 pt), then
+'+N more'."""
 SHEET_RC = {"text.hinting": "no_hinting"}
 """Matplotlib settings a sheet is drawn with: text unhinted, a fifth of a sheet's time less (its ~900 glyphs
 dominate), no change worth seeing at 110 dpi."""
@@ -62,7 +67,10 @@ class ShotSheet:
             )
             for left, bottom, width, box_h in SHEET_AXES
         )
-        self.reasons = self.figure.suptitle("", fontsize=7, x=0.01, y=0.99, ha="left", va="top")
+        self.title = self.figure.text(0.01, 0.995, "", fontsize=13, fontweight="bold", ha="left", va="top")
+        self.reasons = self.figure.text(
+            0.01, 1.0 - 0.33 / height, "", fontsize=REASON_FONT_PT, ha="left", va="top", linespacing=1.25
+        )
         self._build_histogram()
         self._build_worst_frame()
         self._build_angles()
@@ -88,7 +96,6 @@ class ShotSheet:
         ]
         ax.set_xlabel("disparity (%W)   + in front / − behind")
         ax.set_ylabel("pixels (%)")
-        self.hist_title = ax.set_title("", y=1.0)  # a given y: no title placement at each draw
 
     def _build_worst_frame(self) -> None:
         self.thumbnail = self.image_ax.imshow(np.zeros((2, 2, 3), np.uint8))
@@ -115,7 +122,12 @@ class ShotSheet:
         self._show_histogram(shot, frames)
         self._show_worst_frame(shot, frames)
         self._show_angles(shot, frames)
-        self.reasons.set_text("\n".join(shot.reasons) if shot.reasons else "within budget")
+        self.title.set_text(
+            f"Shot {shot.shot}: {shot.verdict.upper()}   {shot.start_s:.2f}–{shot.end_s:.2f} s, "
+            f"frames {shot.start_frame}–{shot.end_frame}"
+        )
+        self.title.set_color(VERDICT_COLOURS[shot.verdict])
+        self.reasons.set_text(reason_lines(shot.reasons))
         if self.qc is not None:
             self.qc.show(shot)
         with matplotlib.rc_context(SHEET_RC):
@@ -145,8 +157,6 @@ class ShotSheet:
             if shown:
                 line.set_xdata([value, value])
                 label.set_position((value, top * 0.95))
-        self.hist_title.set_text(f"Shot {shot.shot}: {shot.verdict.upper()}")
-        self.hist_title.set_color(VERDICT_COLOURS[shot.verdict])
 
     def _show_worst_frame(self, shot: ShotScore, frames) -> None:
         preview = self.analysis.cache.load_preview(shot.worst_frame)
@@ -179,3 +189,17 @@ class ShotSheet:
             fontsize=9,
             y=1.0,
         )
+
+
+def reason_lines(reasons: tuple[str, ...]) -> str:
+    """A sheet's reasons, each wrapped to REASON_WRAP_CHARS, at most REASON_LINES lines (the rest: '+N more')."""
+    if not reasons:
+        return "within budget"
+    lines: list[str] = []
+    for shown, reason in enumerate(reasons):
+        wrapped = textwrap.wrap(reason, REASON_WRAP_CHARS, subsequent_indent="    ")
+        if len(lines) + len(wrapped) > REASON_LINES - (shown < len(reasons) - 1):
+            lines.append(f"+{len(reasons) - shown} more (all in shots.csv and index.html)")
+            break
+        lines += wrapped
+    return "\n".join(lines)

@@ -1,0 +1,143 @@
+"""The QC validation matrix: detection, false alarms and errors of every between-the-eyes measure.
+
+    python benchmarks/qc_accuracy.py [--quick] [--size 640x360] [--out benchmarks/results]
+
+Renders shots with one known defect each (comfortkit/qc/validation.py: every stereo pair reachable,
+with ../shared/data/pairs beside the clone the Middlebury 2005 ones too, and three smooth pictures;
+six camera motions; each defect at half its limit, at it and at twice it; swapped, identical and
+frozen eyes; right-eye delays of 0.25-2 frames; clean shots of every scene x motion x bit rate;
+film grain; two H.264 qualities), analyses them at default settings (cuts given) and writes
+qc_accuracy.md (the tables) and qc_accuracy.csv (every shot: case, values, flags, notes) to --out.
+--quick: the small matrix of tests/test_qc_validation.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import platform
+import sys
+import tempfile
+import time
+from datetime import date
+from pathlib import Path
+
+from comfortkit.qc import validation
+
+SHARED_PAIRS = Path(__file__).resolve().parents[2] / "shared" / "data" / "pairs"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the small matrix only")
+    parser.add_argument("--size", default="640x360", help="eye width x height, px (default 640x360)")
+    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
+    args = parser.parse_args()
+    width, height = (int(v) for v in args.size.split("x"))
+    pairs = validation.scenes(SHARED_PAIRS if SHARED_PAIRS.is_dir() else None)
+    matrix = validation.small_matrix if args.quick else validation.full_matrix
+    cases = matrix(pairs)
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory() as folder:
+        results = validation.run_cases(
+            cases,
+            pairs,
+            Path(folder),
+            width,
+            height,
+            on_clip=lambda n, done, total: print(f"clip {n}: {done}/{total} shots", file=sys.stderr, flush=True),
+        )
+    seconds = time.perf_counter() - started
+    args.out.mkdir(parents=True, exist_ok=True)
+    name = "qc_accuracy_quick" if args.quick else "qc_accuracy"
+    write_shots(results, args.out / f"{name}.csv")
+    (args.out / f"{name}.md").write_text(report(results, pairs, width, height, seconds, args.quick))
+    print(f"wrote {args.out / name}.md and .csv ({len(results)} shots, {seconds:.0f} s)")
+
+
+def write_shots(results: list[validation.ShotResult], path: Path) -> None:
+    names = [m.name for m in validation.MEASURES]
+    with open(path, "w", newline="") as handle:
+        out = csv.writer(handle)
+        out.writerow(["scene", "motion", "defect", "magnitude_x_limit", "crf", *names, "flagged", "notes"])
+        for r in results:
+            c = r.case
+            values = [_cell(r.values.get(n, math.nan)) for n in names]
+            out.writerow(
+                [c.scene, c.motion, c.defect, c.magnitude, c.crf, *values, ";".join(r.flagged), "; ".join(r.notes)]
+            )
+
+
+def _cell(value: float) -> str:
+    return "" if not math.isfinite(value) else f"{value:.4f}"
+
+
+def report(results, pairs, width: int, height: int, seconds: float, quick: bool) -> str:
+    table = validation.summarise(results)
+    clean = sum(r.case.defect == "clean" for r in results)
+    lines = [
+        "# QC validation matrix" + (" (small)" if quick else ""),
+        "",
+        f"{date.today().isoformat()}, {platform.machine()} ({platform.processor() or 'cpu'}), "
+        f"`python benchmarks/qc_accuracy.py{' --quick' if quick else ''} --size {width}x{height}`: "
+        f"{len(results)} shots ({clean} clean) of {validation.SHOT_FRAMES} frames, {width}x{height} per eye, "
+        f"half-SBS H.264 at CRF {' and '.join(map(str, validation.CRFS))}, grain sigma {validation.GRAIN_SIGMA:g}, "
+        f"analysed at default settings (cuts given), in {seconds / 60:.1f} min.",
+        "",
+        f"Scenes ({len(pairs)}): {', '.join(pairs)}. Motions: {', '.join(validation.MOTIONS)}.",
+        "",
+        "A shot is *flagged* for a measure when one of its reasons (warn or fail) names it. Detection: flagged shots",
+        "among those with the defect at that multiple of its limit (the delay: 0.25, 0.5, 1 and 2 frames against",
+        'the 0.5-frame limit), of those where the measure was made ("not measured" ones apart, counted beside).',
+        "False alarms: flagged shots among the clean ones, and among shots with a defect that is not this",
+        "measure's. Error: |measured - true| where measured (swapped, identical and frozen shots apart); within:",
+        "the share inside the tolerance.",
+        "",
+        "| measure | false alarms, clean | false alarms, other defects | detection at 0.5x / 1x / 2x the limit "
+        "| not measured | median error | p95 error | within tolerance |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for measure in validation.MEASURES:
+        row = table[measure.name]
+        detection = (
+            " / ".join(f"{m:g}x: {rate}" for m, rate in row["detection"].items()) if measure.judged else "not judged"
+        )
+        error = (
+            (
+                row["not_measured"],
+                f"{row['error_median']:.3f}",
+                f"{row['error_p95']:.3f}",
+                f"{row['within_tolerance']} (±{row['tolerance']:g})",
+            )
+            if "tolerance" in row
+            else ("", "", "", "")
+        )
+        false_alarms = (row["false_alarms_clean"], row["false_alarms_other"]) if measure.judged else ("–", "–")
+        lines.append(
+            f"| {measure.name} | {false_alarms[0]} | {false_alarms[1]} | {detection} | "
+            + " | ".join(map(str, error))
+            + " |"
+        )
+    lines += [
+        "",
+        "## Not measured, by motion (value measures)",
+        "",
+        "| motion | " + " | ".join(m.name for m in validation.MEASURES if m.tolerance is not None) + " |",
+        "|---|" + "---|" * sum(m.tolerance is not None for m in validation.MEASURES),
+    ]
+    for motion in validation.MOTIONS:
+        shots = [
+            r for r in results if r.case.motion == motion and r.case.defect not in ("identical", "frozen", "swapped")
+        ]
+        cells = [
+            str(validation.Rate(sum(not math.isfinite(r.values[m.name]) for r in shots), len(shots)))
+            for m in validation.MEASURES
+            if m.tolerance is not None
+        ]
+        lines.append(f"| {motion} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    main()
