@@ -350,7 +350,7 @@ def still_frames(source: StereoSource, settings: AnalysisSettings) -> StillFrame
     photos (every photo is its own shot)."""
     if settings.sampling != "adaptive" or source.shot_starts is not None:
         return None
-    return StillFrames(source.eye_width_px)
+    return StillFrames(source.eye_width_px, frozenset(settings.cut_frames or ()))
 
 
 def _eye_views(

@@ -13,7 +13,8 @@ keyframe, on the small blurred luma views every frame already has (qc/motion.eye
 A held frame's depth statistics are the matched frame's, with its own frame number and time and
 ``measured_frame`` naming the frame measured (frames.csv); its QC measures likewise, without the eye-order votes,
 which are not counted twice. Decisions restart at every keyframe, where segments (segments.py) start, so a
-segmented analysis holds the same frames as one pass. ``sampling = "fixed"`` matches every due frame.
+segmented analysis holds the same frames as one pass, and at every cut given in advance (``--cuts``): a held
+frame never holds a frame of another shot there, even between two shots of one still view. ``sampling = "fixed"`` matches every due frame.
 """
 
 from __future__ import annotations
@@ -40,8 +41,10 @@ MAX_HELD = 3
 class StillFrames:
     """Fed every decoded frame's eye views in order; says which due frames can hold a matched frame's measures."""
 
-    def __init__(self, eye_width_px: int):
+    def __init__(self, eye_width_px: int, restarts: frozenset[int] = frozenset()):
+        """``restarts``: frames (beside keyframes) where decisions start afresh: the given cuts."""
         self.eye_width_px = eye_width_px
+        self.restarts = restarts
         self._reference: tuple[int, np.ndarray, np.ndarray, float] | None = None
         self._previous: tuple[int, np.ndarray, np.ndarray] | None = None
         self._held = 0
@@ -49,7 +52,7 @@ class StillFrames:
     def feed(self, index: int, left: np.ndarray, right: np.ndarray, keyframe: bool, due: bool) -> int | None:
         """The frame whose measures due frame ``index`` holds, or None when it must be matched (also when not
         ``due``); ``left``/``right``: its blurred 8-bit luma views as stored (qc.motion.eye_lumas)."""
-        if keyframe:
+        if keyframe or index in self.restarts:
             self._reference, self._held = None, 0
         previous, self._previous = self._previous, (index, left, right)
         if not due:

@@ -18,6 +18,10 @@ import numpy as np
 from comfortkit.disparity import Disparity
 
 MIN_PIXELS = 2000
+MIN_DETAIL_LEVELS = 3.0
+"""Least standard deviation (8-bit levels) of the Laplacian of the left view, blurred by sigma 1 px against grain, on
+the matched pixels, for a focus comparison: textured scenes at the 640 px matching width measure 4.7-9 (the shipped
+and Middlebury 2005 pairs, motorcycle), smooth sky, water and plaster 0.7-2.1 (qc/validation.py's scenes)."""
 COLOUR_SAMPLES = 2000
 """Luma and CIEDE2000 are taken on about this many matched pixels (evenly spaced), to bound their cost."""
 BT709_LUMA = np.array([0.2126, 0.7152, 0.0722])
@@ -70,10 +74,12 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
         colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)
     ]
     delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
+    sharpness = sharpness_ratio(left_rgb, right_rgb, disparity, matched)
     return ColourMatch(
         luma_ratio,
         delta_e,
-        sharpness_ratio(left_rgb, right_rgb, disparity, matched),
+        sharpness,
+        "" if np.isfinite(sharpness) else f"too little fine detail to judge focus (< {MIN_DETAIL_LEVELS} levels)",
         colour_fit=gain_offset_fit(left_linear, right_linear),
     )
 
@@ -102,15 +108,17 @@ def sharpness_ratio(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disp
     reports, would otherwise read as focus: a 0.8 linear gain alone gave 0.74-0.78, contrast-normalised 0.89-0.94).
 
     Each view's Laplacian is taken on the view itself; the right one is then looked up at the
-    matching pixels (nearest), so neither interpolation nor warp seams change it.
+    matching pixels (nearest), so neither interpolation nor warp seams change it. NaN where the left
+    view has too little fine detail for focus to show (MIN_DETAIL_LEVELS): a smooth sky or wall reads
+    about 1 whatever the focus, since only grain is left to sharpen or soften.
     """
     inner = cv2.erode(matched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     if inner.sum() < MIN_PIXELS:
         return float("nan")
-    left, right = (
-        cv2.merge([grey, cv2.Laplacian(grey, cv2.CV_32F)])
-        for grey in (cv2.cvtColor(v, cv2.COLOR_RGB2GRAY).astype(np.float32) for v in (left_rgb, right_rgb))
-    )
+    greys = [cv2.cvtColor(v, cv2.COLOR_RGB2GRAY).astype(np.float32) for v in (left_rgb, right_rgb)]
+    if float(cv2.Laplacian(cv2.GaussianBlur(greys[0], (0, 0), 1.0), cv2.CV_32F)[inner].std()) < MIN_DETAIL_LEVELS:
+        return float("nan")
+    left, right = (cv2.merge([grey, cv2.Laplacian(grey, cv2.CV_32F)]) for grey in greys)
     right, _ = warped_right(right, disparity, cv2.INTER_NEAREST)
     picture, focus = (float(right[..., c][inner].var() / max(1e-9, left[..., c][inner].var())) for c in (0, 1))
     return focus / max(1e-9, picture)

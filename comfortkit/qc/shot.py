@@ -21,17 +21,23 @@ NOT_3D_ORDER_SHARE = 0.5
 
 @dataclass(frozen=True)
 class ShotQC:
-    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided;
-    ``eye_delay_se_frames``: the delay's standard error (eye_delay.py); ``not_measured``: reasons.
+    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided; ``*_se_*``: the
+    standard errors of the medians (``median_se``) and of the delay (eye_delay.py), NaN where not known;
+    ``feature_matches``: the median inlier count of the geometry fits (geometry.py); ``not_measured``: reasons.
     """
 
     shot: int
     vertical_px: float
+    vertical_se_px: float
     vertical_p95_px: float
     roll_deg: float
+    roll_se_deg: float
     scale_pct: float
+    scale_se_pct: float
     keystone: float
+    feature_matches: float
     luma_ratio: float
+    luma_ratio_se: float
     colour_delta_e2000: float
     sharpness_ratio: float
     eyes_swapped: bool | None
@@ -43,6 +49,25 @@ class ShotQC:
 
 
 COLUMNS = [name for name in ShotQC.__dataclass_fields__ if name not in ("shot", "not_measured")]
+SE_COLUMNS = {
+    "vertical_px": "vertical_se_px",
+    "roll_deg": "roll_se_deg",
+    "scale_pct": "scale_se_pct",
+    "luma_ratio": "luma_ratio_se",
+}
+"""The pooled medians whose standard error is given, and its column."""
+MIN_SE_FRAMES = 3
+"""Fewer measured frames than this and a median's standard error is not known (NaN)."""
+
+
+def median_se(values: np.ndarray) -> float:
+    """Standard error of the median of a shot's per-frame values (matched frames, not held ones): sqrt(pi/2) x the
+    robust sigma (1.4826 MAD) / sqrt(n) (normal errors; Kenney & Keeping 1962); NaN for fewer than MIN_SE_FRAMES."""
+    values = values[np.isfinite(values)]
+    if len(values) < MIN_SE_FRAMES:
+        return float("nan")
+    mad = float(np.median(np.abs(values - np.median(values))))
+    return math.sqrt(math.pi / 2) * 1.4826 * mad / math.sqrt(len(values))
 
 
 def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | None) -> ShotQC:
@@ -53,8 +78,11 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     for group, name, topic in (
         ("geometry (vertical, roll, scale)", "vertical_px", "feature"),
         ("colour and focus", "luma_ratio", "pixels"),
+        ("focus", "sharpness_ratio", "detail"),
     ):
-        if not math.isfinite(pooled[name]):
+        if not math.isfinite(pooled[name]) and not (
+            name == "sharpness_ratio" and not math.isfinite(pooled["luma_ratio"])
+        ):
             why = Counter(r for reason in frames.qc_reasons for r in reason.split("; ") if topic in r).most_common(1)
             missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
     not_3d_share, delay = float("nan"), EyeDelay(float("nan"), float("nan"))
@@ -83,6 +111,10 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     if why:
         missing.append(f"eye order: {why}")
     shown = {name: pooled[name] for name in COLUMNS if name in pooled}
+    matched = frames.columns["feature_matches"][~frames.held() & np.isfinite(frames.vertical_px)]
+    shown["feature_matches"] = float(np.median(matched)) if len(matched) else float("nan")
+    for name, se in SE_COLUMNS.items():
+        shown[se] = median_se(frames.columns[name][~frames.held()])
     return ShotQC(
         shot.shot,
         **shown,

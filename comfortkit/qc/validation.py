@@ -260,7 +260,7 @@ def run_cases(
                 grain_sigma=GRAIN_SIGMA,
                 disocclusion="mirror",
             )
-            settings = AnalysisSettings(layout="hsbs", cut_frames=tuple(clip.cut_frames), cache_root=None)
+            settings = AnalysisSettings(layout="hsbs", cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
             analysis = analyze(clip.path, settings)
             for case, score, qc in zip(chunk, analysis.shots, analysis.qc_shots, strict=True):
                 results.append(_result(case, score, qc, eye_height_px))

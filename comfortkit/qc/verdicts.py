@@ -11,7 +11,7 @@ import math
 from dataclasses import replace
 
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
-from comfortkit.qc.eye_delay import is_sure_beyond
+from comfortkit.qc.eye_delay import SURE_Z, is_sure_beyond
 from comfortkit.qc.limits import FAIL_FACTOR, NOT_3D_FAIL_SHARE, QCLimits
 from comfortkit.qc.shot import ShotQC
 
@@ -60,19 +60,35 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> tuple[list[s
     reasons: list[str] = []
     notes: list[str] = []
 
-    def against(measure: str, value: float, excess: float, limit: float, unit: str, shown: str) -> None:
-        """``excess`` (>= 0) is compared with ``limit``: warn past it, fail past FAIL_FACTOR x it."""
+    def against(
+        measure: str, value: float, excess: float, limit: float, unit: str, shown: str, se: float = math.nan
+    ) -> None:
+        """``excess`` (>= 0) is compared with ``limit``: warn past it, fail past FAIL_FACTOR x it, each only when
+        past it by SURE_Z standard errors ``se`` (where known); closer than that, a note."""
         if not math.isfinite(value) or excess <= limit:
             return
-        level = "fail" if excess > FAIL_FACTOR * limit else "warn"
-        reasons.append(
-            f"{level}: {measure} {shown} {unit} beyond the limit {limit:.2f} {unit}".replace("  ", " ").rstrip()
-        )
+        margin = SURE_Z * se if math.isfinite(se) else 0.0
+        text = f"{measure} {shown} {unit}".replace("  ", " ").rstrip()
+        if excess - margin <= limit:
+            notes.append(f"{text} ± {se:.2f}: too close to the limit {limit:.2f} {unit} to judge".rstrip())
+            return
+        level = "fail" if excess - margin > FAIL_FACTOR * limit else "warn"
+        reasons.append(f"{level}: {text} beyond the limit {limit:.2f} {unit}".rstrip())
 
     vertical_limit = limits.vertical_limit_px(eye_height_px)
-    against("vertical offset", qc.vertical_px, abs(qc.vertical_px), vertical_limit, "px", f"{qc.vertical_px:+.2f}")
-    against("roll", qc.roll_deg, abs(qc.roll_deg), limits.roll_max_deg, "deg", f"{qc.roll_deg:+.2f}")
-    against("scale", qc.scale_pct, abs(qc.scale_pct), limits.scale_max_pct, "%", f"{qc.scale_pct:+.2f}")
+    against(
+        "vertical offset",
+        qc.vertical_px,
+        abs(qc.vertical_px),
+        vertical_limit,
+        "px",
+        f"{qc.vertical_px:+.2f}",
+        qc.vertical_se_px,
+    )
+    against("roll", qc.roll_deg, abs(qc.roll_deg), limits.roll_max_deg, "deg", f"{qc.roll_deg:+.2f}", qc.roll_se_deg)
+    against(
+        "scale", qc.scale_pct, abs(qc.scale_pct), limits.scale_max_pct, "%", f"{qc.scale_pct:+.2f}", qc.scale_se_pct
+    )
     against(
         "luma ratio",
         qc.luma_ratio,
@@ -80,6 +96,7 @@ def qc_reasons(qc: ShotQC, limits: QCLimits, eye_height_px: int) -> tuple[list[s
         limits.luma_ratio_tolerance,
         "",
         f"{qc.luma_ratio:.3f} (off by {abs(qc.luma_ratio - 1):.3f})",
+        qc.luma_ratio_se,
     )
     against(
         "colour difference CIEDE2000",
