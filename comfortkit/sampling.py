@@ -14,7 +14,8 @@ A held frame's depth statistics are the matched frame's, with its own frame numb
 ``measured_frame`` naming the frame measured (frames.csv); its QC measures likewise, without the eye-order votes,
 which are not counted twice. Decisions restart at every keyframe, where segments (segments.py) start, so a
 segmented analysis holds the same frames as one pass, and at every cut given in advance (``--cuts``): a held
-frame never holds a frame of another shot there, even between two shots of one still view. ``sampling = "fixed"`` matches every due frame.
+frame never holds a frame of another shot there, even between two shots of one still view. ``sampling = "fixed"``
+matches every due frame.
 """
 
 from __future__ import annotations

@@ -155,8 +155,13 @@ def test_columns_and_limits_reach_the_tables(qc_run, tmp_path):
         assert column in frames[0]
     row = csv_row(qc_run, "delay")
     assert float(row["eye_delay_frames"]) == pytest.approx(1.5, abs=0.25) and "OTHER" in row["qc_terms"]
-    for column in ("eyes_swapped", "eyes_swapped_confidence", "not_3d_share"):
+    assert 0 < float(row["eye_delay_se_frames"]) < 0.1
+    for column in ("eyes_swapped", "eyes_swapped_confidence", "not_3d_share", "vertical_se_px", "feature_matches"):
         assert column in row
+    for name in SHOTS:  # what changes no verdict is a note, never a reason
+        shot = csv_row(qc_run, name)
+        assert "not measured" not in shot["reasons"], name
+    assert "not measured: eye delay" in csv_row(qc_run, "geometry")["notes"], "a still shot has no delay to measure"
     # a tighter roll limit turns the geometry shot's 0.4 deg into a failure
     judged = analyze(
         result.source.info.path,
@@ -228,3 +233,31 @@ def test_limits_come_from_recipes_and_the_command_line(tmp_path):
     )
     assert result.returncode == 2 and "Unknown QC limit 'roll'" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "out" / "shots.csv").exists()
+
+
+def test_a_smooth_picture_with_depth_is_3d_though_its_eyes_differ_by_less_than_a_level(tmp_path):
+    """A sky gradient with faint clouds 10 px behind the screen: the blurred eye views differ by under a level (the
+    'identical' threshold), but the matcher measures its depth, so no frame is taken for 2-D."""
+    import cv2
+
+    from comfortkit.io.video import DecodeLog, open_stereo
+    from comfortkit.qc.motion import EyeSignals, eye_lumas
+    from comfortkit.qc.not_3d import IDENTICAL_LEVELS
+
+    height, width = 540, 960
+    rows = np.mgrid[0:height, 0:width][0].astype(np.float32) / height
+    clouds = cv2.GaussianBlur(np.random.default_rng(1).normal(0, 1, (height, width)).astype(np.float32), (0, 0), 12)
+    sky = np.stack([150 + 60 * rows, 180 + 40 * rows, 235 + 10 * rows], -1) + 3 * (clouds / clouds.std())[..., None]
+    pair = StereoPair("sky", np.clip(sky, 0, 255).astype(np.uint8), None, np.full((height, width), -10.0, np.float32))
+    clip = generate_clip(
+        tmp_path / "sky.mp4", [ShotSpec("sky", 12, 0.0)], EYE_W, EYE_H, pairs={"sky": pair}, grain_sigma=1.0
+    )
+    source = open_stereo(clip.path, layout="hsbs")
+    signals = EyeSignals(source.eye_width_px, source.eye_height_px)
+    for decoded in source.frames(DecodeLog()):
+        signals.feed(decoded.index, *eye_lumas(source, decoded))
+    assert np.median(signals.values["eye_difference"]) < IDENTICAL_LEVELS, "the case this test is about"
+    result = analyze(clip.path, AnalysisSettings(analysis_fps=6.0, cache_root=tmp_path / "cache", layout="hsbs"))
+    assert result.shots[0].disp_p50_pct == pytest.approx(-10.0 * EYE_W / 960 * 100 / EYE_W, abs=0.2), "depth measured"
+    assert result.qc_shots[0].not_3d_share == 0
+    assert not any("not 3-D" in r for r in result.shots[0].reasons)

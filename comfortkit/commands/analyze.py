@@ -226,6 +226,12 @@ def _analyze_title(
     for shot in result.shots:
         for reason in shot.reasons:
             listing.print(f"  shot {shot.shot}: {escape(reason)}", highlight=False)
+    noted = sum(bool(shot.notes) for shot in result.shots)
+    if noted:
+        console.print(
+            f"{noted} of the {len(result.shots)} shots have notes (measures not made, or too unsure to judge; "
+            "no verdict rests on them): shots.csv notes, report/index.html"
+        )
     held = int(result.frames.held().sum())
     if held:
         console.print(

@@ -1,0 +1,73 @@
+"""Eye delay on 1080p half-SBS under a pan and a tilt, where decimated luma views used to alias (a pan of 3 stored px
+a frame flipped the sampling phase every frame and read clean shots as ±0.9 frames late), and its "not measured"."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from comfortkit.io.pairs import motorcycle
+from comfortkit.io.video import DecodeLog, open_stereo
+from comfortkit.qc.eye_delay import MAX_SE_FRAMES, eye_delay
+from comfortkit.qc.motion import EyeSignals, eye_lumas, signals_from_record
+from comfortkit.synth import EyeDefects, Pan, ShotSpec, generate_clip
+
+FRAMES = 32
+PAN_AND_TILT = Pan(horizontal_px_per_frame=6.0, vertical_px=6.0, period_frames=24.0)
+SHIFT_PX = 100.0
+"""Δ putting about half of the scene behind the screen (motorcycle at 1920 px spans about 40-260 px)."""
+SHOTS = {
+    "clean": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT),
+    "vertical +10 px": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(vertical_px=10.0)),
+    "vertical -6 px": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(vertical_px=-6.0)),
+    "late": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(delay_frames=1.0)),
+    "steady pan": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=Pan(6.0, 0.0, 24.0)),
+}
+
+
+@pytest.fixture(scope="module")
+def delays(tmp_path_factory):
+    pairs = {"motorcycle": motorcycle()}
+    clip = generate_clip(
+        tmp_path_factory.mktemp("delay") / "pan_tilt_1080p_hsbs.mp4",
+        list(SHOTS.values()),
+        eye_width_px=1920,
+        eye_height_px=1080,
+        pairs=pairs,
+        grain_sigma=2.0,
+    )
+    source = open_stereo(clip.path, layout="hsbs")
+    signals = EyeSignals(source.eye_width_px, source.eye_height_px)
+    for decoded in source.frames(DecodeLog()):
+        signals.feed(decoded.index, *eye_lumas(source, decoded))
+    series = signals_from_record(signals.record())
+    out = {}
+    for n, name in enumerate(SHOTS):
+        inside = slice(n * FRAMES + 1, (n + 1) * FRAMES)  # the motion across a cut is not the shot's
+        motion = {
+            side: np.stack([series[f"dx_{side}_px"][inside], series[f"dy_{side}_px"][inside]], 1)
+            for side in ("left", "right")
+        }
+        apart = np.sqrt(np.nanmean((motion["right"] - motion["left"]) ** 2))  # px/frame, the eyes' motions apart
+        out[name] = eye_delay(motion["left"], motion["right"]), float(apart)
+    return out
+
+
+@pytest.mark.parametrize("name", ["clean", "vertical +10 px", "vertical -6 px"])
+def test_eyes_in_sync_read_in_sync(delays, name):
+    delay, apart_px = delays[name]
+    assert apart_px < 0.04, "one camera moves both eyes alike: their measured motions agree to hundredths of a px"
+    assert abs(delay.frames) < 0.1 and delay.se_frames < MAX_SE_FRAMES, delay
+
+
+def test_a_late_eye_reads_its_delay_with_a_standard_error_that_covers_it(delays):
+    delay, _ = delays["late"]
+    assert delay.frames == pytest.approx(1.0, abs=0.1)
+    assert delay.se_frames < 0.05
+
+
+def test_a_steady_pan_shows_no_delay_and_says_so(delays):
+    delay, _ = delays["steady pan"]
+    assert math.isnan(delay.frames) and "changes too little" in delay.reason
