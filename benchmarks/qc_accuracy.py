@@ -31,12 +31,15 @@ SHARED_PAIRS = Path(__file__).resolve().parents[2] / "shared" / "data" / "pairs"
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the small matrix only")
+    parser.add_argument("--timing", action="store_true", help="the eye-delay matrix only (pan + tilt, every scene)")
     parser.add_argument("--size", default="640x360", help="eye width x height, px (default 640x360)")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
     pairs = validation.scenes(SHARED_PAIRS if SHARED_PAIRS.is_dir() else None)
-    matrix = validation.small_matrix if args.quick else validation.full_matrix
+    matrix = (
+        validation.small_matrix if args.quick else validation.timing_matrix if args.timing else validation.full_matrix
+    )
     cases = matrix(pairs)
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as folder:
@@ -50,9 +53,10 @@ def main() -> None:
         )
     seconds = time.perf_counter() - started
     args.out.mkdir(parents=True, exist_ok=True)
-    name = "qc_accuracy_quick" if args.quick else "qc_accuracy"
+    name = "qc_accuracy" + ("_quick" if args.quick else f"_timing_{width}x{height}" if args.timing else "")
     write_shots(results, args.out / f"{name}.csv")
-    (args.out / f"{name}.md").write_text(report(results, pairs, width, height, seconds, args.quick))
+    flag = " --quick" if args.quick else " --timing" if args.timing else ""
+    (args.out / f"{name}.md").write_text(report(results, pairs, width, height, seconds, flag))
     print(f"wrote {args.out / name}.md and .csv ({len(results)} shots, {seconds:.0f} s)")
 
 
@@ -73,14 +77,14 @@ def _cell(value: float) -> str:
     return "" if not math.isfinite(value) else f"{value:.4f}"
 
 
-def report(results, pairs, width: int, height: int, seconds: float, quick: bool) -> str:
+def report(results, pairs, width: int, height: int, seconds: float, flag: str) -> str:
     table = validation.summarise(results)
     clean = sum(r.case.defect == "clean" for r in results)
     lines = [
-        "# QC validation matrix" + (" (small)" if quick else ""),
+        "# QC validation matrix" + {" --quick": " (small)", " --timing": " (eye delay under pan + tilt)"}.get(flag, ""),
         "",
         f"{date.today().isoformat()}, {platform.machine()} ({platform.processor() or 'cpu'}), "
-        f"`python benchmarks/qc_accuracy.py{' --quick' if quick else ''} --size {width}x{height}`: "
+        f"`python benchmarks/qc_accuracy.py{flag} --size {width}x{height}`: "
         f"{len(results)} shots ({clean} clean) of {validation.SHOT_FRAMES} frames, {width}x{height} per eye, "
         f"half-SBS H.264 at CRF {' and '.join(map(str, validation.CRFS))}, grain sigma {validation.GRAIN_SIGMA:g}, "
         f"analysed at default settings (cuts given), in {seconds / 60:.1f} min.",

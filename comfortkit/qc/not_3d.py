@@ -9,7 +9,9 @@ Judged on every decoded frame from ``motion.py``'s signals (8-bit luma, 5x5-blur
   when the last analysed frame up to it (or the first, before any) had p1 or p99 beyond
   DEPTH_PCT;
 - frozen: one eye changed by less than FROZEN_SHARE of what the other changed since the previous
-  frame, while the other changed by more than MOVING_LEVELS (a still shot is not frozen);
+  frame, while the other changed by more than MOVING_LEVELS (a still shot is not frozen); or one
+  eye's picture did not move (under FROZEN_MOTION_PX) while the other's moved by more than
+  MOVING_PX (a slow camera move changes each frame by less than a level, but it moves the picture);
 - black: one eye's brightest level is below BLACK_LEVEL while the other's is above 2x it.
 """
 
@@ -20,6 +22,9 @@ import numpy as np
 IDENTICAL_LEVELS = 1.0
 FROZEN_SHARE = 0.1
 MOVING_LEVELS = 1.5
+FROZEN_MOTION_PX, MOVING_PX = 0.03, 0.2
+"""px a frame at the eye size: an eye view that repeats measures 0 ± 0.01 px of motion (motion.py), a camera that
+moves at all some tenths of a pixel."""
 DEPTH_PCT = 0.3
 """|disparity| (%W) of the p1 or p99 past which a frame's eyes are not identical (identical eyes match at 0 but
 for sub-pixel noise)."""
@@ -39,6 +44,10 @@ def not_3d_frames(signals: dict[str, np.ndarray], depth: tuple[np.ndarray, np.nd
         left, right = signals["change_left"], signals["change_right"]
         frozen = ((right < FROZEN_SHARE * left) & (left > MOVING_LEVELS)) | (
             (left < FROZEN_SHARE * right) & (right > MOVING_LEVELS)
+        )
+        moved = {side: np.hypot(signals[f"dx_{side}_px"], signals[f"dy_{side}_px"]) for side in ("left", "right")}
+        frozen |= ((moved["right"] < FROZEN_MOTION_PX) & (moved["left"] > MOVING_PX)) | (
+            (moved["left"] < FROZEN_MOTION_PX) & (moved["right"] > MOVING_PX)
         )
         peak_left, peak_right = signals["peak_left"], signals["peak_right"]
         black = ((peak_right < BLACK_LEVEL) & (peak_left > 2 * BLACK_LEVEL)) | (

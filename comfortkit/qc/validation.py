@@ -184,7 +184,7 @@ def full_matrix(scene_names: Iterable[str]) -> list[Case]:
     variants += [(d, 2.0) for d in BINARY_DEFECTS] + [("delay", m) for m in DELAY_FRAMES]
     for v, (defect, magnitude) in enumerate(variants):
         for i, scene in enumerate(scene_names):
-            motion = _delay_motion(v + i) if defect == "delay" else MOTIONS[(v + i) % len(MOTIONS)]
+            motion = _moving(v + i) if defect in ("delay", "frozen") else MOTIONS[(v + i) % len(MOTIONS)]
             cases.append(Case(scene, motion, defect, magnitude, CRFS[(v + i) % len(CRFS)]))
     return cases
 
@@ -197,14 +197,25 @@ def small_matrix(scene_names: Iterable[str]) -> list[Case]:
         cases.append(Case(scene, MOTIONS[i % len(MOTIONS)], "clean", 0.0, CRFS[i % 2]))
         defect = defects[i % len(defects)]
         magnitude = 4.0 if defect == "delay" else 2.0
-        motion = _delay_motion(i) if defect == "delay" else MOTIONS[(i + 3) % len(MOTIONS)]
+        motion = _moving(i) if defect in ("delay", "frozen") else MOTIONS[(i + 3) % len(MOTIONS)]
         cases.append(Case(scene, motion, defect, magnitude, CRFS[(i + 1) % 2]))
     return cases
 
 
-def _delay_motion(i: int) -> str:
-    """A delay is shown only by motion that changes speed (tilt, pan+tilt, hand-held); the matrix puts it there and
-    counts separately how often it is not measured elsewhere."""
+def timing_matrix(scene_names: Iterable[str]) -> list[Case]:
+    """The eye-delay check under the camera of a moving shot (pan + tilt) on every scene: clean, a vertical offset and
+    swapped eyes at twice their limits (where a false delay showed before), and each delay; bit rates turning."""
+    variants = [("clean", 0.0), ("vertical", 2.0), ("swapped", 2.0)] + [("delay", m) for m in DELAY_FRAMES]
+    return [
+        Case(scene, "pan+tilt", defect, magnitude, CRFS[(i + k) % len(CRFS)])
+        for i, scene in enumerate(scene_names)
+        for k, (defect, magnitude) in enumerate(variants)
+    ]
+
+
+def _moving(i: int) -> str:
+    """A delay shows only where the motion changes speed, a frozen eye only where the camera moves (a still
+    camera's frozen eye is still a good picture): the matrix puts them under tilt, pan + tilt or a hand-held shake."""
     return ("tilt", "pan+tilt", "handheld")[i % 3]
 
 
@@ -243,7 +254,7 @@ def run_cases(
                 ShotSpec(
                     c.scene,
                     frames,
-                    0.0 if c.scene in SMOOTH_SCENES else _zero_parallax_shift(pairs[c.scene], eye_width_px),
+                    0.0 if c.scene in SMOOTH_SCENES else zero_parallax_shift(pairs[c.scene], eye_width_px),
                     pan=camera(c.motion, eye_width_px, eye_height_px, seed=start + k),
                     defects=c.defects(eye_width_px, eye_height_px),
                 )
@@ -263,20 +274,20 @@ def run_cases(
             settings = AnalysisSettings(layout="hsbs", cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
             analysis = analyze(clip.path, settings)
             for case, score, qc in zip(chunk, analysis.shots, analysis.qc_shots, strict=True):
-                results.append(_result(case, score, qc, eye_height_px))
+                results.append(shot_result(case, score, qc, eye_height_px))
             if on_clip:
                 on_clip(clip_number, len(results), len(cases))
     return results
 
 
-def _zero_parallax_shift(pair: StereoPair, eye_width_px: int) -> float:
+def zero_parallax_shift(pair: StereoPair, eye_width_px: int) -> float:
     """The ZDP shift (px at the eye width) that puts the pair's median disparity at the screen, as a
     stereographer would: content on both sides of the screen."""
     finite = pair.disparity_px[np.isfinite(pair.disparity_px)]
     return float(np.median(finite)) * eye_width_px / pair.width_px
 
 
-def _result(case: Case, score, qc, eye_height_px: int) -> ShotResult:
+def shot_result(case: Case, score, qc, eye_height_px: int) -> ShotResult:
     values = {m.name: float(getattr(qc, m.value)) for m in MEASURES if m.value}
     values["swapped"] = math.nan if qc.eyes_swapped is None else float(qc.eyes_swapped)
     flagged = tuple(
