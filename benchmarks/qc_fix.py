@@ -92,7 +92,15 @@ def main() -> None:
     print(f"wrote {args.out / 'qc_fix.md'} ({len(rows)} shots, {seconds:.0f} s)")
 
 
-MEASURE_OF = {"vertical": "vertical", "roll": "roll", "scale": "scale", "gain": "luma", "delay": "delay"}
+MEASURE_OF = {
+    "clean": "delay",
+    "vertical": "vertical",
+    "roll": "roll",
+    "scale": "scale",
+    "gain": "luma",
+    "delay": "delay",
+}
+"""The value shown per defect (a clean shot: its delay, which must stay unshifted)."""
 
 
 def _row(case, b_score, b_qc, plan, a_score, a_qc, height) -> dict:

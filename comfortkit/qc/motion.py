@@ -23,9 +23,11 @@ THUMBNAIL_WIDTH_PX = 160
 BLUR_PX = 5
 """Box blur of the luma views (px of the view), against film grain."""
 PROFILE_ROW_STEP = 2
-"""Row profiles keep every 2nd luma row (sub-sampled columns are averaged away)."""
+"""The views average each 2 luma rows (and as many columns as bring them to THUMBNAIL_WIDTH_PX): area averaging, as
+nearest-pixel decimation aliases under a pan (3 stored px a frame against every 6th column flips the sampled phase
+every frame, which read in-sync eyes as a frame apart)."""
 MAX_MOTION_ROWS = 24
-"""Largest vertical motion between two frames that is looked for, in profile rows."""
+"""Largest shift between two profiles that ``profile_shift`` looks for, in profile rows."""
 REFINE_STEPS = 6
 """Most Lucas-Kanade steps of a frame's translation; it stops sooner once a step is below REFINE_DONE_PX."""
 REFINE_DONE_PX = 0.01
@@ -59,7 +61,7 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         plane = frame.planes[0]
         luma = np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
         step = max(1, frame.width // width)
-        size = (plane.width // step, plane.height // PROFILE_ROW_STEP)  # every step-th column, every 2nd row
+        size = (plane.width // step, plane.height // PROFILE_ROW_STEP)  # each step x 2 block averaged: no aliasing
         cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
         return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
@@ -123,8 +125,8 @@ class MotionTemplate:
 
         Phase correlation of the half-size views (Hann-windowed, so content entering at the edges weighs
         little) gives the shift to about a pixel; inverse-compositional Lucas-Kanade for a translation
-        (Baker & Matthews 2004) on the full views refines it, over the interior both views still cover
-        and with the mean level difference removed at each step. NaN where the picture has no texture.
+        (Baker & Matthews 2004) on the full views refines it, over the interior both views still cover.
+        NaN where the picture has no texture in some direction.
         """
         (hx, hy), _ = cv2.phaseCorrelate(self.half, later.half, _hann(self.half.shape))
         px, py = 2.0 * hx, 2.0 * hy
