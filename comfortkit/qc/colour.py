@@ -1,4 +1,4 @@
-"""Brightness, colour and focus of the right eye relative to the left, over matched pixels.
+"""Brightness and colour of the right eye relative to the left, over matched pixels (focus: focus.py).
 
 The right view is warped onto the left with the disparity map (``x_R = x_L - d``); only pixels the
 matcher marked valid, inside the right view and not clipped (8-bit levels 5..250 in both eyes)
@@ -18,10 +18,6 @@ import numpy as np
 from comfortkit.disparity import Disparity
 
 MIN_PIXELS = 2000
-MIN_DETAIL_LEVELS = 3.0
-"""Least standard deviation (8-bit levels) of the Laplacian of the left view, blurred by sigma 1 px against grain, on
-the matched pixels, for a focus comparison: textured scenes at the 640 px matching width measure 4.7-9 (the shipped
-and Middlebury 2005 pairs, motorcycle), smooth sky, water and plaster 0.7-2.1 (qc/validation.py's scenes)."""
 COLOUR_SAMPLES = 2000
 """Luma and CIEDE2000 are taken on about this many matched pixels (evenly spaced), to bound their cost."""
 BT709_LUMA = np.array([0.2126, 0.7152, 0.0722])
@@ -31,13 +27,13 @@ BT709_LUMA = np.array([0.2126, 0.7152, 0.0722])
 @dataclass(frozen=True)
 class ColourMatch:
     """``luma_ratio``: mean relative luminance (linear light) right / left; ``colour_delta_e2000``:
-    median CIEDE2000 (CIE 142-2001) between matched pixels; ``sharpness_ratio``: contrast-normalised
-    variance of the Laplacian right / left on the matched pixels (< 1: right softer)."""
+    median CIEDE2000 (CIE 142-2001) between matched pixels."""
 
     luma_ratio: float
     colour_delta_e2000: float
-    sharpness_ratio: float
     reason: str = ""
+    matched: np.ndarray | None = None
+    """The pixels compared (bool, the views' size): focus.py compares them too."""
     colour_fit: tuple[float, ...] = ()
     """Orthogonal-regression fit, per channel in linear light, of the left eye from the right on the matched
     pixels: ``left = gain * right + offset``; (gain R, G, B, offset R, G, B), empty when not measured.
@@ -56,7 +52,7 @@ def warped_right(
 
 
 def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity) -> ColourMatch:
-    """Luma ratio, median CIEDE2000 and sharpness ratio of the matched pixels (colour on an even sample of them)."""
+    """Luma ratio and median CIEDE2000 of the matched pixels (on an even sample of them)."""
     import colour
 
     warped, valid = warped_right(right_rgb, disparity)
@@ -65,7 +61,7 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
     count = int(matched.sum())
     if count < MIN_PIXELS:
         nan = float("nan")
-        return ColourMatch(nan, nan, nan, f"too few matched pixels for colour ({count} < {MIN_PIXELS})")
+        return ColourMatch(nan, nan, f"too few matched pixels for colour ({count} < {MIN_PIXELS})")
     sample = np.flatnonzero(matched)[:: max(1, count // COLOUR_SAMPLES)]
     left_linear = colour.models.eotf_sRGB(left_rgb.reshape(-1, 3)[sample] / 255.0)
     right_linear = colour.models.eotf_sRGB(warped.reshape(-1, 3)[sample] / 255.0)
@@ -74,14 +70,7 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
         colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)
     ]
     delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
-    sharpness = sharpness_ratio(left_rgb, right_rgb, disparity, matched)
-    return ColourMatch(
-        luma_ratio,
-        delta_e,
-        sharpness,
-        "" if np.isfinite(sharpness) else f"too little fine detail to judge focus (< {MIN_DETAIL_LEVELS} levels)",
-        colour_fit=gain_offset_fit(left_linear, right_linear),
-    )
+    return ColourMatch(luma_ratio, delta_e, colour_fit=gain_offset_fit(left_linear, right_linear), matched=matched)
 
 
 def gain_offset_fit(left_linear: np.ndarray, right_linear: np.ndarray) -> tuple[float, ...]:
@@ -100,25 +89,3 @@ def gain_offset_fit(left_linear: np.ndarray, right_linear: np.ndarray) -> tuple[
         gains.append(gain)
         offsets.append(float(y.mean() - gain * x.mean()))
     return tuple(gains + offsets)
-
-
-def sharpness_ratio(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity, matched: np.ndarray) -> float:
-    """Variance of the Laplacian (Pech-Pacheco et al. 2000) of the right eye / the left, on ``matched``, each
-    relative to its eye's picture variance there (a brightness or contrast mismatch, which ``luma_ratio``
-    reports, would otherwise read as focus: a 0.8 linear gain alone gave 0.74-0.78, contrast-normalised 0.89-0.94).
-
-    Each view's Laplacian is taken on the view itself; the right one is then looked up at the
-    matching pixels (nearest), so neither interpolation nor warp seams change it. NaN where the left
-    view has too little fine detail for focus to show (MIN_DETAIL_LEVELS): a smooth sky or wall reads
-    about 1 whatever the focus, since only grain is left to sharpen or soften.
-    """
-    inner = cv2.erode(matched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-    if inner.sum() < MIN_PIXELS:
-        return float("nan")
-    greys = [cv2.cvtColor(v, cv2.COLOR_RGB2GRAY).astype(np.float32) for v in (left_rgb, right_rgb)]
-    if float(cv2.Laplacian(cv2.GaussianBlur(greys[0], (0, 0), 1.0), cv2.CV_32F)[inner].std()) < MIN_DETAIL_LEVELS:
-        return float("nan")
-    left, right = (cv2.merge([grey, cv2.Laplacian(grey, cv2.CV_32F)]) for grey in greys)
-    right, _ = warped_right(right, disparity, cv2.INTER_NEAREST)
-    picture, focus = (float(right[..., c][inner].var() / max(1e-9, left[..., c][inner].var())) for c in (0, 1))
-    return focus / max(1e-9, picture)

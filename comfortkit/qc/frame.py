@@ -10,6 +10,7 @@ import numpy as np
 from comfortkit.disparity import Disparity
 from comfortkit.qc.colour import measure_colour
 from comfortkit.qc.eye_order import order_votes
+from comfortkit.qc.focus import sharpness_ratio
 from comfortkit.qc.geometry import measure_geometry
 from comfortkit.statistics import record_class
 
@@ -32,9 +33,15 @@ def frame_qc(
 ) -> FrameQC:
     """Geometry from features, colour and focus over matched pixels, eye-order votes; views at the matching width."""
     geometry = measure_geometry(left_rgb, right_rgb, eye_height_px)
-    colour = measure_colour(*colour_views(left_rgb, right_rgb, disparity))
+    views = colour_views(left_rgb, right_rgb, disparity)
+    colour = measure_colour(*views)
+    sharpness, focus_reason = (
+        sharpness_ratio(*views, colour.matched, geometry.vertical_px, eye_height_px)
+        if colour.matched is not None
+        else (float("nan"), "")
+    )
     votes = order_votes(left_rgb, disparity)
-    reason = "; ".join(r for r in (geometry.reason, colour.reason) if r)
+    reason = "; ".join(r for r in (geometry.reason, colour.reason, focus_reason) if r)
     return FrameQC(
         frame=frame,
         vertical_px=geometry.vertical_px,
@@ -44,7 +51,7 @@ def frame_qc(
         keystone=geometry.keystone,
         luma_ratio=colour.luma_ratio,
         colour_delta_e2000=colour.colour_delta_e2000,
-        sharpness_ratio=colour.sharpness_ratio,
+        sharpness_ratio=sharpness,
         feature_matches=geometry.inliers,
         order_votes_in=votes[0],
         order_votes_swapped=votes[1],

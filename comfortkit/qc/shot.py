@@ -78,7 +78,7 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     for group, name, topic in (
         ("geometry (vertical, roll, scale)", "vertical_px", "feature"),
         ("colour and focus", "luma_ratio", "pixels"),
-        ("focus", "sharpness_ratio", "detail"),
+        ("focus", "sharpness_ratio", "focus"),
     ):
         if not math.isfinite(pooled[name]) and not (
             name == "sharpness_ratio" and not math.isfinite(pooled["luma_ratio"])
