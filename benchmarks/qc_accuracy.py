@@ -140,6 +140,21 @@ def report(results, pairs, width: int, height: int, seconds: float, flag: str) -
             if m.tolerance is not None
         ]
         lines.append(f"| {motion} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Not measured, by H.264 quality (value measures)",
+        "",
+        "| CRF | " + " | ".join(m.name for m in validation.MEASURES if m.tolerance is not None) + " |",
+        "|---|" + "---|" * sum(m.tolerance is not None for m in validation.MEASURES),
+    ]
+    for crf in validation.CRFS:
+        shots = [r for r in results if r.case.crf == crf and r.case.defect not in ("identical", "frozen", "swapped")]
+        cells = [
+            str(validation.Rate(sum(not math.isfinite(r.values[m.name]) for r in shots), len(shots)))
+            for m in validation.MEASURES
+            if m.tolerance is not None
+        ]
+        lines.append(f"| {crf} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

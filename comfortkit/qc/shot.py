@@ -96,8 +96,8 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
             extent_pct = np.fmax(np.abs(frames.disp_p1_pct), np.abs(frames.disp_p99_pct))
             faults = not_3d_frames(shot_signals, (np.asarray(frames.frame), extent_pct))
             not_3d_share = float(faults["not_3d"].mean())
-            for name in MOTION:  # a frozen eye's frame (e.g. one a delay correction repeats) has no timing
-                shot_signals[name] = np.where(faults["frozen"], np.nan, shot_signals[name])
+            for name in MOTION:  # a still eye's frame (e.g. one a delay correction repeats) has no timing
+                shot_signals[name] = np.where(faults["still"], np.nan, shot_signals[name])
         delay = eye_delay(
             np.stack([shot_signals["dx_left_px"], shot_signals["dy_left_px"]], axis=1),
             np.stack([shot_signals["dx_right_px"], shot_signals["dy_right_px"]], axis=1),
