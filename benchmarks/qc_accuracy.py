@@ -2,7 +2,7 @@
 
     python benchmarks/qc_accuracy.py [--quick] [--size 640x360] [--out benchmarks/results]
 
-Renders shots with one known defect each (comfortkit/qc/validation.py: every stereo pair reachable,
+Renders shots with one known defect each (comfortkit/validation.py: every stereo pair reachable,
 with ../shared/data/pairs beside the clone the Middlebury 2005 ones too, and three smooth pictures;
 six camera motions; each defect at half its limit, at it and at twice it; swapped, identical and
 frozen eyes; right-eye delays of 0.25-2 frames; clean shots of every scene x motion x bit rate;
@@ -23,7 +23,7 @@ import time
 from datetime import date
 from pathlib import Path
 
-from comfortkit.qc import validation
+from comfortkit import validation
 
 SHARED_PAIRS = Path(__file__).resolve().parents[2] / "shared" / "data" / "pairs"
 

@@ -2,7 +2,7 @@
 
     python benchmarks/qc_fix.py [--size 960x540] [--out benchmarks/results]
 
-Shots (comfortkit/qc/validation.py) of four textured scenes under the issue's camera (pan 6 px a
+Shots (comfortkit/validation.py) of four textured scenes under the issue's camera (pan 6 px a
 frame and a 6 px sine tilt of 24 frames at 1080p, scaled to --size), each clean or with one defect
 at twice its limit (vertical, roll, scale, gain, swapped eyes, a 2-frame delay), are rendered into
 one clip, repositioned with the qc-fix recipe as a user would (the CLI, cuts given) and the output
@@ -24,8 +24,8 @@ import time
 from datetime import date
 from pathlib import Path
 
+from comfortkit import validation
 from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.qc import validation
 from comfortkit.synth import ShotSpec, generate_clip
 
 SCENES = ("teddy", "motorcycle", "venus", "tsukuba")

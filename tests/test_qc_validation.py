@@ -1,4 +1,4 @@
-"""The small QC validation matrix (comfortkit/qc/validation.py): every scene reachable, clean and with one defect at
+"""The small QC validation matrix (comfortkit/validation.py): every scene reachable, clean and with one defect at
 twice its limit, motions turning; no false alarm of any measure, every defect found where its measure is made."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from comfortkit.qc import validation
+from comfortkit import validation
 from tests.conftest import SHARED_DATA
 
 EYE_W, EYE_H, FRAMES = 480, 272, 36

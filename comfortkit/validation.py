@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from comfortkit.io.pairs import SHARED_PAIRS, StereoPair, load_shared_pair, motorcycle
+from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.qc.limits import QCLimits
 from comfortkit.synth import EyeDefects, Pan, ShotSpec, generate_clip, shipped_pair
 
@@ -242,8 +243,6 @@ def run_cases(
 ) -> list[ShotResult]:
     """Render the cases as clips (by bit rate, ``shots_per_clip`` shots each, cuts given), analyse each at default
     settings and read every shot's QC."""
-    from comfortkit.pipeline import AnalysisSettings, analyze
-
     results: list[ShotResult] = []
     by_crf = {crf: [c for c in cases if c.crf == crf] for crf in CRFS}
     clip_number = 0
@@ -309,7 +308,8 @@ class Rate:
         return 100.0 * self.hits / self.total if self.total else math.nan
 
     def __str__(self) -> str:
-        shown = f"{self.pct:.0f} % ({self.hits}/{self.total})" if self.total else "–"
+        digits = 1 if 0 < self.pct < 1 else 0
+        shown = f"{self.pct:.{digits}f} % ({self.hits}/{self.total})" if self.total else "–"
         return shown + (f", {self.unmeasured} not measured" if self.unmeasured else "")
 
 
