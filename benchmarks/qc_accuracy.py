@@ -73,6 +73,25 @@ def write_shots(results: list[validation.ShotResult], path: Path) -> None:
             )
 
 
+def _unmeasured_table(results, title: str, groups, group_of, heading: str | None = None) -> list[str]:
+    """Markdown lines: per group of shots, the share where each value measure was not made."""
+    measures = [m for m in validation.MEASURES if m.tolerance is not None]
+    lines = ["", f"## Not measured, by {title} (value measures)", ""]
+    lines += [
+        f"| {heading or title} | " + " | ".join(m.name for m in measures) + " |",
+        "|---|" + "---|" * len(measures),
+    ]
+    for group in groups:
+        shots = [
+            r for r in results if group_of(r.case) == group and r.case.defect not in ("identical", "frozen", "swapped")
+        ]
+        cells = [
+            str(validation.Rate(sum(not math.isfinite(r.values[m.name]) for r in shots), len(shots))) for m in measures
+        ]
+        lines.append(f"| {group} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def _cell(value: float) -> str:
     return "" if not math.isfinite(value) else f"{value:.4f}"
 
@@ -123,38 +142,8 @@ def report(results, pairs, width: int, height: int, seconds: float, flag: str) -
             + " | ".join(map(str, error))
             + " |"
         )
-    lines += [
-        "",
-        "## Not measured, by motion (value measures)",
-        "",
-        "| motion | " + " | ".join(m.name for m in validation.MEASURES if m.tolerance is not None) + " |",
-        "|---|" + "---|" * sum(m.tolerance is not None for m in validation.MEASURES),
-    ]
-    for motion in validation.MOTIONS:
-        shots = [
-            r for r in results if r.case.motion == motion and r.case.defect not in ("identical", "frozen", "swapped")
-        ]
-        cells = [
-            str(validation.Rate(sum(not math.isfinite(r.values[m.name]) for r in shots), len(shots)))
-            for m in validation.MEASURES
-            if m.tolerance is not None
-        ]
-        lines.append(f"| {motion} | " + " | ".join(cells) + " |")
-    lines += [
-        "",
-        "## Not measured, by H.264 quality (value measures)",
-        "",
-        "| CRF | " + " | ".join(m.name for m in validation.MEASURES if m.tolerance is not None) + " |",
-        "|---|" + "---|" * sum(m.tolerance is not None for m in validation.MEASURES),
-    ]
-    for crf in validation.CRFS:
-        shots = [r for r in results if r.case.crf == crf and r.case.defect not in ("identical", "frozen", "swapped")]
-        cells = [
-            str(validation.Rate(sum(not math.isfinite(r.values[m.name]) for r in shots), len(shots)))
-            for m in validation.MEASURES
-            if m.tolerance is not None
-        ]
-        lines.append(f"| {crf} | " + " | ".join(cells) + " |")
+    lines += _unmeasured_table(results, "motion", validation.MOTIONS, lambda case: case.motion)
+    lines += _unmeasured_table(results, "H.264 quality", validation.CRFS, lambda case: case.crf, "CRF")
     return "\n".join(lines) + "\n"
 
 
