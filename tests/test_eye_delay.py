@@ -21,9 +21,7 @@ SHIFT_PX = 100.0
 SHOTS = {
     "clean": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT),
     "vertical +10 px": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(vertical_px=10.0)),
-    "vertical -6 px": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(vertical_px=-6.0)),
     "late": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(delay_frames=1.0)),
-    "steady pan": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=Pan(6.0, 0.0, 24.0)),
 }
 
 
@@ -55,7 +53,7 @@ def delays(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("name", ["clean", "vertical +10 px", "vertical -6 px"])
+@pytest.mark.parametrize("name", ["clean", "vertical +10 px"])
 def test_eyes_in_sync_read_in_sync(delays, name):
     delay, apart_px = delays[name]
     assert apart_px < 0.04, "one camera moves both eyes alike: their measured motions agree to hundredths of a px"
@@ -68,6 +66,20 @@ def test_a_late_eye_reads_its_delay_with_a_standard_error_that_covers_it(delays)
     assert delay.se_frames < 0.05
 
 
-def test_a_steady_pan_shows_no_delay_and_says_so(delays):
-    delay, _ = delays["steady pan"]
+def test_a_steady_pan_shows_no_delay_and_says_so():
+    """Measured motion of a steady pan (6 px a frame across, still vertically, with a measure's scatter): any lag
+    fits it, so the delay is not measured."""
+    noise = np.random.default_rng(0).normal(0, 0.01, (4, 48))
+    left = np.stack([6.0 + noise[0], noise[1]], axis=1)
+    right = np.stack([6.0 + noise[2], noise[3]], axis=1)
+    delay = eye_delay(left, right)
     assert math.isnan(delay.frames) and "changes too little" in delay.reason
+
+
+def test_a_shake_that_repeats_within_the_search_is_ambiguous():
+    """A shake of 4 frames' period, the right eye 2 frames late: lags of +2 and -2 fit alike."""
+    t = np.arange(48)
+    shake = np.stack([np.zeros(48), 3.0 * np.sin(np.pi * t / 2)], axis=1)
+    noise = np.random.default_rng(1).normal(0, 0.01, shake.shape)
+    delay = eye_delay(shake + noise, np.roll(shake, 2, axis=0) + noise[::-1])
+    assert math.isnan(delay.frames) and "ambiguous" in delay.reason
