@@ -61,9 +61,9 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         plane = frame.planes[0]
         luma = np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
         step = max(1, frame.width // width)
-        size = (plane.width // step, plane.height // PROFILE_ROW_STEP)  # each step x 2 block averaged: no aliasing
+        size = (plane.width // step, plane.height // PROFILE_ROW_STEP)
         cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
-        return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)
+        return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)  # each step x 2 block averaged: no aliasing
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
 
 
@@ -114,10 +114,11 @@ class MotionTemplate:
     """One eye view prepared as the earlier frame of a global-translation estimate (its gradients, a half-size copy)."""
 
     def __init__(self, view: np.ndarray):
+        """``view``: an 8-bit eye view (eye_lumas)."""
         self.view = view.astype(np.float32)
+        gx, gy = cv2.spatialGradient(view)  # 3x3 Sobel, int16; / 8 gives levels per px
+        self.gx, self.gy = gx.astype(np.float32) * np.float32(1 / 8), gy.astype(np.float32) * np.float32(1 / 8)
         self.half = cv2.pyrDown(self.view)
-        self.gx = cv2.Sobel(self.view, cv2.CV_32F, 1, 0, ksize=3, scale=1 / 8)
-        self.gy = cv2.Sobel(self.view, cv2.CV_32F, 0, 1, ksize=3, scale=1 / 8)
         self._hessians: dict[int, tuple[float, float, float]] = {}
 
     def motion_to(self, later: MotionTemplate) -> tuple[float, float]:
@@ -126,20 +127,22 @@ class MotionTemplate:
         Phase correlation of the half-size views (Hann-windowed, so content entering at the edges weighs
         little) gives the shift to about a pixel; inverse-compositional Lucas-Kanade for a translation
         (Baker & Matthews 2004) on the full views refines it, over the interior both views still cover.
-        NaN where the picture has no texture in some direction.
+        Each pair of frames on its own (no start from the previous frame's motion), so that segments
+        decoded apart measure what one pass does. NaN where the picture has no texture in some direction.
         """
         (hx, hy), _ = cv2.phaseCorrelate(self.half, later.half, _hann(self.half.shape))
         px, py = 2.0 * hx, 2.0 * hy
+        nan = float("nan")
         height, width = self.view.shape
         for _ in range(REFINE_STEPS):
             margin = 2 + int(math.ceil(max(abs(px), abs(py))))
             if 2 * margin + 8 > min(height, width):
-                return float("nan"), float("nan")
+                return nan, nan
             inner = (slice(margin, height - margin), slice(margin, width - margin))
             a, b, c = self._hessian(margin, inner)
             determinant = a * c - b * b
             if not determinant > 1e-6 * a * c:
-                return float("nan"), float("nan")
+                return nan, nan
             warped = cv2.warpAffine(
                 later.view,
                 np.float32([[1, 0, px], [0, 1, py]]),
