@@ -35,17 +35,20 @@ BLUR_SIGMA_AT_LIMIT_PX = {0.5: 0.4, 1.0: 0.6, 2.0: 1.0}
 """Gaussian sigma (px at the 640 px matching width) giving about half, the whole and twice the sharpness limit."""
 DELAY_FRAMES = {0.5: 0.25, 1.0: 0.5, 2.0: 1.0, 4.0: 2.0}
 """Right-eye delays (frames) as multiples of the 0.5-frame limit."""
+KEYSTONE_PX = 4.0
+"""Keystone at the limit, px at 1080 lines (not judged: a house scale for the error table only)."""
 BINARY_DEFECTS = ("swapped", "identical", "frozen")
 SHOT_FRAMES = 48
 GRAIN_SIGMA = 2.0
 CRFS = (16, 28)
-"""The two H.264 qualities (x264 CRF): about 8 and 1.5 Mbit/s at 960x540 here."""
+"""The two H.264 qualities (x264 CRF, preset veryfast): a master's and a heavily compressed proxy's."""
 
 
 @dataclass(frozen=True)
 class Measure:
     """A QC measure: the phrase that starts its reasons, its ShotQC value (None: a yes/no finding) and the
-    tolerance its value should meet (ITU-R BT.2293-0-scale limits' tenths: the QC's own targets)."""
+    tolerance its value should meet (the QC's accuracy targets: vertical ±0.3 px, roll ±0.1°, scale ±0.3 %, luma
+    ratio ±0.02, eye delay ±0.25 frame; keystone ±0.5 px, a house value)."""
 
     name: str
     phrase: str
@@ -121,10 +124,6 @@ class Case:
         if self.defect == "delay":
             return EyeDefects(delay_frames=truth["delay"])
         return EyeDefects()
-
-
-KEYSTONE_PX = 4.0
-"""Keystone at the limit, px at 1080 lines (not judged: a house scale for the error table only)."""
 
 
 def camera(motion: str, eye_width_px: int, eye_height_px: int, seed: int) -> Pan | None:
