@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 
 import pytest
+from conftest import SHARED_DATA
 
 from comfortkit import validation
-from tests.conftest import SHARED_DATA
 
 EYE_W, EYE_H, FRAMES = 480, 272, 36
 
