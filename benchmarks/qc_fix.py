@@ -112,8 +112,7 @@ def _row(case, b_score, b_qc, plan, a_score, a_qc, height) -> dict:
         if name
         else (lambda r: r.values["swapped"] if case.defect == "swapped" else math.nan)
     )
-    qc_before = {m for m in before.flagged}
-    qc_after = {m for m in after.flagged}
+    qc_before, qc_after = set(before.flagged), set(after.flagged)
     shifted = int(plan["delay_frames"] or 0)
     return {
         "case": case,

@@ -78,13 +78,13 @@ def eye_delay(motion_left: np.ndarray, motion_right: np.ndarray) -> EyeDelay:
     if common.sum() < MIN_FRAMES // 2:
         return EyeDelay(nan, nan, f"too few frames away from the shot's ends ({int(common.sum())})")
     errors = errors[:, common]
+    count = int(common.sum())
     per_axis = (errors**2).mean(axis=1)  # (lags, axes): each axis' mean squared difference at each lag
-    variance = per_axis.min(axis=0) * common.sum() / max(1, common.sum() - 1)  # each axis' noise floor
+    variance = per_axis.min(axis=0) * count / max(1, count - 1)  # each axis' noise floor
     weights = 1.0 / np.maximum(variance, PRECISION_PX**2)
     fit = (per_axis * weights).sum(axis=1)  # each axis weighted by its own noise
     best = int(np.argmin(fit))
     residual = errors[best]
-    count = int(common.sum())
     inflation = _correlation_inflation(residual)
     change = _at(left, t[common] - lags[best] + 0.5) - _at(left, t[common] - lags[best] - 0.5)
     signal = np.maximum(0.0, np.nansum(change**2, axis=0) - count * variance)  # less what the noise alone gives

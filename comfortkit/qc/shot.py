@@ -111,10 +111,11 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     if why:
         missing.append(f"eye order: {why}")
     shown = {name: pooled[name] for name in COLUMNS if name in pooled}
-    matched = frames.columns["feature_matches"][~frames.held() & np.isfinite(frames.vertical_px)]
-    shown["feature_matches"] = float(np.median(matched)) if len(matched) else float("nan")
+    matched = ~frames.held()  # held rows repeat a matched frame's measures
+    inliers = frames.columns["feature_matches"][matched & np.isfinite(frames.vertical_px)]
+    shown["feature_matches"] = float(np.median(inliers)) if len(inliers) else float("nan")
     for name, se in SE_COLUMNS.items():
-        shown[se] = median_se(frames.columns[name][~frames.held()])
+        shown[se] = median_se(frames.columns[name][matched])
     return ShotQC(
         shot.shot,
         **shown,
