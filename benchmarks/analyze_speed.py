@@ -7,7 +7,7 @@ shots) with fresh film grain on every frame, 1920x1080 half-SBS H.264, and kept 
 benchmarks/.clips for reruns (rendering it takes a few minutes, once). Timed, on the same file:
   decode-only: PyAV decode of every frame (threaded, as the pipeline decodes), no conversion;
   decode+RGB:  the same plus conversion of every frame to RGB;
-  analyze:     `comfortkit.pipeline.analyze` at default settings (QC on) with an empty cache;
+  analyze:     `comfortkit.analysis.run.analyze` at default settings (QC on) with an empty cache;
   report:      writing the CSV/JSON/PNG report.
   QC on / off: `analyze` with the between-the-eyes QC (the default) and without (`--no-qc`),
                alternately, QC_RUNS times each (off, on, off, on, ...; fresh caches), the fastest kept;
@@ -34,15 +34,17 @@ import av
 import numpy as np
 from measuring import decode_seconds, load_average
 
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings, analysed_frame, create_matcher, search_range_pct
 from comfortkit.comfort.budget import budget_limits
 from comfortkit.disparity import SearchRange
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
+from comfortkit.io.open import open_stereo
 from comfortkit.io.pairs import motorcycle
-from comfortkit.io.video import DecodeLog, open_stereo
-from comfortkit.pipeline import AnalysisSettings, _create_matcher, analysed_frame, analyze, search_range_pct
+from comfortkit.io.video import DecodeLog
 from comfortkit.qc import colour, eye_order, frame, geometry, motion
 from comfortkit.report.plots import write_plots
 from comfortkit.report.tables import write_summary, write_tables
-from comfortkit.synth import ShotSpec, generate_clip
 
 HERE = Path(__file__).resolve().parent
 MEASURED_FRAMES = 30
@@ -106,7 +108,7 @@ def qc_measures(clip: Path) -> dict:
     lo_pct, hi_pct = search_range_pct(budget_limits(settings.budget, settings.display), settings.display)
     width = settings.matching_width_px
     search = SearchRange(lo_pct * width / 100.0, hi_pct * width / 100.0)
-    matcher = _create_matcher(settings)
+    matcher = create_matcher(settings)
     signals = motion.EyeSignals(source.eye_width_px, source.eye_height_px)
     times: dict[str, list[float]] = {
         "matcher": [],

@@ -29,11 +29,13 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from comfortkit.decode_record import DecodeRecord
-from comfortkit.io.video import open_stereo
-from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.segments import SegmentedDecode, plan_segments, segment_count
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.analysis.decode_record import DecodeRecord
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.segment_plan import plan_segments, segment_count
+from comfortkit.analysis.segments import SegmentedDecode
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
+from comfortkit.io.open import open_stereo
 
 HERE = Path(__file__).resolve().parent
 PAIRS = ("tsukuba", "venus", "teddy")

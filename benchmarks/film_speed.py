@@ -54,8 +54,8 @@ SHOTS = (("teddy", 45.0), ("motorcycle", 20.0), ("venus", 60.0), ("tsukuba", 40.
 
 def segment() -> Path:
     """The 9 s four-shot segment, rendered once."""
+    from comfortkit.groundtruth.synth import ShotSpec, generate_clip
     from comfortkit.io.pairs import motorcycle
-    from comfortkit.synth import ShotSpec, generate_clip
 
     path = HERE / ".clips" / "film_hsbs_1080p_9s.mp4"
     if not path.exists():
@@ -185,8 +185,9 @@ def accuracy_by_width(widths: list[int], out: Path) -> None:
     sys.path.insert(0, str(HERE.parent / "tests"))
     from conftest import GROUND_TRUTH_SHOTS
 
-    from comfortkit.pipeline import AnalysisSettings, analyze
-    from comfortkit.synth import generate_clip
+    from comfortkit.analysis.run import analyze
+    from comfortkit.analysis.settings import AnalysisSettings
+    from comfortkit.groundtruth.synth import generate_clip
 
     work = Path(tempfile.mkdtemp(prefix="comfortkit-width-"))
     lines = [

@@ -1,4 +1,4 @@
-"""Accuracy and speed of every registered matcher under the ZDPShift protocol (STEREO.md §4).
+"""Accuracy and speed of every registered matcher under the ZDPShift protocol (docs/science.md §4).
 
 Motorcycle (scikit-image) and the three shared Middlebury pairs at 960 px, Δ from -96 to +96 px
 (the paper's -16 .. +32 included), each call timed as the fastest of 3, plus temporal EPE on
@@ -19,11 +19,19 @@ from pathlib import Path
 
 import numpy as np
 
-from comfortkit.bench import WIDE_DELTAS_PX, buildable_matchers, builtin_pair, markdown, plot_epe, run_bench, write_json
 from comfortkit.constants import PAPER_DELTAS_PX
+from comfortkit.groundtruth.zdpshift import (
+    WIDE_DELTAS_PX,
+    buildable_matchers,
+    builtin_pair,
+    markdown,
+    plot_epe,
+    run_bench,
+    write_json,
+)
 from comfortkit.io.pairs import load_shared_pairs
 from comfortkit.matchers import DEFAULT_MATCHER
-from comfortkit.writing import write_text_atomic
+from comfortkit.runtime.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "pairs"

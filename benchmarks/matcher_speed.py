@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from comfortkit.bench import buildable_matchers, builtin_pair, load_average, machine_description
 from comfortkit.constants import SEARCH_RANGE_PX
 from comfortkit.disparity import SearchRange
+from comfortkit.groundtruth.zdpshift import buildable_matchers, builtin_pair, load_average, machine_description
 from comfortkit.io.pairs import resize_pair
 from comfortkit.matchers import DEFAULT_MATCHER, create
-from comfortkit.writing import write_text_atomic
+from comfortkit.runtime.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 CALLS = 15

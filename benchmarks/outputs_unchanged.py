@@ -5,15 +5,17 @@ or compare two saved sets, so a refactoring can show that it changed no result.
     python benchmarks/outputs_unchanged.py save /tmp/after       # on the new code
     python benchmarks/outputs_unchanged.py compare /tmp/before /tmp/after
 
-Saved: frames.csv, shots.csv, summary.json of each analysis and zdp.csv of each reposition. Compared byte for byte,
-except summary.json's "versions" (and the input path of the sample, rendered into a temporary folder). Each run uses
-its own new cache folder, so nothing is reused from an earlier run.
+Saved: every file each command writes (tables, JSON, pictures, the HTML report, the editor's files). Compared byte
+for byte, except summary.json's "versions", and, in the text files, the run's temporary folder (the sample is rendered
+into one) and the version string. Each run uses its own new cache folder, so nothing is reused from an earlier run.
+Run with PYTHONPATH pointing at another checkout to save that checkout's outputs.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -21,7 +23,7 @@ import tempfile
 from pathlib import Path
 
 SHARED_CLIP = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
-SAVED = ("frames.csv", "shots.csv", "summary.json", "zdp.csv")
+TEXT_SUFFIXES = {".csv", ".json", ".html", ".otio", ".edl", ".txt"}
 
 
 def runs(clip: Path) -> dict[str, list[str]]:
@@ -50,20 +52,24 @@ def save(folder: Path, clip: Path) -> None:
             ]
             print(" ".join(command), flush=True)
             subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
-            for file in SAVED:
-                if (out / file).exists():
-                    (folder / name).mkdir(exist_ok=True)
-                    shutil.copy(out / file, folder / name / file)
+            for file in sorted(p for p in out.rglob("*") if p.is_file()):
+                target = folder / name / file.relative_to(out)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                if file.suffix in TEXT_SUFFIXES:  # the temporary folder named as it is in any later run
+                    target.write_text(file.read_text(encoding="utf-8").replace(work, "WORK"), encoding="utf-8")
+                else:
+                    shutil.copy(file, target)
 
 
 def _comparable(path: Path) -> bytes:
-    if path.name != "summary.json":
-        return path.read_bytes()
-    summary = json.loads(path.read_text())
-    summary.pop("versions", None)
-    if summary["input"].endswith("sample_hsbs.mp4"):  # rendered into a temporary folder per run
-        summary["input"] = Path(summary["input"]).name
-    return json.dumps(summary, indent=2).encode()
+    if path.name == "summary.json":
+        summary = json.loads(path.read_text())
+        summary.pop("versions", None)
+        return json.dumps(summary, indent=2).encode()
+    if path.suffix in TEXT_SUFFIXES:
+        text = path.read_text(encoding="utf-8")
+        return re.sub(r"comfortkit[ =:]*\d+\.\d+\.\d+\S*", "comfortkit VERSION", text).encode()
+    return path.read_bytes()
 
 
 def compare(before: Path, after: Path) -> int:

@@ -23,7 +23,7 @@ import time
 from datetime import date
 from pathlib import Path
 
-from comfortkit import validation
+from comfortkit.groundtruth import qc_matrix as validation
 
 SHARED_PAIRS = Path(__file__).resolve().parents[2] / "shared" / "data" / "pairs"
 

@@ -24,9 +24,10 @@ import time
 from datetime import date
 from pathlib import Path
 
-from comfortkit import validation
-from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth import qc_matrix as validation
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 SCENES = ("teddy", "motorcycle", "venus", "tsukuba")
 DEFECTS = ("clean", "vertical", "roll", "scale", "gain", "swapped", "delay")

@@ -27,13 +27,14 @@ import av
 import cv2
 import numpy as np
 
-from comfortkit.io.video import DecodeLog, open_stereo
+from comfortkit.io.open import open_stereo
+from comfortkit.io.video import DecodeLog
 from comfortkit.io.writer import EncodeSettings, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.hit import shift_views
 from comfortkit.render.rerender import RENDER_AHEAD, FramePlan, rerender, wide_views
-from comfortkit.threads import mapped_ahead
+from comfortkit.runtime.threads import mapped_ahead
 
 DEFAULT_CLIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "video" / "gvr_congo_TB360.mp4"
 FFMPEG_INPUT_FORMATS = {"sbs": "sbsl", "hsbs": "sbs2l", "tab": "abl", "htab": "ab2l"}

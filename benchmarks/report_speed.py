@@ -27,9 +27,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from browser import chromium, why_no_chromium  # noqa: E402
 
-from comfortkit.pipeline import AnalysisSettings, analyze  # noqa: E402
+from comfortkit.analysis.run import analyze  # noqa: E402
+from comfortkit.analysis.settings import AnalysisSettings  # noqa: E402
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip  # noqa: E402
 from comfortkit.report.html import write_html_report  # noqa: E402
-from comfortkit.synth import ShotSpec, generate_clip  # noqa: E402
 
 PAIRS = ("tsukuba", "venus", "teddy")
 FRAMES_PER_SHOT = 4

@@ -37,7 +37,7 @@ import numpy as np
 
 from comfortkit.constants import BEHIND_THRESHOLD_PX, PAPER_DELTAS_PX, delta_at_width_px
 from comfortkit.io.pairs import StereoPair, load_shared_pair, motorcycle, resize_pair, shift_zdp
-from comfortkit.writing import write_text_atomic
+from comfortkit.runtime.writing import write_text_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "pairs"
@@ -88,7 +88,7 @@ def train_variant(name: str, steps: int, work: Path) -> float:
     from comfortkit.neural.checkpoint import load_model
     from comfortkit.neural.config import ModelConfig
     from comfortkit.neural.model import RaftStereo
-    from comfortkit.neural.train import TrainSettings, train
+    from comfortkit.neural.training import TrainSettings, train
 
     started = time.perf_counter()
     torch.manual_seed(0)

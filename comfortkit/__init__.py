@@ -9,31 +9,35 @@ The public Python API (everything a script needs; imported on first use, so ``im
         print(shot.shot, shot.disp_p1_pct, shot.disp_p99_pct, shot.verdict)
     result = comfortkit.reposition("film_sbs.mp4", "tv-sky", "film.reposition")
 
-``reposition`` is the module ``comfortkit.reposition`` (its steps: ``prepare_reposition``, ``Reposition``),
-callable as its function ``reposition.reposition``.
+Functions: :func:`analyze`, :func:`reposition`. Classes: ``Analysis``, ``AnalysisSettings``, ``Display``, ``Recipe``,
+``RepositionResult``, ``UserError``. Modules: ``bench`` (``run_bench``: the ZDPShift protocol), ``matchers``
+(``create``), ``synth`` (``generate_clip``: clips with exact ground truth from the shipped pairs).
 """
 
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from comfortkit.version import __version__
 
 _ATTRIBUTES = {
-    "Analysis": "comfortkit.pipeline",
-    "AnalysisSettings": "comfortkit.pipeline",
-    "Display": "comfortkit.geometry",
-    "DISPLAY_PRESETS": "comfortkit.geometry",
-    "load_recipe": "comfortkit.recipe",
-    "Recipe": "comfortkit.recipe",
-    "RepositionResult": "comfortkit.reposition",
+    "Analysis": "comfortkit.analysis.result",
+    "AnalysisSettings": "comfortkit.analysis.settings",
+    "Display": "comfortkit.display",
+    "DISPLAY_PRESETS": "comfortkit.display",
+    "load_recipe": "comfortkit.repositioning.recipe",
+    "Recipe": "comfortkit.repositioning.recipe",
+    "RepositionResult": "comfortkit.repositioning.run",
     "UserError": "comfortkit.errors",
 }
 """Public names -> the module that defines them, imported when a name is first used (PEP 562)."""
-_MODULES = ("bench", "matchers", "reposition", "synth")
-"""Public submodules: ``bench.run_bench``, ``matchers.create``, ``reposition`` (callable), ``synth.generate_clip``
-(clips with exact ground truth from the shipped pairs: ``synth.shipped_pair``, ``synth.SAMPLE_SHOTS``)."""
+_MODULES = {
+    "bench": "comfortkit.groundtruth.zdpshift",
+    "matchers": "comfortkit.matchers",
+    "synth": "comfortkit.groundtruth.synth",
+}
+"""Public submodules by their API name -> the module."""
 
 __all__ = [
     "DISPLAY_PRESETS",
@@ -53,36 +57,64 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from comfortkit import bench, matchers, reposition, synth
+    from collections.abc import Callable
+    from pathlib import Path
+
+    from comfortkit import matchers
+    from comfortkit.analysis.result import Analysis
+    from comfortkit.analysis.settings import AnalysisSettings
+    from comfortkit.display import DISPLAY_PRESETS, Display
     from comfortkit.errors import UserError
-    from comfortkit.geometry import DISPLAY_PRESETS, Display
-    from comfortkit.pipeline import Analysis, AnalysisSettings
-    from comfortkit.recipe import Recipe, load_recipe
-    from comfortkit.reposition import RepositionResult
+    from comfortkit.groundtruth import synth
+    from comfortkit.groundtruth import zdpshift as bench
+    from comfortkit.repositioning.recipe import Recipe, load_recipe
+    from comfortkit.repositioning.run import RepositionResult
 
 
-def analyze(path, display="tv-65", budget="sky", *, on_frame=None, **settings) -> Analysis:
+def analyze(
+    path: str | Path,
+    display: str | Display = "tv-65",
+    budget: str = "sky",
+    *,
+    on_frame: Callable[[int, int], None] | None = None,
+    **settings: Any,
+) -> Analysis:
     """Analyse a stereo video (or photo pair) as ``comfort analyze`` does, without writing files.
 
     ``display``: a preset name (``DISPLAY_PRESETS``) or a :class:`Display`; ``budget``: a rule name;
     ``settings``: further :class:`AnalysisSettings` fields (``matcher``, ``analysis_fps``, ``layout``, ``qc`` …);
-    ``on_frame(done, total)`` is called per analysed frame.
+    ``on_frame(done, total)`` is called per decoded frame.
     """
-    from comfortkit.geometry import Display, display_from_options
-    from comfortkit.pipeline import AnalysisSettings
-    from comfortkit.pipeline import analyze as run_analysis
+    from comfortkit.analysis.run import analyze as run_analysis
+    from comfortkit.analysis.settings import AnalysisSettings
+    from comfortkit.display import Display, display_from_options
 
     target = display if isinstance(display, Display) else display_from_options(display)
     return run_analysis(path, AnalysisSettings(display=target, budget=budget, **settings), on_frame=on_frame)
 
 
-def __getattr__(name: str):
+def reposition(
+    path: str | Path, recipe: str | Path | Recipe = "tv-sky", out: str | Path | None = None, **options: Any
+) -> RepositionResult:
+    """Analyse ``path``, plan its ZDP trajectory with ``recipe``, write what ``comfort reposition`` writes to ``out``.
+
+    ``options``: those of ``comfortkit.repositioning.run.prepare_reposition`` (``dry_run``, ``out_layout``,
+    ``anaglyph``, ``matcher`` …).
+    """
+    from comfortkit.repositioning.run import reposition as run_reposition
+
+    return run_reposition(path, recipe, out, **options)
+
+
+def __getattr__(name: str) -> Any:
     if name in _MODULES:
-        return importlib.import_module(f"comfortkit.{name}")
+        return importlib.import_module(_MODULES[name])
     if name in _ATTRIBUTES:
         return getattr(importlib.import_module(_ATTRIBUTES[name]), name)
     raise AttributeError(f"module 'comfortkit' has no attribute '{name}'")
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    """The functions and modules first of all: the classes stay out of ``dir`` (and so out of ``help(comfortkit)``,
+    which would print their generated methods before the functions); each is documented where it is defined."""
+    return sorted(set(globals()) | set(_MODULES))

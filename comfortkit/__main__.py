@@ -1,5 +1,5 @@
 """`python -m comfortkit` is the `comfort` command."""
 
-from comfortkit.cli import main
+from comfortkit.cli.app import main
 
 main()

@@ -1,7 +1,7 @@
 """The seed paper's constants and the analysis defaults, in one place (no imports: the CLI reads them for --help).
 
-Paper: "Disparity Has a Sign" (../shared/docs/seed-paper-disparity-has-a-sign.tex.txt); the
-protocol as comfortkit runs it: ../shared/docs/STEREO.md §4. Disparity d = x_L - x_R in px
+Paper: "Disparity Has a Sign" (the seed paper of signed matching); its protocol as comfortkit
+runs it: docs/science.md §4. Disparity d = x_L - x_R in px
 (d > 0 in front of the screen); Δ is the ZDP shift, d_new = d_old - Δ.
 """
 
@@ -16,10 +16,10 @@ SEARCH_RANGE_PX = (-128.0, 384.0)
 """The paper's inference bound on d at REFERENCE_WIDTH_PX ("bounded to [-128, +384] at a fixed width of 960 px")."""
 BEHIND_THRESHOLD_PX = -0.5
 """A pixel is behind the screen when d < -0.5 px at the matching width ("the threshold used for the benchmark's
-negative-pixel share"; STEREO.md §4)."""
+negative-pixel share"; docs/science.md §4)."""
 REPOSITION_PCT = 2.9
 """The fixed shift of the "re-position, match one-sided, subtract" baseline, %W: 1° of parallax at three screen
-heights on 16:9, the 3DC comfort budget ("2.9 % of image width"; STEREO.md §3-§4)."""
+heights on 16:9, the 3DC comfort budget ("2.9 % of image width"; docs/science.md §3-§4)."""
 
 
 def delta_at_width_px(delta_px_at_reference: float, width_px: int) -> int:
@@ -37,10 +37,10 @@ LAYOUT = "auto"
 ANALYSIS_FPS = 2.0
 """Frames per second of video that are matched (every frame still goes through the cut detector)."""
 SAMPLING = "adaptive"
-"""Frames due for matching in a still stretch hold the last matched frame's measures (comfortkit/sampling.py)."""
+"""Frames due for matching in a still stretch hold the last matched frame's measures (analysis/sampling.py)."""
 MATCHING_WIDTH_PX = 640
 """Width each eye is scaled to for matching, px: a third of 960 px's SGBM work (cost ~ width³), the median
-p1/p99 error on the ground-truth clips still <= 0.05 %W (README, 'Speed'; benchmarks/results/matching_width.md)."""
+p1/p99 error on the ground-truth clips still <= 0.05 %W (docs/benchmarks.md; benchmarks/results/matching_width.md)."""
 CUT_THRESHOLD = 27.0
 """PySceneDetect ContentDetector threshold (its own default)."""
 MAX_JUMP_PCT = 2.0

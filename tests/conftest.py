@@ -1,12 +1,17 @@
-"""Shared fixtures: clips with exact ground truth, rendered once per test session."""
+"""Shared fixtures (clips with exact ground truth, rendered once per test session) and the one way the tests run
+the ``comfort`` command and judge its refusals."""
 
 from __future__ import annotations
 
+import os
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 """The shared test data: ../shared/data beside the clone (read-only)."""
@@ -18,6 +23,37 @@ def shared_data(*parts: str) -> Path:
     if not path.exists():
         pytest.skip(f"needs the shared test data ../shared/data beside the clone ({path} is missing)")
     return path
+
+
+COMFORT = Path(sys.executable).with_name("comfort")
+"""The installed entry point, beside the interpreter running the tests (the venv's bin/)."""
+DECODING = "decoding frames"
+"""What the progress bar says while frames are decoded: absent from a refusal made before decoding."""
+
+
+def comfort(*args: object, cache: Path, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``comfort ARGS`` through the installed entry point, with a private cache and wide lines (no wrapping inside a
+    sentence)."""
+    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(cache), "COLUMNS": "400"}
+    return subprocess.run(
+        [str(COMFORT), *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd, timeout=timeout
+    )
+
+
+def assert_one_sentence(result: subprocess.CompletedProcess, *words: str, before_decoding: bool = False) -> str:
+    """Exit 2, and stderr ends with 'error: <one sentence>' naming every one of ``words``, with no traceback (and,
+    ``before_decoding``, no frame decoded first); the sentence is returned."""
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    text = " ".join(result.stderr.split())
+    assert text.count("error: ") == 1, text
+    assert "internal error" not in text and "Traceback" not in text, text
+    assert not before_decoding or DECODING not in text, f"refused only after decoding started: {text}"
+    text = text[text.index("error: ") :]  # after any progress lines: the error is the last thing said
+    assert text.endswith("."), text
+    assert not re.search(r"[.!?] [A-Z]", text[len("error: ") :]), f"more than one sentence: {text}"
+    for word in words:
+        assert word in text, (word, text)
+    return text
 
 
 GROUND_TRUTH_SHOTS = [

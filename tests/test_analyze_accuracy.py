@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 
 @pytest.fixture(scope="module")

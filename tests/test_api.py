@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pydoc
 import subprocess
 import sys
 
@@ -23,14 +24,20 @@ def test_every_public_name_resolves():
     for name in comfortkit.__all__:
         assert getattr(comfortkit, name) is not None, name
     assert callable(comfortkit.matchers.create) and callable(comfortkit.bench.run_bench)
-    assert set(comfortkit.__all__) <= set(dir(comfortkit))
+    assert {"analyze", "reposition", "bench", "matchers", "synth", "__version__"} <= set(dir(comfortkit))
+
+
+def test_help_leads_with_the_functions():
+    text = pydoc.render_doc(comfortkit, renderer=pydoc.plaintext)
+    assert "FUNCTIONS" in text and "CLASSES" not in text
+    assert text.index("analyze(") < text.index("reposition(") and len(text.splitlines()) < 120
 
 
 def test_reposition_is_the_function_whatever_was_imported_first():
-    import comfortkit.reposition as module
+    import comfortkit.repositioning.run as module
 
-    assert comfortkit.reposition is module and callable(module)
-    assert module.prepare_reposition and module.Reposition  # the steps stay reachable on the same name
+    assert comfortkit.reposition.__module__ == "comfortkit" and callable(comfortkit.reposition)
+    assert module.prepare_reposition and module.Reposition  # the steps stay reachable in their module
 
 
 def test_analyze_takes_a_display_by_name_or_as_an_object(tiny_clip, cache_dir):

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import subprocess
 import sys
 from fractions import Fraction
@@ -15,29 +14,13 @@ from pathlib import Path
 import av
 import numpy as np
 import pytest
+from conftest import assert_one_sentence, comfort
 
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
-COMFORT = Path(sys.executable).with_name("comfort")
 FAST = ["--width", "320", "--analysis-fps", "6"]
 VFR_STEPS_MS = [40, 40, 100, 40, 60]
 """Irregular frame durations of the variable-frame-rate test file (ms), repeated."""
-
-
-def comfort(*args: str, cache: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)}
-    return subprocess.run([str(COMFORT), *map(str, args)], capture_output=True, text=True, env=env, timeout=timeout)
-
-
-def refused(result: subprocess.CompletedProcess, fragment: str) -> str:
-    """The one-sentence refusal (exit 2, no traceback, nothing analysed), whitespace-joined."""
-    text = " ".join(result.stderr.split())
-    assert result.returncode == 2, result.stderr + result.stdout
-    assert "Traceback" not in text and "internal error" not in text, text
-    assert "analysing" not in text, "refused only after decoding started"
-    assert fragment in text, text
-    assert text.count(". ") == 0, f"more than one sentence: {text}"
-    return text
 
 
 def ffmpeg() -> str:
@@ -207,7 +190,11 @@ def test_matroska_with_srt_and_pcm_is_repositioned_into_matroska(subtitled_mkv, 
 
 def test_subtitles_mp4_cannot_hold_are_refused_up_front_or_dropped(subtitled_mkv, tmp_path, cache_dir):
     out = tmp_path / "o"
-    refused(comfort("reposition", subtitled_mkv, "-o", out, "--container", "mp4", cache=cache_dir), "--container mkv")
+    assert_one_sentence(
+        comfort("reposition", subtitled_mkv, "-o", out, "--container", "mp4", cache=cache_dir),
+        "--container mkv",
+        before_decoding=True,
+    )
     assert not out.exists()
     result = comfort(
         "reposition",
@@ -227,8 +214,10 @@ def test_subtitles_mp4_cannot_hold_are_refused_up_front_or_dropped(subtitled_mkv
     assert result.returncode == 0, result.stderr
     assert "subtitle stream(s) of the input are left out" in " ".join(result.stderr.split() + result.stdout.split())
     assert [kind for kind, _ in stream_codecs(out / "film.sbs.mp4")] == ["video", "audio"]
-    refused(
-        comfort("reposition", subtitled_mkv, "-o", out, "--container", "avi", cache=cache_dir), "--container must be"
+    assert_one_sentence(
+        comfort("reposition", subtitled_mkv, "-o", out, "--container", "avi", cache=cache_dir),
+        "--container must be",
+        before_decoding=True,
     )
 
 
@@ -241,19 +230,23 @@ def test_subtitles_mp4_cannot_hold_are_refused_up_front_or_dropped(subtitled_mkv
         (["--codec", "nosuchcodec"], "not available"),
     ],
 )
-def test_bad_encoder_settings_are_refused_before_decoding(clip, tmp_path, cache_dir, options, fragment):
+def test_bad_encoder_settings_are_assert_one_sentence(clip, tmp_path, cache_dir, options, fragment):
     out = tmp_path / "o"
     result = comfort("reposition", clip.path, "-o", out, *options, cache=cache_dir)
-    refused(result, fragment)
+    assert_one_sentence(result, fragment, before_decoding=True)
     assert "[error]" not in result.stderr, "an encoder library printed its own error line"
     assert not out.exists()
 
 
-def test_an_odd_output_size_is_refused_before_decoding(tmp_path, cache_dir):
+def test_an_odd_output_size_is_assert_one_sentence(tmp_path, cache_dir):
     odd = generate_clip(
         tmp_path / "odd.mp4", [ShotSpec("venus", 4, 10.0)], eye_width_px=321, eye_height_px=182, layout="sbs"
     )
-    refused(comfort("reposition", odd.path, "-o", tmp_path / "o", "--layout", "sbs", cache=cache_dir), "321x182")
+    assert_one_sentence(
+        comfort("reposition", odd.path, "-o", tmp_path / "o", "--layout", "sbs", cache=cache_dir),
+        "321x182",
+        before_decoding=True,
+    )
     assert not (tmp_path / "o").exists()
 
 
@@ -269,8 +262,14 @@ def test_tiny_video_is_refused(tmp_path, cache_dir):
                 container.mux(packet)
         for packet in stream.encode():
             container.mux(packet)
-    refused(comfort("analyze", tiny, "-o", tmp_path / "o", cache=cache_dir), "128x72 px minimum")
-    refused(comfort("analyze", tiny, "-o", tmp_path / "o", "--layout", "hsbs", cache=cache_dir), "32x32 px per eye")
+    assert_one_sentence(
+        comfort("analyze", tiny, "-o", tmp_path / "o", cache=cache_dir), "128x72 px minimum", before_decoding=True
+    )
+    assert_one_sentence(
+        comfort("analyze", tiny, "-o", tmp_path / "o", "--layout", "hsbs", cache=cache_dir),
+        "32x32 px per eye",
+        before_decoding=True,
+    )
     assert not (tmp_path / "o").exists()
 
 
@@ -278,7 +277,11 @@ def test_tiny_video_is_refused(tmp_path, cache_dir):
 def test_a_text_file_is_not_taken_for_a_video(tmp_path, cache_dir, name):
     text = tmp_path / name  # FFmpeg's tty demuxer would draw it as 640x400 frames, whatever its name
     text.write_text("Stereo notes\n" * 400)
-    refused(comfort("analyze", text, "-o", tmp_path / "o", cache=cache_dir), "is a text file, not a video")
+    assert_one_sentence(
+        comfort("analyze", text, "-o", tmp_path / "o", cache=cache_dir),
+        "is a text file, not a video",
+        before_decoding=True,
+    )
     assert not (tmp_path / "o").exists()
 
 
@@ -288,7 +291,9 @@ def test_rotated_video_is_refused(clip, tmp_path, cache_dir):
         [ffmpeg(), "-v", "error", "-display_rotation", "90", "-i", str(clip.path), "-c", "copy", str(rotated)],
         check=True,
     )
-    refused(comfort("analyze", rotated, "-o", tmp_path / "o", cache=cache_dir), "rotated by 90°")
+    assert_one_sentence(
+        comfort("analyze", rotated, "-o", tmp_path / "o", cache=cache_dir), "rotated by 90°", before_decoding=True
+    )
 
 
 def test_a_stereo_mode_that_contradicts_the_pictures_is_said(clip, tmp_path, cache_dir):
@@ -320,7 +325,9 @@ def test_a_stereo_mode_that_contradicts_the_pictures_is_said(clip, tmp_path, cac
 def test_anaglyph_does_not_overwrite_without_overwrite(clip, tmp_path, cache_dir):
     target = tmp_path / "frame.png"
     target.write_bytes(b"mine")
-    refused(comfort("anaglyph", clip.path, "-o", target, cache=cache_dir), "--overwrite")
+    assert_one_sentence(
+        comfort("anaglyph", clip.path, "-o", target, cache=cache_dir), "--overwrite", before_decoding=True
+    )
     assert target.read_bytes() == b"mine"
     result = comfort("anaglyph", clip.path, "-o", target, "--overwrite", cache=cache_dir)
     assert result.returncode == 0, result.stderr
@@ -330,7 +337,9 @@ def test_anaglyph_does_not_overwrite_without_overwrite(clip, tmp_path, cache_dir
 @pytest.mark.parametrize("command", ["analyze", "reposition"])
 def test_a_missing_input_leaves_no_output_folder(tmp_path, cache_dir, command):
     out = tmp_path / "o"
-    refused(comfort(command, tmp_path / "nowhere.mp4", "-o", out, cache=cache_dir), "does not exist")
+    assert_one_sentence(
+        comfort(command, tmp_path / "nowhere.mp4", "-o", out, cache=cache_dir), "does not exist", before_decoding=True
+    )
     assert not out.exists()
 
 

@@ -9,10 +9,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import re
-import shutil
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,35 +17,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import assert_one_sentence, comfort
 
 SHIPPED_VENUS = Path(__file__).resolve().parents[1] / "comfortkit" / "data" / "pairs" / "venus"
-COMFORT = shutil.which("comfort", path=str(Path(sys.executable).parent)) or "comfort"
-
-
-def comfort(*args: str, cache: Path, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
-    """The installed entry point, wide lines (no wrapping inside a sentence), a private cache."""
-    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(cache), "COLUMNS": "400"}
-    return subprocess.run([COMFORT, *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=timeout)
 
 
 def assert_usage_error(result: subprocess.CompletedProcess, problem: str) -> None:
     assert result.returncode == 2, result.stderr
     assert "Usage: comfort" in result.stderr and problem in result.stderr, result.stderr
     assert "internal error" not in result.stderr and "Traceback" not in result.stderr
-
-
-def assert_one_sentence(result: subprocess.CompletedProcess, *words: str) -> str:
-    """Exit 2, stderr is 'error: <one sentence>' naming ``words``; the sentence is returned."""
-    assert result.returncode == 2, (result.returncode, result.stderr)
-    text = " ".join(result.stderr.split())
-    assert text.count("error: ") == 1, text
-    text = text[text.index("error: ") :]  # after any progress lines: the error is the last thing said
-    assert text.endswith("."), text
-    assert "internal error" not in text and "Traceback" not in text, text
-    assert not re.search(r"[.!?] [A-Z]", text[len("error: ") :]), f"more than one sentence: {text}"
-    for word in words:
-        assert word in text, (word, text)
-    return text
 
 
 def files_under(folder: Path) -> list[Path]:

@@ -11,7 +11,8 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from comfortkit.bench import (
+from comfortkit.cli.bench import bench
+from comfortkit.groundtruth.zdpshift import (
     buildable_matchers,
     builtin_pair,
     deltas_at_width,
@@ -24,7 +25,6 @@ from comfortkit.bench import (
     temporal_epe,
     write_json,
 )
-from comfortkit.commands.bench import bench
 from comfortkit.matchers import DEFAULT_MATCHER, names
 
 

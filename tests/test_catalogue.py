@@ -10,9 +10,10 @@ from urllib.parse import unquote
 
 import pytest
 from browser import chromium, why_no_chromium
-from test_cli_analyze import comfort, rows
+from conftest import assert_one_sentence, comfort
+from test_cli_analyze import rows
 
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 NO_CHROMIUM = why_no_chromium()
 
@@ -114,7 +115,7 @@ def test_a_bad_manifest_is_one_sentence_before_any_decoding(films, tmp_path, cac
     path = films / f"bad_{abs(hash(manifest))}.csv"
     path.write_text(manifest)
     run = comfort("analyze", str(path), "--out", str(tmp_path / "out"), cache=cache_dir)
-    assert run.returncode == 2 and complaint in " ".join(run.stderr.split()) and "Traceback" not in run.stderr
+    assert_one_sentence(run, complaint, before_decoding=True)
     assert not (tmp_path / "out").exists()
 
 

@@ -12,11 +12,12 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import assert_one_sentence, comfort
 
 from comfortkit.comfort import BUDGET_RULES
-from comfortkit.geometry import DISPLAY_PRESETS
+from comfortkit.display import DISPLAY_PRESETS
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 from comfortkit.matchers import MATCHERS
-from comfortkit.synth import ShotSpec, generate_clip
 
 FRAME_COLUMNS = [
     "frame",
@@ -48,13 +49,6 @@ SHOT_COLUMNS = [
     "verdict",
     "reasons",
 ]
-
-
-def comfort(*args: str, cache: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = os.environ | {"COMFORTKIT_CACHE_DIR": str(cache)}
-    return subprocess.run(
-        [sys.executable, "-m", "comfortkit", *args], capture_output=True, text=True, env=env, timeout=timeout
-    )
 
 
 def rows(path: Path) -> list[dict]:
@@ -105,7 +99,7 @@ def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir)
         assert result.returncode == 0, result.stderr
         assert sorted(p.name for p in (out / "report").glob("shot_*.png")) == expected
         assert (out / "report" / "contact_sheet.png").exists()
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--sheets", "some", cache=cache_dir),
         "--sheets must be",
     )
@@ -205,15 +199,8 @@ def test_interrupt_leaves_no_half_written_output(tmp_path, cache_dir):
     assert 5 <= done < 240, "the frames matched before the interrupt stay cached for the next run"
 
 
-def _assert_one_sentence(result: subprocess.CompletedProcess, fragment: str) -> None:
-    assert result.returncode == 2, result.stderr
-    assert "Traceback" not in result.stderr
-    text = " ".join(result.stderr.split())
-    assert fragment in text, text
-
-
 def test_missing_input(tmp_path, cache_dir):
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort("analyze", str(tmp_path / "nope.mp4"), "-o", str(tmp_path / "o"), cache=cache_dir), "does not exist"
     )
 
@@ -221,20 +208,20 @@ def test_missing_input(tmp_path, cache_dir):
 def test_not_a_video(tmp_path, cache_dir):
     bogus = tmp_path / "film.mp4"
     bogus.write_bytes(os.urandom(4096))
-    _assert_one_sentence(comfort("analyze", str(bogus), "-o", str(tmp_path / "o"), cache=cache_dir), "not a video")
+    assert_one_sentence(comfort("analyze", str(bogus), "-o", str(tmp_path / "o"), cache=cache_dir), "not a video")
 
 
 def test_unwritable_output_folder(two_shot_clip, tmp_path, cache_dir):
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort("analyze", str(two_shot_clip.path), "-o", str(blocker / "out"), cache=cache_dir),
         "Cannot write to the output folder",
     )
 
 
 def test_nonsensical_display_numbers(two_shot_clip, tmp_path, cache_dir):
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort(
             "analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--screen-width-m", "-2", cache=cache_dir
         ),
@@ -243,11 +230,11 @@ def test_nonsensical_display_numbers(two_shot_clip, tmp_path, cache_dir):
 
 
 def test_unknown_budget_and_matcher(two_shot_clip, tmp_path, cache_dir):
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--budget", "lax", cache=cache_dir),
         "Unknown budget",
     )
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort("analyze", str(two_shot_clip.path), "-o", str(tmp_path / "o"), "--matcher", "magic", cache=cache_dir),
         "Unknown matcher",
     )
@@ -285,7 +272,7 @@ def test_listings(cache_dir):
 def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_shot_clip, tmp_path, cache_dir):
     weights = tmp_path / "w.pt"
     weights.write_bytes(b"x")
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort(
             "analyze",
             str(two_shot_clip.path),
@@ -299,7 +286,7 @@ def test_weights_are_refused_for_a_classical_matcher_and_required_by_raft(two_sh
         ),
         "takes no weights",
     )
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort(
             "analyze",
             str(two_shot_clip.path),
@@ -319,7 +306,7 @@ def test_error_sentences_keep_their_brackets(two_shot_clip, tmp_path, cache_dir)
     """Rich markup must not eat '[display]' out of a message."""
     recipe = tmp_path / "bad.toml"
     recipe.write_text('description = "x"\n[display]\npreset = "tv-65"\nbogus = 1\n')
-    _assert_one_sentence(
+    assert_one_sentence(
         comfort(
             "reposition", str(two_shot_clip.path), "--recipe", str(recipe), "-o", str(tmp_path / "o"), cache=cache_dir
         ),

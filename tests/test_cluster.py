@@ -11,9 +11,9 @@ import time
 import pytest
 from test_segments import SHOTS, outputs
 
+from comfortkit.analysis.segments import SegmentedDecode
 from comfortkit.errors import UserError
-from comfortkit.segments import SegmentedDecode
-from comfortkit.synth import generate_clip
+from comfortkit.groundtruth.synth import generate_clip
 
 distributed = pytest.importorskip("distributed", reason="needs the cluster extra: pip install 'comfortkit[cluster]'")
 dask = pytest.importorskip("dask")
@@ -102,7 +102,7 @@ def test_a_segment_out_of_tries_is_one_sentence(clip, tmp_path):
 
 
 def test_an_unreachable_scheduler_is_one_sentence():
-    from comfortkit.cluster import connect
+    from comfortkit.analysis.cluster import connect
 
     with pytest.raises(UserError, match="Cannot reach the Dask scheduler"):
         connect("tcp://127.0.0.1:9", timeout_s=1.0)

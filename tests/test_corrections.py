@@ -16,15 +16,16 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from comfortkit.corrections import ShotCorrection
-from comfortkit.geometry import DISPLAY_PRESETS
-from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.recipe import load_recipe, parse_recipe
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.display import DISPLAY_PRESETS
+from comfortkit.groundtruth.synth import EyeDefects, Pan, ShotSpec, _apply_defects, generate_clip, shipped_pair
 from comfortkit.render.align import correction_matrix
 from comfortkit.render.colour_match import apply_lut, colour_lut
 from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import shift_views
-from comfortkit.synth import EyeDefects, Pan, ShotSpec, _apply_defects, generate_clip, shipped_pair
+from comfortkit.repositioning.corrections import ShotCorrection
+from comfortkit.repositioning.recipe import load_recipe, parse_recipe
 
 EYE_W, EYE_H = 640, 360
 PAN = Pan(horizontal_px_per_frame=1.5, vertical_px=8.0, period_frames=30.0)
@@ -45,7 +46,7 @@ def corrected(tmp_path_factory):
     """The generated clip, its repositioned output (recipe qc-fix), the plan's tables and the output's analysis."""
     import typer
 
-    from comfortkit.commands.reposition import reposition
+    from comfortkit.cli.reposition import reposition
 
     folder = tmp_path_factory.mktemp("corrections")
     clip = generate_clip(
@@ -188,8 +189,8 @@ def test_the_early_eye_is_delayed_by_whole_frames_and_the_first_frame_repeats():
 
 
 def test_correction_keys_are_validated_and_off_by_default():
-    from comfortkit.corrections import enabled_corrections
     from comfortkit.errors import UserError
+    from comfortkit.repositioning.corrections import enabled_corrections
 
     assert enabled_corrections(load_recipe("tv-sky")) == ()
     assert enabled_corrections(load_recipe("qc-fix")) == ("vertical", "roll", "scale", "colour", "swap", "delay")

@@ -8,13 +8,14 @@ import csv
 
 import opentimelineio as otio
 import pytest
-from test_cli_analyze import comfort, rows
+from conftest import comfort
+from test_cli_analyze import rows
 
+from comfortkit.analysis.shots import read_cut_list
 from comfortkit.errors import UserError
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
+from comfortkit.io.timecode import Clock
 from comfortkit.io.video import probe
-from comfortkit.shots import read_cut_list
-from comfortkit.synth import ShotSpec, generate_clip
-from comfortkit.timecode import Clock
 
 RATE = 25
 LENGTHS = [30, 15, 35, 20]

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import comfortkit
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 NUMBER = r"([+-]\d+\.\d+)"

@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pytest
 
+from comfortkit.groundtruth.synth import EyeDefects, Pan, ShotSpec, generate_clip
+from comfortkit.io.open import open_stereo
 from comfortkit.io.pairs import motorcycle
-from comfortkit.io.video import DecodeLog, open_stereo
+from comfortkit.io.video import DecodeLog
 from comfortkit.qc.eye_delay import MAX_SE_FRAMES, eye_delay
 from comfortkit.qc.motion import EyeSignals, eye_lumas, signals_from_record
-from comfortkit.synth import EyeDefects, Pan, ShotSpec, generate_clip
 
 FRAMES = 32
 PAN_AND_TILT = Pan(horizontal_px_per_frame=6.0, vertical_px=6.0, period_frames=24.0)

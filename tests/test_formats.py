@@ -9,13 +9,16 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
-from test_cli_analyze import comfort, rows
+from conftest import assert_one_sentence, comfort
+from test_cli_analyze import rows
 
 from comfortkit.comfort import budget_limits
 from comfortkit.disparity import Disparity
+from comfortkit.display import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
 from comfortkit.errors import UserError
-from comfortkit.geometry import DISPLAY_PRESETS, ContentFieldOfView, display_from_options
+from comfortkit.groundtruth.synth import shipped_pair
 from comfortkit.io.mvhevc import assign_eyes, decoded_views, eye_of_frame, is_mvhevc, views_by_instant
+from comfortkit.io.open import open_stereo
 from comfortkit.io.pairs import shift_image_x, shift_zdp
 from comfortkit.io.photos import JpsDescriptor, jps_descriptor, read_photo, with_jps_descriptor
 from comfortkit.io.spherical import (
@@ -25,8 +28,7 @@ from comfortkit.io.spherical import (
     refuse_projection,
     spherical_field_of_view,
 )
-from comfortkit.io.video import DecodeLog, open_stereo
-from comfortkit.synth import shipped_pair
+from comfortkit.io.video import DecodeLog
 
 LEFT_RED, RIGHT_RED = 200, 80
 """The shared MV-HEVC file's left eye has R = 200, its right eye R = 80 (NOTES.txt)."""
@@ -169,7 +171,7 @@ def test_headset_needs_the_contents_field_of_view(ground_truth_clip, tmp_path, c
     result = comfort(
         "analyze", str(ground_truth_clip.path), "-o", str(tmp_path / "o"), "--display", "headset", cache=cache_dir
     )
-    assert result.returncode == 2 and "carries none" in result.stderr and "Traceback" not in result.stderr
+    assert_one_sentence(result, "carries none")
     with pytest.raises(UserError, match="impossible"):
         ContentFieldOfView("rectilinear", 190.0, "test")
 

@@ -7,15 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from comfortkit.cache import AnalysisCache
+from comfortkit.analysis.cache import AnalysisCache
+from comfortkit.analysis.decode_record import DecodeRecord
+from comfortkit.analysis.frame_table import FrameTable
+from comfortkit.analysis.shots import Shot
 from comfortkit.comfort.frame_stats import frame_stats
-from comfortkit.decode_record import DecodeRecord
 from comfortkit.disparity import Disparity
-from comfortkit.frame_table import FrameTable
-from comfortkit.geometry import DISPLAY_PRESETS
+from comfortkit.display import DISPLAY_PRESETS
+from comfortkit.io.timecode import Clock
 from comfortkit.qc.frame import FrameQC
-from comfortkit.shots import Shot
-from comfortkit.timecode import Clock
 
 TV = DISPLAY_PRESETS["tv-65"]
 WIDTH = 400

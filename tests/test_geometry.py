@@ -1,4 +1,4 @@
-"""Display geometry against hand-computed values (STEREO.md §2 worked check)."""
+"""Display geometry against hand-computed values (docs/science.md §2 worked check)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,7 @@ import pytest
 
 from comfortkit.comfort import BUDGET_RULES, budget_limits
 from comfortkit.comfort.zone_of_comfort import comfort_zone_vergence_d
-from comfortkit.errors import UserError
-from comfortkit.geometry import (
+from comfortkit.display import (
     DISPLAY_PRESETS,
     ContentFieldOfView,
     Display,
@@ -19,6 +18,7 @@ from comfortkit.geometry import (
     px_to_pct,
     screen_width_m_from_diagonal_in,
 )
+from comfortkit.errors import UserError
 
 TV_46 = Display("tv-46", screen_width_m_from_diagonal_in(46.0), 2.5)
 

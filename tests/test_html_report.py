@@ -11,9 +11,10 @@ import cv2
 import numpy as np
 import pytest
 from browser import chromium, why_no_chromium
-from test_cli_analyze import comfort, rows
+from conftest import comfort
+from test_cli_analyze import rows
 
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 NO_CHROMIUM = why_no_chromium()
 needs_chromium = pytest.mark.skipif(NO_CHROMIUM is not None, reason=NO_CHROMIUM or "")

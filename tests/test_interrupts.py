@@ -15,8 +15,9 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 import typer
 
-from comfortkit import cli, interrupts
-from comfortkit.writing import atomic_path
+from comfortkit.cli import app as cli
+from comfortkit.runtime import interrupts
+from comfortkit.runtime.writing import atomic_path
 
 STOPS = (signal.SIGINT, signal.SIGTERM)
 
@@ -227,8 +228,8 @@ def test_the_command_line_stops_with_the_signals_status_after_a_swallowed_reques
 SWALLOWING_COMMAND = """
 import signal, sys, weakref
 import typer
-from comfortkit import cli
-from comfortkit.writing import write_text_atomic
+from comfortkit.cli import app as cli
+from comfortkit.runtime.writing import write_text_atomic
 
 class Figure:
     pass

@@ -15,7 +15,7 @@ import av
 import numpy as np
 import pytest
 
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 COMFORT = Path(sys.executable).with_name("comfort")
 ANALYSIS = ["--width", "480", "--analysis-fps", "24"]

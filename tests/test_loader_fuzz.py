@@ -13,10 +13,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from comfortkit.analysis.shots import read_cut_list
 from comfortkit.errors import UserError
 from comfortkit.io.pairs import load_manifest, read_disparity
-from comfortkit.recipe import load_recipe
-from comfortkit.shots import read_cut_list
+from comfortkit.repositioning.recipe import load_recipe
 
 SHIPPED_VENUS = Path(__file__).resolve().parents[1] / "comfortkit" / "data" / "pairs" / "venus"
 QUICK = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from comfortkit.bench import buildable_matchers, score, scored_mask
 from comfortkit.disparity import SearchRange
 from comfortkit.errors import UserError
+from comfortkit.groundtruth.zdpshift import buildable_matchers, score, scored_mask
 from comfortkit.io.pairs import load_shared_pair, resize_pair, shift_zdp, visible_mask
 from comfortkit.matchers import DEFAULT_MATCHER, MATCHERS, create, names
 from comfortkit.matchers.fill import fill_from_background

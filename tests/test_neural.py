@@ -14,14 +14,14 @@ torch.set_num_threads(1)  # these tensors are tiny: one thread avoids stalls on 
 
 from comfortkit.disparity import SearchRange  # noqa: E402
 from comfortkit.errors import UserError  # noqa: E402
+from comfortkit.groundtruth.synth import shipped_pair  # noqa: E402
 from comfortkit.io.pairs import StereoPair, shift_image_x  # noqa: E402
 from comfortkit.matchers import create  # noqa: E402
 from comfortkit.neural.checkpoint import load_model, save_checkpoint  # noqa: E402
 from comfortkit.neural.config import ModelConfig  # noqa: E402
 from comfortkit.neural.model import RaftStereo  # noqa: E402
 from comfortkit.neural.signed_batches import SignedCropSampler, supervised  # noqa: E402
-from comfortkit.neural.train import TrainSettings, _tensors, sequence_loss, train  # noqa: E402
-from comfortkit.synth import shipped_pair  # noqa: E402
+from comfortkit.neural.training import TrainSettings, _tensors, sequence_loss, train  # noqa: E402
 
 TINY = ModelConfig(encoder_dims=(8, 8, 16), feature_dim=16, hidden_dim=16, motion_dim=16, head_dim=16)
 
@@ -237,7 +237,7 @@ def test_train_command_writes_a_checkpoint_and_a_log(tmp_path, venus):
     typer = pytest.importorskip("typer")
     from typer.testing import CliRunner
 
-    from comfortkit.commands.train import train as train_command
+    from comfortkit.cli.train import train as train_command
 
     folder = tmp_path / "data" / "venus"
     folder.mkdir(parents=True)

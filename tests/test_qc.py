@@ -7,11 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from conftest import assert_one_sentence, comfort
 
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth.synth import EyeDefects, Grade, Pan, ShotSpec, generate_clip
 from comfortkit.io.pairs import StereoPair
-from comfortkit.pipeline import AnalysisSettings, analyze
 from comfortkit.qc.limits import QCLimits
-from comfortkit.synth import EyeDefects, Grade, Pan, ShotSpec, generate_clip
 
 EYE_W, EYE_H = 640, 360
 PAN = Pan(horizontal_px_per_frame=1.5, vertical_px=8.0, period_frames=30.0)
@@ -86,7 +88,7 @@ def test_luma_ratio_blur_and_delay_are_recovered(qc_run):
 
 def test_a_soft_right_eye_fails_the_sharpness_limit_and_a_clean_one_passes(qc_run):
     from comfortkit.qc.verdicts import qc_reasons
-    from comfortkit.recipe import parse_recipe
+    from comfortkit.repositioning.recipe import parse_recipe
 
     _, result = qc_run
     blur, score = _shot(result, "blur")  # Gaussian blur, sigma 1.5 px, on the right eye only
@@ -205,33 +207,16 @@ def test_no_qc_switches_it_off(qc_run, tmp_path):
 
 
 def test_limits_come_from_recipes_and_the_command_line(tmp_path):
-    import subprocess
-    import sys
 
     from comfortkit.errors import UserError
-    from comfortkit.recipe import parse_recipe
+    from comfortkit.repositioning.recipe import parse_recipe
 
     recipe = parse_recipe("[budget]\nroll_max_deg = 0.2\nvertical_max_px = 4\n", "qc", "test")
     assert recipe.qc_limits.roll_max_deg == 0.2 and recipe.qc_limits.vertical_limit_px(540) == pytest.approx(2.0)
     with pytest.raises(UserError, match="budget.scale_max_pct"):
         parse_recipe("[budget]\nscale_max_pct = -1\n", "qc", "test")
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "comfortkit",
-            "analyze",
-            "--sample",
-            "-o",
-            str(tmp_path / "out"),
-            "--qc-limit",
-            "roll=1",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert result.returncode == 2 and "Unknown QC limit 'roll'" in result.stderr and "Traceback" not in result.stderr
+    result = comfort("analyze", "--sample", "-o", tmp_path / "out", "--qc-limit", "roll=1", cache=tmp_path / "cache")
+    assert_one_sentence(result, "Unknown QC limit 'roll'")
     assert not (tmp_path / "out" / "shots.csv").exists()
 
 
@@ -240,7 +225,8 @@ def test_a_smooth_picture_with_depth_is_3d_though_its_eyes_differ_by_less_than_a
     'identical' threshold), but the matcher measures its depth, so no frame is taken for 2-D."""
     import cv2
 
-    from comfortkit.io.video import DecodeLog, open_stereo
+    from comfortkit.io.open import open_stereo
+    from comfortkit.io.video import DecodeLog
     from comfortkit.qc.motion import EyeSignals, eye_lumas
     from comfortkit.qc.not_3d import IDENTICAL_LEVELS
 

@@ -8,7 +8,7 @@ import math
 import pytest
 from conftest import SHARED_DATA
 
-from comfortkit import validation
+from comfortkit.groundtruth import qc_matrix as validation
 
 EYE_W, EYE_H, FRAMES = 480, 272, 36
 

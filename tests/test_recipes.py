@@ -7,10 +7,10 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from comfortkit.commands.recipes import recipes_app
+from comfortkit.cli.recipes import recipes_app
 from comfortkit.errors import UserError
-from comfortkit.recipe import SCHEMA, load_recipe, parse_recipe, shipped_recipe_names
-from comfortkit.reposition import encode_settings
+from comfortkit.repositioning.recipe import SCHEMA, load_recipe, parse_recipe, shipped_recipe_names
+from comfortkit.repositioning.run import encode_settings
 
 SHIPPED = sorted(path.stem for path in (Path(__file__).resolve().parents[1] / "recipes").glob("*.toml"))
 """The checkout's recipes/*.toml: a new recipe is tested without editing this file."""
@@ -91,7 +91,7 @@ def test_schema_documents_every_key():
 
 
 def test_recipes_command_lists_and_shows(monkeypatch):
-    from comfortkit.console import listing
+    from comfortkit.runtime.console import listing
 
     monkeypatch.setattr(listing, "width", 200)  # the listings' console (stdout): no wrapping of the table cells
     app = typer.Typer()
@@ -111,7 +111,7 @@ def test_recipes_command_lists_and_shows(monkeypatch):
 
 def test_a_bad_anaglyph_method_is_an_error_naming_the_key_when_the_recipe_is_used():
     # recipe.py imports nothing of render/: the method is checked by reposition.py, before any frame is decoded
-    from comfortkit.reposition import anaglyph_method
+    from comfortkit.repositioning.run import anaglyph_method
 
     recipe = parse_recipe('[render]\nanaglyph = "purple"\n', "bad", "test")
     with pytest.raises(UserError, match=r"render\.anaglyph.*'purple'"):

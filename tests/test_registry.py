@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 import typer
 
-from comfortkit.cli import app
+from comfortkit.choices import lookup, spelled_out
+from comfortkit.cli.app import app
 from comfortkit.comfort import BUDGET_RULES, create_rule
+from comfortkit.display import DISPLAY_PRESETS, display_from_options
 from comfortkit.errors import UserError
-from comfortkit.geometry import DISPLAY_PRESETS, display_from_options
 from comfortkit.io.layout import LAYOUTS, PACKINGS, layout_by_name
 from comfortkit.matchers import MATCHERS, create
-from comfortkit.recipe import load_recipe, shipped_recipes
-from comfortkit.registry import lookup, spelled_out
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
+from comfortkit.repositioning.recipe import load_recipe, shipped_recipes
 
 
 def option_help(command: str, option: str) -> str:
@@ -85,6 +85,6 @@ def test_anaglyph_help_describes_every_method():
 def test_registry_names_load_without_numpy_opencv_or_torch():
     """`comfort --help` imports the CLI, which reads every mapping: none may pull in a heavy library."""
     heavy = ("numpy", "cv2", "torch", "scipy", "av", "matplotlib", "PIL", "colour", "scenedetect", "skimage")
-    script = f"import sys, comfortkit.cli; print(sorted({{m.split('.')[0] for m in sys.modules}} & set({heavy!r})))"
+    script = f"import sys, comfortkit.cli.app; print(sorted({{m.split('.')[0] for m in sys.modules}} & set({heavy!r})))"
     loaded = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout.strip()
     assert loaded == "[]"

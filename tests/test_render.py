@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from comfortkit.disparity import SearchRange
+from comfortkit.groundtruth.synth import _fit_canvas, render_right_view, shipped_pair
 from comfortkit.matchers import create
 from comfortkit.render.hit import floating_window_px, shift_views
 from comfortkit.render.rerender import wide_views
-from comfortkit.synth import _fit_canvas, render_right_view, shipped_pair
 
 N, H = 480, 270
 

@@ -7,12 +7,13 @@ import cv2
 import numpy as np
 import pytest
 
-from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 from comfortkit.report import plots
 from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR
 from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
 from comfortkit.report.shot_sheet import DEPTH_HEIGHT_IN, QC_HEIGHT_IN, SHEET_AXES, ShotSheet
-from comfortkit.synth import ShotSpec, generate_clip
 
 
 @pytest.fixture(scope="module")

@@ -14,18 +14,20 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from comfortkit.commands.anaglyph import anaglyph as anaglyph_command
-from comfortkit.commands.reposition import reposition
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.cli.anaglyph import anaglyph as anaglyph_command
+from comfortkit.cli.reposition import reposition
+from comfortkit.display import DISPLAY_PRESETS
 from comfortkit.errors import UserError
-from comfortkit.geometry import DISPLAY_PRESETS
-from comfortkit.io.video import DecodeLog, open_stereo
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
+from comfortkit.io.open import open_stereo
+from comfortkit.io.video import DecodeLog
 from comfortkit.io.writer import EncodeSettings
-from comfortkit.pipeline import AnalysisSettings, analyze
-from comfortkit.recipe import load_recipe
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.rerender import FramePlan, rerender
-from comfortkit.report.reposition import ZDP_COLUMNS
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.report.zdp_files import ZDP_COLUMNS
+from comfortkit.repositioning.recipe import load_recipe
 
 EYE_W, EYE_H, FPS = 480, 270, 24.0
 AUDIO_RATE = 48000

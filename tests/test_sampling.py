@@ -6,10 +6,11 @@ import cv2
 import numpy as np
 import pytest
 
-from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.sampling import MAX_HELD, OFFSET_TOLERANCE_PCT, StillFrames
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth.synth import Pan, ShotSpec, generate_clip, shipped_pair
 from comfortkit.qc.motion import BLUR_PX
-from comfortkit.sampling import MAX_HELD, OFFSET_TOLERANCE_PCT, StillFrames
-from comfortkit.synth import Pan, ShotSpec, generate_clip, shipped_pair
 
 
 @pytest.fixture(scope="module")

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from comfortkit.analysis.frame_table import FrameTable
+from comfortkit.analysis.shots import Shot, read_cut_list, shots_from_cuts
 from comfortkit.comfort import budget_limits
 from comfortkit.comfort.frame_stats import frame_stats
 from comfortkit.comfort.histograms import BINS, Histograms, pooled_percentiles_pct
 from comfortkit.comfort.scoring import score_shot
 from comfortkit.disparity import Disparity
-from comfortkit.frame_table import FrameTable
-from comfortkit.geometry import DISPLAY_PRESETS
-from comfortkit.shots import Shot, read_cut_list, shots_from_cuts
-from comfortkit.timecode import Clock
+from comfortkit.display import DISPLAY_PRESETS
+from comfortkit.io.timecode import Clock
 
 TV = DISPLAY_PRESETS["tv-65"]
 SKY = budget_limits("sky", TV)

@@ -18,11 +18,13 @@ import time
 import psutil
 import pytest
 
-from comfortkit.io.video import open_stereo
-from comfortkit.pipeline import AnalysisSettings, analyze
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.segment_plan import SinglePass, plan_segments
+from comfortkit.analysis.segments import POOL_ATTEMPTS, SegmentedDecode
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
+from comfortkit.io.open import open_stereo
 from comfortkit.report.tables import write_summary, write_tables
-from comfortkit.segments import POOL_ATTEMPTS, SegmentedDecode, SinglePass, plan_segments
-from comfortkit.synth import ShotSpec, generate_clip
 
 SHOTS = [
     ShotSpec("tsukuba", 16, 10.0),
@@ -238,7 +240,7 @@ def test_a_variable_frame_rate_film_is_one_pass_and_says_so(intra_clip, tmp_path
 def test_the_default_worker_count_is_one_per_two_usable_cores(monkeypatch, cores, workers):
     import os
 
-    from comfortkit.segments import default_workers
+    from comfortkit.analysis.segment_plan import default_workers
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)))
     assert default_workers() == workers

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from comfortkit.threads import mapped_ahead
+from comfortkit.runtime.threads import mapped_ahead
 
 
 def test_results_come_in_order_computed_on_the_worker_thread_while_items_are_drawn_here():

@@ -9,11 +9,12 @@ import av
 import numpy as np
 import pytest
 
+from comfortkit.analysis.segment_plan import plan_segments
 from comfortkit.errors import UserError
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip, shipped_pair
 from comfortkit.io.layout import LAYOUTS, PACKINGS
-from comfortkit.io.video import DecodeLog, decode_frames, open_stereo, probe
-from comfortkit.segments import plan_segments
-from comfortkit.synth import ShotSpec, generate_clip, shipped_pair
+from comfortkit.io.open import open_stereo
+from comfortkit.io.video import DecodeLog, decode_frames, probe
 
 SHORT = [ShotSpec("venus", 8, 10.0)]
 
@@ -36,9 +37,10 @@ def test_real_top_bottom_360_clip_is_read_from_its_stereo3d_metadata(congo_tb):
 
 
 def test_real_top_bottom_clip_is_also_detected_from_its_pixels(congo_tb):
-    from comfortkit.io.video import _halves_scores, probe
+    from comfortkit.io.layout_detection import halves_scores
+    from comfortkit.io.video import probe
 
-    side_by_side, top_bottom = _halves_scores(probe(congo_tb))
+    side_by_side, top_bottom = halves_scores(probe(congo_tb))
     assert top_bottom > 0.9 > side_by_side
 
 

@@ -8,10 +8,9 @@ from pathlib import Path
 import av
 import numpy as np
 import pytest
-from conftest import shared_data
-from test_cli_analyze import comfort
+from conftest import assert_one_sentence, comfort, shared_data
 
-from comfortkit.synth import ShotSpec, generate_clip
+from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
 EYE_W, EYE_H = 320, 180
 HDR_TAGS = dict(color_primaries=9, color_trc=16, colorspace=9, color_range=1)
@@ -107,8 +106,8 @@ def test_an_encoder_without_10_bits_is_refused_for_main10_input_before_decoding(
     result = comfort(
         "reposition", str(main10_clip), "-o", str(out), "--layout", "sbs", "--codec", "mpeg4", cache=cache_dir
     )
-    assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert "cannot write yuv420p10le" in " ".join(result.stderr.split()) and not out.exists()
+    assert_one_sentence(result, "cannot write yuv420p10le", before_decoding=True)
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(

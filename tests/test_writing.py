@@ -7,7 +7,7 @@ import stat
 
 import pytest
 
-from comfortkit.writing import atomic_path, write_text_atomic
+from comfortkit.runtime.writing import atomic_path, write_text_atomic
 
 
 def test_a_finished_file_has_the_usual_permissions(tmp_path):

@@ -5,7 +5,7 @@ from itertools import pairwise
 import numpy as np
 import pytest
 
-from comfortkit.zdp import TrajectoryInput, TrajectorySettings, disparity_scale, plan_trajectory
+from comfortkit.repositioning.zdp import TrajectoryInput, TrajectorySettings, disparity_scale, plan_trajectory
 
 N, FPS = 960, 24.0
 PCT = N / 100.0

@@ -8,15 +8,15 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from comfortkit.choices import lookup
+from comfortkit.comfort.budget_limits import BudgetLimits, BudgetRule
 from comfortkit.comfort.divergence import Divergence
-from comfortkit.comfort.limits import BudgetLimits, BudgetRule
 from comfortkit.comfort.one_degree import OneDegree
 from comfortkit.comfort.sky import Sky
 from comfortkit.comfort.zone_of_comfort import ZoneOfComfort
-from comfortkit.registry import lookup
 
 if TYPE_CHECKING:
-    from comfortkit.geometry import Display
+    from comfortkit.display import Display
 
 BUDGET_RULES: dict[str, type[BudgetRule]] = {rule.name: rule for rule in (Sky, OneDegree, ZoneOfComfort, Divergence)}
 

@@ -6,12 +6,17 @@ angles and divergence are derived per display (frame_table.DERIVED). The statist
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from comfortkit.analysis.statistics import from_source, record_class
 from comfortkit.comfort.histograms import trimmed_histogram
 from comfortkit.constants import BEHIND_THRESHOLD_PX
 from comfortkit.disparity import Disparity, SearchRange
-from comfortkit.statistics import from_source, record_class
+
+if TYPE_CHECKING:
+    from comfortkit.analysis.statistics import Record
 
 PERCENTILES = (1, 5, 50, 95, 99)
 FRONT_THRESHOLD_PX = 0.5
@@ -23,15 +28,22 @@ MIN_VALID_SHARE = 0.02
 """Below this share of valid pixels a frame's statistics are not computed (NaN)."""
 
 
-FrameStats = record_class(
-    "FrameStats",
-    __name__,
-    "depth",
-    "Depth statistics of one analysed frame (comfortkit/statistics.py); "
-    "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins from bin "
-    "``histogram_first_bin`` on (histograms.trimmed_histogram).",
-    (("histogram_first_bin", int), ("histogram", np.ndarray)),
-)
+if TYPE_CHECKING:
+
+    class FrameStats(Record):
+        histogram_first_bin: int
+        histogram: np.ndarray
+
+else:
+    FrameStats = record_class(
+        "FrameStats",
+        __name__,
+        "depth",
+        "Depth statistics of one analysed frame (analysis/statistics.py); "
+        "disparities in %W of the per-eye width, ``histogram``: counts in HISTOGRAM_EDGES_PCT bins from bin "
+        "``histogram_first_bin`` on (histograms.trimmed_histogram).",
+        (("histogram_first_bin", int), ("histogram", np.ndarray)),
+    )
 
 
 def frame_stats(frame: int, time_s: float, disparity: Disparity, search: SearchRange | None = None) -> FrameStats:

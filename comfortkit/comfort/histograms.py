@@ -8,6 +8,9 @@ not 5000 bins per frame.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
+from typing import Protocol
+
 import numpy as np
 
 HISTOGRAM_EDGES_PCT = np.linspace(-50.0, 50.0, 5001)
@@ -30,6 +33,13 @@ def trimmed_histogram(values_pct: np.ndarray) -> tuple[int, np.ndarray]:
     return int(occupied[0]), dense[occupied[0] : occupied[-1] + 1].astype(np.int32)
 
 
+class HistogramRow(Protocol):
+    """One frame's trimmed histogram, as FrameStats holds it (frame_stats.py imports this module)."""
+
+    histogram_first_bin: int
+    histogram: np.ndarray
+
+
 class Histograms:
     """Many frames' trimmed histograms: row ``i`` holds ``counts[offsets[i]:offsets[i+1]]`` from bin
     ``first_bins[i]`` on."""
@@ -38,7 +48,7 @@ class Histograms:
         self.first_bins, self.offsets, self.counts = first_bins, offsets, counts
 
     @classmethod
-    def of(cls, frames) -> Histograms:
+    def of(cls, frames: Iterable[HistogramRow]) -> Histograms:
         """From each frame's ``histogram_first_bin`` and ``histogram`` (FrameStats)."""
         rows = [(frame.histogram_first_bin, frame.histogram) for frame in frames]
         return cls.of_rows(rows)
@@ -97,7 +107,7 @@ def bar_shares_pct(counts: np.ndarray) -> np.ndarray:
     return bars / max(1.0, bars.sum()) * 100
 
 
-def pooled_percentiles_pct(counts: np.ndarray, percentiles) -> np.ndarray:
+def pooled_percentiles_pct(counts: np.ndarray, percentiles: Sequence[float]) -> np.ndarray:
     """Percentiles (%W) of all pixels counted in ``counts`` (BINS bins, e.g. ``Histograms.summed()``).
 
     Linear interpolation inside the 0.02 %W bin that holds each rank; NaN when nothing was counted.

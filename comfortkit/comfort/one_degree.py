@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from comfortkit.comfort.limits import BudgetLimits
+from comfortkit.comfort.budget_limits import BudgetLimits
 
 if TYPE_CHECKING:
-    from comfortkit.geometry import Display
+    from comfortkit.display import Display
 
 
 class OneDegree:

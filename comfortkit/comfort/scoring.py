@@ -8,15 +8,16 @@ the cut (ITU-R BT.2160-2 §4.2), ``ok`` otherwise.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 
 import numpy as np
 
+from comfortkit.analysis.frame_table import FrameTable
+from comfortkit.analysis.shots import Shot
 from comfortkit.comfort.budget import BudgetLimits
 from comfortkit.constants import MAX_JUMP_PCT
-from comfortkit.frame_table import FrameTable
-from comfortkit.geometry import Display
-from comfortkit.shots import Shot
+from comfortkit.display import Display
 
 TOLERANCE_PCT = 0.05
 """Excess below this (%W) is measurement noise, not a violation."""
@@ -160,13 +161,13 @@ def _score(
     )
 
 
-def worst_verdict(verdicts) -> str:
+def worst_verdict(verdicts: Iterable[str]) -> str:
     """The worst of some verdicts ('ok' for none)."""
     return max(verdicts, key=VERDICTS.index, default=VERDICTS[0])
 
 
 def _check_side(
-    flag,
+    flag: Callable[[str, str], None],
     limits: BudgetLimits,
     side: str,
     pooled_pct: float,

@@ -2,7 +2,7 @@
 
 Focal distance ``D_f = 1/V``; vergence distance ``D_v = 1/Z`` must satisfy
 far: ``D_v >= (D_f - T_far) / m_far`` and near: ``D_v <= (D_f - T_near) / m_near``
-with m_far = 1.129, T_far = 0.442, m_near = 1.035, T_near = -0.626 (STEREO.md §3).
+with m_far = 1.129, T_far = 0.442, m_near = 1.035, T_near = -0.626 (docs/science.md §3).
 A far bound at or below 0 D (beyond infinity) leaves only divergence.
 """
 
@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from comfortkit.comfort.limits import BudgetLimits
+from comfortkit.comfort.budget_limits import BudgetLimits
 
 if TYPE_CHECKING:
-    from comfortkit.geometry import Display
+    from comfortkit.display import Display
 
 M_FAR, T_FAR_D, M_NEAR, T_NEAR_D = 1.129, 0.442, 1.035, -0.626
 

@@ -1,6 +1,6 @@
 """Stereo frame packings: how two eyes share one coded frame, and how to take them apart.
 
-Per-eye *unsqueezed* size is what disparity is measured at (STEREO.md §1): a half-SBS
+Per-eye *unsqueezed* size is what disparity is measured at (docs/science.md §1): a half-SBS
 1920x1080 frame holds two 960x1080 views that are shown 1920 px wide each.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from comfortkit.registry import lookup
+from comfortkit.choices import lookup
 
 if TYPE_CHECKING:
     import numpy as np

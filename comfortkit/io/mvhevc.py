@@ -16,10 +16,13 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import av
+import av.sidedata.sidedata
 import numpy as np
+import numpy.typing as npt
 
-from comfortkit.geometry import ContentFieldOfView
-from comfortkit.io.video import DecodedFrame, DecodeLog, StereoSource, VideoInfo, decoded_packets
+from comfortkit.display import ContentFieldOfView
+from comfortkit.io.source import StereoSource
+from comfortkit.io.video import DecodedFrame, DecodeLog, VideoInfo, decoded_packets
 
 MULTILAYER_DISPOSITION = 1 << 21
 """AV_DISPOSITION_MULTILAYER (libavformat/avformat.h): set by the mov demuxer for an lhvC sample entry."""
@@ -46,7 +49,7 @@ class SpatialMetadata:
     eye_views_reversed: bool | None = None
     """From ``stri``: the first layer is the right eye."""
 
-    def shown_disparity_pct(self, disparity_pct):
+    def shown_disparity_pct(self, disparity_pct: npt.ArrayLike) -> np.ndarray:
         """Disparity (%W) as a player shows it after the horizontal disparity adjustment ``a``: ``d - a``.
 
         Apple documents the value as a relative shift of the left and right images that changes the
@@ -246,7 +249,8 @@ class MvhevcSource(StereoSource):
     eyes_how: str = "unknown"
 
     def frames(self, log_: DecodeLog) -> Iterator[DecodedFrame]:
-        start_pts, time_base, fps = None, None, self.info.fps
+        start_pts: int | None = None
+        time_base, fps = 0.0, self.info.fps  # time_base: read only once start_pts is set, with it
         expected = 0
         for views in views_by_instant(decoded_views(self.info.path, log_)):
             if len(views) != 2:
@@ -254,6 +258,7 @@ class MvhevcSource(StereoSource):
                 continue
             left, right, _ = assign_eyes(views, self.spatial.eye_views_reversed)
             if start_pts is None:
+                assert left.time_base is not None  # a decoded frame has its packet's (its stream's) time base
                 start_pts, time_base = left.pts or 0, float(left.time_base)
             time_s = ((left.pts or 0) - start_pts) * time_base
             index = max(expected, int(round(time_s * fps)))

@@ -248,7 +248,7 @@ def resize_pair(pair: StereoPair, width_px: int) -> StereoPair:
 
 def shift_image_x(image: np.ndarray, shift_px: float) -> np.ndarray:
     """The image moved right by ``shift_px`` (sub-pixel, bilinear), edges replicated."""
-    matrix = np.float32([[1, 0, shift_px], [0, 1, 0]])
+    matrix = np.array([[1, 0, shift_px], [0, 1, 0]], dtype=np.float32)
     return cv2.warpAffine(
         image, matrix, (image.shape[1], image.shape[0]), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
     )

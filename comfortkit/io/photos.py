@@ -23,17 +23,12 @@ import av
 import cv2
 import numpy as np
 
+from comfortkit.choices import spelled_out
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, PACKINGS, Layout, layout_by_name, packing_from_aspect
-from comfortkit.io.video import (
-    SAME_VIEW_MIN_CORRELATION,
-    DecodedFrame,
-    DecodeLog,
-    StereoSource,
-    VideoInfo,
-    _halves_alike,
-)
-from comfortkit.registry import spelled_out
+from comfortkit.io.layout_detection import SAME_VIEW_MIN_CORRELATION, halves_alike
+from comfortkit.io.source import StereoSource
+from comfortkit.io.video import DecodedFrame, DecodeLog, VideoInfo
 
 PHOTO_SUFFIXES = {
     ".mpo": "mpo",
@@ -132,8 +127,8 @@ def _unpacked(image: np.ndarray, layout: Layout) -> tuple[np.ndarray, np.ndarray
 def _detected_packing(image: np.ndarray, path: Path) -> Layout:
     gray = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
     height, width = gray.shape
-    sbs = _halves_alike(gray[:, : width // 2], gray[:, width // 2 : 2 * (width // 2)])
-    tab = _halves_alike(gray[: height // 2], gray[height // 2 : 2 * (height // 2)])
+    sbs = halves_alike(gray[:, : width // 2], gray[:, width // 2 : 2 * (width // 2)])
+    tab = halves_alike(gray[: height // 2], gray[height // 2 : 2 * (height // 2)])
     if max(sbs, tab) < SAME_VIEW_MIN_CORRELATION:
         raise UserError(
             f"'{path}' does not look like a stereo pair (its halves correlate at most {max(sbs, tab):.2f}); "
@@ -261,7 +256,7 @@ def open_photos(path: str | Path, layout: str = "auto", swap_eyes: bool = False)
 def write_photo(target: Path, kind: str, left: np.ndarray, right: np.ndarray) -> Path:
     """A stereo photo written atomically in format ``kind``: MPO (left first), JPS/PNS (cross-eyed side by
     side, the formats' default, no header), or a parallel side-by-side PNG for a plain image."""
-    from comfortkit.writing import atomic_path
+    from comfortkit.runtime.writing import atomic_path
 
     with atomic_path(target) as temporary:
         if kind == "mpo":

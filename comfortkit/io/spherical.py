@@ -21,11 +21,12 @@ import struct
 from pathlib import Path
 
 import av
+import av.sidedata.sidedata
 import numpy as np
 
 from comfortkit.disparity import Disparity
+from comfortkit.display import ContentFieldOfView
 from comfortkit.errors import UserError
-from comfortkit.geometry import ContentFieldOfView
 
 POLE_MASK_LATITUDE_DEG = 60.0
 """Rows further from the equator than this are masked out of the statistics."""
@@ -76,6 +77,13 @@ def spherical_field_of_view(path: Path) -> ContentFieldOfView | None:
     )
 
 
+def latitude_range(field_of_view: ContentFieldOfView | None) -> tuple[float, float] | None:
+    """(top, bottom) latitude (deg) of equirectangular views, None for flat ones."""
+    if field_of_view is None or field_of_view.projection != "equirectangular":
+        return None
+    return field_of_view.latitude_range_deg
+
+
 def row_latitudes_deg(height_px: int, latitude_range_deg: tuple[float, float]) -> np.ndarray:
     """Latitude (deg) of each row's centre, top row first."""
     top, bottom = latitude_range_deg
@@ -95,7 +103,7 @@ def poles_masked(disparity: Disparity, latitude_range_deg: tuple[float, float]) 
 
 
 def latitude_band_percentiles(
-    disparity_pct: np.ndarray, latitude_range_deg: tuple[float, float], percentiles=(1, 99)
+    disparity_pct: np.ndarray, latitude_range_deg: tuple[float, float], percentiles: tuple[float, ...] = (1, 99)
 ) -> dict[str, float]:
     """Per latitude band, percentiles (%W) of a disparity map (NaN = invalid): ``lat_S_N_pP_pct`` keys."""
     latitudes = row_latitudes_deg(disparity_pct.shape[0], latitude_range_deg)

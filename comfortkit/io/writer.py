@@ -5,7 +5,7 @@ Every setting (encoder, options, sizes, container, carried streams) can be check
 
 The output keeps the input's video time base and every frame's timestamp, and copies the packets
 of the input's audio and subtitle streams unchanged (no re-encode), interleaved by time. The file
-appears only when complete (comfortkit.writing.atomic_path).
+appears only when complete (comfortkit.runtime.writing.atomic_path).
 
 What players need to show it right:
 
@@ -33,16 +33,20 @@ from __future__ import annotations
 import contextlib
 import io
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
+from typing import cast
 
 import av
+import av.sidedata.sidedata
 import numpy as np
+from av.container import InputContainer, OutputContainer
+from av.stream import Stream
 
 from comfortkit.errors import UserError
 from comfortkit.io.layout import Layout
-from comfortkit.writing import atomic_path, refuse_input_as_output
+from comfortkit.runtime.writing import atomic_path, refuse_input_as_output
 
 INTERLEAVE_AHEAD_S = 0.5
 """Audio/subtitle packets are muxed up to this far ahead of the last video frame written."""
@@ -135,7 +139,7 @@ def picture_format(template: str | Path, settings: EncodeSettings) -> PictureFor
     """
     with av.open(str(template)) as source:
         context = source.streams.video[0].codec_context
-        tags = dict(
+        tags = PictureFormat(
             color_primaries=int(context.color_primaries),
             color_trc=int(context.color_trc),
             colorspace=int(context.colorspace),
@@ -143,14 +147,14 @@ def picture_format(template: str | Path, settings: EncodeSettings) -> PictureFor
         )
         bits = context.format.components[0].bits if context.format is not None else 8
     if bits <= 8:
-        return PictureFormat(**tags)
+        return tags
     formats = {f.name for f in av.codec.Codec(settings.codec, "w").video_formats or ()}
     if DEEP_PIX_FMT not in formats:
         raise UserError(
             f"The input has {bits}-bit samples, but encoder '{settings.codec}' cannot write {DEEP_PIX_FMT}; "
             "use --codec libx264 (High 10) or libx265 (Main 10) to keep them."
         )
-    return PictureFormat(DEEP_PIX_FMT, **tags)
+    return replace(tags, pix_fmt=DEEP_PIX_FMT)
 
 
 def output_warnings(
@@ -268,8 +272,8 @@ def _reason(error: Exception) -> str:
 
 
 def _add_streams(
-    container,
-    source,
+    container: OutputContainer,
+    source: InputContainer,
     width: int,
     height: int,
     settings: EncodeSettings,
@@ -278,7 +282,7 @@ def _add_streams(
     packing: Layout | None = None,
     spherical: bool = False,
     carry: bool = True,
-):
+) -> tuple[av.VideoStream, dict[int, Stream]]:
     """The encoded video stream (``source``'s rate and time base, ``picture``'s format and colour tags,
     ``packing``'s stereo tags; with ``spherical``, built from ``source``'s stream to keep its side
     data) and, if ``carry``, the carried audio/subtitle streams."""
@@ -287,6 +291,7 @@ def _add_streams(
             f"Frames of {width}x{height} px cannot be encoded as yuv420p; the width and height must be even."
         )
     source_video = source.streams.video[0]
+    assert source_video.time_base is not None  # libavformat gives every demuxed stream a time base
     rate = source_video.average_rate or source_video.guessed_rate or Fraction(25)
     if spherical:
         video = container.add_stream_from_template(source_video)
@@ -294,7 +299,8 @@ def _add_streams(
         context.extradata, context.bit_rate, context.framerate = None, 0, rate  # the encoder's own, CRF rate control
         context.profile = _PROFILES[source_video.codec_context.name][picture.deep]
     else:
-        video = container.add_stream(settings.codec, rate=rate)
+        # a video encoder's name (check_output): add_stream's stubs type the stream by the codec's literal name
+        video = cast(av.VideoStream, container.add_stream(settings.codec, rate=rate))
     video.width, video.height, video.pix_fmt = width, height, picture.pix_fmt
     video.time_base = source_video.time_base
     context = video.codec_context
@@ -328,11 +334,17 @@ class VideoWriter:
     """Frames go in as RGB arrays with their input timestamps; other streams follow along."""
 
     def __init__(
-        self, container, video, carried: list, packets: Iterator, input_time_base: Fraction, picture: PictureFormat
+        self,
+        container: OutputContainer,
+        video: av.VideoStream,
+        carried: dict[int, Stream],
+        packets: Iterator[av.Packet],
+        input_time_base: Fraction,
+        picture: PictureFormat,
     ) -> None:
         self._container, self._video, self._carried, self._packets = container, video, carried, packets
         self._time_base = input_time_base
-        self._pending = None
+        self._pending: av.Packet | None = None
         self.picture = picture
 
     def write(self, rgb: np.ndarray, pts: int | None) -> None:
@@ -419,6 +431,8 @@ def video_writer(
             )
             others = [source.streams[i] for i in carried]
             packets = iter(source.demux(others)) if others else iter(())
-            writer = VideoWriter(container, video, carried, packets, source.streams.video[0].time_base, picture)
+            input_time_base = source.streams.video[0].time_base
+            assert input_time_base is not None  # libavformat gives every demuxed stream a time base
+            writer = VideoWriter(container, video, carried, packets, input_time_base, picture)
             yield writer
             writer._finish()

@@ -50,10 +50,11 @@ class CoarseToFineMatcher:
         """The range the scene occupies (px at full size), estimated from the coarse pass."""
         f = self.coarse_factor
         size = (max(16, left.shape[1] // f), max(16, left.shape[0] // f))
-        small = [cv2.resize(view, size, interpolation=cv2.INTER_AREA) for view in (left, right)]
+        small_left, small_right = (cv2.resize(view, size, interpolation=cv2.INTER_AREA) for view in (left, right))
         scale = left.shape[1] / size[0]
         coarse = signed_sgbm(
-            *small,
+            small_left,
+            small_right,
             search.min_px / scale,
             search.max_px / scale,
             block_size=5,

@@ -31,8 +31,9 @@ class DisMatcher:
     def match(self, left: np.ndarray, right: np.ndarray, search: SearchRange) -> Disparity:
         flow = cv2.DISOpticalFlow.create(PRESETS[self.preset])
         gray_left, gray_right = (cv2.cvtColor(view, cv2.COLOR_RGB2GRAY) for view in (left, right))
-        forward = flow.calc(gray_left, gray_right, None)
-        backward = flow.calc(gray_right, gray_left, None)
+        # OpenCV takes None for the initial flow (none: computed from scratch); its stubs require an array
+        forward = flow.calc(gray_left, gray_right, None)  # type: ignore[call-overload]
+        backward = flow.calc(gray_right, gray_left, None)  # type: ignore[call-overload]
         height, width = gray_left.shape
         map_x = np.arange(width, dtype=np.float32)[None, :] + forward[..., 0]
         map_y = np.arange(height, dtype=np.float32)[:, None] + forward[..., 1]

@@ -7,6 +7,8 @@ downloaded, ever.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from comfortkit.constants import REPOSITION_PCT
@@ -60,7 +62,7 @@ class RaftRepositionMatcher:
     Default 2.9 %W: 1° at three screen heights on 16:9 (3DC guideline, seed paper).
     """
 
-    def __init__(self, budget_pct: float = REPOSITION_PCT, **raft_options):
+    def __init__(self, budget_pct: float = REPOSITION_PCT, **raft_options: Any):
         self.raft = RaftMatcher(**raft_options)
         self.budget_pct = budget_pct
 

@@ -1,7 +1,7 @@
 """Two one-sided references for `comfort bench`: what released matchers do, and the usual workaround.
 
 Neither honours the negative part of the search range on purpose: they show the regime the
-seed paper measures (STEREO.md §4), and are not meant for analysis.
+seed paper measures (docs/science.md §4), and are not meant for analysis.
 """
 
 from __future__ import annotations

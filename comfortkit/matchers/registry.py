@@ -8,9 +8,9 @@ one file with a class that has ``match`` (``base.Matcher``) and one line here.
 from __future__ import annotations
 
 import inspect
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from comfortkit.registry import Plugin, lookup
+from comfortkit.choices import Plugin, lookup
 
 if TYPE_CHECKING:
     from comfortkit.matchers.base import Matcher
@@ -70,6 +70,6 @@ def accepts(name: str, option: str) -> bool:
     return option in parameters or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
 
 
-def create(name: str, **options) -> Matcher:
+def create(name: str, **options: Any) -> Matcher:
     """Build the matcher registered as ``name`` with its options."""
     return lookup(MATCHERS, name, "matcher").load()(**options)

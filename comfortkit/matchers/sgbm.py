@@ -1,4 +1,4 @@
-"""OpenCV semi-global matching over a signed range, edge-padded (STEREO.md §4)."""
+"""OpenCV semi-global matching over a signed range, edge-padded (docs/science.md §4)."""
 
 from __future__ import annotations
 

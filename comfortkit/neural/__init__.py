@@ -6,12 +6,14 @@ using them without torch gives one clear UserError instead of an ImportError.
 
 from __future__ import annotations
 
+from types import ModuleType
+
 from comfortkit.errors import UserError
 
 INSTALL_HINT = "install the neural extra: pip install 'comfortkit[neural]' torch==2.13.0"
 
 
-def require_torch():
+def require_torch() -> ModuleType:
     """The torch module, or a UserError that says how to install it."""
     try:
         import torch

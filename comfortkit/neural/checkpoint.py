@@ -2,27 +2,36 @@
 
 A comfortkit checkpoint is a dict ``{"format": FORMAT, "config": ModelConfig.to_dict(),
 "model": state_dict, "optimizer": ..., "scheduler": ..., "step": int, "settings": dict}``
-written with ``torch.save`` through ``comfortkit.writing.atomic_path``, so an interrupted write
+written with ``torch.save`` through ``comfortkit.runtime.writing.atomic_path``, so an interrupted write
 (Ctrl-C included) leaves neither a truncated checkpoint nor its temporary file.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from comfortkit.errors import UserError
 from comfortkit.neural import raft_stereo_weights, require_torch
 from comfortkit.neural.config import ModelConfig
 from comfortkit.neural.model import RaftStereo
-from comfortkit.writing import atomic_path
+from comfortkit.runtime.writing import atomic_path
 
-torch = require_torch()
+if TYPE_CHECKING:
+    import torch  # torch's own types; at run time require_torch, whose UserError says how to install it
+else:
+    torch = require_torch()
 
 FORMAT = "comfortkit-raft-stereo/1"
 
 
 def save_checkpoint(
-    path: str | Path, model: RaftStereo, optimizer=None, scheduler=None, step: int = 0, settings: dict | None = None
+    path: str | Path,
+    model: RaftStereo,
+    optimizer: torch.optim.Optimizer | None = None,
+    scheduler: torch.optim.lr_scheduler.LRScheduler | None = None,
+    step: int = 0,
+    settings: dict | None = None,
 ) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -61,7 +70,7 @@ def read_checkpoint(path: str | Path) -> dict:
     return contents
 
 
-def load_model(path: str | Path, device=None) -> tuple[RaftStereo, dict]:
+def load_model(path: str | Path, device: torch.device | str | None = None) -> tuple[RaftStereo, dict]:
     """A RaftStereo (in eval mode) from a comfortkit or an original RAFT-Stereo checkpoint, and the file's contents."""
     contents = read_checkpoint(path)
     if contents.get("format") == FORMAT:

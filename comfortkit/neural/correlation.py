@@ -6,9 +6,14 @@ estimate ``x_R = x_L - d`` whatever its sign, and reads zero outside the right v
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from comfortkit.neural import require_torch
 
-torch = require_torch()
+if TYPE_CHECKING:
+    import torch  # torch's own types; at run time require_torch, whose UserError says how to install it
+else:
+    torch = require_torch()
 F = torch.nn.functional
 
 
@@ -19,7 +24,7 @@ class CorrelationPyramid1D:
     so a lookup of radius r at level i spans ±r·2**i feature columns.
     """
 
-    def __init__(self, left_features, right_features, levels: int, radius: int):
+    def __init__(self, left_features: torch.Tensor, right_features: torch.Tensor, levels: int, radius: int):
         batch, channels, height, width = left_features.shape
         volume = torch.einsum("bchx,bchy->bhxy", left_features.float(), right_features.float()) / channels**0.5
         volume = volume.reshape(batch * height * width, 1, width)
@@ -30,7 +35,7 @@ class CorrelationPyramid1D:
         self.radius = radius
         self.shape = (batch, height, width)
 
-    def __call__(self, disparity):
+    def __call__(self, disparity: torch.Tensor) -> torch.Tensor:
         """Correlations around ``x_L - d`` for disparity (B,1,H,W) in feature px: (B, levels·(2r+1), H, W)."""
         batch, height, width = self.shape
         columns = torch.arange(width, device=disparity.device, dtype=torch.float32).view(1, 1, 1, width)

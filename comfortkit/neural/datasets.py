@@ -34,7 +34,7 @@ class PairFiles:
         return load_pair(self.left, self.right, self.disparity, self.scale, self.name)
 
 
-class LazyPairs(Sequence):
+class LazyPairs(Sequence[StereoPair]):
     """StereoPairs read from disk on each access (no cache: a SceneFlow-sized set stays on disk)."""
 
     def __init__(self, files: list[PairFiles]):
@@ -43,7 +43,8 @@ class LazyPairs(Sequence):
     def __len__(self) -> int:
         return len(self.files)
 
-    def __getitem__(self, index: int) -> StereoPair:
+    # Sequence's slice overload is left out: a slice is not supported (a list of PairFiles has no load)
+    def __getitem__(self, index: int) -> StereoPair:  # type: ignore[override]
         return self.files[index].load()
 
 

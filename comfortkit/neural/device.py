@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import contextlib
+from typing import TYPE_CHECKING
 
 from comfortkit.errors import UserError
 from comfortkit.neural import require_torch
 
-torch = require_torch()
+if TYPE_CHECKING:
+    import torch  # torch's own types; at run time require_torch, whose UserError says how to install it
+else:
+    torch = require_torch()
 
 
 def resolve_device(name: str | None = None) -> torch.device:
@@ -23,7 +27,7 @@ def resolve_device(name: str | None = None) -> torch.device:
     return device
 
 
-def autocast(device: torch.device):
+def autocast(device: torch.device) -> contextlib.AbstractContextManager[None]:
     """FP16 mixed precision on CUDA; a no-op elsewhere."""
     if device.type == "cuda":
         return torch.autocast("cuda", dtype=torch.float16)

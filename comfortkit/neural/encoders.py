@@ -6,9 +6,14 @@ checkpoints load by name; see ``raft_stereo_weights``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from comfortkit.neural import require_torch
 
-torch = require_torch()
+if TYPE_CHECKING:
+    import torch  # torch's own types; at run time require_torch, whose UserError says how to install it
+else:
+    torch = require_torch()
 nn = torch.nn
 
 
@@ -39,7 +44,7 @@ class ResidualBlock(nn.Module):
         if stride != 1 or in_dim != out_dim:
             self.downsample = nn.Sequential(nn.Conv2d(in_dim, out_dim, 1, stride=stride), make_norm(norm, out_dim))
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = self.relu(self.norm1(self.conv1(x)))
         y = self.relu(self.norm2(self.conv2(y)))
         return self.relu(y + (x if self.downsample is None else self.downsample(x)))
@@ -47,6 +52,10 @@ class ResidualBlock(nn.Module):
 
 class _Trunk(nn.Module):
     """7x7 stem and three residual stages, to 1/2**n_downsample of the input."""
+
+    layer1: nn.Sequential  # the stages, set by name in __init__
+    layer2: nn.Sequential
+    layer3: nn.Sequential
 
     def __init__(self, dims: tuple[int, int, int], norm: str, n_downsample: int):
         super().__init__()
@@ -58,7 +67,7 @@ class _Trunk(nn.Module):
         for i, (in_dim, dim, stride) in enumerate(zip(in_dims, dims, strides), start=1):
             setattr(self, f"layer{i}", _stage(in_dim, dim, norm, stride))
 
-    def trunk(self, x):
+    def trunk(self, x: torch.Tensor) -> torch.Tensor:
         x = self.relu1(self.norm1(self.conv1(x)))
         return self.layer3(self.layer2(self.layer1(x)))
 
@@ -83,7 +92,7 @@ class FeatureEncoder(_Trunk):
         self.conv2 = nn.Conv2d(dims[2], output_dim, 1)
         self.init_weights()
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.conv2(self.trunk(x))
 
 
@@ -107,7 +116,7 @@ class ContextEncoder(_Trunk):
         self.outputs32 = nn.ModuleList(nn.Conv2d(width, hidden_dim, 3, padding=1) for _ in range(2))
         self.init_weights()
 
-    def forward(self, x) -> list[list]:
+    def forward(self, x: torch.Tensor) -> list[list[torch.Tensor]]:
         x08 = self.trunk(x)
         x16 = self.layer4(x08)
         x32 = self.layer5(x16)

@@ -7,6 +7,8 @@ lookup follows it to either side (``correlation``). Final disparity is upsampled
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from comfortkit.neural import require_torch
 from comfortkit.neural.config import ModelConfig
 from comfortkit.neural.correlation import CorrelationPyramid1D
@@ -14,7 +16,10 @@ from comfortkit.neural.device import autocast
 from comfortkit.neural.encoders import ContextEncoder, FeatureEncoder
 from comfortkit.neural.update import MultiUpdateBlock
 
-torch = require_torch()
+if TYPE_CHECKING:
+    import torch  # torch's own types; at run time require_torch, whose UserError says how to install it
+else:
+    torch = require_torch()
 nn = torch.nn
 F = torch.nn.functional
 
@@ -32,7 +37,7 @@ class RaftStereo(nn.Module):
         self.update_block = MultiUpdateBlock(c)
         self.train()
 
-    def train(self, mode: bool = True):
+    def train(self, mode: bool = True) -> RaftStereo:
         """Training mode with BatchNorm statistics frozen, as RAFT-Stereo trains."""
         super().train(mode)
         for module in self.modules():
@@ -40,7 +45,9 @@ class RaftStereo(nn.Module):
                 module.eval()
         return self
 
-    def forward(self, left, right, iterations: int = 12, all_iterations: bool = False):
+    def forward(
+        self, left: torch.Tensor, right: torch.Tensor, iterations: int = 12, all_iterations: bool = False
+    ) -> torch.Tensor | list[torch.Tensor]:
         """Disparity (B,1,H,W) px from RGB float tensors 0..255 (B,3,H,W), sides multiples of size_divisor.
 
         ``all_iterations``: the list of every iteration's estimate (for the sequence loss).
@@ -65,7 +72,7 @@ class RaftStereo(nn.Module):
                 estimates.append(self.upsample(disparity, mask.float()))
         return estimates if all_iterations else estimates[-1]
 
-    def upsample(self, disparity, mask):
+    def upsample(self, disparity: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         """Disparity (B,1,h,w) at feature resolution to (B,1,f·h,f·w) px: softmax-weighted 3x3 neighbours."""
         factor = self.config.downsample_factor
         batch, _, height, width = disparity.shape

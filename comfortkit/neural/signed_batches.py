@@ -64,7 +64,9 @@ class SignedCropSampler:
         samples = [self.sample(rng, shifted=i >= n_unshifted) for i in range(batch_size)]
         return Batch(*(np.stack(column) for column in zip(*samples)))
 
-    def sample(self, rng: np.random.Generator, shifted: bool):
+    def sample(
+        self, rng: np.random.Generator, shifted: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
         pair = self.pairs[int(rng.integers(len(self.pairs)))]
         delta_px = delta_at_width_px(rng.choice(self.deltas_px_at_960), pair.width_px) if shifted else 0
         moved = shift_zdp(pair, delta_px) if delta_px else pair
@@ -77,6 +79,8 @@ class SignedCropSampler:
         y = int(rng.integers(pair.left.shape[0] - height + 1))
         x = int(rng.integers(pair.left.shape[1] - width + 1))
         window = np.s_[y : y + height, x : x + width]
+        if moved.disparity_px is None:  # find_pairs gives pairs with ground truth; another caller may not
+            raise UserError(f"Pair '{pair.name}' has no ground-truth disparity to train on.")
         return (
             moved.left[window],
             moved.right[window],

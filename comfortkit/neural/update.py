@@ -7,10 +7,15 @@ RAFT-Stereo's flow x is ``x_R - x_L = -d``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from comfortkit.neural import require_torch
 from comfortkit.neural.config import ModelConfig
 
-torch = require_torch()
+if TYPE_CHECKING:
+    import torch  # torch's own types; at run time require_torch, whose UserError says how to install it
+else:
+    torch = require_torch()
 nn = torch.nn
 F = torch.nn.functional
 
@@ -24,7 +29,9 @@ class ConvGRU(nn.Module):
         self.convr = nn.Conv2d(hidden_dim + input_dim, hidden_dim, 3, padding=1)
         self.convq = nn.Conv2d(hidden_dim + input_dim, hidden_dim, 3, padding=1)
 
-    def forward(self, h, cz, cr, cq, *inputs):
+    def forward(
+        self, h: torch.Tensor, cz: torch.Tensor, cr: torch.Tensor, cq: torch.Tensor, *inputs: torch.Tensor
+    ) -> torch.Tensor:
         x = torch.cat(inputs, dim=1)
         hx = torch.cat([h, x], dim=1)
         z = torch.sigmoid(self.convz(hx) + cz)
@@ -46,7 +53,7 @@ class MotionEncoder(nn.Module):
         self.convf2 = nn.Conv2d(half, half, 3, padding=1)
         self.conv = nn.Conv2d(2 * half, config.motion_dim - 2, 3, padding=1)
 
-    def forward(self, flow, corr):
+    def forward(self, flow: torch.Tensor, corr: torch.Tensor) -> torch.Tensor:
         corr = F.relu(self.convc2(F.relu(self.convc1(corr))))
         motion = F.relu(self.convf2(F.relu(self.convf1(flow))))
         return torch.cat([F.relu(self.conv(torch.cat([corr, motion], dim=1))), flow], dim=1)
@@ -58,7 +65,7 @@ class FlowHead(nn.Module):
         self.conv1 = nn.Conv2d(input_dim, hidden_dim, 3, padding=1)
         self.conv2 = nn.Conv2d(hidden_dim, 2, 3, padding=1)
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.conv2(F.relu(self.conv1(x)))
 
 
@@ -79,7 +86,9 @@ class MultiUpdateBlock(nn.Module):
             nn.Conv2d(config.head_dim, 9 * config.downsample_factor**2, 1),
         )
 
-    def forward(self, net: list, context: list, corr, flow):
+    def forward(
+        self, net: list[torch.Tensor], context: list[tuple[torch.Tensor, ...]], corr: torch.Tensor, flow: torch.Tensor
+    ) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]:
         """New hidden states, the convex-upsampling mask logits and the flow update (B,2,H,W)."""
         net = list(net)
         net[2] = self.gru32(net[2], *context[2], _pool2x(net[1]))
@@ -88,9 +97,9 @@ class MultiUpdateBlock(nn.Module):
         return net, 0.25 * self.mask(net[0]), self.flow_head(net[0])
 
 
-def _pool2x(x):
+def _pool2x(x: torch.Tensor) -> torch.Tensor:
     return F.avg_pool2d(x, 3, stride=2, padding=1)
 
 
-def _resize(x, like):
+def _resize(x: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
     return F.interpolate(x, like.shape[2:], mode="bilinear", align_corners=True)

@@ -56,7 +56,8 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
     import colour
 
     warped, valid = warped_right(right_rgb, disparity)
-    unclipped = cv2.inRange(left_rgb, (5, 5, 5), (250, 250, 250)) & cv2.inRange(warped, (5, 5, 5), (250, 250, 250))
+    # inRange's masks are uint8; its stubs type them as any numeric array, which & does not take
+    unclipped = cv2.inRange(left_rgb, (5, 5, 5), (250, 250, 250)) & cv2.inRange(warped, (5, 5, 5), (250, 250, 250))  # type: ignore[operator]
     matched = cv2.erode(unclipped & valid.view(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     count = int(matched.sum())
     if count < MIN_PIXELS:

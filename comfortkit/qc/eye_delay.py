@@ -1,6 +1,6 @@
 """How many frames the right eye lags the left, from each eye's motion over a shot, with its standard error.
 
-A late eye under a horizontal pan looks like a ZDP shift (STEREO.md §8), but the motion of each
+A late eye under a horizontal pan looks like a ZDP shift (docs/science.md §8), but the motion of each
 eye's picture from frame to frame is free of disparity: one camera moves both eyes alike, so if the
 right eye is k frames late its motion is the left's, k frames later: ``m_R(t) = m_L(t - k)``, for
 the horizontal and the vertical motion alike (motion.py measures both, px per frame). For each

@@ -12,7 +12,7 @@ from comfortkit.qc.colour import MIN_PIXELS, warped_right
 MIN_DETAIL_LEVELS = 3.0
 """Least standard deviation (8-bit levels) of the Laplacian of the left view, blurred by sigma 1 px against grain, for
 a focus comparison: textured scenes at the 640 px matching width measure 4.7-9 (the shipped and Middlebury 2005
-pairs, motorcycle), smooth sky, water and plaster 0.7-2.1 (comfortkit/validation.py's scenes)."""
+pairs, motorcycle), smooth sky, water and plaster 0.7-2.1 (groundtruth/qc_matrix.py's scenes)."""
 MAX_VERTICAL_PX = 6.0
 """Vertical offset (px at 1080 lines, scaled to H; the vertical limit is 7.6) past which focus is not compared: the
 matcher's disparity, which pairs the pixels compared, is unreliable with the eyes this far apart, and mismatched

@@ -3,29 +3,40 @@
 from __future__ import annotations
 
 from dataclasses import field
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
+from comfortkit.analysis.statistics import record_class
 from comfortkit.disparity import Disparity
 from comfortkit.qc.colour import measure_colour
 from comfortkit.qc.eye_order import order_votes
 from comfortkit.qc.focus import sharpness_ratio
 from comfortkit.qc.geometry import measure_geometry
-from comfortkit.statistics import record_class
+
+if TYPE_CHECKING:
+    from comfortkit.analysis.statistics import Record
 
 COLOUR_STEP = 2
 """Colour and focus are measured on every 2nd pixel of every 2nd row (a quarter of the work)."""
 
 
-FrameQC = record_class(
-    "FrameQC",
-    __name__,
-    "qc",
-    "Measures of the right eye relative to the left (comfortkit/statistics.py; see "
-    "geometry.py, colour.py, eye_order.py); NaN = not measured, ``reason``: why not.",
-    (("reason", str, field(default="")), ("colour_fit", tuple, field(default=()))),
-)  # ColourMatch.colour_fit: 6 numbers, not a frames.csv column
+if TYPE_CHECKING:
+
+    class FrameQC(Record):
+        reason: str
+        colour_fit: tuple
+
+else:
+    FrameQC = record_class(
+        "FrameQC",
+        __name__,
+        "qc",
+        "Measures of the right eye relative to the left (analysis/statistics.py; see "
+        "geometry.py, colour.py, eye_order.py); NaN = not measured, ``reason``: why not.",
+        (("reason", str, field(default="")), ("colour_fit", tuple, field(default=()))),
+    )  # ColourMatch.colour_fit: 6 numbers, not a frames.csv column
 
 
 def frame_qc(

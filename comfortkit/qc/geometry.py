@@ -69,7 +69,7 @@ class Geometry:
 
 def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Corresponding points (N x 2, px) of two grey views: ORB + ratio test, refined by Lucas–Kanade."""
-    orb = cv2.ORB_create(ORB_FEATURES, nlevels=ORB_LEVELS)
+    orb = cv2.ORB_create(ORB_FEATURES, nlevels=ORB_LEVELS)  # type: ignore[attr-defined]  # stubs: only ORB.create
     left_keys, left_desc = orb.detectAndCompute(left_grey, None)
     right_keys, right_desc = orb.detectAndCompute(right_grey, None)
     empty = np.zeros((0, 2), np.float32)
@@ -79,8 +79,8 @@ def matched_points(left_grey: np.ndarray, right_grey: np.ndarray) -> tuple[np.nd
     good = [p[0] for p in pairs if len(p) == 2 and p[0].distance < RATIO_TEST * p[1].distance]
     if not good:
         return empty, empty
-    left_pts = np.float32([left_keys[m.queryIdx].pt for m in good])
-    right_pts = np.float32([right_keys[m.trainIdx].pt for m in good])
+    left_pts = np.array([left_keys[m.queryIdx].pt for m in good], dtype=np.float32)
+    right_pts = np.array([right_keys[m.trainIdx].pt for m in good], dtype=np.float32)
     refined, status, _ = cv2.calcOpticalFlowPyrLK(
         left_grey,
         right_grey,

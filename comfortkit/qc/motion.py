@@ -16,7 +16,9 @@ import av
 import cv2
 import numpy as np
 
-from comfortkit.io.video import DecodedFrame, StereoSource, frame_thumbnail_bgr
+from comfortkit.io.frames import frame_thumbnail_bgr
+from comfortkit.io.source import StereoSource
+from comfortkit.io.video import DecodedFrame
 
 THUMBNAIL_WIDTH_PX = 160
 """Width of each eye's luma view (as stored), about the cut detector's."""
@@ -59,7 +61,9 @@ def eye_lumas(source: StereoSource, decoded: DecodedFrame) -> tuple[np.ndarray, 
 def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
     if frame.format.name in ("yuv420p", "yuvj420p", "yuv422p", "yuv444p", "nv12"):
         plane = frame.planes[0]
-        luma = np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
+        # numpy's stubs name the buffer types frombuffer takes; a VideoPlane is one too (it has __buffer__)
+        samples = np.frombuffer(plane, np.uint8)  # type: ignore[call-overload]
+        luma = samples.reshape(plane.height, plane.line_size)[:, : plane.width]
         step = max(1, frame.width // width)
         size = (plane.width // step, plane.height // PROFILE_ROW_STEP)
         cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
@@ -145,7 +149,7 @@ class MotionTemplate:
                 return nan, nan
             warped = cv2.warpAffine(
                 later.view,
-                np.float32([[1, 0, px], [0, 1, py]]),
+                np.array([[1, 0, px], [0, 1, py]], dtype=np.float32),
                 (width, height),
                 flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                 borderMode=cv2.BORDER_REPLICATE,
@@ -163,9 +167,8 @@ class MotionTemplate:
         """(sum gx², sum gx gy, sum gy²) over the interior ``margin`` px in from each edge."""
         if margin not in self._hessians:
             gx, gy = self.gx[inner], self.gy[inner]
-            self._hessians[margin] = tuple(
-                cv2.sumElems(cv2.multiply(p, q))[0] for p, q in ((gx, gx), (gx, gy), (gy, gy))
-            )
+            xx, xy, yy = (cv2.sumElems(cv2.multiply(p, q))[0] for p, q in ((gx, gx), (gx, gy), (gy, gy)))
+            self._hessians[margin] = (xx, xy, yy)
         return self._hessians[margin]
 
 

@@ -8,11 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from comfortkit.frame_table import FrameTable
+from comfortkit.analysis.frame_table import FrameTable
+from comfortkit.analysis.shots import Shot
 from comfortkit.qc.eye_delay import EyeDelay, eye_delay
 from comfortkit.qc.eye_order import eye_order
 from comfortkit.qc.not_3d import not_3d_frames
-from comfortkit.shots import Shot
 
 MOTION = ("dx_left_px", "dx_right_px", "dy_left_px", "dy_right_px")
 NOT_3D_ORDER_SHARE = 0.5
@@ -21,7 +21,7 @@ NOT_3D_ORDER_SHARE = 0.5
 
 @dataclass(frozen=True)
 class ShotQC:
-    """Pooled measures (units as in comfortkit/statistics.py); ``eyes_swapped`` None = not decided; ``*_se_*``: the
+    """Pooled measures (units as in analysis/statistics.py); ``eyes_swapped`` None = not decided; ``*_se_*``: the
     standard errors of the medians (``median_se``) and of the delay (eye_delay.py), NaN where not known;
     ``feature_matches``: the median inlier count of the geometry fits (geometry.py); ``not_measured``: reasons.
     """
@@ -83,8 +83,11 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
         if not math.isfinite(pooled[name]) and not (
             name == "sharpness_ratio" and not math.isfinite(pooled["luma_ratio"])
         ):
-            why = Counter(r for reason in frames.qc_reasons for r in reason.split("; ") if topic in r).most_common(1)
-            missing.append(f"{group}: {why[0][0] if why else 'no analysed frame'}")
+            assert frames.qc_reasons is not None  # a table with QC columns (pooled above) has their reasons
+            commonest = Counter(
+                r for reason in frames.qc_reasons for r in reason.split("; ") if topic in r
+            ).most_common(1)
+            missing.append(f"{group}: {commonest[0][0] if commonest else 'no analysed frame'}")
     not_3d_share, delay = float("nan"), EyeDelay(float("nan"), float("nan"))
     if signals is not None:
         inside = (signals["frames"] >= shot.start_frame) & (signals["frames"] <= shot.end_frame)
@@ -107,7 +110,8 @@ def shot_qc(shot: Shot, frames: FrameTable, signals: dict[str, np.ndarray] | Non
     if not_3d_share > NOT_3D_ORDER_SHARE:
         swapped, confidence, why = None, float("nan"), f"not judged in a shot {100 * not_3d_share:.0f} % not 3-D"
     else:
-        swapped, confidence, why = eye_order(pooled["order_votes_in"], pooled["order_votes_swapped"])
+        # summed counts: _pool gives a sum pool's ints
+        swapped, confidence, why = eye_order(int(pooled["order_votes_in"]), int(pooled["order_votes_swapped"]))
     if why:
         missing.append(f"eye order: {why}")
     shown = {name: pooled[name] for name in COLUMNS if name in pooled}

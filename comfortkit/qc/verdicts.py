@@ -1,13 +1,14 @@
 """QC verdicts of a shot: each measure against its limit, reasons naming measure, value and limit, MovieLabs terms.
 
 MovieLabs' QC vocabulary (3D category: CONVERGENCE-DISTANCE, CONVERGENCE-PLACEMENT, FORMAT,
-FRAME-VIOLATION, GHOSTING, NOT-3D, SWAPPED-EYES, TIMED-TEXT, OTHER; STEREO.md §8) has no term for
+FRAME-VIOLATION, GHOSTING, NOT-3D, SWAPPED-EYES, TIMED-TEXT, OTHER; docs/science.md §8) has no term for
 rig geometry, colour or timing errors: those are OTHER.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import replace
 
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
@@ -153,7 +154,7 @@ def with_qc(score: ShotScore, qc: ShotQC, limits: QCLimits, eye_height_px: int) 
     )
 
 
-def qc_terms(reasons) -> str:
+def qc_terms(reasons: Iterable[str]) -> str:
     """The MovieLabs terms of the verdict-changing reasons, each once, joined with ';'."""
     terms: list[str] = []
     for reason in reasons:

@@ -1,4 +1,4 @@
-"""Anaglyphs: two 8-bit RGB views mixed by a 3x6 matrix into one image (STEREO.md §5).
+"""Anaglyphs: two 8-bit RGB views mixed by a 3x6 matrix into one image (docs/science.md §5).
 
 The methods and their matrices are listed in ``anaglyph_methods.METHODS``. Gamma-space methods
 reproduce FFmpeg's ``stereo3d`` filter (libavfilter/vf_stereo3d.c) bit for bit: 16.16 fixed-point
@@ -15,9 +15,9 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from comfortkit.interrupts import deferred
-from comfortkit.registry import lookup
+from comfortkit.choices import lookup
 from comfortkit.render.anaglyph_methods import METHODS
+from comfortkit.runtime.interrupts import deferred
 
 STRIP_ROWS = 16
 """Rows converted at a time, so that one strip's float32 scratch stays in the CPU cache."""
@@ -84,13 +84,14 @@ def _fixed_point_rows(
     for top in range(0, height, rows):
         n = min(rows, height - top)
         a, b, x, o = centred_left[:n], centred_right[:n], total[:n], signed[:n]
-        cv2.subtract(left[top : top + n], centre, dst=a, dtype=cv2.CV_32F)
-        cv2.subtract(right[top : top + n], centre, dst=b, dtype=cv2.CV_32F)
+        # OpenCV's arithmetic takes a scalar (a 4-tuple) for either operand; its stubs take arrays only
+        cv2.subtract(left[top : top + n], centre, dst=a, dtype=cv2.CV_32F)  # type: ignore[call-overload]
+        cv2.subtract(right[top : top + n], centre, dst=b, dtype=cv2.CV_32F)  # type: ignore[call-overload]
         cv2.transform(a, left_part, dst=x)
         cv2.transform(b, right_part, dst=a)
         cv2.add(x, a, dst=x)
         cv2.addWeighted(x, 1.0 / 128.0, x, 0.0, 2.0**-17 - 0.5, dst=o, dtype=cv2.CV_8S)
-        cv2.bitwise_xor(o.view(np.uint8), (128, 128, 128, 0), dst=result[top : top + n])
+        cv2.bitwise_xor(o.view(np.uint8), (128, 128, 128, 0), dst=result[top : top + n])  # type: ignore[call-overload]
 
 
 @lru_cache(maxsize=1)

@@ -1,4 +1,5 @@
-"""Per-frame application of the shots' eye corrections (comfortkit/corrections.py) in the render loop.
+"""The eye corrections of a shot and their per-frame application in the render loop (planned from the QC by
+``comfortkit.repositioning.corrections``).
 
 Per decoded frame, in this order: eyes swapped back, the early eye delayed by whole frames (a
 short history of the shot's stored views; the shot's first frame is repeated until the history is
@@ -9,15 +10,48 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from collections import deque
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
 from comfortkit.render.align import correction_matrix
 from comfortkit.render.colour_match import apply_lut, colour_lut
 
-if TYPE_CHECKING:
-    from comfortkit.corrections import ShotCorrection
+
+@dataclass(frozen=True)
+class ShotCorrection:
+    """What is done to one shot's eyes.
+
+    ``vertical_px``, ``roll_deg``, ``scale_pct``: the measured error removed (qc/geometry.py's model;
+    of the first stored eye relative to the second when ``swapped``); ``colour_gain``/``colour_offset``:
+    applied to the (final) right eye in linear light; ``delay_frames``: + = the right eye was late and
+    the left eye is delayed by that many frames, - = the right eye is delayed.
+    """
+
+    shot: int
+    start_frame: int
+    end_frame: int
+    vertical_px: float = 0.0
+    roll_deg: float = 0.0
+    scale_pct: float = 0.0
+    colour_gain: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    colour_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    swapped: bool = False
+    delay_frames: int = 0
+    notes: tuple[str, ...] = ()
+
+    @property
+    def warps(self) -> bool:
+        return any((self.vertical_px, self.roll_deg, self.scale_pct))
+
+    @property
+    def grades(self) -> bool:
+        return self.colour_gain != (1.0, 1.0, 1.0) or self.colour_offset != (0.0, 0.0, 0.0)
+
+    @property
+    def repeated_frames(self) -> int:
+        """Frames of the delayed eye that repeat the shot's first frame of that eye."""
+        return min(abs(self.delay_frames), self.end_frame - self.start_frame + 1)
 
 
 class EyeCorrections:

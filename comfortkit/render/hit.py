@@ -1,4 +1,4 @@
-"""Horizontal image translation (HIT): move the left view by -Δ/2 and the right by +Δ/2 (STEREO.md §1, §6).
+"""Horizontal image translation (HIT): move the left view by -Δ/2 and the right by +Δ/2 (docs/science.md §1, §6).
 
 Shifts are px at the per-eye unsqueezed width N (``d_new = d_old - Δ``); views may be stored at
 any size (a half-SBS view is N/2 wide) and are written at any size; sub-pixel shifts are exact to
@@ -8,7 +8,7 @@ a few hundredths of a pixel (Lanczos-3). Edges:
   floating window that moves with the content;
 - crop: both views are zoomed about their centre by ``s = N / (N - c)`` so that a band of c/2 px
   leaves every edge; every disparity is scaled by s (``d_new = s (d_old - Δ)``), which the
-  trajectory accounts for (comfortkit.zdp).
+  trajectory accounts for (comfortkit.repositioning.zdp).
 
 A floating window against window violations masks the left eye's left edge and the right eye's
 right edge; the masked edge is then seen in front of the screen, at the mask's width as disparity.

@@ -16,15 +16,17 @@ import av
 import cv2
 import numpy as np
 
-from comfortkit.interrupts import check
+from comfortkit.io.frames import rgb48_to_rgb24
 from comfortkit.io.layout import Layout
-from comfortkit.io.video import DecodeLog, StereoSource, rgb48_to_rgb24
+from comfortkit.io.source import StereoSource
+from comfortkit.io.video import DecodedFrame, DecodeLog
 from comfortkit.io.writer import EncodeSettings, OutputSettings, VideoWriter, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import shift_views
-from comfortkit.threads import mapped_ahead
-from comfortkit.writing import refuse_input_as_output
+from comfortkit.runtime.interrupts import check
+from comfortkit.runtime.threads import mapped_ahead
+from comfortkit.runtime.writing import refuse_input_as_output
 
 RENDER_AHEAD = 2
 """Frames the render thread (convert, shift, anaglyph, convert for the encoder) may be ahead of the main thread
@@ -90,7 +92,8 @@ def wide_views(
         return packed
     if packed is None or packed_eye_size[0] != n or settings["crop_px"]:
         return shift_views(left, right, output_size=(n, h), **settings)
-    return tuple(cv2.resize(view, (n, h), interpolation=cv2.INTER_CUBIC) for view in packed)
+    wide_left, wide_right = (cv2.resize(view, (n, h), interpolation=cv2.INTER_CUBIC) for view in packed)
+    return wide_left, wide_right
 
 
 def rerender(
@@ -138,9 +141,10 @@ def rerender(
             result.outputs.append(anaglyph_path)
         depth = np.uint16 if packed_out and packed_out.picture.deep else np.uint8
         packed_frame = np.empty((packed_size[1], packed_size[0], 3), depth) if packed_out else None
-        halves = packed_layout.split(packed_frame) if packed_out else None  # views are shifted straight into the frame
+        # views are shifted straight into the frame
+        halves = packed_layout.split(packed_frame) if packed_frame is not None else None
 
-        def pictures(decoded) -> list[tuple[VideoWriter, av.VideoFrame]]:
+        def pictures(decoded: DecodedFrame) -> list[tuple[VideoWriter, av.VideoFrame]]:
             """The encoder's frames for one decoded frame, each with its writer (on the render thread, one frame
             at a time: ``packed_frame`` and the eye corrections' state are its alone)."""
             left, right = source.stored_views(decoded)
@@ -150,12 +154,13 @@ def rerender(
                 settings["right_correction"] = corrections.right_correction(decoded.index)
             frames = []
             if packed_out is not None:
+                assert packed_frame is not None  # made with packed_out
                 shift_views(left, right, output_size=eye_size, out=halves, **settings)
                 frames.append((packed_out, packed_out.prepare(packed_frame, decoded.frame.pts)))
             if anaglyph_out is not None:
                 wide = wide_views(left, right, halves, eye_size, settings)
                 if wide[0].dtype == np.uint16:  # the anaglyph is 8-bit: a viewing aid, not a master
-                    wide = tuple(rgb48_to_rgb24(view) for view in wide)
+                    wide = rgb48_to_rgb24(wide[0]), rgb48_to_rgb24(wide[1])
                 frames.append((anaglyph_out, anaglyph_out.prepare(anaglyph(*wide, anaglyph_method), decoded.frame.pts)))
             return frames
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from urllib.parse import quote
 
 from comfortkit.comfort.scoring import VERDICTS
-from comfortkit.writing import write_text_atomic
+from comfortkit.runtime.writing import write_text_atomic
 
 REPORT_PAGE = Path("report") / "index.html"
 """A title's HTML report, under its output folder."""

@@ -7,14 +7,21 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 import numpy as np
 
 matplotlib.use("Agg")
 
-from comfortkit.pipeline import Analysis  # noqa: E402
-from comfortkit.writing import atomic_path  # noqa: E402
+from comfortkit.analysis.result import Analysis  # noqa: E402
+from comfortkit.runtime.writing import atomic_path  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.axis import Axis
+    from matplotlib.figure import Figure
+    from matplotlib.image import AxesImage
 
 FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
@@ -22,7 +29,7 @@ DPI = 110
 """Resolution of every report figure (dots per inch): a 15 in shot sheet is 1650 px wide."""
 
 
-def budget_lines(ax, analysis: Analysis, horizontal: bool = True) -> None:
+def budget_lines(ax: Axes, analysis: Analysis, horizontal: bool = True) -> None:
     """Screen plane, budget limits and divergence as lines at their %W values, labelled for a legend."""
     limits = analysis.limits
     line = ax.axhline if horizontal else ax.axvline
@@ -57,7 +64,7 @@ SHEET_TICKS = 5
 lines and a label, redrawn for every shot; five cut a tenth of a sheet's time."""
 
 
-def few_ticks(*axes) -> None:
+def few_ticks(*axes: Axis) -> None:
     """At most SHEET_TICKS intervals on each of ``axes`` (matplotlib Axis objects), at round steps."""
     from matplotlib.ticker import MaxNLocator
 
@@ -65,7 +72,7 @@ def few_ticks(*axes) -> None:
         axis.set_major_locator(MaxNLocator(nbins=SHEET_TICKS, steps=[1, 2, 2.5, 5, 10]))
 
 
-def show_picture(image, picture: np.ndarray) -> None:
+def show_picture(image: AxesImage, picture: np.ndarray) -> None:
     """``image`` (an AxesImage made once, reused for every shot) shows ``picture`` pixel for pixel, its axes fitted
     to it."""
     height, width = picture.shape[:2]
@@ -87,12 +94,15 @@ def png_bytes(bgr: np.ndarray) -> bytes:
     return data.tobytes()
 
 
-def save_png(figure, path: Path) -> Path:
+def save_png(figure: Figure, path: Path) -> Path:
     """``figure`` drawn at its own dpi and written to ``path`` atomically (png_bytes)."""
     import cv2
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    figure.canvas.draw()
-    data = png_bytes(cv2.cvtColor(np.asarray(figure.canvas.buffer_rgba()), cv2.COLOR_RGBA2BGR))
+    canvas = figure.canvas
+    assert isinstance(canvas, FigureCanvasAgg)  # pyplot's figures, on the Agg backend chosen above
+    canvas.draw()
+    data = png_bytes(cv2.cvtColor(np.asarray(canvas.buffer_rgba()), cv2.COLOR_RGBA2BGR))
     with atomic_path(path) as temporary:
         Path(temporary).write_bytes(data)
     return path

@@ -11,22 +11,25 @@ import json
 import math
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 
+from comfortkit.analysis.result import Analysis
+from comfortkit.comfort import BudgetLimits
 from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, Histograms, bar_shares_pct
 from comfortkit.comfort.scoring import VERDICTS
-from comfortkit.pipeline import Analysis
 from comfortkit.report.tables import frame_columns, shot_records
-from comfortkit.writing import atomic_path, write_text_atomic
+from comfortkit.repositioning.zdp import Trajectory
+from comfortkit.runtime.writing import atomic_path, write_text_atomic
 
 JPEG_QUALITY = 82
 OVERLAY_ALPHA = 0.6
 """Weight of the disparity colour over the worst frame's left view."""
 
 
-def _clean(value):
+def _clean(value: object) -> object:
     """JSON-ready: numpy scalars to Python, non-finite floats to null, tuples to lists."""
     if isinstance(value, dict):
         return {k: _clean(v) for k, v in value.items()}
@@ -130,7 +133,9 @@ def _meta(analysis: Analysis, title: str) -> dict:
         "budget_text": " ".join(budget),
         "budget": {"front_max_pct": limits.front_max_pct, "behind_max_pct": limits.behind_max_pct},
         "front_max_deg": deg(limits.front_max_pct),
-        "behind_max_deg": -deg(-limits.behind_max_pct) if math.isfinite(limits.behind_max_pct) else None,
+        "behind_max_deg": (
+            -float(display.parallax_angle_deg(-limits.behind_max_pct)) if math.isfinite(limits.behind_max_pct) else None
+        ),
         "divergence_pct": display.divergence_pct,
         "matcher": f"{analysis.settings.matcher} at {analysis.settings.matching_width_px} px, "
         f"search {search.min_px:+.0f}…{search.max_px:+.0f} px, "
@@ -140,9 +145,11 @@ def _meta(analysis: Analysis, title: str) -> dict:
     }
 
 
-def _reposition_data(analysis: Analysis, plan, limits, title: str) -> tuple[dict, dict[int, dict]]:
+def _reposition_data(
+    analysis: Analysis, plan: Trajectory, limits: BudgetLimits, title: str
+) -> tuple[dict, dict[int, dict]]:
     """Per analysed frame Δ and the percentiles after it; per shot the rows of report/zdp_shots.csv."""
-    from comfortkit.report.reposition import shot_rows
+    from comfortkit.report.zdp_files import shot_rows
 
     pct = 100.0 / plan.eye_width_px
     frames = np.asarray(plan.sample_frame)
@@ -175,7 +182,11 @@ def report_page(data: dict) -> str:
 
 
 def write_html_report(
-    analysis: Analysis, report_dir: Path, title: str | None = None, plan=None, plan_limits=None
+    analysis: Analysis,
+    report_dir: Path,
+    title: str | None = None,
+    plan: Trajectory | None = None,
+    plan_limits: BudgetLimits | None = None,
 ) -> list[Path]:
     """report_dir/index.html and its thumbnails. With a reposition ``plan`` (and the recipe's limits),
     the shift over time and the before/after percentiles are added."""
@@ -192,10 +203,12 @@ def write_html_report(
             "worst_timecode": analysis.clock.timecode(shot["worst_frame"]),
         }
         written += paths
-    frames = frame_columns(analysis)
+    frames: dict[str, Any] = frame_columns(analysis)  # lists, and an array added: all JSON once _clean'd
     frames["angle_p50_deg"] = analysis.display.parallax_angle_deg(np.asarray(frames["disp_p50_pct"], dtype=np.float64))
     data = {"meta": _meta(analysis, title), "frames": frames, "shots": shots, "reposition": None}
     if plan is not None:
+        if plan_limits is None:
+            raise ValueError("write_html_report: a plan needs plan_limits, the limits it was planned for")
         data["reposition"], rows = _reposition_data(analysis, plan, plan_limits, title)
         for shot in shots:
             shot |= {k: v for k, v in rows.get(shot["shot"], {}).items() if k not in shot}

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib.pyplot as plt
 import numpy as np
+import numpy.typing as npt
 
+from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import ShotScore
-from comfortkit.pipeline import Analysis
 from comfortkit.report import SHEETS
 from comfortkit.report.figures import (
     BEHIND_COLOUR,
@@ -28,7 +31,10 @@ from comfortkit.report.figures import (
 )
 from comfortkit.report.qc_plots import draw_qc_strip
 from comfortkit.report.shot_sheet import ShotSheet
-from comfortkit.writing import atomic_path, remove_stale_temporaries
+from comfortkit.runtime.writing import atomic_path, remove_stale_temporaries
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 MAX_LABELLED_SHOTS = 40
 """The depth script names its shots only up to this many (beyond, the labels would overlap)."""
@@ -41,7 +47,9 @@ SHEETS_PER_WORKER = 6
 start-up (importing matplotlib, receiving the analysis, making its sheet figure) costs a few sheets."""
 
 
-def held_steps(time_s, values: list, cuts_s, end_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
+def held_steps(
+    time_s: npt.ArrayLike, values: list[npt.ArrayLike], cuts_s: npt.ArrayLike, end_s: float
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """Each analysed value held from its time until the next analysed frame, but never across a cut: a shot's
     first value from the shot's start, its last one to the shot's end (``cuts_s``: the times shots start, after
     the first; ``end_s``: the video's end). Returns x and each of ``values`` as a polyline of flat segments,
@@ -58,7 +66,15 @@ def held_steps(time_s, values: list, cuts_s, end_s: float) -> tuple[np.ndarray, 
     return pieces(starts, ends), [pieces(v, v) for v in (np.asarray(v, dtype=np.float64) for v in values)]
 
 
-def draw_depth_band(ax, time_s, p1_pct, p50_pct, p99_pct, cuts_s, end_s: float) -> None:
+def draw_depth_band(
+    ax: Axes,
+    time_s: npt.ArrayLike,
+    p1_pct: npt.ArrayLike,
+    p50_pct: npt.ArrayLike,
+    p99_pct: npt.ArrayLike,
+    cuts_s: npt.ArrayLike,
+    end_s: float,
+) -> None:
     """The p1–p99 band (red part in front, blue part behind) and the median, each analysed value held until the
     next one and never across a cut (held_steps)."""
     t, (p1, p50, p99) = held_steps(time_s, [p1_pct, p50_pct, p99_pct], cuts_s, end_s)
@@ -138,7 +154,7 @@ def contact_sheets(
     pages of ``columns`` x ``rows``: contact_sheet.png, then contact_sheet_2.png, ..."""
     import cv2
 
-    from comfortkit.pipeline import PREVIEW_WIDTH_PX
+    from comfortkit.analysis.result import PREVIEW_WIDTH_PX
 
     width = PREVIEW_WIDTH_PX
     height = max(2, int(round(width * analysis.source.eye_height_px / analysis.source.eye_width_px)))
@@ -170,7 +186,9 @@ def sheet_shots(analysis: Analysis, sheets: str) -> list[ShotScore]:
     return [s for s in analysis.shots if sheets == "all" or s.verdict != "ok"]
 
 
-def write_plots(analysis: Analysis, report_dir: Path, sheets: str = "flagged", on_shot=None) -> list[Path]:
+def write_plots(
+    analysis: Analysis, report_dir: Path, sheets: str = "flagged", on_shot: Callable[[], None] | None = None
+) -> list[Path]:
     """depth_script.png, the contact sheet(s) and the shot sheets ``sheets`` selects; ``on_shot()`` after each sheet."""
     report_dir.mkdir(parents=True, exist_ok=True)
     paths = [depth_script(analysis, report_dir / "depth_script.png"), *contact_sheets(analysis, report_dir)]
@@ -201,14 +219,17 @@ def _receive_analysis(analysis: Analysis) -> None:
 
 
 def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
+    assert _POOL_SHEET is not None  # made by _receive_analysis, the pool's initializer
     return _POOL_SHEET.write(shot, path)
 
 
-def _sheets_in_pool(analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot) -> list[Path]:
+def _sheets_in_pool(
+    analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot: Callable[[], None] | None
+) -> list[Path]:
     """The shot sheets of ``jobs`` drawn by ``workers`` processes, in the order of ``jobs``; ``on_shot()`` as each
     is written."""
-    from comfortkit.interrupts import as_completed, deferred
-    from comfortkit.pools import process_pool
+    from comfortkit.runtime.interrupts import as_completed, deferred
+    from comfortkit.runtime.pools import process_pool
 
     with process_pool(workers, initializer=_receive_analysis, initargs=(analysis,)) as pool:
         with deferred():

@@ -7,13 +7,20 @@ y_R - y_L on a grid, exaggerated to be seen) and the measures over the shot's an
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
-from comfortkit.pipeline import Analysis
 from comfortkit.qc.verdicts import is_qc_reason
 from comfortkit.report.figures import VERDICT_COLOURS, few_ticks, show_picture
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.gridspec import SubplotSpec
+    from matplotlib.quiver import Quiver
 
 
 def qc_verdict(shot: ShotScore) -> str:
@@ -21,7 +28,7 @@ def qc_verdict(shot: ShotScore) -> str:
     return worst_verdict(r.split(":", 1)[0] for r in shot.reasons if is_qc_reason(r))
 
 
-def draw_qc_strip(ax, analysis: Analysis) -> None:
+def draw_qc_strip(ax: Axes, analysis: Analysis) -> None:
     """A second verdict strip under the shot verdicts of the depth script: each shot's QC verdict (none with QC off)."""
     if not analysis.qc_shots:
         return
@@ -41,12 +48,12 @@ class QCPanel:
         ("luma_ratio", "luma ratio − 1 (%)", "#7f7f7f"),
     )
 
-    def __init__(self, figure, grid_cell, analysis: Analysis):
+    def __init__(self, figure: Figure, grid_cell: SubplotSpec, analysis: Analysis):
         self.analysis = analysis
         sub = grid_cell.subgridspec(1, 2, width_ratios=[1.2, 1.6])
         self.image_ax, self.time_ax = figure.add_subplot(sub[0]), figure.add_subplot(sub[1])
         self.thumbnail = self.image_ax.imshow(np.zeros((2, 2, 3), np.uint8))
-        self.arrows = None  # made with the first frame shown: Quiver wants its grid
+        self.arrows: Quiver | None = None  # made with the first frame shown: Quiver wants its grid
         self.image_ax.axis("off")
         self.lines = {
             name: self.time_ax.plot([], [], marker=".", color=colour, label=label)[0]
@@ -68,7 +75,8 @@ class QCPanel:
         if self.arrows is not None:
             self.arrows.set_visible(preview is not None)
         if preview is not None:
-            row = {name: values[worst] for name, values in frames.columns.items()}
+            assert worst is not None  # a preview is loaded only for the worst frame
+            row = {name: values[int(worst)] for name, values in frames.columns.items()}
             magnified = self._vector_field(preview[0], row)
             self.image_ax.set_title(
                 f"vertical disparity (arrows x{magnified:.0f}), frame {row['frame']}: {row['vertical_px']:+.2f} px, "

@@ -13,15 +13,17 @@ from __future__ import annotations
 import math
 import textwrap
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
+from comfortkit.analysis.frame_table import FrameTable
+from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, bar_shares_pct
 from comfortkit.comfort.scoring import ShotScore
-from comfortkit.pipeline import Analysis
 from comfortkit.report.figures import (
     BEHIND_COLOUR,
     DPI,
@@ -33,6 +35,9 @@ from comfortkit.report.figures import (
     show_picture,
 )
 from comfortkit.report.qc_plots import QCPanel
+
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
 
 SHEET_AXES = (
     (0.045, 0.1, 0.26, 0.54),
@@ -48,7 +53,7 @@ DEPTH_HEIGHT_IN, QC_HEIGHT_IN, WIDTH_IN = 4.8, 3.4, 15.0
 REASON_LINES, REASON_WRAP_CHARS, REASON_FONT_PT = 7, 190, 8.5
 """Reasons under the title: at most 7 lines of at most 190 characters (about the sheet's width at 8.5 pt), then
 '+N more'."""
-SHEET_RC = {"text.hinting": "no_hinting"}
+SHEET_RC: dict[RcKeyType, Any] = {"text.hinting": "no_hinting"}
 """Matplotlib settings a sheet is drawn with: text unhinted, a fifth of a sheet's time less (its ~900 glyphs
 dominate), no change worth seeing at 110 dpi."""
 
@@ -74,7 +79,7 @@ class ShotSheet:
         self._build_histogram()
         self._build_worst_frame()
         self._build_angles()
-        self.qc = None
+        self.qc: QCPanel | None = None
         if analysis.qc_shots:
             cell = self.figure.add_gridspec(
                 1, 1, left=0.045, right=0.99, bottom=0.6 / height, top=(extra - 0.45) / height
@@ -136,7 +141,7 @@ class ShotSheet:
     def close(self) -> None:
         plt.close(self.figure)
 
-    def _show_histogram(self, shot: ShotScore, frames) -> None:
+    def _show_histogram(self, shot: ShotScore, frames: FrameTable) -> None:
         ax, x = self.hist_ax, self.bar_centres_pct
         share = bar_shares_pct(frames.histograms.summed())
         p1, p99 = shot.disp_p1_pct, shot.disp_p99_pct
@@ -158,7 +163,7 @@ class ShotSheet:
                 line.set_xdata([value, value])
                 label.set_position((value, top * 0.95))
 
-    def _show_worst_frame(self, shot: ShotScore, frames) -> None:
+    def _show_worst_frame(self, shot: ShotScore, frames: FrameTable) -> None:
         preview = self.analysis.cache.load_preview(shot.worst_frame)
         measured = frames.measured_frame[frames.frame == shot.worst_frame]
         held = f", held: frame {int(measured[0])}'s" if len(measured) and measured[0] != shot.worst_frame else ""
@@ -174,7 +179,7 @@ class ShotSheet:
             self.colour_bar.update_normal(self.overlay)
         self.image_ax.set_title(f"worst frame {shot.worst_frame}{held} (red in front, blue behind)", fontsize=9, y=1.0)
 
-    def _show_angles(self, shot: ShotScore, frames) -> None:
+    def _show_angles(self, shot: ShotScore, frames: FrameTable) -> None:
         ax = self.time_ax
         self.p99_line.set_data(frames.time_s, frames.angle_p99_deg)
         self.p1_line.set_data(frames.time_s, frames.angle_p1_deg)

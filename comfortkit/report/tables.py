@@ -7,27 +7,29 @@ import io
 import json
 import math
 import platform
+from collections.abc import Iterable
 from dataclasses import asdict, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from comfortkit import __version__
+from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import VERDICTS, ShotScore, worst_verdict
-from comfortkit.geometry import HeadsetDisplay
-from comfortkit.pipeline import Analysis
+from comfortkit.display import HeadsetDisplay
 from comfortkit.qc.shot import COLUMNS as QC_COLUMNS
 from comfortkit.qc.verdicts import qc_terms
-from comfortkit.writing import write_text_atomic
+from comfortkit.runtime.writing import write_text_atomic
+from comfortkit.version import __version__
 
 
-def _number(value) -> str:
+def _number(value: object) -> str:
     if isinstance(value, (float, np.floating)):
         return "" if not math.isfinite(value) else f"{value:.4f}"
     return str(value)
 
 
-def csv_text(header: list[str], rows) -> str:
+def csv_text(header: list[str], rows: Iterable[Iterable[object]]) -> str:
     """CSV with a header row; floats to 4 decimals, non-finite values as empty cells."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
@@ -37,7 +39,7 @@ def csv_text(header: list[str], rows) -> str:
 
 
 def frame_columns(analysis: Analysis) -> dict[str, list]:
-    """The analysed frames as columns, in frames.csv's order (comfortkit/statistics.py), then the latitude bands
+    """The analysed frames as columns, in frames.csv's order (analysis/statistics.py), then the latitude bands
     of equirectangular input. The one source of frames.csv and the HTML report."""
     table = analysis.frames
     columns = {s.name: list(table.columns[s.name]) for s in table.statistics()}
@@ -56,16 +58,16 @@ def frames_csv(analysis: Analysis) -> str:
 def _latitude_bands(analysis: Analysis) -> list[dict[str, float]]:
     """Equirectangular input: per analysed frame, p1/p99 (%W, cos-scaled) per latitude band, poles included,
     from the coarse disparity map cached per frame; [] for flat input."""
-    from comfortkit.io.spherical import latitude_band_percentiles
+    from comfortkit.io.spherical import latitude_band_percentiles, latitude_range
 
-    fov = analysis.source.field_of_view
-    if fov is None or fov.projection != "equirectangular":
+    latitudes = latitude_range(analysis.source.field_of_view)  # as the analysis took it: None for flat input
+    if latitudes is None:
         return []
     bands = []
     for index in analysis.frames.frame:
         preview = analysis.cache.load_preview(int(index))
         disparity_pct = preview[1] if preview is not None else np.full((1, 1), np.nan, np.float32)
-        bands.append(latitude_band_percentiles(disparity_pct, fov.latitude_range_deg))
+        bands.append(latitude_band_percentiles(disparity_pct, latitudes))
     return bands
 
 
@@ -76,7 +78,7 @@ def _latitude_summary(analysis: Analysis) -> dict | None:
     bands = _latitude_bands(analysis)
     if not bands:
         return None
-    out = {
+    out: dict[str, Any] = {
         "handling": "disparity scaled by cos(latitude) (true angle at every latitude); rows beyond "
         f"±{POLE_MASK_LATITUDE_DEG:g}° masked out of every statistic but these bands",
         "pole_mask_latitude_deg": POLE_MASK_LATITUDE_DEG,
@@ -84,7 +86,7 @@ def _latitude_summary(analysis: Analysis) -> dict | None:
     }
     for south, north in LATITUDE_BANDS_DEG:
         name = band_name(south, north)
-        row = {"south_deg": south, "north_deg": north}
+        row: dict[str, float | None] = {"south_deg": south, "north_deg": north}
         for p in (1, 99):
             values = np.array([b[f"lat_{name}_p{p}_pct"] for b in bands])
             median = float(np.nanmedian(values)) if np.isfinite(values).any() else None
@@ -237,7 +239,7 @@ def write_summary(analysis: Analysis, out_dir: Path) -> Path:
     return path
 
 
-def _json_default(value):
+def _json_default(value: object) -> int | float | str:
     if isinstance(value, (np.integer,)):
         return int(value)
     if isinstance(value, (np.floating,)):

@@ -1,0 +1,117 @@
+"""Which packing a video holds, from its container's stereo metadata or its pictures: a stereo packing has two
+near-identical views; a mono video has neither. Also the rotation that no packing survives."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import av
+import av.sidedata.sidedata
+import cv2
+import numpy as np
+
+from comfortkit.errors import UserError
+from comfortkit.io.frames import frame_to_rgb
+from comfortkit.io.layout import packing_from_aspect
+from comfortkit.io.video import DecodeLog, VideoInfo, decode_frames
+
+_STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
+"""AVStereo3D type and flag values (libavutil/stereo3d.h)."""
+
+_MKV_STEREO_MODES = {
+    "left_right": ("sbs", False),
+    "right_left": ("sbs", True),
+    "top_bottom": ("tab", False),
+    "bottom_top": ("tab", True),
+}
+
+SAME_VIEW_MIN_CORRELATION = 0.7
+"""Two halves whose best-aligned correlation is below this are not two views of one scene."""
+
+
+def metadata_contradiction(info: VideoInfo, side_by_side: bool, origin: str) -> str | None:
+    """A sentence when the pictures contradict the metadata's packing (its halves unlike, the other's alike)."""
+    scores = halves_scores(info, max_frames=3)
+    if scores is None:
+        return None
+    claimed, other = scores if side_by_side else scores[::-1]
+    if claimed >= SAME_VIEW_MIN_CORRELATION or other < SAME_VIEW_MIN_CORRELATION:
+        return None
+    names = ("side by side", "top-bottom") if side_by_side else ("top-bottom", "side by side")
+    suggestion = packing_from_aspect(not side_by_side, info.frame_width, info.frame_height).name
+    return (
+        f"the container's {origin} says {names[0]}, but the pictures disagree: halves {names[0]} correlate "
+        f"{claimed:.2f}, {names[1]} {other:.2f}; pass --layout {suggestion} if the metadata is wrong"
+    )
+
+
+def refuse_rotation(info: VideoInfo) -> None:
+    """A UserError for video meant to be shown rotated (display matrix or ``rotate`` tag)."""
+    with av.open(str(info.path)) as container:
+        stream = container.streams.video[0]
+        tagged = stream.metadata.get("rotate", "0")
+        try:
+            rotation = next(container.decode(stream)).rotation
+        except (StopIteration, av.error.FFmpegError):
+            rotation = 0
+    degrees = int(round(float(rotation or 0) or float(tagged if tagged.lstrip("-").isdigit() else 0))) % 360
+    if degrees:
+        raise UserError(
+            f"'{info.path}' is meant to be shown rotated by {degrees}°, which turns its stereo packing "
+            f"and disparity direction; apply the rotation first (ffmpeg -i IN -c:a copy OUT does) and analyse that."
+        )
+
+
+def layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
+    """(side_by_side, eyes_inverted, origin) from Matroska StereoMode or a frame's AVStereo3D side data."""
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        mode = stream.metadata.get("stereo_mode") or stream.metadata.get("STEREO_MODE")
+        if mode in _MKV_STEREO_MODES:
+            packing, inverted = _MKV_STEREO_MODES[mode]
+            return packing == "sbs", inverted, f"stereo_mode={mode}"
+        try:
+            frame = next(container.decode(stream))
+        except (StopIteration, av.error.FFmpegError):
+            return None
+        side_data = frame.side_data.get(av.sidedata.sidedata.Type.STEREO3D)
+        if side_data is None or side_data.buffer_size < 8:
+            return None
+        raw = np.frombuffer(bytes(side_data)[:8], dtype="<i4")
+        kind, flags = int(raw[0]), int(raw[1])
+        if kind not in (_STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM):
+            return None
+        return kind == _STEREO3D_SIDE_BY_SIDE, bool(flags & _STEREO3D_FLAG_INVERT), "Stereo3D side data"
+
+
+def halves_scores(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) -> tuple[float, float] | None:
+    """(side by side, top-bottom): median likeness of the halves of early frames; None if all are flat."""
+    step = max(1, int(info.fps))  # one frame a second over the first few seconds
+    scores_sbs, scores_tab = [], []
+    log_ = DecodeLog()
+    for decoded in decode_frames(info, log_):
+        if decoded.index % step:
+            continue
+        gray = cv2.cvtColor(
+            frame_to_rgb(decoded.frame, probe_width, max(2, probe_width * info.frame_height // info.frame_width)),
+            cv2.COLOR_RGB2GRAY,
+        )
+        if gray.std() < 2.0:
+            continue  # a black or flat frame says nothing
+        h, w = gray.shape
+        scores_sbs.append(halves_alike(gray[:, : w // 2], gray[:, w // 2 : 2 * (w // 2)]))
+        scores_tab.append(halves_alike(gray[: h // 2], gray[h // 2 : 2 * (h // 2)]))
+        if len(scores_sbs) >= max_frames:
+            break
+    if not scores_sbs:
+        return None
+    return float(np.median(scores_sbs)), float(np.median(scores_tab))
+
+
+def halves_alike(first: np.ndarray, second: np.ndarray, max_shift_fraction: float = 0.1) -> float:
+    """Best normalised correlation of two grayscale halves over horizontal shifts up to 10 % of width."""
+    a = first.astype(np.float32)
+    b = second.astype(np.float32)
+    max_shift = int(b.shape[1] * max_shift_fraction)
+    core = b[:, max_shift : b.shape[1] - max_shift]
+    return float(cv2.matchTemplate(a, core, cv2.TM_CCOEFF_NORMED).max())
