@@ -28,8 +28,9 @@ import cv2
 import numpy as np
 
 from comfortkit.io.open import open_stereo
+from comfortkit.io.output_settings import EncodeSettings
 from comfortkit.io.video import DecodeLog
-from comfortkit.io.writer import EncodeSettings, video_writer
+from comfortkit.io.writer import video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.hit import shift_views

@@ -19,8 +19,6 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from comfortkit.version import __version__
-
 _ATTRIBUTES = {
     "Analysis": "comfortkit.analysis.result",
     "AnalysisSettings": "comfortkit.analysis.settings",
@@ -107,6 +105,10 @@ def reposition(
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":  # read from the package metadata on first use (comfortkit/version.py)
+        from comfortkit.version import package_version
+
+        return package_version()
     if name in _MODULES:
         return importlib.import_module(_MODULES[name])
     if name in _ATTRIBUTES:
@@ -117,4 +119,4 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     """The functions and modules first of all: the classes stay out of ``dir`` (and so out of ``help(comfortkit)``,
     which would print their generated methods before the functions); each is documented where it is defined."""
-    return sorted(set(globals()) | set(_MODULES))
+    return sorted(set(globals()) | set(_MODULES) | {"__version__"})

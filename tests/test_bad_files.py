@@ -96,7 +96,7 @@ def test_a_truncated_file_reports_its_missing_tail(truncated, tmp_path, cache_di
     assert len(rows(plan / "zdp.csv")) == 135
 
 
-@pytest.mark.parametrize("fmt,suffix", [("mp4", "mp4"), ("matroska", "mkv")])
+@pytest.mark.parametrize("fmt,suffix", [("mp4", "mp4"), pytest.param("matroska", "mkv", marks=pytest.mark.slow)])
 def test_variable_frame_rate_keeps_its_frames_and_timestamps(clip, tmp_path, cache_dir, fmt, suffix):
     film = tmp_path / f"vfr.{suffix}"
     times = vfr_copy(clip.path, film, fmt)
@@ -188,6 +188,7 @@ def test_matroska_with_srt_and_pcm_is_repositioned_into_matroska(subtitled_mkv, 
         )
 
 
+@pytest.mark.slow  # several whole runs
 def test_subtitles_mp4_cannot_hold_are_refused_up_front_or_dropped(subtitled_mkv, tmp_path, cache_dir):
     out = tmp_path / "o"
     assert_one_sentence(
@@ -343,6 +344,7 @@ def test_a_missing_input_leaves_no_output_folder(tmp_path, cache_dir, command):
     assert not out.exists()
 
 
+@pytest.mark.slow  # several whole runs
 def test_a_second_analysis_removes_the_first_ones_stale_files(clip, tmp_path, cache_dir):
     two_shots = generate_clip(
         tmp_path / "two.mp4",
@@ -366,6 +368,7 @@ def test_a_second_analysis_removes_the_first_ones_stale_files(clip, tmp_path, ca
     assert all(p.exists() for p in others), "nothing else is touched"
 
 
+@pytest.mark.slow  # several whole runs
 def test_a_render_removes_the_videos_of_an_earlier_run_it_does_not_replace(subtitled_mkv, tmp_path, cache_dir):
     out = tmp_path / "o"
     render = ["-o", out, *FAST, "--preset", "ultrafast", "--no-subtitles"]

@@ -31,6 +31,7 @@ def films(tmp_path_factory):
     return folder
 
 
+@pytest.mark.slow  # several whole analyses
 def test_a_manifest_gives_one_folder_per_title_and_a_catalogue_that_resumes(films, tmp_path, cache_dir):
     manifest = films / "titles.csv"
     manifest.write_text("path,budget,display\nalpha.mp4,,\nbeta.mp4,one-degree,cinema\n")
@@ -59,6 +60,7 @@ def test_a_manifest_gives_one_folder_per_title_and_a_catalogue_that_resumes(film
     assert rows(out / "catalogue.csv") == table
 
 
+@pytest.mark.slow  # several whole analyses
 def test_a_title_finished_with_other_settings_or_an_older_cut_list_is_analysed_again(films, tmp_path, cache_dir):
     cuts = films / "beta_cuts.txt"
     cuts.write_text("10\n")
@@ -119,6 +121,7 @@ def test_a_bad_manifest_is_one_sentence_before_any_decoding(films, tmp_path, cac
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow  # several whole analyses
 def test_workers_and_scheduler_are_checked_before_decoding(films, tmp_path, cache_dir):
     bad_workers = comfort(
         "analyze", str(films / "alpha.mp4"), "--out", str(tmp_path / "a"), "--workers", "0", cache=cache_dir

@@ -92,6 +92,7 @@ def test_outputs_follow_the_contract(two_shot_clip, tmp_path, cache_dir):
     assert not list(out.rglob("*.part*")), "no temporary file is left behind"
 
 
+@pytest.mark.slow  # several whole analyses
 def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir):
     for sheets, expected in (("all", ["shot_001.png", "shot_002.png"]), ("none", [])):
         out = tmp_path / sheets
@@ -105,6 +106,7 @@ def test_sheets_option_picks_the_shot_sheets(two_shot_clip, tmp_path, cache_dir)
     )
 
 
+@pytest.mark.slow  # several whole analyses
 def test_sampling_is_recorded_and_fixed_sampling_matches_every_due_frame(two_shot_clip, tmp_path, cache_dir):
     held = {}
     for sampling in ("adaptive", "fixed"):
@@ -122,6 +124,7 @@ def test_sampling_is_recorded_and_fixed_sampling_matches_every_due_frame(two_sho
     assert held["adaptive"] and not held["fixed"], "the still shots hold frames, unless sampling is fixed"
 
 
+@pytest.mark.slow  # several whole analyses
 def test_a_rerun_reuses_the_cache_and_a_lost_entry_is_recomputed(two_shot_clip, tmp_path, cache_dir):
     out = tmp_path / "out"
     assert comfort("analyze", str(two_shot_clip.path), "-o", str(out), cache=cache_dir).returncode == 0

@@ -55,6 +55,7 @@ def corrected(tmp_path_factory):
         eye_width_px=EYE_W,
         eye_height_px=EYE_H,
         grain_sigma=2.0,
+        grain_seed=0,
         disocclusion="mirror",
     )
     cuts = folder / "cuts.txt"

@@ -19,6 +19,7 @@ FRAMES = 32
 PAN_AND_TILT = Pan(horizontal_px_per_frame=6.0, vertical_px=6.0, period_frames=24.0)
 SHIFT_PX = 100.0
 """Δ putting about half of the scene behind the screen (motorcycle at 1920 px spans about 40-260 px)."""
+SLOW = pytest.mark.slow  # the 1080p clip: 96 frames rendered, decoded and followed (test_qc measures a delay fast)
 SHOTS = {
     "clean": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT),
     "vertical +10 px": ShotSpec("motorcycle", FRAMES, SHIFT_PX, pan=PAN_AND_TILT, defects=EyeDefects(vertical_px=10.0)),
@@ -36,6 +37,7 @@ def delays(tmp_path_factory):
         eye_height_px=1080,
         pairs=pairs,
         grain_sigma=2.0,
+        grain_seed=0,
     )
     source = open_stereo(clip.path, layout="hsbs")
     signals = EyeSignals(source.eye_width_px, source.eye_height_px)
@@ -54,6 +56,7 @@ def delays(tmp_path_factory):
     return out
 
 
+@SLOW
 @pytest.mark.parametrize("name", ["clean", "vertical +10 px"])
 def test_eyes_in_sync_read_in_sync(delays, name):
     delay, apart_px = delays[name]
@@ -61,6 +64,7 @@ def test_eyes_in_sync_read_in_sync(delays, name):
     assert abs(delay.frames) < 0.1 and delay.se_frames < MAX_SE_FRAMES, delay
 
 
+@SLOW
 def test_a_late_eye_reads_its_delay_with_a_standard_error_that_covers_it(delays):
     delay, _ = delays["late"]
     assert delay.frames == pytest.approx(1.0, abs=0.1)

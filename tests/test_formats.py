@@ -200,6 +200,7 @@ def test_latitude_handling_scales_rows_by_cos_and_masks_the_poles():
     assert math.isnan(bands["lat_n60_n90_p99_pct"]) and bands["lat_n0_n30_p99_pct"] == pytest.approx(125.0, abs=0.1)
 
 
+@pytest.mark.slow  # the whole real 360 clip
 def test_the_360_clip_is_judged_in_degrees_with_latitude_bands(tmp_path, cache_dir, congo_tb):
     out = tmp_path / "vr"
     result = comfort(

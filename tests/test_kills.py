@@ -7,17 +7,17 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import av
 import numpy as np
 import pytest
+from conftest import COMFORT
 
 from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 
-COMFORT = Path(sys.executable).with_name("comfort")
+pytestmark = pytest.mark.slow  # each test runs and kills whole analyses, renders and reports
 ANALYSIS = ["--width", "480", "--analysis-fps", "24"]
 RENDER = ["--preset", "ultrafast"]
 TABLES = ["frames.csv", "shots.csv"]
@@ -127,7 +127,6 @@ def test_kill_during_the_report(clip, reference, tmp_path, signum):
     assert not temporaries(out, cache)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("signum", SIGNALS)
 def test_kill_during_rendering(clip, reference, tmp_path, signum):
     out, cache = tmp_path / "o", tmp_path / "cache"

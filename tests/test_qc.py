@@ -42,6 +42,7 @@ def qc_run(tmp_path_factory):
         eye_width_px=EYE_W,
         eye_height_px=EYE_H,
         grain_sigma=2.0,
+        grain_seed=0,
         disocclusion="mirror",
     )
     settings = AnalysisSettings(
@@ -236,7 +237,13 @@ def test_a_smooth_picture_with_depth_is_3d_though_its_eyes_differ_by_less_than_a
     sky = np.stack([150 + 60 * rows, 180 + 40 * rows, 235 + 10 * rows], -1) + 3 * (clouds / clouds.std())[..., None]
     pair = StereoPair("sky", np.clip(sky, 0, 255).astype(np.uint8), None, np.full((height, width), -10.0, np.float32))
     clip = generate_clip(
-        tmp_path / "sky.mp4", [ShotSpec("sky", 12, 0.0)], EYE_W, EYE_H, pairs={"sky": pair}, grain_sigma=1.0
+        tmp_path / "sky.mp4",
+        [ShotSpec("sky", 12, 0.0)],
+        EYE_W,
+        EYE_H,
+        pairs={"sky": pair},
+        grain_sigma=1.0,
+        grain_seed=0,
     )
     source = open_stereo(clip.path, layout="hsbs")
     signals = EyeSignals(source.eye_width_px, source.eye_height_px)

@@ -22,8 +22,8 @@ from comfortkit.display import DISPLAY_PRESETS
 from comfortkit.errors import UserError
 from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 from comfortkit.io.open import open_stereo
+from comfortkit.io.output_settings import EncodeSettings
 from comfortkit.io.video import DecodeLog
-from comfortkit.io.writer import EncodeSettings
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.rerender import FramePlan, rerender
 from comfortkit.report.zdp_files import ZDP_COLUMNS

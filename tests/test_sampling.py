@@ -52,10 +52,13 @@ def test_held_frames_keep_the_error_against_ground_truth(sampled, ground_truth_c
         assert abs(adaptive.disp_p99_pct - fixed.disp_p99_pct) <= 0.05
 
 
+@pytest.mark.slow  # a 1080p pan matched at every frame
 def test_a_slow_pan_may_hold_frames_but_not_lose_accuracy(tmp_path):
     """A 0.5 px/frame pan with grain: the content hardly changes between due frames, nor do the depth measures."""
     shots = [ShotSpec("teddy", 48, 30.0, pan=Pan(0.5, 0.0)), ShotSpec("tsukuba", 48, 20.0, pan=Pan(0.5, 0.0))]
-    clip = generate_clip(tmp_path / "pan.mp4", shots, eye_width_px=960, eye_height_px=540, grain_sigma=3.0)
+    clip = generate_clip(
+        tmp_path / "pan.mp4", shots, eye_width_px=960, eye_height_px=540, grain_sigma=3.0, grain_seed=0
+    )
     truth = {t.frame: t for t in clip.truth}
     runs = {
         mode: analyze(clip.path, AnalysisSettings(analysis_fps=8.0, sampling=mode, cache_root=tmp_path / mode))

@@ -193,6 +193,7 @@ def one_gop_clip(tmp_path_factory):
     return shots_clip(tmp_path_factory, "one_gop.mp4", keyframe_interval=len(SHOTS) * 100)
 
 
+@pytest.mark.slow  # a whole analysis in a subprocess
 def test_a_film_segments_cannot_split_is_analysed_in_one_pass_with_a_warning(one_gop_clip, tmp_path):
     with pytest.raises(SinglePass, match="no clean keyframe"):
         plan_segments(open_stereo(one_gop_clip.path), 6)

@@ -113,8 +113,8 @@ def test_an_encoder_without_10_bits_is_refused_for_main10_input_before_decoding(
 @pytest.mark.parametrize(
     "container, out_layout, origin",
     [
-        ("mkv", "sbs", "stereo_mode=left_right"),
-        ("mp4", "sbs", "Stereo3D side data"),
+        pytest.param("mkv", "sbs", "stereo_mode=left_right", marks=pytest.mark.slow),
+        pytest.param("mp4", "sbs", "Stereo3D side data", marks=pytest.mark.slow),
         ("mp4", "tab", "Stereo3D side data"),
     ],
 )
@@ -182,6 +182,7 @@ def spherical_side_data(path: Path) -> dict:
         }
 
 
+@pytest.mark.slow  # the whole real 360 clip re-rendered
 def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_path, cache_dir):
     clip = first_frames(congo_tb, tmp_path / "congo.mp4", 12)
     before = spherical_side_data(clip)

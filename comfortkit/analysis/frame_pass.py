@@ -27,7 +27,7 @@ from comfortkit.matchers.base import Matcher
 from comfortkit.qc.frame import FrameQC, frame_qc
 from comfortkit.qc.motion import EyeSignals, eye_lumas
 from comfortkit.runtime import interrupts
-from comfortkit.version import __version__
+from comfortkit.version import package_version
 
 MAX_FRAMES_IN_FLIGHT = 3
 """Decoded frames waiting for the matcher: bounds memory while decoding runs ahead."""
@@ -108,7 +108,7 @@ def decode_and_match(
         cut_frames=cuts.cut_frames,
         errors=log.errors,
         missing_frames=[(first, last) for first, last in log.missing_frames],
-        comfortkit=__version__,
+        comfortkit=package_version(),
         eye_signals=signals.record() if signals else None,
     )
 

@@ -32,7 +32,7 @@ from comfortkit.io.spherical import POLE_MASK_LATITUDE_DEG, latitude_range
 from comfortkit.io.timecode import Clock
 from comfortkit.qc.judging import judge_shots
 from comfortkit.qc.shot import ShotQC
-from comfortkit.version import __version__
+from comfortkit.version import package_version
 
 
 def analyze(
@@ -105,7 +105,7 @@ def analyze(
 def cache_key(source: StereoSource, settings: AnalysisSettings, search: SearchRange) -> dict:
     """Every input and setting that changes a frame's measures: the cache's key."""
     key: dict[str, Any] = {
-        "comfortkit": __version__,  # a new release may match differently
+        "comfortkit": package_version(),  # a new release may match differently
         "input": file_identity(source.info.path),
         "right": file_identity(source.right_info.path) if source.right_info else None,
         "layout": source.layout.name,

@@ -46,7 +46,7 @@ from comfortkit.qc.frame import FrameQC
 from comfortkit.qc.motion import EyeSignals
 from comfortkit.runtime.interrupts import as_completed, deferred
 from comfortkit.runtime.pools import process_pool
-from comfortkit.version import __version__
+from comfortkit.version import package_version
 
 POOL_ATTEMPTS = 2
 """Process pools a segment is tried in: a pool whose worker process dies is broken, its unfinished segments
@@ -184,7 +184,7 @@ def merge_segments(records: list[dict], info: VideoInfo) -> DecodeRecord | None:
         cut_frames=cuts_from_changes(info.fps, frames, changed),
         errors=log.errors,
         missing_frames=[(first, last) for first, last in log.missing_frames],
-        comfortkit=__version__,
+        comfortkit=package_version(),
         eye_signals=signals,
     )
 

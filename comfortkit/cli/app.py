@@ -22,7 +22,7 @@ from comfortkit.cli.train import train
 from comfortkit.errors import UserError, environment_error
 from comfortkit.runtime import interrupts
 from comfortkit.runtime.console import console, print_error
-from comfortkit.version import __version__
+from comfortkit.version import package_version
 
 INTERRUPTED = 130
 TERMINATED = 128 + signal.SIGTERM
@@ -58,7 +58,7 @@ for name, command in (
 def show_version(value: bool) -> None:
     """`comfort --version`: the installed distribution's version, then exit."""
     if value:
-        typer.echo(f"comfort {__version__}")
+        typer.echo(f"comfort {package_version()}")
         raise typer.Exit()
 
 

@@ -123,7 +123,7 @@ def reposition(
     report/zdp_nuke.csv and, unless --dry-run, <stem>.sbs.mp4 and
     <stem>.anaglyph.mp4 (.mkv with --container mkv) with the input's audio and subtitles.
     """
-    from comfortkit.io.writer import (  # numpy, OpenCV, PyAV: loaded only when the command runs
+    from comfortkit.io.output_settings import (  # PyAV: loaded only when the command runs
         dropped_subtitles,
         output_warnings,
     )

@@ -18,9 +18,10 @@ import numpy as np
 
 from comfortkit.io.frames import rgb48_to_rgb24
 from comfortkit.io.layout import Layout
+from comfortkit.io.output_settings import EncodeSettings, OutputSettings
 from comfortkit.io.source import StereoSource
 from comfortkit.io.video import DecodedFrame, DecodeLog
-from comfortkit.io.writer import EncodeSettings, OutputSettings, VideoWriter, video_writer
+from comfortkit.io.writer import VideoWriter, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import shift_views

@@ -16,11 +16,12 @@ import numpy as np
 from comfortkit.analysis.result import Analysis
 from comfortkit.io.timecode import Clock
 from comfortkit.report.tables import csv_text, shot_records
-from comfortkit.repositioning.zdp import Trajectory
 from comfortkit.runtime.writing import atomic_path, write_text_atomic
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # OpenTimelineIO and scipy's solver are imported only where they are used
     import opentimelineio as otio
+
+    from comfortkit.repositioning.zdp import Trajectory
 
 MARKER_COLOURS = {"warn": "YELLOW", "fail": "RED"}
 """Verdict -> OTIO marker colour (Resolve's names: ResolveColorYellow, ResolveColorRed)."""

@@ -11,7 +11,7 @@ import json
 import math
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -21,8 +21,10 @@ from comfortkit.comfort import BudgetLimits
 from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, Histograms, bar_shares_pct
 from comfortkit.comfort.scoring import VERDICTS
 from comfortkit.report.tables import frame_columns, shot_records
-from comfortkit.repositioning.zdp import Trajectory
 from comfortkit.runtime.writing import atomic_path, write_text_atomic
+
+if TYPE_CHECKING:  # scipy's solver is imported only where a plan is made
+    from comfortkit.repositioning.zdp import Trajectory
 
 JPEG_QUALITY = 82
 OVERLAY_ALPHA = 0.6

@@ -20,7 +20,7 @@ from comfortkit.display import HeadsetDisplay
 from comfortkit.qc.shot import COLUMNS as QC_COLUMNS
 from comfortkit.qc.verdicts import qc_terms
 from comfortkit.runtime.writing import write_text_atomic
-from comfortkit.version import __version__
+from comfortkit.version import package_version
 
 
 def _number(value: object) -> str:
@@ -192,7 +192,7 @@ def summary(analysis: Analysis) -> dict:
         if settings.qc
         else None,
         "versions": {
-            "comfortkit": __version__,
+            "comfortkit": package_version(),
             "python": platform.python_version(),
             "numpy": np.__version__,
             "opencv": cv2.__version__,

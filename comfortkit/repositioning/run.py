@@ -24,6 +24,7 @@ from comfortkit.choices import lookup, spelled_out
 from comfortkit.errors import UserError
 from comfortkit.io.layout import LAYOUTS, PACKINGS, Layout, layout_by_name
 from comfortkit.io.open import open_stereo
+from comfortkit.io.output_settings import CONTAINERS, EncodeSettings, OutputSettings, default_container
 from comfortkit.io.photos import (
     PHOTO_SUFFIXES,
     PhotoSource,
@@ -32,13 +33,7 @@ from comfortkit.io.photos import (
     write_photo,
 )
 from comfortkit.io.source import StereoSource
-from comfortkit.io.writer import (
-    CONTAINERS,
-    EncodeSettings,
-    OutputSettings,
-    check_output,
-    default_container,
-)
+from comfortkit.io.writer import check_output
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.eye_corrections import EyeCorrections
