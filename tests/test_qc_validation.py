@@ -1,5 +1,6 @@
-"""The small QC validation matrix (comfortkit/validation.py): every scene reachable, clean and with one defect at
-twice its limit, motions turning; no false alarm of any measure, every defect found where its measure is made."""
+"""The small QC validation matrix (comfortkit/groundtruth/qc_matrix.py): every scene reachable, clean and with one
+defect at twice its limit, motions turning; no false alarm of any measure, every defect found where its measure is
+made."""
 
 from __future__ import annotations
 
@@ -19,7 +20,14 @@ def results(tmp_path_factory):
     pairs = validation.scenes(pairs_folder if pairs_folder.is_dir() else None)
     cases = validation.small_matrix(pairs)
     return validation.run_cases(
-        cases, pairs, tmp_path_factory.mktemp("matrix"), EYE_W, EYE_H, frames=FRAMES, shots_per_clip=len(cases)
+        cases,
+        pairs,
+        tmp_path_factory.mktemp("matrix"),
+        EYE_W,
+        EYE_H,
+        frames=FRAMES,
+        shots_per_clip=len(cases),
+        grain_seed=1,  # the same grain whatever ran before in this process
     )
 
 

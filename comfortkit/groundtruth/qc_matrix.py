@@ -244,9 +244,13 @@ def run_cases(
     frames: int = SHOT_FRAMES,
     shots_per_clip: int = 24,
     on_clip: Callable[[int, int, int], None] | None = None,
+    grain_seed: int | None = None,
 ) -> list[ShotResult]:
     """Render the cases as clips (by bit rate, ``shots_per_clip`` shots each, cuts given), analyse each at default
-    settings and read every shot's QC."""
+    settings and read every shot's QC.
+
+    ``grain_seed``: the first clip's grain seed, the next clip's one more (``generate_clip``), so each clip's grain is
+    the same whatever ran before; None draws the grain on from OpenCV's generator as it stands."""
     results: list[ShotResult] = []
     by_crf = {crf: [c for c in cases if c.crf == crf] for crf in CRFS}
     clip_number = 0
@@ -272,6 +276,7 @@ def run_cases(
                 crf=crf,
                 pairs=pairs,
                 grain_sigma=GRAIN_SIGMA,
+                grain_seed=None if grain_seed is None else grain_seed + clip_number - 1,
                 disocclusion="mirror",
             )
             settings = AnalysisSettings(layout="hsbs", cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
