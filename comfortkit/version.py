@@ -5,12 +5,13 @@ Read on first use (``importlib.metadata`` scans the installed distributions: abo
 """
 
 from functools import cache
-from importlib.metadata import PackageNotFoundError, version
 
 
 @cache
 def package_version() -> str:
     """comfortkit's version, as installed (``0+unknown`` in a source tree that was never installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version("comfortkit")
     except PackageNotFoundError:

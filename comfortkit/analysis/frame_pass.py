@@ -34,6 +34,12 @@ MAX_FRAMES_IN_FLIGHT = 3
 
 Measured = dict[int, tuple[FrameStats, FrameQC | None]]
 """Frame index -> its statistics and (with QC on) its QC measures."""
+DecodePass = Callable[
+    [StereoSource, AnalysisSettings, Matcher, SearchRange, AnalysisCache, Measured, Callable[[int, int], None] | None],
+    DecodeRecord,
+]
+"""What runs the decode pass: ``decode_and_match`` itself, or ``segments.SegmentedDecode`` (same arguments, same
+record)."""
 
 
 class FrameStore(Protocol):

@@ -15,7 +15,7 @@ import numpy as np
 
 from comfortkit.analysis.cache import AnalysisCache, default_cache_root, file_identity
 from comfortkit.analysis.decode_record import DecodeRecord
-from comfortkit.analysis.frame_pass import Measured, decode_and_match
+from comfortkit.analysis.frame_pass import DecodePass, Measured, decode_and_match
 from comfortkit.analysis.frame_table import FrameTable
 from comfortkit.analysis.result import Analysis
 from comfortkit.analysis.settings import AnalysisSettings, analysed_frame, create_matcher, search_range_pct
@@ -40,7 +40,7 @@ def analyze(
     settings: AnalysisSettings,
     on_frame: Callable[[int, int], None] | None = None,
     source: StereoSource | None = None,
-    decode_pass: Callable[..., DecodeRecord] | None = None,
+    decode_pass: DecodePass | None = None,
 ) -> Analysis:
     """Analyse a stereo video (``source``: the input already opened with the settings' layout).
 

@@ -46,13 +46,12 @@ if TYPE_CHECKING:
     from collections.abc import Callable
 
     from comfortkit.analysis.catalogue import Title
-    from comfortkit.analysis.decode_record import DecodeRecord
+    from comfortkit.analysis.frame_pass import DecodePass
     from comfortkit.analysis.result import Analysis
     from comfortkit.analysis.settings import AnalysisSettings
     from comfortkit.display import Display
     from comfortkit.io.source import StereoSource
 
-    DecodePass = Callable[..., DecodeRecord]
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
@@ -337,8 +336,7 @@ def _finished(folder: Path) -> dict:
     from comfortkit.analysis.catalogue import finished_summary
 
     summary = finished_summary(folder)
-    if summary is None:
-        raise UserError(f"The title in '{folder}' has no summary.json although its analysis finished.")
+    assert summary is not None, f"{folder}: analysed or skipped as finished, yet without summary.json"
     return summary
 
 

@@ -10,11 +10,9 @@ from rich.markup import escape
 from comfortkit.runtime.console import console
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-
     from rich.progress import Progress
 
-    from comfortkit.analysis.decode_record import DecodeRecord
+    from comfortkit.analysis.frame_pass import DecodePass
     from comfortkit.analysis.result import Analysis
     from comfortkit.analysis.settings import AnalysisSettings
     from comfortkit.io.source import StereoSource
@@ -37,7 +35,7 @@ def analyze_with_progress(
     settings: AnalysisSettings,
     bar: Progress,
     source: StereoSource | None = None,
-    decode_pass: Callable[..., DecodeRecord] | None = None,
+    decode_pass: DecodePass | None = None,
 ) -> Analysis:
     """``analysis.run.analyze`` (of the opened ``source`` if given; ``decode_pass``: segments.SegmentedDecode)
     with a task on the rich progress ``bar``."""
