@@ -45,3 +45,11 @@ CUT_THRESHOLD = 27.0
 """PySceneDetect ContentDetector threshold (its own default)."""
 MAX_JUMP_PCT = 2.0
 """Median-disparity change at a cut, %W, above which a shot is flagged."""
+
+
+# ---- subtitles in depth (subtitling/placement.py) -------------------------------------------------------
+SUBTITLE_MARGIN_PCT = 0.3
+"""House default: how far (%W) a placed cue sits in front of the picture's front-most disparity in its box (about
+6 px of total parallax on a 1920 px wide eye: in front of what it covers, with room for the matcher's error)."""
+MAX_CUE_JUMP_PCT = 0.5
+"""House default: the largest depth change (%W) between cues less than 0.5 s apart, unless the picture forces more."""

@@ -18,6 +18,7 @@ from comfortkit.cli.help import Command, Group
 from comfortkit.cli.listings import budgets, displays, matchers
 from comfortkit.cli.recipes import recipes_app
 from comfortkit.cli.reposition import reposition
+from comfortkit.cli.subtitles import subtitles
 from comfortkit.cli.train import train
 from comfortkit.errors import UserError, environment_error
 from comfortkit.runtime import interrupts
@@ -41,6 +42,7 @@ app = typer.Typer(
 for name, command in (
     ("analyze", analyze),
     ("reposition", reposition),
+    ("subtitles", subtitles),
     ("recipes", recipes_app),
     ("anaglyph", anaglyph),
     ("bench", bench),

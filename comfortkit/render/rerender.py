@@ -25,6 +25,7 @@ from comfortkit.io.writer import VideoWriter, video_writer
 from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import shift_views
+from comfortkit.render.subtitle_burn import SubtitleBurn
 from comfortkit.runtime.interrupts import check
 from comfortkit.runtime.threads import mapped_ahead
 from comfortkit.runtime.writing import refuse_input_as_output
@@ -108,11 +109,13 @@ def rerender(
     output: OutputSettings = OutputSettings(),
     on_frame: Callable[[int], None] | None = None,
     corrections: EyeCorrections | None = None,
+    burn: SubtitleBurn | None = None,
 ) -> RenderResult:
     """Write the shifted video as ``packed_layout`` and/or as an anaglyph (``FramePlan.unshifted``: re-encode only).
 
     Frames past the end of ``plan`` (a stream longer than analysed) keep the last frame's shift.
-    ``corrections``: the shots' eye corrections (swap, delay, colour, alignment), applied per frame.
+    ``corrections``: the shots' eye corrections (swap, delay, colour, alignment), applied per frame; ``burn``:
+    subtitles laid over both eyes at their depth, after the corrections and before the shift.
     """
     for path in (packed_path, anaglyph_path):
         if path is not None:
@@ -153,6 +156,8 @@ def rerender(
             if corrections is not None:
                 left, right = corrections.views(decoded.index, left, right)
                 settings["right_correction"] = corrections.right_correction(decoded.index)
+            if burn is not None:
+                left, right = burn.views(decoded.index, left, right)
             frames = []
             if packed_out is not None:
                 assert packed_frame is not None  # made with packed_out

@@ -37,8 +37,11 @@ NUKE_COLUMNS = [
 ]
 
 
-def shots_timeline(media: Path, clock: Clock, frame_count: int, shots: list[dict]) -> otio.schema.Timeline:
-    """An OTIO timeline of the analysed file: a clip per shot, a marker over each flagged shot.
+def shots_timeline(
+    media: Path, clock: Clock, frame_count: int, shots: list[dict], cues: list[dict] | None = None
+) -> otio.schema.Timeline:
+    """An OTIO timeline of the analysed file: a clip per shot, a marker over each flagged shot; with ``cues``
+    (cues.csv's rows) a marker per subtitle cue on the timeline itself.
 
     ``shots``: records with shot, start_frame, end_frame, verdict, reasons (as report/tables.shot_records).
     """
@@ -78,15 +81,30 @@ def shots_timeline(media: Path, clock: Clock, frame_count: int, shots: list[dict
                 )
             )
         track.append(clip)
+    for cue in cues or []:
+        first = int(round(cue["start_s"] * rate))
+        timeline.tracks.markers.append(
+            otio.schema.Marker(
+                name=f"cue {cue['cue']}: {cue['text']}"[:80],
+                marked_range=span(first, max(1, int(round(cue["end_s"] * rate)) - first)),
+                color=getattr(otio.schema.MarkerColor, MARKER_COLOURS.get(cue["verdict"], "CYAN")),
+                comment=cue["reasons"],
+                metadata={
+                    "comfortkit": {k: cue[k] for k in ("cue", "part", "disparity_pct", "scene_front_pct", "verdict")}
+                },
+            )
+        )
     return timeline
 
 
-def write_shots_otio(path: Path, media: Path, clock: Clock, frame_count: int, shots: list[dict]) -> Path:
+def write_shots_otio(
+    path: Path, media: Path, clock: Clock, frame_count: int, shots: list[dict], cues: list[dict] | None = None
+) -> Path:
     import opentimelineio as otio
 
     with atomic_path(path) as temporary:
         otio.adapters.write_to_file(
-            shots_timeline(media, clock, frame_count, shots), str(temporary), adapter_name="otio_json"
+            shots_timeline(media, clock, frame_count, shots, cues), str(temporary), adapter_name="otio_json"
         )
     return path
 
@@ -125,11 +143,14 @@ def zdp_nuke_csv(plan: Trajectory, clock: Clock) -> str:
     return csv_text(NUKE_COLUMNS, rows)
 
 
-def write_editorial(analysis: Analysis, report_dir: Path, plan: Trajectory | None = None) -> list[Path]:
-    """report/shots.otio and report/markers.edl of an analysis; with a reposition ``plan`` also report/zdp_nuke.csv."""
+def write_editorial(
+    analysis: Analysis, report_dir: Path, plan: Trajectory | None = None, cues: list[dict] | None = None
+) -> list[Path]:
+    """report/shots.otio and report/markers.edl of an analysis; with a reposition ``plan`` also report/zdp_nuke.csv;
+    with ``cues`` (cues.csv's rows) a marker per cue in shots.otio."""
     media, clock, shots = analysis.source.info.path, analysis.clock, shot_records(analysis)
     paths = [
-        write_shots_otio(report_dir / "shots.otio", media, clock, analysis.frame_count, shots),
+        write_shots_otio(report_dir / "shots.otio", media, clock, analysis.frame_count, shots, cues),
         report_dir / "markers.edl",
     ]
     write_text_atomic(paths[1], markers_edl(media.name, clock, shots))

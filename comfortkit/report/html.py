@@ -189,9 +189,11 @@ def write_html_report(
     title: str | None = None,
     plan: Trajectory | None = None,
     plan_limits: BudgetLimits | None = None,
+    cues: list[dict] | None = None,
 ) -> list[Path]:
     """report_dir/index.html and its thumbnails. With a reposition ``plan`` (and the recipe's limits),
-    the shift over time and the before/after percentiles are added."""
+    the shift over time and the before/after percentiles are added; with ``cues`` (cues.csv's rows) a subtitle
+    lane on the depth script."""
     title = (
         title or f"{analysis.source.info.path.name} on {analysis.display.describe()} — budget {analysis.limits.rule}"
     )
@@ -207,7 +209,7 @@ def write_html_report(
         written += paths
     frames: dict[str, Any] = frame_columns(analysis)  # lists, and an array added: all JSON once _clean'd
     frames["angle_p50_deg"] = analysis.display.parallax_angle_deg(np.asarray(frames["disp_p50_pct"], dtype=np.float64))
-    data = {"meta": _meta(analysis, title), "frames": frames, "shots": shots, "reposition": None}
+    data = {"meta": _meta(analysis, title), "frames": frames, "shots": shots, "reposition": None, "subtitles": cues}
     if plan is not None:
         if plan_limits is None:
             raise ValueError("write_html_report: a plan needs plan_limits, the limits it was planned for")
