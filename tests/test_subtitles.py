@@ -170,3 +170,76 @@ def test_depth_that_exists_is_checked_for_conflicts_budget_and_jumps(clip, tmp_p
     assert "in front of the budget's front limit" in reasons and "depth jump of +2.50 %W from cue 1" in reasons
     rows = rows_of(tmp_path / "out")
     assert [r["verdict"] for r in rows] == ["fail", "warn"] and float(rows[1]["disparity_pct"]) == 2.5
+
+
+def test_burned_in_text_shows_the_cues_disparity_when_analysed_again(clip, tmp_path: Path) -> None:
+    from comfortkit.analysis.settings import AnalysisSettings, create_matcher
+    from comfortkit.disparity import SearchRange
+    from comfortkit.io.open import open_stereo
+    from comfortkit.subtitling.measure import measure_cues
+
+    folder, generated, _, _ = clip
+    subs = write_srt(tmp_path / "burn.srt", [(1.6, 2.2, "Burned in")])
+    result = place_subtitles(
+        generated.path, subs, tmp_path / "out", cache_root=folder / "cache", margin_pct=1.0, burn=True
+    )
+    burned = tmp_path / "out" / "film.subtitled.mp4"
+    assert burned in result.written
+    (item,) = result.placed
+    cue_depth = float(item.disparity_pct[0])
+    assert cue_depth == pytest.approx(-9 * 100 / EYE_W + 1.0, abs=TOLERANCE_PCT)
+    source = open_stereo(burned, "auto", None, False)
+    assert source.layout.name == "sbs" and source.info.frame_count == generated_frames(generated)
+    matcher = create_matcher(AnalysisSettings())
+    (measured,), _ = measure_cues(source, [item.cue], source.info.frame_count, matcher, SearchRange(-64, 64), 640)
+    assert np.nanmedian(measured.front_pct) == pytest.approx(cue_depth, abs=TOLERANCE_PCT)  # the text, not the scene
+    before = open_stereo(generated.path, "auto", None, False)
+    (plain,), _ = measure_cues(before, [item.cue], before.info.frame_count, matcher, SearchRange(-64, 64), 640)
+    assert np.nanmedian(plain.front_pct) == pytest.approx(-9 * 100 / EYE_W, abs=TOLERANCE_PCT)
+
+
+def generated_frames(generated) -> int:
+    return len(generated.truth)
+
+
+def test_bad_subtitle_input_is_one_sentence_and_writes_nothing(clip, tmp_path: Path) -> None:
+    folder, generated, _, _ = clip
+    cases = {
+        "broken.srt": ("1\n00:00:01,000 --> 00:00:02,000\nok\n\n2\n00:00:03,000 --> 00:00:0x,000\nbad\n", ["line 6"]),
+        "notxml.ttml": ("<tt><body><p>unclosed", ["not well-formed XML"]),
+        "late.srt": ("1\n00:00:09,000 --> 00:00:10,000\nafter the end\n", ["Cue 1", "after the film's end"]),
+    }
+    for name, (text, words) in cases.items():
+        (tmp_path / name).write_text(text)
+        out = tmp_path / f"out-{name}"
+        result = comfort("subtitles", generated.path, tmp_path / name, "-o", out, cache=folder / "cache")
+        assert_one_sentence(result, *words, before_decoding=True)
+        assert not out.exists()
+
+
+def test_reposition_moves_the_cues_depth_with_the_shift_it_applies(clip, tmp_path: Path) -> None:
+    from comfortkit import reposition
+
+    folder, generated, _, _ = clip
+    ttml = tmp_path / "given.ttml"
+    ttml.write_text(
+        '<tt xmlns="http://www.w3.org/ns/ttml" xmlns:tts="http://www.w3.org/ns/ttml#styling" xml:lang="en">'
+        '<head><layout><region xml:id="a" tts:origin="30% 80%" tts:extent="40% 15%" tts:disparity="-0.8%"/>'
+        '</layout></head><body><div><p region="a" begin="0.5s" end="1.0s">one</p>'
+        '<p region="a" begin="3.0s" end="3.5s">two</p></div></body></tt>'
+    )
+    result = reposition(
+        generated.path, "tv-sky", tmp_path / "out", dry_run=True, subtitle_file=ttml, cache_root=folder / "cache"
+    )
+    plan = result.plan.trajectory
+    with (tmp_path / "out" / "zdp.csv").open() as handle:
+        shift_pct = {int(r["frame"]): float(r["zdp_shift_pct"]) for r in csv.DictReader(handle)}
+    assert len(result.plan.cues) == 2
+    for cue in result.plan.cues:
+        expected = [0.8 - shift_pct[int(f)] for f in cue.frames]  # d_new = d_old - Δ (no crop: s = 1)
+        assert cue.disparity_pct == pytest.approx(expected, abs=1e-4)  # zdp.csv: 4 decimals
+    assert np.ptp(plan.shift_px) > 1  # the shots are shifted differently: the cues moved apart
+    rows = rows_of(tmp_path / "out")
+    assert float(rows[1]["disparity_pct"]) == pytest.approx(max(result.plan.cues[1].disparity_pct), abs=1e-3)
+    assert rows[0]["scene_front_pct"] == "" and "moved with the ZDP shift" in rows[0]["reasons"]
+    assert (tmp_path / "out" / "subtitles_dcdm.xml").is_file() and (tmp_path / "out" / "subtitles.ttml").is_file()

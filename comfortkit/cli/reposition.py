@@ -98,6 +98,15 @@ def reposition(
         help="Leave the input's subtitle streams out (with a warning).",
         rich_help_panel=OUTPUTS,
     ),
+    subtitle_file: Path | None = typer.Option(
+        None,
+        "--subtitles",
+        metavar="FILE",
+        help="Subtitles (as `comfort subtitles` reads them) whose depth moves with the shift: writes "
+        "subtitles.ttml, subtitles_dcdm.xml, subtitles.ofs and cues.csv.",
+        show_default=False,
+        rich_help_panel=OUTPUTS,
+    ),
     codec: str | None = typer.Option(
         None, "--codec", help="Video encoder (default: the recipe's, libx264).", rich_help_panel=ENCODING
     ),
@@ -142,6 +151,7 @@ def reposition(
         container=container,
         subtitles=not no_subtitles,
         cuts=lambda source: read_cuts(cuts, source),
+        subtitle_file=subtitle_file,
         matcher=matcher,
         matcher_weights=weights,
         layout=layout,

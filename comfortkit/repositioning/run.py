@@ -43,6 +43,11 @@ from comfortkit.repositioning.corrections import ShotCorrection, enabled_correct
 from comfortkit.repositioning.recipe import Recipe, load_recipe
 from comfortkit.repositioning.zdp import Trajectory, TrajectoryInput, plan_trajectory
 from comfortkit.runtime.writing import atomic_path, ensure_writable_folder
+from comfortkit.subtitling.cue_table import cue_rows, write_cue_table
+from comfortkit.subtitling.cues import SubtitleFile
+from comfortkit.subtitling.placement import PlacedCue
+from comfortkit.subtitling.run import subtitles_for, write_depth_files
+from comfortkit.subtitling.shifted import shifted_cues
 
 NO_ANAGLYPH = "none"
 """The anaglyph method that writes no anaglyph."""
@@ -130,6 +135,8 @@ class PlanResult:
     written: list[Path] = field(default_factory=list)
     corrections: list[ShotCorrection] = field(default_factory=list)
     """The right eye's per-shot corrections the recipe's ``correct.*`` keys ask for (corrections.py)."""
+    cues: list[PlacedCue] = field(default_factory=list)
+    """The --subtitles cues with their depth moved by the shift (subtitling/shifted.py)."""
 
 
 @dataclass
@@ -156,6 +163,7 @@ class Reposition:
     encode: EncodeSettings
     output: OutputSettings
     dry_run: bool
+    subtitle_file: SubtitleFile | None = None
 
     @property
     def writes_video(self) -> bool:
@@ -180,9 +188,24 @@ class Reposition:
             f"· budget {limits.rule}"
         )
         written = write_zdp_outputs(trajectory, limits, title, self.out_dir, analysis.frame_times_s, corrections)
-        written += write_html_report(analysis, self.out_dir / "report", title, trajectory, limits)
-        written += write_editorial(analysis, self.out_dir / "report", trajectory)
-        return PlanResult(trajectory, frame_plan, title, written, corrections)
+        cues: list[PlacedCue] = []
+        rows = None
+        if self.subtitle_file is not None:
+            cues = shifted_cues(
+                self.subtitle_file,
+                trajectory.shift_px,
+                trajectory.crop_px,
+                self.source.eye_width_px,
+                analysis.source.info.fps,
+            )
+            rows = cue_rows(cues, self.source.eye_width_px, self.source.eye_height_px, analysis.clock)
+            written += write_depth_files(
+                cues, analysis.source.info.fps, analysis.frame_count, self.out_dir, self.input.stem
+            )
+            written.append(write_cue_table(rows, self.out_dir / "cues.csv"))
+        written += write_html_report(analysis, self.out_dir / "report", title, trajectory, limits, cues=rows)
+        written += write_editorial(analysis, self.out_dir / "report", trajectory, cues=rows)
+        return PlanResult(trajectory, frame_plan, title, written, corrections, cues)
 
     def render(
         self, plan: PlanResult, on_frame: Callable[[int], None] | None = None
@@ -231,12 +254,14 @@ def prepare_reposition(
     container: str | None = None,
     subtitles: bool = True,
     cuts: Callable[[StereoSource], tuple[int, ...] | None] | None = None,
+    subtitle_file: str | Path | None = None,
     **settings: Any,
 ) -> Reposition:
     """Check everything and open the input; create the output folder (default ``./<stem>.reposition``) last.
 
     ``settings`` are :class:`AnalysisSettings` fields (``layout``, ``right``, ``swap_eyes``, ``matcher`` …;
-    display, budget and QC limits come from the recipe); ``cuts`` gives the cut frames of the opened input.
+    display, budget and QC limits come from the recipe); ``cuts`` gives the cut frames of the opened input;
+    ``subtitle_file``: subtitles whose depth moves with the shift (written as ``comfort subtitles`` writes them).
     """
     input = Path(input)
     chosen = recipe if isinstance(recipe, Recipe) else load_recipe(recipe)
@@ -264,6 +289,7 @@ def prepare_reposition(
             packing=packed,
             same_packing=packed == source.layout,
         )
+    cues = None if subtitle_file is None else subtitles_for(source, subtitle_file)
     analysis_settings = AnalysisSettings(
         display=chosen.display,
         budget=chosen["budget.rule"],
@@ -272,7 +298,7 @@ def prepare_reposition(
     )
     prepare_cache_root(analysis_settings.cache_root)
     ensure_writable_folder(out_dir)
-    return Reposition(input, chosen, out_dir, source, analysis_settings, packed, method, encode, output, dry_run)
+    return Reposition(input, chosen, out_dir, source, analysis_settings, packed, method, encode, output, dry_run, cues)
 
 
 def reposition(

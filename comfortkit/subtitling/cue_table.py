@@ -4,6 +4,7 @@ front of the screen) and in %W of the eye width and px at it."""
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 
 from comfortkit.io.timecode import Clock
@@ -50,15 +51,20 @@ def cue_rows(placed: list[PlacedCue], eye_width_px: int, eye_height_px: int, clo
                 "box_y_px": y,
                 "box_w_px": w,
                 "box_h_px": h,
-                "scene_front_pct": round(item.scene_front_pct, 3),
+                "scene_front_pct": _rounded(item.scene_front_pct, 3),
                 "disparity_pct": round(nearest, 3),
                 "disparity_px": round(nearest * eye_width_px / 100.0, 2),
-                "margin_pct": round(item.margin_pct, 3),
+                "margin_pct": _rounded(item.margin_pct, 3),
                 "verdict": item.verdict,
                 "reasons": "; ".join(item.reasons),
             }
         )
     return rows
+
+
+def _rounded(value: float, digits: int) -> float | None:
+    """``value`` rounded; None (an empty cell, null in the report) where it was not measured."""
+    return None if math.isnan(value) else round(value, digits)
 
 
 def write_cue_table(rows: list[dict], path: Path) -> Path:

@@ -3,7 +3,7 @@ may already give it (comfortkit's sign: disparity d = x_L - x_R in %W of the eye
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -54,3 +54,5 @@ class SubtitleFile:
     format: str
     carries_depth: bool
     """Whether the file gives any cue a depth (tts:disparity, Zposition, an offset file)."""
+    warnings: list[str] = field(default_factory=list)
+    """What was noticed about the cues against the film (e.g. a cue that runs past its end)."""

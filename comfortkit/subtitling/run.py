@@ -180,6 +180,30 @@ def ofs_rate(fps: float) -> bool:
     return True
 
 
+def subtitles_for(source: StereoSource, path: str | Path) -> SubtitleFile:
+    """The cues of ``path`` on ``source``'s picture, checked against its length (a cue after the film's end is a
+    UserError, one that runs past it a warning in ``warnings``)."""
+    read = read_subtitles(path, source.eye_width_px / source.eye_height_px)
+    fps, duration_s = source.info.fps, source.info.frame_count / source.info.fps
+    for cue in read.cues:
+        if cue.start_s >= duration_s:
+            raise UserError(
+                f"Cue {cue.number} of '{path}' starts at {cue.start_s:.3f} s, after the film's end "
+                f"({duration_s:.3f} s); check that the file belongs to this film and cut."
+            )
+        if len(cue_frames(cue, fps, source.info.frame_count)) == 0:
+            raise UserError(
+                f"Cue {cue.number} of '{path}' ({cue.start_s:.3f}-{cue.end_s:.3f} s) is shown on no frame: it is "
+                "shorter than a frame."
+            )
+        if cue.end_s > duration_s + 1 / fps:
+            read.warnings.append(
+                f"cue {cue.number} ends at {cue.end_s:.3f} s, after the film's end ({duration_s:.3f} s): "
+                "measured up to the last frame"
+            )
+    return read
+
+
 def prepare_subtitles(
     input: str | Path,
     subtitles: str | Path,
@@ -213,25 +237,8 @@ def prepare_subtitles(
     source = open_stereo(input, settings.get("layout", "auto"), settings.get("right"), settings.get("swap_eyes", False))
     if isinstance(source, PhotoSource):
         raise UserError(f"'{input}' is a stereo photo; subtitles are placed in videos.")
-    read = read_subtitles(subtitles, source.eye_width_px / source.eye_height_px)
-    fps, duration_s = source.info.fps, source.info.frame_count / source.info.fps
-    warnings: list[str] = []
-    for cue in read.cues:
-        if cue.start_s >= duration_s:
-            raise UserError(
-                f"Cue {cue.number} of '{subtitles}' starts at {cue.start_s:.3f} s, after the film's end "
-                f"({duration_s:.3f} s): is it the subtitle file of another film or cut?"
-            )
-        if len(cue_frames(cue, fps, source.info.frame_count)) == 0:
-            raise UserError(
-                f"Cue {cue.number} of '{subtitles}' ({cue.start_s:.3f}-{cue.end_s:.3f} s) is shown on no "
-                "frame: it is shorter than a frame."
-            )
-        if cue.end_s > duration_s + 1 / fps:
-            warnings.append(
-                f"cue {cue.number} ends at {cue.end_s:.3f} s, after the film's end ({duration_s:.3f} s): "
-                "measured up to the last frame"
-            )
+    read = subtitles_for(source, subtitles)
+    fps, warnings = source.info.fps, list(read.warnings)
     offsets = None
     if depth is not None:
         offsets_fps, offsets = read_ofs(Path(depth))
