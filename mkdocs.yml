@@ -21,6 +21,7 @@ nav:
   - Analyse: analyse.md
   - Stereo QC: qc.md
   - Reposition and recipes: reposition.md
+  - Subtitles in depth: subtitles.md
   - Formats: formats.md
   - Report and editor files: report.md
   - Catalogues, workers and clusters: scale.md

@@ -8,10 +8,12 @@ The public Python API (everything a script needs; imported on first use, so ``im
     for shot in analysis.shots:
         print(shot.shot, shot.disp_p1_pct, shot.disp_p99_pct, shot.verdict)
     result = comfortkit.reposition("film_sbs.mp4", "tv-sky", "film.reposition")
+    cues = comfortkit.place_subtitles("film_sbs.mp4", "film.srt", "film.subtitles").rows
 
-Functions: :func:`analyze`, :func:`reposition`. Classes: ``Analysis``, ``AnalysisSettings``, ``Display``, ``Recipe``,
-``RepositionResult``, ``UserError``. Modules: ``bench`` (``run_bench``: the ZDPShift protocol), ``matchers``
-(``create``), ``synth`` (``generate_clip``: clips with exact ground truth from the shipped pairs).
+Functions: :func:`analyze`, :func:`reposition`, :func:`place_subtitles`. Classes: ``Analysis``, ``AnalysisSettings``,
+``Display``, ``Recipe``, ``RepositionResult``, ``SubtitleResult``, ``UserError``. Modules: ``bench`` (``run_bench``:
+the ZDPShift protocol), ``matchers`` (``create``), ``synth`` (``generate_clip``: clips with exact ground truth from
+the shipped pairs).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ _ATTRIBUTES = {
     "load_recipe": "comfortkit.repositioning.recipe",
     "Recipe": "comfortkit.repositioning.recipe",
     "RepositionResult": "comfortkit.repositioning.run",
+    "SubtitleResult": "comfortkit.subtitling.run",
     "UserError": "comfortkit.errors",
 }
 """Public names -> the module that defines them, imported when a name is first used (PEP 562)."""
@@ -44,12 +47,14 @@ __all__ = [
     "Display",
     "Recipe",
     "RepositionResult",
+    "SubtitleResult",
     "UserError",
     "__version__",
     "analyze",
     "bench",
     "load_recipe",
     "matchers",
+    "place_subtitles",
     "reposition",
     "synth",
 ]
@@ -67,6 +72,7 @@ if TYPE_CHECKING:
     from comfortkit.groundtruth import zdpshift as bench
     from comfortkit.repositioning.recipe import Recipe, load_recipe
     from comfortkit.repositioning.run import RepositionResult
+    from comfortkit.subtitling.run import SubtitleResult
 
 
 def analyze(
@@ -102,6 +108,20 @@ def reposition(
     from comfortkit.repositioning.run import reposition as run_reposition
 
     return run_reposition(path, recipe, out, **options)
+
+
+def place_subtitles(
+    path: str | Path, subtitles: str | Path, out: str | Path | None = None, **options: Any
+) -> SubtitleResult:
+    """Place (or check) the depth of every cue of ``subtitles`` on the film ``path`` and write what
+    ``comfort subtitles`` writes to ``out``.
+
+    ``options``: those of ``comfortkit.subtitling.run.prepare_subtitles`` (``margin_pct``, ``move_cues``,
+    ``burn``, ``depth`` …) and :class:`AnalysisSettings` fields (``display`` as a :class:`Display`, ``budget`` …).
+    """
+    from comfortkit.subtitling.run import place_subtitles as run_place_subtitles
+
+    return run_place_subtitles(path, subtitles, out, **options)
 
 
 def __getattr__(name: str) -> Any:

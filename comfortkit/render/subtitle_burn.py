@@ -68,7 +68,7 @@ class SubtitleBurn:
         outline = max(1, int(round(cue.font_px * OUTLINE)))
         probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
         x0, y0, x1, y1 = probe.multiline_textbbox((0, 0), cue.text, font=font, stroke_width=outline, align="center")
-        image = Image.new("RGBA", (x1 - x0 + 4, y1 - y0 + 4), (0, 0, 0, 0))
+        image = Image.new("RGBA", (int(x1 - x0) + 4, int(y1 - y0) + 4), (0, 0, 0, 0))
         ImageDraw.Draw(image).multiline_text(
             (2 - x0, 2 - y0),
             cue.text,
@@ -88,7 +88,7 @@ def _lay(view: np.ndarray, patch: np.ndarray, x: float, y: float) -> None:
     x0, y0 = math.floor(x), math.floor(y)
     moved = cv2.warpAffine(
         patch,
-        np.float32([[1, 0, x - x0], [0, 1, y - y0]]),
+        np.array([[1, 0, x - x0], [0, 1, y - y0]], dtype=np.float32),
         (patch.shape[1] + 1, patch.shape[0] + 1),
         flags=cv2.INTER_LINEAR,
         borderMode=cv2.BORDER_CONSTANT,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import uuid
 import xml.etree.ElementTree as et
+from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -144,7 +145,7 @@ def _timecode(seconds: float, rate: int) -> str:
     return f"{s // 3600:02d}:{s // 60 % 60:02d}:{s % 60:02d}:{e:02d}"
 
 
-def _edit_rate(root: et.Element, q, interop: bool, path: Path) -> float:
+def _edit_rate(root: et.Element, q: Callable[[str], str], interop: bool, path: Path) -> float:
     """Editable units per second of the reel's timecodes: TimeCodeRate (SMPTE) or 250 ticks (Interop)."""
     if interop:
         return 250.0
@@ -165,7 +166,7 @@ def _seconds(timecode: str, rate: float, interop: bool, path: Path) -> float:
     return (h * 60 + m) * 60 + s + units / rate
 
 
-def _font_size(subtitle: et.Element, root: et.Element, q) -> float:
+def _font_size(subtitle: et.Element, root: et.Element, q: Callable[[str], str]) -> float:
     """The Size (points) of the Font nearest above ``subtitle``'s text, else the default."""
     for element in [*subtitle.iter(q("Font"))]:
         if element.get("Size"):

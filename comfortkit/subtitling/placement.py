@@ -145,6 +145,7 @@ def place(
             top = part.top_front_pct
             top_front = float(np.nanmax(top)) if top is not None and np.isfinite(top).any() else math.nan
             if not math.isnan(top_front) and top_front + margin_pct <= front_limit:
+                assert top is not None  # finite values were found in it
                 part.box, part.front_pct, front = part.box.at_top(TOP_MARGIN), top, top_front
                 part.reasons.append(
                     f"moved to the top of the frame: the picture under it comes to {part.scene_front_pct:+.2f} %W "

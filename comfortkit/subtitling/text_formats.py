@@ -69,7 +69,7 @@ def read_text_subtitles(path: Path, aspect: float) -> SubtitleFile:
         if kind in ("ass", "ssa")
         else (0.0, 0.0)
     )
-    cues = []
+    cues: list[Cue] = []
     for event in sorted((e for e in subs if not e.is_comment and e.plaintext.strip()), key=lambda e: e.start):
         if event.end <= event.start:
             raise UserError(

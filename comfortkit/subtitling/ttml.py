@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import logging
 import xml.etree.ElementTree as et
+from collections.abc import Iterator
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from comfortkit.errors import UserError
 from comfortkit.subtitling.box import FONT_SIZE, LINE_HEIGHT, text_box
@@ -148,7 +149,7 @@ class _LoggedProblems(logging.Handler):
             self.first = record.getMessage().rstrip(".")
 
 
-def _style(name: str):
+def _style(name: str) -> Any:
     from ttconv.style_properties import StyleProperties
 
     return getattr(StyleProperties, name)
@@ -158,11 +159,13 @@ def _fields(cue: Cue) -> tuple:
     return cue.start_s, cue.end_s, cue.text, cue.box, cue.box_estimated, cue.disparity_pct, cue.font_size
 
 
-def _timed_paragraphs(body: model.Body):
+def _timed_paragraphs(body: model.Body) -> Iterator[tuple[Any, Fraction, Fraction | None]]:
     """Every ``p`` with its absolute begin and end (s; None where the document gives none)."""
     from ttconv import model
 
-    def visit(element, offset: Fraction, parent_end: Fraction | None):
+    def visit(
+        element: Any, offset: Fraction, parent_end: Fraction | None
+    ) -> Iterator[tuple[Any, Fraction, Fraction | None]]:
         begin = element.get_begin()
         start = offset + (begin or 0)
         end = element.get_end()
@@ -176,7 +179,7 @@ def _timed_paragraphs(body: model.Body):
     yield from visit(body, Fraction(0), None)
 
 
-def _text(paragraph) -> str:
+def _text(paragraph: Any) -> str:
     from ttconv import model
 
     parts = []
@@ -188,7 +191,7 @@ def _text(paragraph) -> str:
     return "".join(parts)
 
 
-def _fraction_of_width(length, width_px: int) -> float:
+def _fraction_of_width(length: Any, width_px: int) -> float:
     """A TTML length along the width as a fraction of the root container's width."""
     units = length.units.value
     if units in ("%", "rw"):
@@ -198,14 +201,14 @@ def _fraction_of_width(length, width_px: int) -> float:
     raise UserError(f"A tts:disparity in '{units}' cannot be read: give it in %, rw or px.")
 
 
-def _region_box(region, text: str, aspect: float, width_px: int, height_px: int) -> tuple[Box, bool]:
+def _region_box(region: Any, text: str, aspect: float, width_px: int, height_px: int) -> tuple[Box, bool]:
     """The box the text covers inside ``region`` (its lines at the region's display alignment, the region's full
     width); a box estimated at the usual place where there is no region."""
     if region is None or region.get_style(_style("Origin")) is None or region.get_style(_style("Extent")) is None:
         return text_box(text, aspect), True
     origin, extent = region.get_style(_style("Origin")), region.get_style(_style("Extent"))
 
-    def fraction(length, size_px: int) -> float:
+    def fraction(length: Any, size_px: int) -> float:
         units = length.units.value
         return length.value / 100.0 if units in ("%", "rw", "rh") else length.value / size_px
 
