@@ -7,6 +7,7 @@ nothing is ever downloaded: the driver and browser are given by path, never fetc
 from __future__ import annotations
 
 import shutil
+import time
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome")
 
@@ -42,3 +43,15 @@ def chromium(width: int = 1400, height: int = 1000):
         options.add_argument(argument)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     return webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
+
+
+def open_page(driver, page) -> float:
+    """Load ``page`` from disk; the navigation's load time (ms) once the page's script has run."""
+    driver.get(page.resolve().as_uri())
+    deadline = time.monotonic() + 20
+    while driver.execute_script("return document.body.dataset.ready") != "1":
+        assert time.monotonic() < deadline, "the page's script never finished"
+        time.sleep(0.05)
+    return driver.execute_script(
+        "const n = performance.getEntriesByType('navigation')[0]; return n.loadEventEnd || performance.now();"
+    )

@@ -5,12 +5,11 @@ pixels.
 from __future__ import annotations
 
 import re
-import time
 
 import cv2
 import numpy as np
 import pytest
-from browser import chromium, why_no_chromium
+from browser import chromium, open_page, why_no_chromium
 from conftest import comfort
 from test_cli_analyze import rows
 
@@ -68,18 +67,6 @@ def browser():
     driver = chromium()
     yield driver
     driver.quit()
-
-
-def open_page(driver, page) -> float:
-    """Load ``page`` from disk; the navigation's load time (ms) once the page's script has run."""
-    driver.get(page.resolve().as_uri())
-    deadline = time.monotonic() + 20
-    while driver.execute_script("return document.body.dataset.ready") != "1":
-        assert time.monotonic() < deadline, "the page's script never finished"
-        time.sleep(0.05)
-    return driver.execute_script(
-        "const n = performance.getEntriesByType('navigation')[0]; return n.loadEventEnd || performance.now();"
-    )
 
 
 def shown_shots(driver) -> list[int]:

@@ -95,6 +95,22 @@ def test_ofs_bytes_follow_the_3d_plane_layout(tmp_path: Path) -> None:
     assert len(read_ofs(path)[1]) == 5
 
 
+def test_interop_dcsubtitle_and_webvtt_line_settings_are_read(tmp_path: Path) -> None:
+    interop = tmp_path / "interop.xml"
+    interop.write_text(
+        '<DCSubtitle Version="1.0"><Font Size="42"><Subtitle SpotNumber="1" TimeIn="00:00:01:125" '
+        'TimeOut="00:00:02:000"><Text VAlign="bottom" VPosition="10" ZPosition="-1.5">Near</Text></Subtitle>'
+        "</Font></DCSubtitle>"
+    )
+    (cue,) = read_subtitles(interop, 16 / 9).cues
+    assert cue.start_s == 1.5 and cue.disparity_pct == 1.5  # 250 ticks a second; ZPosition negative = nearer
+    assert cue.font_size == pytest.approx(42 / (11 * 72)) and cue.box.y + cue.box.h > 0.85
+    vtt = tmp_path / "a.vtt"
+    vtt.write_text("WEBVTT\n\n00:01.000 --> 00:02.000 line:10%\ntop\n\n00:03.000 --> 00:04.000 line:-1\nlast\n")
+    top, last = read_subtitles(vtt, 16 / 9).cues
+    assert top.box.y == pytest.approx(0.10) and last.box.y + last.box.h == pytest.approx(1.0)
+
+
 def test_ass_alignment_and_srt_top_tag_place_the_box(tmp_path: Path) -> None:
     srt = tmp_path / "a.srt"
     srt.write_text("1\n00:00:01,000 --> 00:00:02,000\n{\\an8}Top line\n\n2\n00:00:03,000 --> 00:00:04,000\nBottom\n")
@@ -122,6 +138,18 @@ def test_ass_alignment_and_srt_top_tag_place_the_box(tmp_path: Path) -> None:
         ("missing.srt", "1\n00:00:01,000 --> 00:00:02,000\nok\n\n2\nno timing\n", ["line 6", "cue 2"]),
         ("notxml.ttml", "<tt><body><p>unclosed</body>", ["line 1", "XML"]),
         ("empty.vtt", "WEBVTT\n\n", ["no cue"]),
+        (
+            "bad.ass",
+            "[Events]\nFormat: Layer, Start, End, Style, Name, MarginL, MarginR, MarginV, Effect, Text\n"
+            "Dialogue: 0,0:00:0x.00,0:00:02.00,Default,,0,0,0,,Hi\n",
+            ["line 3", "Dialogue"],
+        ),
+        (
+            "bad.xml",
+            '<SubtitleReel xmlns="http://www.smpte-ra.org/schemas/428-7/2014/DCST"><SubtitleList>'
+            '<Subtitle TimeIn="00:00:01:00" TimeOut="soon"><Text>x</Text></Subtitle></SubtitleList></SubtitleReel>',
+            ["'soon'", "HH:MM:SS:EE"],
+        ),
     ],
 )
 def test_a_bad_subtitle_file_is_one_sentence_naming_the_line(tmp_path: Path, name: str, text: str, words) -> None:

@@ -243,3 +243,52 @@ def test_reposition_moves_the_cues_depth_with_the_shift_it_applies(clip, tmp_pat
     assert float(rows[1]["disparity_pct"]) == pytest.approx(max(result.plan.cues[1].disparity_pct), abs=1e-3)
     assert rows[0]["scene_front_pct"] == "" and "moved with the ZDP shift" in rows[0]["reasons"]
     assert (tmp_path / "out" / "subtitles_dcdm.xml").is_file() and (tmp_path / "out" / "subtitles.ttml").is_file()
+
+
+def test_the_report_draws_a_subtitle_lane_in_chromium(clip, tmp_path: Path) -> None:
+    from browser import chromium, open_page, why_no_chromium
+
+    if why_no_chromium():
+        pytest.skip(why_no_chromium())
+    folder, generated, _, _ = clip
+    subs = write_srt(tmp_path / "lane.srt", [(0.5, 1.0, "One"), (2.5, 3.2, "Across the cut")])
+    place_subtitles(generated.path, subs, tmp_path / "out", cache_root=folder / "cache")
+    driver = chromium()
+    try:
+        open_page(driver, tmp_path / "out" / "report" / "index.html")
+        bars = driver.execute_script("return document.querySelectorAll('#depth path.cue').length")
+        lane = driver.execute_script(
+            "return [...document.querySelectorAll('#depth path.cue-lane title')].map(t => t.textContent)"
+        )
+        errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+    finally:
+        driver.quit()
+    assert bars == 3 and len(lane) == 3  # cue 2 is split at the cut
+    assert lane[0].startswith("cue 1: One (") and "split at the cut" in lane[2]
+    assert not errors
+
+
+def test_the_command_checks_a_3d_plane_file_against_the_picture(clip, tmp_path: Path) -> None:
+    from comfortkit.subtitling.ofs import ofs_bytes
+
+    folder, generated, _, _ = clip
+    subs = write_srt(tmp_path / "film.srt", [(0.5, 1.0, "A block crosses me"), (1.6, 1.9, "Behind")])
+    plane = np.full(len(generated.truth), np.nan)
+    plane[12:24], plane[39:46] = 0.0, -0.5  # the block (+1.9 %W) comes in front of the first; -0.5 is fine
+    (tmp_path / "plane.ofs").write_bytes(ofs_bytes(plane, FPS))
+    result = comfort(
+        "subtitles",
+        generated.path,
+        subs,
+        "--depth",
+        tmp_path / "plane.ofs",
+        "-o",
+        tmp_path / "out",
+        cache=folder / "cache",
+    )
+    assert result.returncode == 0, result.stderr
+    assert "checking the depth they carry" in result.stdout + result.stderr
+    rows = rows_of(tmp_path / "out")
+    assert [r["verdict"] for r in rows] == ["fail", "ok"]
+    assert "depth conflict" in rows[0]["reasons"] and float(rows[1]["disparity_pct"]) == pytest.approx(-4 * 2 / 19.2, abs=1e-3)  # 4 px per eye
+    assert "cue 1.1: depth conflict" in result.stdout

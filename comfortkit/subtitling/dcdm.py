@@ -14,6 +14,7 @@ from __future__ import annotations
 import uuid
 import xml.etree.ElementTree as et
 from collections.abc import Callable
+from dataclasses import replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -56,6 +57,7 @@ def read_dcdm(path: Path, aspect: float) -> SubtitleFile:
     q = (lambda name: f"{{{namespace}}}{name}") if namespace else (lambda name: name)
     interop = root.tag.endswith("DCSubtitle")
     rate = _edit_rate(root, q, interop, path)
+    sizes = _font_sizes(root, q)
     cues: list[Cue] = []
     for subtitle in root.iter(q("Subtitle")):
         time_in, time_out = (_seconds(subtitle.get(a, ""), rate, interop, path) for a in ("TimeIn", "TimeOut"))
@@ -65,20 +67,18 @@ def read_dcdm(path: Path, aspect: float) -> SubtitleFile:
         if not any(lines) or time_out <= time_in:
             continue
         first = texts[0]
-        size = _font_size(subtitle, root, q) / POINTS_PER_PICTURE_HEIGHT
-        z = first.get("ZPosition" if interop else "Zposition")
+        size = sizes.get(first, DEFAULT_SIZE_PT) / POINTS_PER_PICTURE_HEIGHT
+        z = _attribute(first, "Zposition")
         if first.get("VariableZ") in variable:
             z = variable[first.get("VariableZ")].split()[0].split(":")[0]
-        disparity = None if z is None else -float(z)
-        anchor = texts[-1] if texts[-1].get("Valign", "").lower() == "bottom" else first  # the bottom line
-        box = _box([t for t in lines if t], anchor, size, aspect)
+        disparity = None if z is None else -_number(z, "Zposition", path)
+        anchor = texts[-1] if (_attribute(texts[-1], "Valign") or "").lower() == "bottom" else first  # the bottom line
+        box = _box([t for t in lines if t], anchor, size, aspect, path)
         cues.append(
             Cue(len(cues) + 1, time_in, time_out, "\n".join(t for t in lines if t), box, False, disparity, size)
         )
     cues.sort(key=lambda cue: cue.start_s)
-    renumbered = [
-        Cue(i + 1, c.start_s, c.end_s, c.text, c.box, False, c.disparity_pct, c.font_size) for i, c in enumerate(cues)
-    ]
+    renumbered = [replace(cue, number=i + 1) for i, cue in enumerate(cues)]
     return SubtitleFile(
         renumbered,
         "Interop DCSubtitle" if interop else "SMPTE ST 428-7",
@@ -166,26 +166,47 @@ def _seconds(timecode: str, rate: float, interop: bool, path: Path) -> float:
     return (h * 60 + m) * 60 + s + units / rate
 
 
-def _font_size(subtitle: et.Element, root: et.Element, q: Callable[[str], str]) -> float:
-    """The Size (points) of the Font nearest above ``subtitle``'s text, else the default."""
-    for element in [*subtitle.iter(q("Font"))]:
-        if element.get("Size"):
-            return float(element.get("Size", DEFAULT_SIZE_PT))
-    parents = {child: parent for parent in root.iter() for child in parent}
-    node = subtitle
-    while node in parents:
-        node = parents[node]
-        if node.tag == q("Font") and node.get("Size"):
-            return float(node.get("Size", DEFAULT_SIZE_PT))
-    return float(DEFAULT_SIZE_PT)
+def _font_sizes(root: et.Element, q: Callable[[str], str]) -> dict[et.Element, float]:
+    """Every Text element's font Size (points): that of the nearest enclosing Font that sets one."""
+    sizes: dict[et.Element, float] = {}
+
+    def visit(element: et.Element, size: float) -> None:
+        if element.tag == q("Font") and element.get("Size"):
+            size = float(element.get("Size", size))
+        if element.tag == q("Text"):
+            sizes[element] = size
+        for child in element:
+            visit(child, size)
+
+    visit(root, float(DEFAULT_SIZE_PT))
+    return sizes
 
 
-def _box(lines: list[str], first: et.Element, size: float, aspect: float) -> Box:
+def _attribute(element: et.Element, name: str, default: str | None = None) -> str | None:
+    """An attribute by its SMPTE spelling (``Valign``) or its Interop one (``VAlign``)."""
+    interop = name[0] + name[1].upper() + name[2:]
+    return element.get(name, element.get(interop, default))
+
+
+def _number(text: str, name: str, path: Path) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise UserError(f"{path}: {name} '{text}' is not a number.") from None
+
+
+def _box(lines: list[str], first: et.Element, size: float, aspect: float, path: Path) -> Box:
     """The box the lines cover: the first Text's alignment and position, the lines stacked above its baseline."""
     height = len(lines) * LINE_HEIGHT * size
     width = min((max(len(line) for line in lines) * CHARACTER_WIDTH + 1.0) * size / aspect, 1.0)
-    valign, vposition = first.get("Valign", "center").lower(), float(first.get("Vposition", "0")) / 100
-    halign, hposition = first.get("Halign", "center").lower(), float(first.get("Hposition", "0")) / 100
+    valign, vposition = (
+        (_attribute(first, "Valign") or "center").lower(),
+        _number(_attribute(first, "Vposition") or "0", "Vposition", path) / 100,
+    )
+    halign, hposition = (
+        (_attribute(first, "Halign") or "center").lower(),
+        _number(_attribute(first, "Hposition") or "0", "Hposition", path) / 100,
+    )
     if valign == "bottom":
         top = 1 - vposition - height + size * (LINE_HEIGHT - 1)
     elif valign == "top":

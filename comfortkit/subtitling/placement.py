@@ -130,9 +130,11 @@ def place(
     margin_pct: float = MARGIN_PCT,
     max_jump_pct: float = MAX_CUE_JUMP_PCT,
     move_cues: bool = False,
+    eye_width_px: int | None = None,
 ) -> list[PlacedCue]:
     """A depth for every cue part: ``margin_pct`` in front of the picture in its box, within the budget's front
-    limit where the picture allows, close to its neighbours (see the module)."""
+    limit where the picture allows, close to its neighbours (see the module); ``eye_width_px`` also states the ZDP
+    shift that would make room in px."""
     parts = [part for cue in measured for part in split_at_cuts(cue, cut_frames, fps)]
     front_limit = limits.front_max_pct
     required = []
@@ -158,11 +160,12 @@ def place(
         part.margin_pct = value - need + margin_pct  # more than asked where raised towards a neighbour
         if need > front_limit:
             shift = need - front_limit
+            in_px = f" = {shift * eye_width_px / 100:.1f} px" if eye_width_px else ""
             part.flag(
                 "warn",
                 f"the picture in the box comes to {need - margin_pct:+.2f} %W, in front of the budget's front limit "
-                f"{front_limit:+.2f} %W: the cue is placed in front of it anyway; a ZDP shift of {shift:.2f} %W "
-                "(behind) would make room",
+                f"{front_limit:+.2f} %W: the cue is placed in front of it anyway; a ZDP shift Δ of {shift:.2f} %W"
+                f"{in_px} would make room",
             )
         if _touches_window(part.box) and value > 0:
             part.flag("warn", "the box touches the frame's edge: in front of the screen it breaks the window")

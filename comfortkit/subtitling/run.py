@@ -88,7 +88,16 @@ class SubtitleJob:
         cuts = [shot.start_frame for shot in analysis.shots[1:]]
         fps = self.source.info.fps
         if not self.check_depth:
-            return place(measured, cuts, fps, analysis.limits, self.margin_pct, self.max_jump_pct, self.move_cues)
+            return place(
+                measured,
+                cuts,
+                fps,
+                analysis.limits,
+                self.margin_pct,
+                self.max_jump_pct,
+                self.move_cues,
+                self.source.eye_width_px,
+            )
         given = []
         for cue, frames in zip(self.subtitles.cues, (m.frames for m in measured), strict=True):
             if self.offsets_pct is not None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import xml.etree.ElementTree as et
 from collections.abc import Iterator
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -73,7 +74,7 @@ def read_ttml(path: Path, aspect: float) -> SubtitleFile:
         )
         cues.append(Cue(0, float(begin), float(end), text, box, estimated, carried, FONT_SIZE))
     cues.sort(key=lambda cue: cue.start_s)
-    numbered = [Cue(i + 1, *_fields(cue)) for i, cue in enumerate(cues)]
+    numbered = [replace(cue, number=i + 1) for i, cue in enumerate(cues)]
     return SubtitleFile(numbered, "TTML", carries_depth=any(c.disparity_pct is not None for c in numbered))
 
 
@@ -153,10 +154,6 @@ def _style(name: str) -> Any:
     from ttconv.style_properties import StyleProperties
 
     return getattr(StyleProperties, name)
-
-
-def _fields(cue: Cue) -> tuple:
-    return cue.start_s, cue.end_s, cue.text, cue.box, cue.box_estimated, cue.disparity_pct, cue.font_size
 
 
 def _timed_paragraphs(body: model.Body) -> Iterator[tuple[Any, Fraction, Fraction | None]]:
