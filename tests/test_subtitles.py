@@ -290,7 +290,6 @@ def test_the_command_checks_a_3d_plane_file_against_the_picture(clip, tmp_path: 
     assert "checking the depth they carry" in result.stdout + result.stderr
     rows = rows_of(tmp_path / "out")
     assert [r["verdict"] for r in rows] == ["fail", "ok"]
-    assert "depth conflict" in rows[0]["reasons"] and float(rows[1]["disparity_pct"]) == pytest.approx(
-        -4 * 2 / 19.2, abs=1e-3
-    )  # 4 px per eye
+    assert "depth conflict" in rows[0]["reasons"]
+    assert float(rows[1]["disparity_pct"]) == pytest.approx(-4 * 2 / 19.2, abs=1e-3)  # 4 px per eye of 1920
     assert "cue 1.1: depth conflict" in result.stdout

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from comfortkit.comfort import BudgetLimits
+from comfortkit.comfort.scoring import VERDICTS
 from comfortkit.constants import MAX_CUE_JUMP_PCT
 from comfortkit.constants import SUBTITLE_MARGIN_PCT as MARGIN_PCT
 from comfortkit.subtitling.cues import Box, Cue
@@ -29,7 +30,6 @@ WINDOW_EDGE = 0.01
 """A box within this fraction of the width of the frame's left or right edge touches the window."""
 TOP_MARGIN = 0.05
 """Where --move-cues puts a cue: this fraction of the height below the top (EBU R 95 graphics-safe)."""
-VERDICTS = ("ok", "warn", "fail")
 
 
 @dataclass(frozen=True)

@@ -35,9 +35,6 @@ from comfortkit.subtitling.placement import MARGIN_PCT, MAX_CUE_JUMP_PCT, Placed
 from comfortkit.subtitling.read import read_subtitles, with_offsets
 from comfortkit.subtitling.ttml import write_ttml
 
-OUTPUTS = ("subtitles.ttml", "subtitles_dcdm.xml", "subtitles.ofs", "cues.csv")
-"""The depth files, by fixed names (the 3D-plane file only at a Blu-ray frame rate)."""
-
 
 @dataclass
 class SubtitleResult:
