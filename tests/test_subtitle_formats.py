@@ -159,3 +159,11 @@ def test_a_bad_subtitle_file_is_one_sentence_naming_the_line(tmp_path: Path, nam
         read_subtitles(path, 16 / 9)
     assert all(word in str(raised.value) for word in words), raised.value
     assert str(raised.value).count(". ") == 0
+
+
+def test_only_the_band_of_rows_under_the_boxes_is_matched() -> None:
+    from comfortkit.subtitling.measure import band
+
+    assert band([(100, 300, 200, 30)], 360) == (300 - 22, 352)  # 6 % of the height of context each side
+    assert band([(100, 10, 200, 30), (100, 300, 200, 30)], 360) == (0, 360)  # top and bottom: the whole frame
+    assert band([(0, 0, 10, 5)], 100) == (0, 21)  # at least 16 rows of context

@@ -80,6 +80,7 @@ class SubtitleJob:
             analysis.search_range_px,
             self.settings.matching_width_px,
             on_frame,
+            self.move_cues,
         )
         self.warnings.extend(errors)
         cuts = [shot.start_frame for shot in analysis.shots[1:]]
