@@ -13,7 +13,7 @@ from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 from comfortkit.report import plots
 from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR
 from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
-from comfortkit.report.shot_sheet import DEPTH_HEIGHT_IN, QC_HEIGHT_IN, SHEET_AXES, ShotSheet
+from comfortkit.report.shot_sheet import ShotSheet
 
 
 @pytest.fixture(scope="module")
@@ -88,11 +88,8 @@ def test_a_reused_sheet_figure_draws_a_shot_as_a_fresh_one_does(analysis, tmp_pa
     fresh = ShotSheet(analysis).write(in_budget, tmp_path / "fresh.png")
     np.testing.assert_array_equal(cv2.imread(str(again)), cv2.imread(str(fresh)))
     sheet = cv2.cvtColor(cv2.imread(str(first)), cv2.COLOR_BGR2RGB)
-    left, bottom, width, box_h = SHEET_AXES[0]  # the histogram's box in the depth band at the sheet's top
-    height_in = DEPTH_HEIGHT_IN + QC_HEIGHT_IN
-    top_row = int((1 - ((bottom + box_h) * DEPTH_HEIGHT_IN + QC_HEIGHT_IN) / height_in) * sheet.shape[0])
-    bottom_row = int((1 - (bottom * DEPTH_HEIGHT_IN + QC_HEIGHT_IN) / height_in) * sheet.shape[0])
-    histogram = sheet[top_row:bottom_row, int(left * sheet.shape[1]) : int((left + width) * sheet.shape[1])]
+    box = reused.boxes[reused.hist_ax]  # the histogram's axes in the sheet's pixels
+    histogram = sheet[box.top : box.bottom, box.left : box.right]
     assert _colour_share(histogram, BEHIND_COLOUR) > 0.01, "venus lies behind the screen: blue bars"
     assert _colour_share(histogram, FRONT_COLOUR) < 0.002, "no red bars, only the front limit line"
 
@@ -113,10 +110,26 @@ def test_depth_bands_hold_each_value_to_the_next_analysed_frame_but_never_across
 
 def test_qc_arrows_keep_one_scale_so_a_field_near_zero_is_not_blown_up(analysis):
     panel = ShotSheet(analysis).qc
-    thumbnail = np.zeros((90, 160, 3), np.uint8)
     limit_px = analysis.settings.qc_limits.vertical_limit_px(analysis.source.eye_height_px)
     field = lambda vertical_px: dict(roll_deg=0.0, scale_pct=0.0, keystone=0.0, vertical_px=vertical_px)  # noqa: E731
-    near_zero, at_limit = panel._vector_field(thumbnail, field(0.001)), panel._vector_field(thumbnail, field(limit_px))
+    near_zero, at_limit = (panel.vector_field(160, 90, field(v))[2] for v in (0.001, limit_px))
     assert near_zero == at_limit  # the limit is drawn 1/8 of the height long: 0.001 px stays invisible
     assert at_limit * limit_px * 90 / analysis.source.eye_height_px == pytest.approx(90 / 8)
-    assert panel._vector_field(thumbnail, field(10 * limit_px)) == pytest.approx(at_limit / 5)  # kept in the picture
+    assert panel.vector_field(160, 90, field(10 * limit_px))[2] == pytest.approx(at_limit / 5)  # kept in the picture
+
+
+def test_a_well_aligned_shot_says_no_measurable_offset_instead_of_drawing_dots(analysis, tmp_path):
+    sheet = ShotSheet(analysis)
+    canvas = sheet.figure.canvas
+    canvas.restore_region(sheet.background)
+    texts = sheet.qc.show(np.asarray(canvas.buffer_rgba()), analysis.shots[1])  # generated: the eyes are aligned
+    assert any(t.text.startswith("no measurable vertical offset (at most") for t in texts)
+
+
+def test_the_angle_plot_spans_the_shot_its_title_names(analysis, tmp_path):
+    sheet = ShotSheet(analysis)
+    shot = analysis.shots[1]
+    sheet.write(shot, tmp_path / "sheet.png")
+    assert sheet.time_ax.get_xlim() == (shot.start_s, shot.end_s)
+    top = sheet.hist_ax.get_ylim()[1]
+    assert top > max(sheet.front_bars.get_data().values.max(), sheet.behind_bars.get_data().values.max()) * 1.1

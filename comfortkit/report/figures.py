@@ -19,9 +19,7 @@ from comfortkit.runtime.writing import atomic_path  # noqa: E402
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from matplotlib.axis import Axis
     from matplotlib.figure import Figure
-    from matplotlib.image import AxesImage
 
 FRONT_COLOUR, BEHIND_COLOUR = "#d62728", "#1f77b4"
 VERDICT_COLOURS = {"ok": "#2ca02c", "warn": "#ff7f0e", "fail": "#d62728"}
@@ -59,36 +57,14 @@ def budget_lines(ax: Axes, analysis: Analysis, horizontal: bool = True) -> None:
     )
 
 
-SHEET_TICKS = 5
-"""Most tick intervals on a shot sheet's axes (matplotlib's default allows ~9 on a wide axis): each tick is three
-lines and a label, redrawn for every shot; five cut a tenth of a sheet's time."""
-
-
-def few_ticks(*axes: Axis) -> None:
-    """At most SHEET_TICKS intervals on each of ``axes`` (matplotlib Axis objects), at round steps."""
-    from matplotlib.ticker import MaxNLocator
-
-    for axis in axes:
-        axis.set_major_locator(MaxNLocator(nbins=SHEET_TICKS, steps=[1, 2, 2.5, 5, 10]))
-
-
-def show_picture(image: AxesImage, picture: np.ndarray) -> None:
-    """``image`` (an AxesImage made once, reused for every shot) shows ``picture`` pixel for pixel, its axes fitted
-    to it."""
-    height, width = picture.shape[:2]
-    image.set_data(picture)
-    image.set_extent((-0.5, width - 0.5, height - 0.5, -0.5))
-    image.axes.set_xlim(-0.5, width - 0.5)
-    image.axes.set_ylim(height - 0.5, -0.5)
-
-
 def png_bytes(bgr: np.ndarray) -> bytes:
-    """A BGR uint8 picture as PNG: zlib level 1, Paeth filter, run-length strategy. On a 1650x836 shot sheet
-    28 ms and 452 KiB, against 47 ms and 491 KiB for level 1's defaults, 60-75 ms through matplotlib's Pillow."""
+    """A BGR uint8 picture as PNG: zlib level 1, each row filtered against the one above ("up"). On a 1650x880
+    shot sheet 30 ms and 410 KiB, against 43 ms and 374 KiB with the Paeth filter and run-length strategy and
+    68 ms through Pillow (2-core x86_64)."""
     import cv2
 
-    options = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_PAETH]
-    ok, data = cv2.imencode(".png", bgr, options + [cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE])
+    options = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
+    ok, data = cv2.imencode(".png", bgr, options)
     if not ok:
         raise RuntimeError(f"OpenCV could not encode a {bgr.shape} picture as PNG")
     return data.tobytes()

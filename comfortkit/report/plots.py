@@ -114,7 +114,7 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
         f"{analysis.limits.rule}\n(strips at the top: shot verdict, then QC verdict; ok/warn/fail)",
         fontsize=10,
     )
-    ax.legend(loc="lower left", fontsize=7, ncol=3)
+    figure.legend(loc="outside lower center", fontsize=7, ncol=5, frameon=False)  # under the plot: never over a line
     ax.grid(alpha=0.3)
     draw_qc_strip(ax, analysis)
     save_png(figure, path)

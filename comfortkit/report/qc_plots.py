@@ -1,7 +1,8 @@
 """QC pictures: a strip per shot on the depth script, and a QC panel on each shot sheet.
 
 The panel shows the worst analysed frame with its vertical-disparity vectors (the fitted model's
-y_R - y_L on a grid, exaggerated to be seen) and the measures over the shot's analysed frames.
+y_R - y_L on a grid, exaggerated to be seen; "no measurable vertical offset" where they would be dots) and the
+measures over the shot's analysed frames.
 """
 
 from __future__ import annotations
@@ -9,18 +10,20 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import cv2
 import numpy as np
 
+from comfortkit.analysis.frame_table import FrameTable
 from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
 from comfortkit.qc.verdicts import is_qc_reason
-from comfortkit.report.figures import VERDICT_COLOURS, few_ticks, show_picture
+from comfortkit.report.figures import DPI, VERDICT_COLOURS
+from comfortkit.report.sheet_ink import PixelBox, Text, fitted, put_picture, x_ticks, y_ticks
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
-    from matplotlib.gridspec import SubplotSpec
-    from matplotlib.quiver import Quiver
 
 
 def qc_verdict(shot: ShotScore) -> str:
@@ -37,9 +40,24 @@ def draw_qc_strip(ax: Axes, analysis: Analysis) -> None:
     ax.text(0.001, 0.945, "QC", transform=ax.transAxes, fontsize=6, va="center")
 
 
+QC_AXES = ((0.05, 0.55, 0.36, 1.95), (0.47, 0.55, 0.515, 1.95))
+"""Boxes of the QC panel's frame and measures: left and width as fractions of the sheet's width, bottom and height
+in inches within the QC band."""
+ARROW_RGB = (255, 221, 0)
+NO_OFFSET_PX = 6.0
+"""Arrows shorter than this (px on the sheet) would read as dots: the frame says "no measurable vertical offset"
+instead."""
+
+
+def to_thumb_px(thumbnail_height_px: int, analysis: Analysis) -> float:
+    """Thumbnail px per px of the eye."""
+    return thumbnail_height_px / analysis.source.eye_height_px
+
+
 class QCPanel:
-    """The shot sheet's QC panel in ``grid_cell`` of ``figure`` (report/shot_sheet.py), made once; ``show(shot)``
-    puts a shot in it: the worst QC frame with its vertical-disparity vectors, and the measures over the shot."""
+    """The shot sheet's QC panel in the bottom ``band`` (fraction of the height) of ``figure`` (report/shot_sheet.py),
+    made once; ``show(buffer, shot)`` draws a shot in it: the worst QC frame with its vertical-disparity vectors, and
+    the measures over the shot."""
 
     MEASURES = (
         ("vertical_px", "vertical (px)", "#9467bd"),
@@ -48,74 +66,108 @@ class QCPanel:
         ("luma_ratio", "luma ratio − 1 (%)", "#7f7f7f"),
     )
 
-    def __init__(self, figure: Figure, grid_cell: SubplotSpec, analysis: Analysis):
+    def __init__(self, figure: Figure, analysis: Analysis, band: float):
         self.analysis = analysis
-        sub = grid_cell.subgridspec(1, 2, width_ratios=[1.2, 1.6])
-        self.image_ax, self.time_ax = figure.add_subplot(sub[0]), figure.add_subplot(sub[1])
-        self.thumbnail = self.image_ax.imshow(np.zeros((2, 2, 3), np.uint8))
-        self.arrows: Quiver | None = None  # made with the first frame shown: Quiver wants its grid
+        height_in = figure.get_size_inches()[1]
+        self.image_ax, self.time_ax = (
+            figure.add_axes((left, bottom / height_in, width, box_h / height_in))
+            for left, bottom, width, box_h in QC_AXES
+        )
+        assert band * height_in >= QC_AXES[0][1] + QC_AXES[0][3]  # the panel fits its band
         self.image_ax.axis("off")
         self.lines = {
             name: self.time_ax.plot([], [], marker=".", color=colour, label=label)[0]
             for name, label, colour in self.MEASURES
         }
-        self.time_ax.axhline(0, color="black", linewidth=0.8)
-        self.time_ax.legend(fontsize=6, ncol=2)
-        self.time_ax.set_xlabel("time (s)")
-        self.time_ax.set_title("QC measures over the shot", fontsize=8, y=1.0)
-        self.time_ax.grid(alpha=0.3)
-        few_ticks(self.time_ax.xaxis, self.time_ax.yaxis)
+        zero = self.time_ax.axhline(0, color="black", linewidth=0.8)
+        self.time_ax.legend(
+            loc="lower left",
+            bbox_to_anchor=(0.0, 1.0),
+            ncol=4,
+            fontsize=7,
+            frameon=False,
+            borderaxespad=0.2,
+            handlelength=1.6,
+        )
+        self.time_ax.set_xticks([])
+        self.time_ax.set_yticks([])
+        self.time_ax.set_xlabel("time (s)", labelpad=22)
+        self.dynamic: dict[Axes, list[Artist]] = {self.time_ax: [zero, *self.lines.values()]}
+        self.boxes: dict[Axes, PixelBox] = {}
 
-    def show(self, shot: ShotScore) -> None:
+    def measure_boxes(self, height_px: int) -> None:
+        """The panel's axes in the sheet's pixels, once the figure has been drawn."""
+        self.boxes = {ax: PixelBox.of(ax, height_px) for ax in (self.image_ax, self.time_ax)}
+
+    def show(self, buffer: np.ndarray, shot: ShotScore) -> list[Text]:
+        """Draw ``shot`` into the sheet's RGBA ``buffer``; the texts to add."""
         frames = self.analysis.frames.rows(shot.start_frame, shot.end_frame)
         measured = np.flatnonzero(np.isfinite(frames.vertical_px))
         worst = max(measured, key=lambda i: abs(frames.vertical_px[i]) + frames.vertical_p95_px[i], default=None)
         preview = self.analysis.cache.load_preview(int(frames.frame[worst])) if worst is not None else None
-        self.thumbnail.set_visible(preview is not None)
-        if self.arrows is not None:
-            self.arrows.set_visible(preview is not None)
+        image_box = self.boxes[self.image_ax]
+        texts: list[Text] = []
         if preview is not None:
             assert worst is not None  # a preview is loaded only for the worst frame
             row = {name: values[int(worst)] for name, values in frames.columns.items()}
-            magnified = self._vector_field(preview[0], row)
-            self.image_ax.set_title(
-                f"vertical disparity (arrows x{magnified:.0f}), frame {row['frame']}: {row['vertical_px']:+.2f} px, "
-                f"roll {row['roll_deg']:+.2f}°, scale {row['scale_pct']:+.2f} %",
-                fontsize=7,
-                y=1.0,
+            thumbnail = preview[0]
+            area = fitted(image_box, thumbnail.shape[1], thumbnail.shape[0])
+            put_picture(buffer, area, thumbnail)
+            points, shift, magnified = self.vector_field(thumbnail.shape[1], thumbnail.shape[0], row)
+            to_sheet = area.height / thumbnail.shape[0]
+            measures = (
+                f"frame {row['frame']}: {row['vertical_px']:+.2f} px, roll {row['roll_deg']:+.2f}°, "
+                f"scale {row['scale_pct']:+.2f} %"
             )
+            if float(np.abs(shift).max()) * magnified * to_sheet < NO_OFFSET_PX:  # arrows would be dots
+                largest = float(np.abs(shift).max()) / to_thumb_px(thumbnail.shape[0], self.analysis)
+                title = f"no measurable vertical offset (at most {largest:.2f} px)\n{measures}"
+            else:
+                for (x, y), dy in zip(points, shift.ravel(), strict=True):
+                    start = (round(area.left + x * to_sheet), round(area.top + y * to_sheet))
+                    end = (start[0], round(start[1] + dy * magnified * to_sheet))
+                    cv2.arrowedLine(buffer, start, end, (*ARROW_RGB, 255), 2, cv2.LINE_AA, tipLength=0.3)
+                title = f"vertical disparity (arrows x{magnified:.0f})\n{measures}"
+            texts.append(Text(area.left, area.top - 0.1 * DPI, title, 9.5, "ls"))
         else:
-            self.image_ax.set_title("geometry not measured", fontsize=8, y=1.0)
-        times = frames.frame / self.analysis.source.info.fps
-        for name, line in self.lines.items():
-            line.set_data(times, (frames.luma_ratio - 1) * 100 if name == "luma_ratio" else frames.columns[name])
-        self.time_ax.relim()
-        self.time_ax.autoscale_view()
-        if not len(frames):
-            self.time_ax.set_xlim(shot.start_s, shot.end_s)
+            texts.append(Text(image_box.left, image_box.top, "geometry not measured", 9.5, "lt"))
+        texts += self._show_measures(buffer, shot, frames)
+        return texts
 
-    def _vector_field(self, thumbnail: np.ndarray, qc: dict[str, float]) -> float:
-        """The model's y_R - y_L (geometry.py; ``qc``: a frame's measures by name) on a 9x6 grid over the
-        thumbnail, magnified so that the vertical limit (``vertical_max_px``) is 1/8 of the height: one scale for
-        every shot, so a near-zero field stays near zero rather than noise blown up. A field past twice the limit
-        is scaled down to keep the largest arrow at 1/4 of the height. Returns the magnification."""
-        show_picture(self.thumbnail, thumbnail)
-        height, width = thumbnail.shape[:2]
+    def _show_measures(self, buffer: np.ndarray, shot: ShotScore, frames: FrameTable) -> list[Text]:
+        times = frames.frame / self.analysis.source.info.fps
+        values = []
+        for name, line in self.lines.items():
+            series = (frames.luma_ratio - 1) * 100 if name == "luma_ratio" else frames.columns[name]
+            line.set_data(times, series)
+            values.append(np.asarray(series, dtype=np.float64))
+        found = np.concatenate([*values, [0.0]])
+        found = found[np.isfinite(found)]
+        pad = 0.08 * (float(found.max() - found.min()) or 1.0)
+        low, high = float(found.min()) - pad, float(found.max()) + pad
+        ax, box = self.time_ax, self.boxes[self.time_ax]
+        ax.set_xlim(shot.start_s, shot.end_s)
+        ax.set_ylim(low, high)
+        texts = x_ticks(buffer, box, shot.start_s, shot.end_s, grid=True) + y_ticks(buffer, box, low, high, grid=True)
+        for artist in self.dynamic[ax]:
+            ax.draw_artist(artist)
+        texts.append(Text(box.left, box.top - 0.42 * DPI, "QC measures over the shot", 9.5, "ls"))
+        return texts
+
+    def vector_field(self, width: int, height: int, qc: dict[str, float]) -> tuple[np.ndarray, np.ndarray, float]:
+        """The model's y_R - y_L (geometry.py; ``qc``: a frame's measures by name) on a 9x6 grid over a ``width`` x
+        ``height`` thumbnail: the grid points (x, y), the shifts (thumbnail px) and the magnification that draws the
+        vertical limit (``vertical_max_px``) 1/8 of the height long: one scale for every shot, so a near-zero field
+        stays near zero rather than noise blown up. A field past twice the limit is scaled down to keep the largest
+        arrow at 1/4 of the height."""
         x, y = np.meshgrid(np.linspace(0.08, 0.92, 9) * width, np.linspace(0.1, 0.9, 6) * height)
         cx, cy = (width - 1) / 2, (height - 1) / 2
         theta, magnification = math.radians(qc["roll_deg"]), 1 + qc["scale_pct"] / 100
-        to_thumb = height / self.analysis.source.eye_height_px
+        to_thumb = to_thumb_px(height, self.analysis)
         # vertical shift (thumbnail px) of the right eye at each grid point, from the fitted terms
         shift = (magnification * (-math.sin(theta) * (x - cx) + math.cos(theta) * (y - cy)) - (y - cy)) + (
             qc["vertical_px"] + qc["keystone"] * ((x - cx) / (width / 2)) * ((y - cy) / (height / 2))
         ) * to_thumb
         limit = self.analysis.settings.qc_limits.vertical_limit_px(self.analysis.source.eye_height_px) * to_thumb
         reference = max(limit, float(np.abs(shift).max()) / 2)  # thumbnail px drawn 1/8 of the height long
-        if self.arrows is None:
-            self.arrows = self.image_ax.quiver(
-                x, y, np.zeros_like(shift), shift, angles="xy", scale_units="xy", color="yellow", width=0.004
-            )
-        self.arrows.set_offsets(np.c_[x.ravel(), y.ravel()])
-        self.arrows.set_UVC(np.zeros_like(shift), shift)
-        self.arrows.scale = reference / (height / 8)
-        return height / 8 / reference
+        return np.c_[x.ravel(), y.ravel()], shift, height / 8 / reference

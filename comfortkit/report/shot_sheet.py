@@ -1,11 +1,10 @@
 """Shot sheets: the histogram against the budget, the worst frame with its signed disparity map and the
 parallax angle over time; with QC, the QC panel below (report/qc_plots.py).
 
-One figure serves every sheet a process draws: its axes, budget lines, legends and labels are made
-once and each shot only updates the data, texts and limits. A sheet (1650x836 px) took 0.55 s with a
-new figure each time; reused, with unhinted text and OpenCV's PNG encoder, 0.27-0.29 s; with at most five
-tick intervals an axis (figures.few_ticks), 15-20 % less CPU again (one process, 2-core x86_64; the whole
-report: benchmarks/results/film_speed.md).
+One figure serves every sheet a process draws. What is the same on every sheet (axes frames, axis labels, legends,
+the colour bar's gradient) is drawn by matplotlib once and kept (``copy_from_bbox``); each shot restores it and adds
+its own ink: the data as matplotlib artists drawn alone (``draw_artist``), ticks, grid lines, texts and pictures
+straight into the pixels (report/sheet_ink.py). Legends sit above their panels, where no data can run under them.
 """
 
 from __future__ import annotations
@@ -15,10 +14,11 @@ import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import cv2
 import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.colors import TwoSlopeNorm
+from matplotlib.colors import Normalize
 
 from comfortkit.analysis.frame_table import FrameTable
 from comfortkit.analysis.result import Analysis
@@ -30,32 +30,40 @@ from comfortkit.report.figures import (
     FRONT_COLOUR,
     VERDICT_COLOURS,
     budget_lines,
-    few_ticks,
-    save_png,
-    show_picture,
+    png_bytes,
 )
 from comfortkit.report.qc_plots import QCPanel
+from comfortkit.report.sheet_ink import PixelBox, Text, draw_texts, fitted, put_picture, x_ticks, y_ticks
+from comfortkit.runtime.writing import atomic_path
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
     from matplotlib.typing import RcKeyType
 
+WIDTH_IN, HEADER_IN, DEPTH_HEIGHT_IN, QC_HEIGHT_IN = 15.0, 1.2, 3.7, 3.1
+"""The sheet's size (in): its width; the header (title and reasons), the depth panels' band and the QC panel's
+band, top to bottom."""
 SHEET_AXES = (
-    (0.045, 0.1, 0.26, 0.54),
-    (0.35, 0.1, 0.27, 0.54),
-    (0.625, 0.1, 0.008, 0.54),
-    (0.755, 0.1, 0.235, 0.54),
+    (0.05, 0.6 / DEPTH_HEIGHT_IN, 0.26, 2.4 / DEPTH_HEIGHT_IN),
+    (0.355, 0.6 / DEPTH_HEIGHT_IN, 0.25, 2.4 / DEPTH_HEIGHT_IN),
+    (0.612, 0.6 / DEPTH_HEIGHT_IN, 0.008, 2.4 / DEPTH_HEIGHT_IN),
+    (0.735, 0.6 / DEPTH_HEIGHT_IN, 0.25, 2.4 / DEPTH_HEIGHT_IN),
 )
-"""Boxes of the depth panels (fractions of their 4.8 in band): histogram, worst frame, its colour bar, angle over
-time; above them the title and the reasons. Fixed rather than constrained layout, which took a third of a sheet's
-time."""
-DEPTH_HEIGHT_IN, QC_HEIGHT_IN, WIDTH_IN = 4.8, 3.4, 15.0
-"""The sheet's size (in): the depth panels' band, the QC panel's below it, the width."""
-REASON_LINES, REASON_WRAP_CHARS, REASON_FONT_PT = 7, 190, 8.5
-"""Reasons under the title: at most 7 lines of at most 190 characters (about the sheet's width at 8.5 pt), then
+"""Boxes (left, bottom, width, height as fractions of the width and of the depth band) of the histogram, the worst
+frame, its colour bar and the angle over time."""
+TITLE_PT, REASON_PT, PANEL_TITLE_PT, LABEL_PT = 14.0, 10.5, 9.5, 9.0
+REASON_LINES, REASON_WRAP_CHARS = 5, 180
+"""Reasons under the title: at most 5 lines of at most 180 characters (the sheet's width at 10.5 pt), then
 '+N more'."""
 SHEET_RC: dict[RcKeyType, Any] = {"text.hinting": "no_hinting"}
-"""Matplotlib settings a sheet is drawn with: text unhinted, a fifth of a sheet's time less (its ~900 glyphs
-dominate), no change worth seeing at 110 dpi."""
+"""Matplotlib settings the sheet's fixed part is drawn with: text unhinted, as Pillow draws the rest."""
+OVERLAY_ALPHA = 0.6
+"""Opacity of the disparity colours over the worst frame."""
+
+
+def _rgb(hex_colour: str) -> tuple[int, int, int]:
+    return int(hex_colour[1:3], 16), int(hex_colour[3:5], 16), int(hex_colour[5:7], 16)
 
 
 class ShotSheet:
@@ -63,49 +71,77 @@ class ShotSheet:
 
     def __init__(self, analysis: Analysis):
         self.analysis = analysis
-        extra = QC_HEIGHT_IN if analysis.qc_shots else 0.0
-        height = DEPTH_HEIGHT_IN + extra
-        self.figure = plt.figure(figsize=(WIDTH_IN, height), dpi=DPI)
+        qc = bool(analysis.qc_shots)
+        self.height_in = HEADER_IN + DEPTH_HEIGHT_IN + (QC_HEIGHT_IN if qc else 0.0)
+        self.figure = plt.figure(figsize=(WIDTH_IN, self.height_in), dpi=DPI)
+        base = QC_HEIGHT_IN if qc else 0.0
         self.hist_ax, self.image_ax, self.colour_ax, self.time_ax = (
             self.figure.add_axes(
-                (left, (bottom * DEPTH_HEIGHT_IN + extra) / height, width, box_h * DEPTH_HEIGHT_IN / height)
+                (
+                    left,
+                    (base + bottom * DEPTH_HEIGHT_IN) / self.height_in,
+                    width,
+                    box_h * DEPTH_HEIGHT_IN / self.height_in,
+                )
             )
             for left, bottom, width, box_h in SHEET_AXES
         )
-        self.title = self.figure.text(0.01, 0.995, "", fontsize=13, fontweight="bold", ha="left", va="top")
-        self.reasons = self.figure.text(
-            0.01, 1.0 - 0.33 / height, "", fontsize=REASON_FONT_PT, ha="left", va="top", linespacing=1.25
-        )
+        self.dynamic: dict[Axes, list[Artist]] = {self.hist_ax: [], self.time_ax: []}
         self._build_histogram()
         self._build_worst_frame()
         self._build_angles()
-        self.qc: QCPanel | None = None
-        if analysis.qc_shots:
-            cell = self.figure.add_gridspec(
-                1, 1, left=0.045, right=0.99, bottom=0.6 / height, top=(extra - 0.45) / height
-            )[0]
-            self.qc = QCPanel(self.figure, cell, analysis)
-        few_ticks(self.hist_ax.xaxis, self.hist_ax.yaxis, self.colour_ax.yaxis, self.time_ax.xaxis, self.time_ax.yaxis)
+        self.qc = QCPanel(self.figure, analysis, base / self.height_in) if qc else None
+        groups: list[list[Artist]] = [*self.dynamic.values(), *(self.qc.dynamic.values() if self.qc else [])]
+        for artist in (artist for group in groups for artist in group):
+            artist.set_animated(True)  # left out of the fixed part, drawn per shot
+        with matplotlib.rc_context(SHEET_RC):
+            self.figure.canvas.draw()
+        canvas: Any = self.figure.canvas
+        self.background = canvas.copy_from_bbox(self.figure.bbox)
+        self.height_px = round(self.height_in * DPI)
+        self.boxes = {
+            ax: PixelBox.of(ax, self.height_px) for ax in (self.hist_ax, self.image_ax, self.colour_ax, self.time_ax)
+        }
+        if self.qc:
+            self.qc.measure_boxes(self.height_px)
+
+    def _panel_legend(self, ax: Axes, columns: int) -> None:
+        """The panel's legend above it, out of the way of the data."""
+        ax.legend(
+            loc="lower left",
+            bbox_to_anchor=(0.0, 1.0),
+            ncol=columns,
+            fontsize=7,
+            frameon=False,
+            borderaxespad=0.2,
+            handlelength=1.6,
+            columnspacing=1.0,
+        )
 
     def _build_histogram(self) -> None:
         ax = self.hist_ax
         self.bar_centres_pct = (BAR_EDGES_PCT[:-1] + BAR_EDGES_PCT[1:]) / 2
         empty = np.zeros(len(BAR_EDGES_PCT) - 1)
+        before = len(ax.lines)
         self.front_bars = ax.stairs(empty, BAR_EDGES_PCT, fill=True, color=FRONT_COLOUR)
         self.behind_bars = ax.stairs(empty, BAR_EDGES_PCT, fill=True, color=BEHIND_COLOUR)
         budget_lines(ax, self.analysis, horizontal=False)
-        ax.legend(fontsize=6, loc="upper left")
-        self.extreme_marks = [
-            (ax.axvline(0, color="black", linestyle="-.", linewidth=0.8), ax.text(0, 0, name, fontsize=7, ha="center"))
-            for name in ("p1", "p99")
-        ]
-        ax.set_xlabel("disparity (%W)   + in front / − behind")
-        ax.set_ylabel("pixels (%)")
+        self._panel_legend(ax, 2)
+        self.extreme_marks = [ax.axvline(0, color="black", linestyle="-.", linewidth=0.8) for _ in ("p1", "p99")]
+        self.dynamic[ax] += [self.front_bars, self.behind_bars, *ax.lines[before:]]
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_xlabel("disparity (%W)   + in front / − behind", labelpad=22)
+        ax.set_ylabel("pixels (%)", labelpad=34)
 
     def _build_worst_frame(self) -> None:
-        self.thumbnail = self.image_ax.imshow(np.zeros((2, 2, 3), np.uint8))
-        self.overlay = self.image_ax.imshow(np.zeros((2, 2), np.float32), cmap="RdBu_r", alpha=0.6)
-        self.colour_bar = self.figure.colorbar(self.overlay, cax=self.colour_ax, label="disparity (%W)")
+        self.colour_map = matplotlib.colormaps["RdBu_r"]
+        bar = self.figure.colorbar(
+            matplotlib.cm.ScalarMappable(Normalize(-1.0, 1.0), self.colour_map), cax=self.colour_ax
+        )
+        bar.set_ticks([])
+        bar.set_label("disparity (%W)", labelpad=38)
+        self.colour_bar = bar
         self.image_ax.axis("off")
 
     def _build_angles(self) -> None:
@@ -113,35 +149,67 @@ class ShotSheet:
         self.p99_line = ax.plot([], [], color=FRONT_COLOUR, marker=".", label="p99 angle")[0]
         self.p1_line = ax.plot([], [], color=BEHIND_COLOUR, marker=".", label="p1 angle")[0]
         limits = analysis.limits
-        for pct, colour in ((limits.front_max_pct, FRONT_COLOUR), (-limits.behind_max_pct, BEHIND_COLOUR)):
-            if math.isfinite(pct):
-                ax.axhline(float(analysis.display.parallax_angle_deg(pct)), color=colour, linestyle="--", linewidth=1)
-        ax.axhline(0, color="black", linewidth=0.8)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("parallax angle (deg)")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
+        self.limit_angles_deg = [
+            float(analysis.display.parallax_angle_deg(pct))
+            for pct in (limits.front_max_pct, -limits.behind_max_pct)
+            if math.isfinite(pct)
+        ]
+        guides = [
+            ax.axhline(angle, color=colour, linestyle="--", linewidth=1)
+            for angle, colour in zip(self.limit_angles_deg, (FRONT_COLOUR, BEHIND_COLOUR), strict=False)
+        ]
+        guides.append(ax.axhline(0, color="black", linewidth=0.8))
+        self._panel_legend(ax, 2)
+        self.dynamic[ax] += [*guides, self.p99_line, self.p1_line]
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_xlabel("time (s)", labelpad=22)
+        ax.set_ylabel("parallax angle (deg)", labelpad=34)
 
     def write(self, shot: ShotScore, path: Path) -> Path:
+        """Draw ``shot``'s sheet and write it to ``path`` (PNG, atomically)."""
+        canvas: Any = self.figure.canvas
+        canvas.restore_region(self.background)
+        buffer = np.asarray(canvas.buffer_rgba())
         frames = self.analysis.frames.rows(shot.start_frame, shot.end_frame)
-        self._show_histogram(shot, frames)
-        self._show_worst_frame(shot, frames)
-        self._show_angles(shot, frames)
-        self.title.set_text(
-            f"Shot {shot.shot}: {shot.verdict.upper()}   {shot.start_s:.2f}–{shot.end_s:.2f} s, "
-            f"frames {shot.start_frame}–{shot.end_frame}"
-        )
-        self.title.set_color(VERDICT_COLOURS[shot.verdict])
-        self.reasons.set_text(reason_lines(shot.reasons))
+        texts = self._header(buffer, shot)
+        texts += self._show_histogram(buffer, shot, frames)
+        texts += self._show_worst_frame(buffer, shot, frames)
+        texts += self._show_angles(buffer, shot, frames)
         if self.qc is not None:
-            self.qc.show(shot)
-        with matplotlib.rc_context(SHEET_RC):
-            return save_png(self.figure, path)
+            texts += self.qc.show(buffer, shot)
+        picture = draw_texts(cv2.cvtColor(buffer, cv2.COLOR_RGBA2RGB), texts)
+        data = png_bytes(cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
+        with atomic_path(path) as temporary:
+            Path(temporary).write_bytes(data)
+        return path
 
     def close(self) -> None:
         plt.close(self.figure)
 
-    def _show_histogram(self, shot: ShotScore, frames: FrameTable) -> None:
+    def _header(self, buffer: np.ndarray, shot: ShotScore) -> list[Text]:
+        """A band across the sheet in the verdict's colour with the title, the reasons under it."""
+        band = round(0.42 * DPI)
+        buffer[:band, :, :3] = _rgb(VERDICT_COLOURS[shot.verdict])
+        title = (
+            f"Shot {shot.shot}: {shot.verdict.upper()}    {shot.start_s:.2f}–{shot.end_s:.2f} s, "
+            f"frames {shot.start_frame}–{shot.end_frame}    {self.analysis.source.info.path.name}"
+        )
+        return [
+            Text(0.15 * DPI, band / 2, title, TITLE_PT, "lm", (255, 255, 255), bold=True),
+            Text(0.15 * DPI, band + 0.1 * DPI, reason_lines(shot.reasons), REASON_PT, colour=(40, 40, 40)),
+        ]
+
+    def _panel_title(self, ax: Axes, text: str) -> Text:
+        box = self.boxes[ax]
+        return Text(box.left, box.top - 0.42 * DPI, text, PANEL_TITLE_PT, "ls")
+
+    def _draw(self, ax: Axes) -> None:
+        for artist in self.dynamic[ax]:
+            if artist.get_visible():
+                ax.draw_artist(artist)
+
+    def _show_histogram(self, buffer: np.ndarray, shot: ShotScore, frames: FrameTable) -> list[Text]:
         ax, x = self.hist_ax, self.bar_centres_pct
         share = bar_shares_pct(frames.histograms.summed())
         p1, p99 = shot.disp_p1_pct, shot.disp_p99_pct
@@ -152,48 +220,59 @@ class ShotSheet:
         limits = self.analysis.limits
         span = [v for v in (limits.front_max_pct, -limits.behind_max_pct) if math.isfinite(v)]
         span += [p1, p99] if math.isfinite(p1) else list(x[share > 0][[0, -1]]) if share.any() else []
-        ax.set_xlim(min(span, default=-1.0) - 1.0, max(span, default=1.0) + 1.0)
-        top = 1.05 * float(share.max()) if share.any() else 1.0
+        low, high = min(span, default=-1.0) - 1.0, max(span, default=1.0) + 1.0
+        top = 1.12 * float(share.max()) if share.any() else 1.0  # room above the tallest bar
+        ax.set_xlim(low, high)
         ax.set_ylim(0.0, top)
-        for value, (line, label) in zip((p1, p99), self.extreme_marks, strict=True):
-            shown = math.isfinite(value)
-            line.set_visible(shown)
-            label.set_visible(shown)
-            if shown:
+        box = self.boxes[ax]
+        texts = x_ticks(buffer, box, low, high) + y_ticks(buffer, box, 0.0, top)
+        for value, line, name in zip((p1, p99), self.extreme_marks, ("p1", "p99"), strict=True):
+            line.set_visible(math.isfinite(value))
+            if math.isfinite(value):
                 line.set_xdata([value, value])
-                label.set_position((value, top * 0.95))
+                column = float(ax.transData.transform((value, 0.0))[0])
+                texts.append(Text(column + 3, box.top + 3, name, LABEL_PT, "lt"))
+        self._draw(ax)
+        texts.append(self._panel_title(ax, "pixels by disparity, over the shot's analysed frames"))
+        return texts
 
-    def _show_worst_frame(self, shot: ShotScore, frames: FrameTable) -> None:
+    def _show_worst_frame(self, buffer: np.ndarray, shot: ShotScore, frames: FrameTable) -> list[Text]:
         preview = self.analysis.cache.load_preview(shot.worst_frame)
         measured = frames.measured_frame[frames.frame == shot.worst_frame]
         held = f", held: frame {int(measured[0])}'s" if len(measured) and measured[0] != shot.worst_frame else ""
-        for artist in (self.thumbnail, self.overlay, self.colour_ax):
-            artist.set_visible(preview is not None)
-        if preview is not None:
-            thumbnail, disparity = preview
-            show_picture(self.thumbnail, thumbnail)
-            finite = np.abs(disparity[np.isfinite(disparity)])
-            limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
-            show_picture(self.overlay, np.ma.masked_invalid(disparity))
-            self.overlay.set_norm(TwoSlopeNorm(0.0, -limit, limit))
-            self.colour_bar.update_normal(self.overlay)
-        self.image_ax.set_title(f"worst frame {shot.worst_frame}{held} (red in front, blue behind)", fontsize=9, y=1.0)
+        title = f"worst frame {shot.worst_frame}{held} (red in front, blue behind)"
+        if preview is None:
+            return [self._panel_title(self.image_ax, title)]
+        thumbnail, disparity = preview
+        finite = np.abs(disparity[np.isfinite(disparity)])
+        limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
+        colours = self.colour_map(np.clip(np.nan_to_num(disparity, nan=0.0) / (2 * limit) + 0.5, 0, 1))[..., :3] * 255
+        alpha = np.where(np.isfinite(disparity), OVERLAY_ALPHA, 0.0)[..., None]
+        blended = (thumbnail * (1 - alpha) + colours * alpha + 0.5).astype(np.uint8)
+        area = fitted(self.boxes[self.image_ax], thumbnail.shape[1], thumbnail.shape[0])
+        put_picture(buffer, area, blended)
+        return [
+            Text(area.left, area.top - 0.1 * DPI, title, PANEL_TITLE_PT, "ls"),
+            *y_ticks(buffer, self.boxes[self.colour_ax], -limit, limit, right=True),
+        ]
 
-    def _show_angles(self, shot: ShotScore, frames: FrameTable) -> None:
+    def _show_angles(self, buffer: np.ndarray, shot: ShotScore, frames: FrameTable) -> list[Text]:
         ax = self.time_ax
         self.p99_line.set_data(frames.time_s, frames.angle_p99_deg)
         self.p1_line.set_data(frames.time_s, frames.angle_p1_deg)
-        ax.relim()
-        ax.autoscale_view()
-        if not len(frames):
-            ax.set_xlim(shot.start_s, shot.end_s)
+        values = np.r_[frames.angle_p1_deg, frames.angle_p99_deg, self.limit_angles_deg, 0.0]
+        values = values[np.isfinite(values)]
+        pad = 0.08 * (float(values.max() - values.min()) or 1.0)
+        low, high = float(values.min()) - pad, float(values.max()) + pad
+        ax.set_xlim(shot.start_s, shot.end_s)  # the shot's time, as its title says
+        ax.set_ylim(low, high)
+        box = self.boxes[ax]
+        texts = x_ticks(buffer, box, shot.start_s, shot.end_s, grid=True) + y_ticks(buffer, box, low, high, grid=True)
+        self._draw(ax)
         held = int(frames.held().sum())
-        held_note = f"; {held} of {len(frames)} held" if held else ""
-        ax.set_title(
-            f"frames {shot.start_frame}–{shot.end_frame} ({shot.start_s:.2f}–{shot.end_s:.2f} s){held_note}",
-            fontsize=9,
-            y=1.0,
-        )
+        held_note = f", {held} of {len(frames)} held" if held else ""
+        texts.append(self._panel_title(ax, f"parallax angle, frames {shot.start_frame}–{shot.end_frame}{held_note}"))
+        return texts
 
 
 def reason_lines(reasons: tuple[str, ...]) -> str:
