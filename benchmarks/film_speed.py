@@ -2,24 +2,24 @@
 
     python benchmarks/film_speed.py [--quick] [--out benchmarks/results]
 
-Films (kept in benchmarks/.clips for reruns): a 9 s segment of four 2.25 s shots (teddy,
-motorcycle, venus, tsukuba; rendered by comfortkit.synth with fresh film grain on every frame,
-1920x1080 half-SBS H.264 at ~10 Mbit/s) repeated by stream copy: 4 times for the short film (36 s,
-16 shots) and 50 times for the long one (7.5 min, 200 shots; --quick: 10 times, 90 s, 40 shots).
-Timed on each film:
+Films (kept in benchmarks/.clips for reruns): a 9 s segment of four 2.25 s shots (teddy, motorcycle, venus,
+tsukuba; rendered by comfortkit.synth, 1920x1080 half-SBS H.264) in two kinds, clean (no grain: most digital footage,
+cheap to decode) and grainy (fresh film grain on every frame, ~10 Mbit/s, costly to decode), each repeated by stream
+copy: 4 times for the short film (36 s, 16 shots) and 50 times for the long one (7.5 min, 200 shots; --quick: 10
+times, 90 s, 40 shots). Timed on each film:
   decode only:   PyAV decode of every frame (threaded, as the pipeline decodes), no conversion;
-  decode to RGB: the same, every frame converted to RGB (the issue's baseline);
+  decode to RGB: the same, every frame converted to RGB (the baseline);
   analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
-                 analysis and every report file), with its peak RSS (wait4);
+                 analysis and every report file), with its peak RSS and its CPU time (wait4);
   rerun:         the same command again with the cache full: start-up + report alone;
   rerun, no sheets: the same with --sheets none: the report without the shot sheets;
-  fixed sampling: the analyze command with --sampling fixed (every due frame matched), empty cache,
-                 with how many due frames the default (adaptive) held and how far its shots' p1/p99
+  fixed sampling (short films): the analyze command with --sampling fixed (every due frame matched), empty
+                 cache, with how many due frames the default (adaptive) held and how far its shots' p1/p99
                  moved against this run's.
 Report seconds per shot = (rerun long - rerun short) / (shots long - shots short); the same without
 sheets; and each shot sheet's cost = (rerun - rerun without sheets) / sheets drawn.
-Targets (issue 11): analyze >= 10x real time and <= 1.5x decode-to-RGB; report growth <= 20 ms
-per shot; peak RSS of the long film within 10 % of the short one's.
+Targets: analyze <= 1.6x decode-to-RGB on the clean film and <= 1.25x on the grainy one; shot sheets <= 40 ms each;
+peak RSS of the long film within 10 % of the short one's.
 
     python benchmarks/film_speed.py --widths 960,640,480
 
@@ -40,6 +40,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from datetime import date
 from pathlib import Path
 
 import av
@@ -52,12 +53,17 @@ SHOTS = (("teddy", 45.0), ("motorcycle", 20.0), ("venus", 60.0), ("tsukuba", 40.
 """Pair and ZDP shift Δ (px at the 1920-px eye width) of the four shots of a segment."""
 
 
-def segment() -> Path:
-    """The 9 s four-shot segment, rendered once."""
+GRAIN_SIGMA = {"grainy": 3.0, "clean": 0.0}
+"""The films' grain (8-bit levels): fresh on every frame, as film grain makes footage costly to code and decode;
+none, as most digital footage decodes far faster."""
+
+
+def segment(kind: str = "grainy") -> Path:
+    """The 9 s four-shot segment of a kind (GRAIN_SIGMA), rendered once."""
     from comfortkit.groundtruth.synth import ShotSpec, generate_clip
     from comfortkit.io.pairs import motorcycle
 
-    path = HERE / ".clips" / "film_hsbs_1080p_9s.mp4"
+    path = HERE / ".clips" / ("film_hsbs_1080p_9s.mp4" if kind == "grainy" else f"film_hsbs_1080p_9s_{kind}.mp4")
     if not path.exists():
         frames = int(SHOT_S * FPS)
         generate_clip(
@@ -68,7 +74,8 @@ def segment() -> Path:
             layout="hsbs",
             fps=FPS,
             crf=17,
-            grain_sigma=3.0,
+            grain_sigma=GRAIN_SIGMA[kind],
+            grain_seed=0,
             pairs={"motorcycle": motorcycle()},
         )
     return path
@@ -95,8 +102,9 @@ def repeated(source: Path, times: int) -> Path:
     return path
 
 
-def run_command(arguments: list[str]) -> tuple[float, float, str]:
-    """Wall seconds, peak RSS (MiB) and stdout of one command."""
+def run_command(arguments: list[str]) -> tuple[float, float, str, float]:
+    """Wall seconds, peak RSS (MiB), stdout and CPU seconds (user + system, its child processes included) of one
+    command."""
     start = time.perf_counter()
     process = subprocess.Popen(arguments, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     output = process.stdout.read()
@@ -105,10 +113,10 @@ def run_command(arguments: list[str]) -> tuple[float, float, str]:
     process.returncode = os.waitstatus_to_exitcode(status)
     if process.returncode not in (0, 3):
         raise SystemExit(f"{' '.join(arguments)} failed ({process.returncode}):\n{output}")
-    return seconds, usage.ru_maxrss / 1024.0, output
+    return seconds, usage.ru_maxrss / 1024.0, output, usage.ru_utime + usage.ru_stime
 
 
-def measure(film: Path, extra: list[str]) -> dict:
+def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
     with av.open(str(film)) as container:
         stream = container.streams.video[0]
         duration_s = float(stream.duration * stream.time_base)
@@ -130,24 +138,30 @@ def measure(film: Path, extra: list[str]) -> dict:
             str(work / "out"),
             *extra,
         ]
-        analyze_s, rss_mib, _ = run_command(command)
-        rerun_s, _, _ = run_command(command)
+        analyze_s, rss_mib, _, cpu_s = run_command(command)
+        rerun_s, _, _, _ = run_command(command)
         summary = json.loads((work / "out" / "summary.json").read_text())
         report_files = len(list((work / "out" / "report").glob("*.png")))
         sheets = len(list((work / "out" / "report").glob("shot_*.png")))
-        no_sheets_s, _, _ = run_command([*command, "--sheets", "none"])  # removes the sheets: counted before
-        fixed = [*command[:5], "--cache-dir", str(work / "cache_fixed"), "-o", str(work / "fixed"), *extra]
-        fixed_s, _, _ = run_command([*fixed, "--sampling", "fixed"])
-        fixed_summary = json.loads((work / "fixed" / "summary.json").read_text())
+        no_sheets_s, _, _, _ = run_command([*command, "--sheets", "none"])  # removes the sheets: counted before
+        fixed_s, fixed_summary = None, None
+        if fixed_sampling:
+            fixed = [*command[:5], "--cache-dir", str(work / "cache_fixed"), "-o", str(work / "fixed"), *extra]
+            fixed_s, _, _, _ = run_command([*fixed, "--sampling", "fixed"])
+            fixed_summary = json.loads((work / "fixed" / "summary.json").read_text())
         with open(work / "out" / "frames.csv", newline="") as f:
             rows = list(csv.DictReader(f))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     verdicts = [s["verdict"] for s in summary["shots"]]
-    shot_change_pct = max(
-        abs(a[column] - b[column])
-        for a, b in zip(summary["shots"], fixed_summary["shots"], strict=True)
-        for column in ("disp_p1_pct", "disp_p99_pct")
+    shot_change_pct = (
+        max(
+            abs(a[column] - b[column])
+            for a, b in zip(summary["shots"], fixed_summary["shots"], strict=True)
+            for column in ("disp_p1_pct", "disp_p99_pct")
+        )
+        if fixed_summary
+        else None
     )
     return {
         "film": film.name,
@@ -161,11 +175,14 @@ def measure(film: Path, extra: list[str]) -> dict:
         "decode_only_s": round(decode_only_s, 2),
         "decode_rgb_s": round(decode_s, 2),
         "analyze_s": round(analyze_s, 2),
-        "analyze_fixed_sampling_s": round(fixed_s, 2),
+        "analyze_cpu_pct": round(100 * cpu_s / analyze_s),
+        "analyze_fixed_sampling_s": None if fixed_s is None else round(fixed_s, 2),
         "held_frames": sum(r["measured_frame"] != r["frame"] for r in rows),
         "analysed_frames": len(rows),
-        "max_shot_p1_p99_change_vs_fixed_pct": round(shot_change_pct, 4),
-        "verdicts_as_fixed": verdicts == [s["verdict"] for s in fixed_summary["shots"]],
+        "max_shot_p1_p99_change_vs_fixed_pct": None if shot_change_pct is None else round(shot_change_pct, 4),
+        "verdicts_as_fixed": None
+        if fixed_summary is None
+        else verdicts == [s["verdict"] for s in fixed_summary["shots"]],
         "rerun_s": round(rerun_s, 2),
         "rerun_no_sheets_s": round(no_sheets_s, 2),
         "sheet_s": round((rerun_s - no_sheets_s) / sheets, 3) if sheets else None,
@@ -238,18 +255,26 @@ def main() -> None:
     if args.widths:
         accuracy_by_width([int(w) for w in args.widths.split(",")], args.out)
         return
-    short = repeated(segment(), 4)
-    long = repeated(segment(), 10 if args.quick else 50)
     extra = ["--sheets", args.sheets] if args.sheets else []
-    rows = [measure(short, extra), measure(long, extra)]
-    a, b = rows
-    per_shot_ms = 1000 * (b["rerun_s"] - a["rerun_s"]) / max(1, b["shots"] - a["shots"])
-    per_shot_no_sheets_ms = 1000 * (b["rerun_no_sheets_s"] - a["rerun_no_sheets_s"]) / max(1, b["shots"] - a["shots"])
+    rows, growth = [], {}
+    for kind in GRAIN_SIGMA:
+        short = repeated(segment(kind), 4)
+        long = repeated(segment(kind), 10 if args.quick else 50)
+        a, b = measure(short, extra, fixed_sampling=True), measure(long, extra, fixed_sampling=False)
+        rows += [{"kind": kind, **a}, {"kind": kind, **b}]
+        shots = max(1, b["shots"] - a["shots"])
+        growth[kind] = {
+            "report_ms_per_shot": round(1000 * (b["rerun_s"] - a["rerun_s"]) / shots, 1),
+            "report_ms_per_shot_without_sheets": round(
+                1000 * (b["rerun_no_sheets_s"] - a["rerun_no_sheets_s"]) / shots, 1
+            ),
+            "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3),
+            "report_share_long": round((b["rerun_s"] - b["rerun_no_sheets_s"]) / b["analyze_s"], 3),
+        }
     numbers = {
+        "date": date.today().isoformat(),
         "rows": rows,
-        "report_ms_per_shot": round(per_shot_ms, 1),
-        "report_ms_per_shot_without_sheets": round(per_shot_no_sheets_ms, 1),
-        "rss_long_over_short": round(b["peak_rss_mib"] / a["peak_rss_mib"], 3),
+        "growth": growth,
         "sheets": args.sheets or "default",
         "machine": (
             f"{platform.machine()}, {os.cpu_count()} cores, "
@@ -262,38 +287,47 @@ def main() -> None:
     lines = [
         "# Film speed (benchmarks/film_speed.py)",
         "",
-        f"Whole `comfort analyze FILM` (subprocess: start-up, analysis, every report file; default settings"
-        f"{', --sheets ' + args.sheets if args.sheets else ''}) against PyAV decoding the same file to RGB, same run. "
-        f"1920x1080 half-SBS H.264 with film grain, 24 fps. Machine: {numbers['machine']}; shared with other jobs: "
-        "load average (1/5/15 min) before and after each film is listed.",
+        f"{numbers['date']}. Whole `comfort analyze FILM` (subprocess: start-up, analysis, every report file; default "
+        f"settings{', --sheets ' + args.sheets if args.sheets else ''}) against PyAV decoding the same file to RGB, "
+        "same run. 1920x1080 half-SBS H.264, 24 fps, four 2.25 s shots repeated: a clean film (no grain) and a grainy "
+        f"one (fresh grain every frame, costly to decode). Machine: {numbers['machine']}; shared with other jobs: load "
+        f"average (1/5/15 min) before and after each film is listed. Command: `python benchmarks/film_speed.py"
+        f"{' --quick' if args.quick else ''}`.",
         "",
         "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | decode to RGB s | analyze s | "
-        "analyze / decode to RGB | real time | rerun (full cache) s | rerun, --sheets none s | s per shot sheet | "
-        "report PNGs | peak RSS MiB | --sampling fixed s (/ decode to RGB) | held / due frames | "
+        "analyze / decode to RGB | real time | CPU (of 200 %) | rerun (full cache) s | rerun, --sheets none s | "
+        "s per shot sheet | peak RSS MiB | --sampling fixed s (/ decode to RGB) | held / due frames | "
         "max shot p1/p99 change vs fixed %W (verdicts same) | load before → after |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        fixed = (
+            f"{r['analyze_fixed_sampling_s']} ({r['analyze_fixed_sampling_s'] / r['decode_rgb_s']:.2f})"
+            if r["analyze_fixed_sampling_s"] is not None
+            else "—"
+        )
+        change = (
+            f"{r['max_shot_p1_p99_change_vs_fixed_pct']} ({'yes' if r['verdicts_as_fixed'] else 'NO'})"
+            if r["verdicts_as_fixed"] is not None
+            else "—"
+        )
         lines.append(
-            f"| {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | "
+            f"| {r['kind']}: {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | "
             f"{r['bitrate_mbps']} | {r['decode_only_s']} ({r['decode_only_realtime_factor']}x) | "
             f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
-            f"**{r['realtime_factor']}x** | {r['rerun_s']} | {r['rerun_no_sheets_s']} | {r['sheet_s']} | "
-            f"{r['report_pngs']} | {r['peak_rss_mib']} | {r['analyze_fixed_sampling_s']} "
-            f"({r['analyze_fixed_sampling_s'] / r['decode_rgb_s']:.2f}) | "
-            f"{r['held_frames']} / {r['analysed_frames']} | "
-            f"{r['max_shot_p1_p99_change_vs_fixed_pct']} ({'yes' if r['verdicts_as_fixed'] else 'NO'}) | "
-            f"{r['load_before']} → {r['load_after']} |"
+            f"**{r['realtime_factor']}x** | {r['analyze_cpu_pct']} % | {r['rerun_s']} | {r['rerun_no_sheets_s']} | "
+            f"{r['sheet_s']} | {r['peak_rss_mib']} | {fixed} | {r['held_frames']} / {r['analysed_frames']} | "
+            f"{change} | {r['load_before']} → {r['load_after']} |"
         )
-    lines += [
-        "",
-        f"- report growth: **{per_shot_ms:.1f} ms per shot** "
-        "(rerun with a full cache, long minus short, per extra shot; target <= 20); "
-        f"without the shot sheets: **{per_shot_no_sheets_ms:.1f} ms per shot**",
-        f"- peak RSS long / short: **{numbers['rss_long_over_short']}** (target <= 1.10)",
-        "- targets: analyze / decode <= 1.5 and >= 10x real time",
-        "",
-    ]
+    lines.append("")
+    for kind, g in growth.items():
+        lines.append(
+            f"- {kind}: report growth **{g['report_ms_per_shot']} ms per shot** (rerun with a full cache, long minus "
+            f"short, per extra shot), without the shot sheets **{g['report_ms_per_shot_without_sheets']} ms**; the "
+            f"shot sheets are **{100 * g['report_share_long']:.0f} %** of the long film's command; peak RSS long / "
+            f"short **{g['rss_long_over_short']}** (target <= 1.10)"
+        )
+    lines += ["- targets: analyze / decode to RGB <= 1.6 (clean) and <= 1.25 (grainy); shot sheets <= 40 ms each", ""]
     (args.out / f"{name}.md").write_text("\n".join(lines))
     print("\n".join(lines))
 

@@ -6,8 +6,9 @@ or compare two saved sets, so a refactoring can show that it changed no result.
     python benchmarks/outputs_unchanged.py compare /tmp/before /tmp/after
 
 Saved: every file each command writes (tables, JSON, pictures, the HTML report, the editor's files). Compared byte
-for byte, except summary.json's "versions", and, in the text files, the run's temporary folder (the sample is rendered
-into one) and the version string. Each run uses its own new cache folder, so nothing is reused from an earlier run.
+for byte (PNGs whose bytes differ are decoded and compared pixel for pixel), except summary.json's "versions", and,
+in the text files, the run's temporary folder (the sample is rendered into one) and the version string. Each run uses
+its own new cache folder, so nothing is reused from an earlier run.
 Run with PYTHONPATH pointing at another checkout to save that checkout's outputs.
 """
 
@@ -51,7 +52,9 @@ def save(folder: Path, clip: Path) -> None:
                 str(Path(work) / "cache"),
             ]
             print(" ".join(command), flush=True)
-            subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+            # run from the temporary folder: from the repository root, `-m` would import the working tree's package
+            # ahead of the checkout PYTHONPATH names
+            subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=work)
             for file in sorted(p for p in out.rglob("*") if p.is_file()):
                 target = folder / name / file.relative_to(out)
                 target.parent.mkdir(parents=True, exist_ok=True)
@@ -72,11 +75,28 @@ def _comparable(path: Path) -> bytes:
     return path.read_bytes()
 
 
+def _same_pixels(before: Path, after: Path, relative: Path) -> bool:
+    """Whether two PNGs decode to the same pixels (an encoder setting changes the bytes, not the picture)."""
+    import cv2
+    import numpy as np
+
+    a, b = (cv2.imread(str(folder / relative), cv2.IMREAD_UNCHANGED) for folder in (before, after))
+    return a is not None and b is not None and a.shape == b.shape and bool(np.array_equal(a, b))
+
+
 def compare(before: Path, after: Path) -> int:
     different = 0
     files = sorted(p.relative_to(before) for p in before.rglob("*") if p.is_file())
     for relative in files:
         same = (after / relative).exists() and _comparable(before / relative) == _comparable(after / relative)
+        if (
+            not same
+            and relative.suffix == ".png"
+            and (after / relative).exists()
+            and _same_pixels(before, after, relative)
+        ):
+            print(f"pixels same (PNG bytes differ)  {relative}")
+            continue
         print(f"{'same' if same else 'DIFFERENT'}  {relative}")
         different += not same
     missing = sorted({p.relative_to(after) for p in after.rglob("*") if p.is_file()} - set(files))

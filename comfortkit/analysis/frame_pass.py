@@ -1,9 +1,11 @@
-"""One decode pass over the video: every frame feeds the cut detector (shrunk) and the QC eye signals; the frames
-``analysis_fps`` picks are matched on a worker thread while decoding goes on, those of still stretches held
-(sampling.py). Each matched frame is cached (cache.py) as soon as it is measured."""
+"""One decode pass over the video: every frame feeds the cut detector (shrunk) and the QC eye signals on a views
+thread, in frame order, while the main thread decodes; the frames ``analysis_fps`` picks are matched on a worker
+thread, those of still stretches held (sampling.py). Each matched frame is cached (cache.py) as soon as it is
+measured."""
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -27,10 +29,14 @@ from comfortkit.matchers.base import Matcher
 from comfortkit.qc.frame import FrameQC, frame_qc
 from comfortkit.qc.motion import EyeSignals, eye_lumas
 from comfortkit.runtime import interrupts
+from comfortkit.runtime.threads import mapped_ahead
 from comfortkit.version import package_version
 
 MAX_FRAMES_IN_FLIGHT = 3
 """Decoded frames waiting for the matcher: bounds memory while decoding runs ahead."""
+VIEWS_AHEAD = 4
+"""Decoded frames the views thread (cut detector, eye signals, sampler) may lag behind the decoder: the decoder,
+the views and the matcher each keep a core busy (benchmarks/results/film_speed.md)."""
 
 Measured = dict[int, tuple[FrameStats, FrameQC | None]]
 """Frame index -> its statistics and (with QC on) its QC measures."""
@@ -70,12 +76,20 @@ def decode_and_match(
     signals = EyeSignals(source.eye_width_px, source.eye_height_px) if settings.qc else None
     still = still_frames(source, settings)
     held: list[tuple[int, float, int]] = []
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool:
-        for decoded in source.frames(log):
-            if source.shot_starts is None:  # shots fixed by the input (photos) need no detector
-                cuts.feed(decoded.index, cut_view(source, decoded))
-            due = analysed_frame(decoded.index, fps, settings.analysis_fps)
-            matched_for = eye_views(source, decoded, signals, still, due)
+
+    def views(decoded: DecodedFrame) -> tuple[DecodedFrame, bool, int | None]:
+        """On the views thread, in frame order: the cut detector's and the eye signals' small views; whether the
+        frame is due and which frame's measures it holds."""
+        if source.shot_starts is None:  # shots fixed by the input (photos) need no detector
+            cuts.feed(decoded.index, cut_view(source, decoded))
+        due = analysed_frame(decoded.index, fps, settings.analysis_fps)
+        return decoded, due, eye_views(source, decoded, signals, still, due)
+
+    with (
+        ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool,
+        contextlib.closing(mapped_ahead(views, source.frames(log), VIEWS_AHEAD, "comfortkit-views")) as viewed,
+    ):
+        for decoded, due, matched_for in viewed:
             if due:
                 cached = cache.load_frame(decoded.index, settings.qc)
                 if cached is not None:

@@ -241,7 +241,10 @@ def _analyze_title(
     from comfortkit.report.html import write_html_report
     from comfortkit.report.plots import sheet_shots, write_plots  # matplotlib: once every setting has been checked
     from comfortkit.report.tables import write_summary, write_tables
+    from comfortkit.runtime.pools import warm_forkserver
 
+    if sheets != "none":  # the sheet workers fork from a server that imports their modules while the film is analysed
+        warm_forkserver(["comfortkit.report.shot_sheet"])
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar, source, decode_pass)
         source = result.source

@@ -42,9 +42,11 @@ CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
 """Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
 CONTACT_CAPTION_PX = 22
 """Height of the verdict-coloured caption strip above each contact-sheet thumbnail."""
-SHEETS_PER_WORKER = 6
-"""Shot sheets are drawn in a process pool, one worker per this many sheets up to one per core: a worker's
-start-up (importing matplotlib, receiving the analysis, making its sheet figure) costs a few sheets."""
+SHEETS_PER_WORKER = 8
+"""Shot sheets are drawn in a process pool, one worker per this many sheets up to one per core: a worker's start-up
+(forking, receiving the analysis, drawing its sheet figure's fixed part) costs about 1.2 s once the forkserver has
+imported matplotlib (`comfort analyze` warms it while the film is analysed; 3.4 s cold), a sheet 75-95 ms in one
+process (2-core x86_64): a pool of two pays from about 16 sheets."""
 
 
 def held_steps(

@@ -15,6 +15,17 @@ from contextlib import contextmanager
 from typing import Any
 
 
+def warm_forkserver(modules: list[str]) -> None:
+    """Start the forkserver now, on a thread of its own, with ``modules`` imported in it: the pool processes made
+    later fork from it with those modules loaded, so their imports (matplotlib's for the shot sheets: 1.5-2 s a
+    process) overlap the work before the pool rather than delay it. A no-op once the server runs."""
+    import threading
+    from multiprocessing import forkserver
+
+    multiprocessing.set_forkserver_preload(modules)
+    threading.Thread(target=forkserver.ensure_running, name="comfortkit-forkserver", daemon=True).start()
+
+
 @contextmanager
 def process_pool(workers: int, **options: Any) -> Iterator[ProcessPoolExecutor]:
     """A pool of ``workers`` forkserver processes (none of this process's threads are copied); ``options`` go to
