@@ -167,3 +167,18 @@ def test_only_the_band_of_rows_under_the_boxes_is_matched() -> None:
     assert band([(100, 300, 200, 30)], 360) == (300 - 22, 352)  # 6 % of the height of context each side
     assert band([(100, 10, 200, 30), (100, 300, 200, 30)], 360) == (0, 360)  # top and bottom: the whole frame
     assert band([(0, 0, 10, 5)], 100) == (0, 21)  # at least 16 rows of context
+
+
+def test_ttml_a_style_ttconv_cannot_read_is_dropped_but_a_bad_time_refused(tmp_path: Path) -> None:
+    good = tmp_path / "good.ttml"
+    good.write_text(
+        '<tt xmlns="http://www.w3.org/ns/ttml" xmlns:tts="http://www.w3.org/ns/ttml#styling" xml:lang="en"><head>'
+        '<layout><region xml:id="r" tts:origin="10% 80%" tts:extent="80% 10%" tts:displayAlign="after"/></layout>'
+        '</head><body><div><p region="r" begin="1s" end="2s" tts:fontSize="huge">styled</p></div></body></tt>'
+    )
+    (cue,) = read_subtitles(good, 16 / 9).cues
+    assert (cue.box.x, cue.box.w) == pytest.approx((0.1, 0.8)) and cue.box.y + cue.box.h == pytest.approx(0.9)
+    bad = tmp_path / "bad.ttml"
+    bad.write_text(good.read_text().replace('begin="1s"', 'begin="soon"'))
+    with pytest.raises(UserError, match="begin"):
+        read_subtitles(bad, 16 / 9)

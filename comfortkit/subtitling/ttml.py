@@ -55,9 +55,11 @@ def read_ttml(path: Path, aspect: float) -> SubtitleFile:
     finally:
         logger.removeHandler(problems)
     if document is None or document.get_body() is None:
-        raise UserError(f"{path}: not a TTML document ({problems.first or 'its root is not <tt> or it has no body'}).")
-    if problems.first:
-        raise UserError(f"{path}: {problems.first}.")
+        why = problems.messages[0] if problems.messages else "its root is not <tt> or it has no body"
+        raise UserError(f"{path}: not a TTML document ({why}).")
+    timing = [m for m in problems.messages if any(word in m for word in ("begin", "end", "dur", "time"))]
+    if timing:  # ttconv drops a bad time and goes on: the cue would be misplaced in time
+        raise UserError(f"{path}: {timing[0]}.")
     size = document.get_px_resolution()
     cues = []
     for paragraph, begin, end in _timed_paragraphs(document.get_body()):
@@ -67,7 +69,7 @@ def read_ttml(path: Path, aspect: float) -> SubtitleFile:
         if end is None or end <= begin:
             raise UserError(f"{path}: the cue '{text[:40]}' has no end, or ends before it begins.")
         region = paragraph.get_region()
-        box, estimated = _region_box(region, text, aspect, size.width, size.height)
+        box, estimated = _region_box(region, text, aspect, (size.width, size.height))
         disparity = region.get_style(_style("Disparity")) if region is not None else None
         carried = (
             None if disparity is None else comfortkit_disparity_pct(_fraction_of_width(disparity, size.width) * 100)
@@ -139,15 +141,14 @@ def write_ttml(path: Path, placed: list[PlacedCue], fps: float, language: str = 
 
 
 class _LoggedProblems(logging.Handler):
-    """The first error ttconv's reader logs (it logs bad values and goes on instead of raising)."""
+    """The errors ttconv's reader logs (it logs bad values and goes on instead of raising)."""
 
     def __init__(self) -> None:
         super().__init__(logging.ERROR)
-        self.first: str | None = None
+        self.messages: list[str] = []
 
     def emit(self, record: logging.LogRecord) -> None:
-        if self.first is None:
-            self.first = record.getMessage().rstrip(".")
+        self.messages.append(record.getMessage().rstrip("."))
 
 
 def _style(name: str) -> Any:
@@ -198,19 +199,21 @@ def _fraction_of_width(length: Any, width_px: int) -> float:
     raise UserError(f"A tts:disparity in '{units}' cannot be read: give it in %, rw or px.")
 
 
-def _region_box(region: Any, text: str, aspect: float, width_px: int, height_px: int) -> tuple[Box, bool]:
+def _region_box(region: Any, text: str, aspect: float, size_px: tuple[int, int]) -> tuple[Box, bool]:
     """The box the text covers inside ``region`` (its lines at the region's display alignment, the region's full
     width); a box estimated at the usual place where there is no region."""
     if region is None or region.get_style(_style("Origin")) is None or region.get_style(_style("Extent")) is None:
         return text_box(text, aspect), True
     origin, extent = region.get_style(_style("Origin")), region.get_style(_style("Extent"))
 
-    def fraction(length: Any, size_px: int) -> float:
+    def fraction(length: Any, axis: int) -> float:
+        """A length along the width (axis 0) or height (1) as a fraction of it: %, rw/rh or px (ttconv refuses
+        cells in an origin or extent, as IMSC does)."""
         units = length.units.value
-        return length.value / 100.0 if units in ("%", "rw", "rh") else length.value / size_px
+        return length.value / 100.0 if units in ("%", "rw", "rh") else length.value / size_px[axis]
 
-    x, y = fraction(origin.x, width_px), fraction(origin.y, height_px)
-    w, h = fraction(extent.width, width_px), fraction(extent.height, height_px)
+    x, y = fraction(origin.x, 0), fraction(origin.y, 1)
+    w, h = fraction(extent.width, 0), fraction(extent.height, 1)
     lines_h = min(h, (text.count("\n") + 1) * LINE_HEIGHT * FONT_SIZE)
     align = region.get_style(_style("DisplayAlign"))
     where = "before" if align is None else align.value
