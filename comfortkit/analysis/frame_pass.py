@@ -35,8 +35,9 @@ from comfortkit.version import package_version
 MAX_FRAMES_IN_FLIGHT = 3
 """Decoded frames waiting for the matcher: bounds memory while decoding runs ahead."""
 VIEWS_AHEAD = 4
-"""Decoded frames the views thread (cut detector, eye signals, sampler) may lag behind the decoder: the decoder,
-the views and the matcher each keep a core busy (benchmarks/results/film_speed.md)."""
+"""Decoded frames the views thread (cut detector, eye signals, sampler) may lag behind the decoder, so decoding,
+the views and matching overlap; the views' Python work still shares the interpreter lock with the matcher's
+(docs/benchmarks.md, Film speed)."""
 
 Measured = dict[int, tuple[FrameStats, FrameQC | None]]
 """Frame index -> its statistics and (with QC on) its QC measures."""

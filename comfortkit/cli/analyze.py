@@ -54,6 +54,9 @@ if TYPE_CHECKING:
 
 
 VERDICT_STYLES = {"ok": "green", "warn": "yellow", "fail": "bold red"}
+SHEET_POOL_LIKELY_S = 60.0
+"""Films at least this long (s) may well flag enough shots for a pool of sheet workers (report/plots.py): its
+forkserver is started, importing their modules, while the film is analysed; shorter ones draw in-process."""
 
 
 QcLimitOption = typer.Option(
@@ -243,8 +246,8 @@ def _analyze_title(
     from comfortkit.report.tables import write_summary, write_tables
     from comfortkit.runtime.pools import warm_forkserver
 
-    if sheets != "none":  # the sheet workers fork from a server that imports their modules while the film is analysed
-        warm_forkserver(["comfortkit.report.shot_sheet"])
+    if sheets != "none" and source is not None and source.info.duration_s >= SHEET_POOL_LIKELY_S:
+        warm_forkserver(["comfortkit.report.shot_sheet"])  # the sheet workers' imports, while the film is analysed
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar, source, decode_pass)
         source = result.source
