@@ -7,20 +7,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import cv2
 import numpy as np
 
+from comfortkit.render.fonts import dejavu_sans
+
 OUTLINE = 1 / 14
 """Outline width as a share of the font size."""
-
-
-def font_path() -> Path:
-    """DejaVu Sans, shipped with matplotlib (Bitstream Vera licence: free to use and embed)."""
-    import matplotlib
-
-    return Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
 
 
 @dataclass(frozen=True)
@@ -64,7 +58,7 @@ class SubtitleBurn:
         """The cue's text as a float32 RGBA patch at the stored scale."""
         from PIL import Image, ImageDraw, ImageFont
 
-        font = ImageFont.truetype(str(font_path()), max(8, cue.font_px))
+        font = ImageFont.truetype(str(dejavu_sans()), max(8, cue.font_px))
         outline = max(1, int(round(cue.font_px * OUTLINE)))
         probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
         x0, y0, x1, y1 = probe.multiline_textbbox((0, 0), cue.text, font=font, stroke_width=outline, align="center")

@@ -12,12 +12,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
+from comfortkit.render.fonts import dejavu_sans
 from comfortkit.report.figures import DPI
 
 if TYPE_CHECKING:
@@ -34,19 +34,12 @@ GRID_RGB, GRID_ALPHA = (176, 176, 176), 0.3
 """matplotlib's grid colour (#b0b0b0) at the alpha the sheets use."""
 
 
-def font_path(bold: bool = False) -> Path:
-    import matplotlib
-
-    name = "DejaVuSans-Bold.ttf" if bold else "DejaVuSans.ttf"
-    return Path(matplotlib.get_data_path()) / "fonts" / "ttf" / name
-
-
 @cache
 def font(size_pt: float, bold: bool = False) -> FreeTypeFont:
     """DejaVu Sans at ``size_pt`` on the sheet (loaded once per size)."""
     from PIL import ImageFont
 
-    return ImageFont.truetype(str(font_path(bold)), max(6, round(size_pt * PX_PER_PT)))
+    return ImageFont.truetype(str(dejavu_sans(bold)), max(6, round(size_pt * PX_PER_PT)))
 
 
 @dataclass(frozen=True)
