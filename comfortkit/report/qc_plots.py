@@ -17,8 +17,17 @@ from comfortkit.analysis.frame_table import FrameTable
 from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import ShotScore, worst_verdict
 from comfortkit.qc.verdicts import is_qc_reason
-from comfortkit.report.figures import DPI, VERDICT_COLOURS
-from comfortkit.report.sheet_ink import PixelBox, Text, fitted, put_picture, x_ticks, y_ticks
+from comfortkit.report.figures import VERDICT_COLOURS
+from comfortkit.report.sheet_ink import (
+    PANEL_TITLE_PT,
+    PixelBox,
+    Text,
+    fitted,
+    legend_above,
+    panel_title,
+    put_picture,
+    time_plot,
+)
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -80,15 +89,7 @@ class QCPanel:
             for name, label, colour in self.MEASURES
         }
         zero = self.time_ax.axhline(0, color="black", linewidth=0.8)
-        self.time_ax.legend(
-            loc="lower left",
-            bbox_to_anchor=(0.0, 1.0),
-            ncol=4,
-            fontsize=7,
-            frameon=False,
-            borderaxespad=0.2,
-            handlelength=1.6,
-        )
+        legend_above(self.time_ax, 4)
         self.time_ax.set_xticks([])
         self.time_ax.set_yticks([])
         self.time_ax.set_xlabel("time (s)", labelpad=22)
@@ -128,9 +129,9 @@ class QCPanel:
                     end = (start[0], round(start[1] + dy * magnified * to_sheet))
                     cv2.arrowedLine(buffer, start, end, (*ARROW_RGB, 255), 2, cv2.LINE_AA, tipLength=0.3)
                 title = f"vertical disparity (arrows x{magnified:.0f})\n{measures}"
-            texts.append(Text(area.left, area.top - 0.1 * DPI, title, 9.5, "ls"))
+            texts.append(panel_title(area.left, area.top, title, gap_in=0.1))
         else:
-            texts.append(Text(image_box.left, image_box.top, "geometry not measured", 9.5, "lt"))
+            texts.append(Text(image_box.left, image_box.top, "geometry not measured", PANEL_TITLE_PT, "lt"))
         texts += self._show_measures(buffer, shot, frames)
         return texts
 
@@ -141,17 +142,10 @@ class QCPanel:
             series = (frames.luma_ratio - 1) * 100 if name == "luma_ratio" else frames.columns[name]
             line.set_data(times, series)
             values.append(np.asarray(series, dtype=np.float64))
-        found = np.concatenate([*values, [0.0]])
-        found = found[np.isfinite(found)]
-        pad = 0.08 * (float(found.max() - found.min()) or 1.0)
-        low, high = float(found.min()) - pad, float(found.max()) + pad
         ax, box = self.time_ax, self.boxes[self.time_ax]
-        ax.set_xlim(shot.start_s, shot.end_s)
-        ax.set_ylim(low, high)
-        texts = x_ticks(buffer, box, shot.start_s, shot.end_s, grid=True) + y_ticks(buffer, box, low, high, grid=True)
-        for artist in self.dynamic[ax]:
-            ax.draw_artist(artist)
-        texts.append(Text(box.left, box.top - 0.42 * DPI, "QC measures over the shot", 9.5, "ls"))
+        found = np.concatenate([*values, [0.0]])
+        texts = time_plot(buffer, ax, box, shot.start_s, shot.end_s, found, self.dynamic[ax])
+        texts.append(panel_title(box.left, box.top, "QC measures over the shot"))
         return texts
 
     def vector_field(self, width: int, height: int, qc: dict[str, float]) -> tuple[np.ndarray, np.ndarray, float]:

@@ -21,6 +21,7 @@ from comfortkit.render.fonts import dejavu_sans
 from comfortkit.report.figures import DPI
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
     from PIL.ImageFont import FreeTypeFont
 
@@ -30,6 +31,8 @@ TICK_PX = round(3.5 * PX_PER_PT)
 TICK_LABEL_PT = 10.0
 SHEET_TICKS = 5
 """Most tick intervals on a shot sheet's axes, at round steps (1, 2, 2.5, 5)."""
+PANEL_TITLE_PT = 9.5
+"""A sheet panel's title."""
 GRID_RGB, GRID_ALPHA = (176, 176, 176), 0.3
 """matplotlib's grid colour (#b0b0b0) at the alpha the sheets use."""
 
@@ -188,3 +191,50 @@ def put_picture(buffer: np.ndarray, area: PixelBox, rgb: np.ndarray, interpolati
     buffer[area.top : area.bottom, area.left : area.right, :3] = cv2.resize(
         rgb, (area.width, area.height), interpolation=interpolation
     )
+
+
+def panel_title(left: float, top: float, text: str, gap_in: float = 0.42) -> Text:
+    """A panel's title, its baseline ``gap_in`` inches above ``top`` (px): above the panel's legend by default."""
+    return Text(left, top - gap_in * DPI, text, PANEL_TITLE_PT, "ls")
+
+
+def legend_above(axes: Axes, columns: int, column_spacing: float = 2.0) -> None:
+    """The panel's legend above it, out of the way of the data (drawn once, with the sheet's fixed part)."""
+    axes.legend(
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.0),
+        ncol=columns,
+        fontsize=7,
+        frameon=False,
+        borderaxespad=0.2,
+        handlelength=1.6,
+        columnspacing=column_spacing,
+    )
+
+
+def draw_artists(axes: Axes, artists: list[Artist]) -> None:
+    """The visible ``artists`` of ``axes`` drawn alone onto the restored sheet (matplotlib's ``draw_artist``)."""
+    for artist in artists:
+        if artist.get_visible():
+            axes.draw_artist(artist)
+
+
+def time_plot(
+    buffer: np.ndarray,
+    axes: Axes,
+    box: PixelBox,
+    start_s: float,
+    end_s: float,
+    values: np.ndarray,
+    artists: list[Artist],
+) -> list[Text]:
+    """A panel over a shot's time: the x axis its start..end (s), the y axis the finite ``values`` with 8 % room,
+    ticks and grid lines, then its ``artists``; the tick labels."""
+    finite = values[np.isfinite(values)]
+    pad = 0.08 * (float(finite.max() - finite.min()) or 1.0)
+    low, high = float(finite.min()) - pad, float(finite.max()) + pad
+    axes.set_xlim(start_s, end_s)
+    axes.set_ylim(low, high)
+    texts = x_ticks(buffer, box, start_s, end_s, grid=True) + y_ticks(buffer, box, low, high, grid=True)
+    draw_artists(axes, artists)
+    return texts

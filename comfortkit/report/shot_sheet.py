@@ -33,7 +33,19 @@ from comfortkit.report.figures import (
     png_bytes,
 )
 from comfortkit.report.qc_plots import QCPanel
-from comfortkit.report.sheet_ink import PixelBox, Text, draw_texts, fitted, put_picture, x_ticks, y_ticks
+from comfortkit.report.sheet_ink import (
+    PixelBox,
+    Text,
+    draw_artists,
+    draw_texts,
+    fitted,
+    legend_above,
+    panel_title,
+    put_picture,
+    time_plot,
+    x_ticks,
+    y_ticks,
+)
 from comfortkit.runtime.writing import atomic_path
 
 if TYPE_CHECKING:
@@ -52,7 +64,7 @@ SHEET_AXES = (
 )
 """Boxes (left, bottom, width, height as fractions of the width and of the depth band) of the histogram, the worst
 frame, its colour bar and the angle over time."""
-TITLE_PT, REASON_PT, PANEL_TITLE_PT, LABEL_PT = 14.0, 10.5, 9.5, 9.0
+TITLE_PT, REASON_PT, LABEL_PT = 14.0, 10.5, 9.0
 REASON_LINES, REASON_WRAP_CHARS = 5, 180
 """Reasons under the title: at most 5 lines of at most 180 characters (the sheet's width at 10.5 pt), then
 '+N more'."""
@@ -105,19 +117,6 @@ class ShotSheet:
         if self.qc:
             self.qc.measure_boxes(self.height_px)
 
-    def _panel_legend(self, ax: Axes, columns: int) -> None:
-        """The panel's legend above it, out of the way of the data."""
-        ax.legend(
-            loc="lower left",
-            bbox_to_anchor=(0.0, 1.0),
-            ncol=columns,
-            fontsize=7,
-            frameon=False,
-            borderaxespad=0.2,
-            handlelength=1.6,
-            columnspacing=1.0,
-        )
-
     def _build_histogram(self) -> None:
         ax = self.hist_ax
         self.bar_centres_pct = (BAR_EDGES_PCT[:-1] + BAR_EDGES_PCT[1:]) / 2
@@ -126,7 +125,7 @@ class ShotSheet:
         self.front_bars = ax.stairs(empty, BAR_EDGES_PCT, fill=True, color=FRONT_COLOUR)
         self.behind_bars = ax.stairs(empty, BAR_EDGES_PCT, fill=True, color=BEHIND_COLOUR)
         budget_lines(ax, self.analysis, horizontal=False)
-        self._panel_legend(ax, 2)
+        legend_above(ax, 2, column_spacing=1.0)
         self.extreme_marks = [ax.axvline(0, color="black", linestyle="-.", linewidth=0.8) for _ in ("p1", "p99")]
         self.dynamic[ax] += [self.front_bars, self.behind_bars, *ax.lines[before:]]
         ax.set_xticks([])
@@ -159,7 +158,7 @@ class ShotSheet:
             for angle, colour in zip(self.limit_angles_deg, (FRONT_COLOUR, BEHIND_COLOUR), strict=False)
         ]
         guides.append(ax.axhline(0, color="black", linewidth=0.8))
-        self._panel_legend(ax, 2)
+        legend_above(ax, 2, column_spacing=1.0)
         self.dynamic[ax] += [*guides, self.p99_line, self.p1_line]
         ax.set_xticks([])
         ax.set_yticks([])
@@ -201,13 +200,7 @@ class ShotSheet:
         ]
 
     def _panel_title(self, ax: Axes, text: str) -> Text:
-        box = self.boxes[ax]
-        return Text(box.left, box.top - 0.42 * DPI, text, PANEL_TITLE_PT, "ls")
-
-    def _draw(self, ax: Axes) -> None:
-        for artist in self.dynamic[ax]:
-            if artist.get_visible():
-                ax.draw_artist(artist)
+        return panel_title(self.boxes[ax].left, self.boxes[ax].top, text)
 
     def _show_histogram(self, buffer: np.ndarray, shot: ShotScore, frames: FrameTable) -> list[Text]:
         ax, x = self.hist_ax, self.bar_centres_pct
@@ -232,7 +225,7 @@ class ShotSheet:
                 line.set_xdata([value, value])
                 column = float(ax.transData.transform((value, 0.0))[0])
                 texts.append(Text(column + 3, box.top + 3, name, LABEL_PT, "lt"))
-        self._draw(ax)
+        draw_artists(ax, self.dynamic[ax])
         texts.append(self._panel_title(ax, "pixels by disparity, over the shot's analysed frames"))
         return texts
 
@@ -252,7 +245,7 @@ class ShotSheet:
         area = fitted(self.boxes[self.image_ax], thumbnail.shape[1], thumbnail.shape[0])
         put_picture(buffer, area, blended)
         return [
-            Text(area.left, area.top - 0.1 * DPI, title, PANEL_TITLE_PT, "ls"),
+            panel_title(area.left, area.top, title, gap_in=0.1),
             *y_ticks(buffer, self.boxes[self.colour_ax], -limit, limit, right=True),
         ]
 
@@ -261,14 +254,7 @@ class ShotSheet:
         self.p99_line.set_data(frames.time_s, frames.angle_p99_deg)
         self.p1_line.set_data(frames.time_s, frames.angle_p1_deg)
         values = np.r_[frames.angle_p1_deg, frames.angle_p99_deg, self.limit_angles_deg, 0.0]
-        values = values[np.isfinite(values)]
-        pad = 0.08 * (float(values.max() - values.min()) or 1.0)
-        low, high = float(values.min()) - pad, float(values.max()) + pad
-        ax.set_xlim(shot.start_s, shot.end_s)  # the shot's time, as its title says
-        ax.set_ylim(low, high)
-        box = self.boxes[ax]
-        texts = x_ticks(buffer, box, shot.start_s, shot.end_s, grid=True) + y_ticks(buffer, box, low, high, grid=True)
-        self._draw(ax)
+        texts = time_plot(buffer, ax, self.boxes[ax], shot.start_s, shot.end_s, values, self.dynamic[ax])
         held = int(frames.held().sum())
         held_note = f", {held} of {len(frames)} held" if held else ""
         texts.append(self._panel_title(ax, f"parallax angle, frames {shot.start_frame}–{shot.end_frame}{held_note}"))
