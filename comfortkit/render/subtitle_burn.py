@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from comfortkit.render.blending import blend_at
 from comfortkit.render.fonts import dejavu_sans
 
 OUTLINE = 1 / 14
@@ -88,14 +89,5 @@ def _lay(view: np.ndarray, patch: np.ndarray, x: float, y: float) -> None:
         borderMode=cv2.BORDER_CONSTANT,
         borderValue=(0, 0, 0, 0),
     )
-    height, width = view.shape[:2]
-    a0, b0 = max(0, -y0), max(0, -x0)
-    a1, b1 = min(moved.shape[0], height - y0), min(moved.shape[1], width - x0)
-    if a1 <= a0 or b1 <= b0:
-        return
-    region = view[y0 + a0 : y0 + a1, x0 + b0 : x0 + b1]
-    piece = moved[a0:a1, b0:b1]
     peak = 65535.0 if view.dtype == np.uint16 else 255.0
-    alpha = piece[..., 3:4]
-    blended = region.astype(np.float32) * (1 - alpha) + piece[..., :3] * peak * alpha
-    region[...] = np.clip(blended + 0.5, 0, peak).astype(view.dtype)
+    blend_at(view, moved[..., :3] * np.float32(peak), moved[..., 3:4], x0, y0)

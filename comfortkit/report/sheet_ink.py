@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
+from comfortkit.render.blending import blend_at
 from comfortkit.render.fonts import dejavu_sans
 from comfortkit.report.figures import DPI
 
@@ -166,15 +167,7 @@ def _coverage(line: str, size_pt: float, bold: bool, anchor: str) -> tuple[np.nd
 
 def _blend_text(rgb: np.ndarray, x: float, y: float, line: str, text: Text) -> None:
     coverage, left, top = _coverage(line, text.size_pt, text.bold, text.anchor)
-    x0, y0 = round(x) + left, round(y) + top
-    h, w = coverage.shape[:2]
-    a0, b0 = max(0, -y0), max(0, -x0)
-    a1, b1 = min(h, rgb.shape[0] - y0), min(w, rgb.shape[1] - x0)
-    if a1 <= a0 or b1 <= b0:
-        return
-    region = rgb[y0 + a0 : y0 + a1, x0 + b0 : x0 + b1]
-    alpha = coverage[a0:a1, b0:b1]
-    region[...] = (region * (1 - alpha) + np.array(text.colour, np.float32) * alpha + 0.5).astype(np.uint8)
+    blend_at(rgb, np.array(text.colour, np.float32), coverage, round(x) + left, round(y) + top)
 
 
 def fitted(box: PixelBox, width: int, height: int) -> PixelBox:
