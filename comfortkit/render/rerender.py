@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from comfortkit.io.frames import rgb48_to_rgb24
-from comfortkit.io.layout import Layout
+from comfortkit.io.layout import LAYOUTS, Layout
 from comfortkit.io.output_settings import EncodeSettings, OutputSettings
 from comfortkit.io.source import StereoSource
 from comfortkit.io.video import DecodedFrame, DecodeLog
@@ -68,6 +68,12 @@ class RenderResult:
     outputs: list[Path] = field(default_factory=list)
     decode_errors: list[str] = field(default_factory=list)
     missing_frames: list[tuple[int, int]] = field(default_factory=list)
+
+
+def default_packing(source: StereoSource) -> Layout:
+    """What a re-render packs both eyes as unless told: the input's packing, side by side for an input of one view
+    per frame (two files, MV-HEVC layers)."""
+    return LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout
 
 
 def output_sizes(source: StereoSource, packed_layout: Layout) -> tuple[tuple[int, int], tuple[int, int]]:

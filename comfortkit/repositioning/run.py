@@ -22,7 +22,7 @@ from comfortkit.analysis.run import analyze
 from comfortkit.analysis.settings import AnalysisSettings
 from comfortkit.choices import lookup, spelled_out
 from comfortkit.errors import UserError
-from comfortkit.io.layout import LAYOUTS, PACKINGS, Layout, layout_by_name
+from comfortkit.io.layout import PACKINGS, Layout, layout_by_name
 from comfortkit.io.open import open_stereo
 from comfortkit.io.output_settings import CONTAINERS, EncodeSettings, OutputSettings, default_container
 from comfortkit.io.photos import (
@@ -38,7 +38,7 @@ from comfortkit.render.anaglyph import anaglyph
 from comfortkit.render.anaglyph_methods import METHODS
 from comfortkit.render.eye_corrections import EyeCorrections
 from comfortkit.render.hit import floating_window_px, shift_views
-from comfortkit.render.rerender import FramePlan, RenderResult, output_sizes, rerender
+from comfortkit.render.rerender import FramePlan, RenderResult, default_packing, output_sizes, rerender
 from comfortkit.repositioning.corrections import ShotCorrection, enabled_corrections, plan_corrections, swapped_shots
 from comfortkit.repositioning.recipe import Recipe, load_recipe
 from comfortkit.repositioning.zdp import Trajectory, TrajectoryInput, plan_trajectory
@@ -272,11 +272,7 @@ def prepare_reposition(
     out_dir = Path(out) if out is not None else Path(f"{input.stem}.reposition")
     layout, right, swap_eyes = settings.get("layout", "auto"), settings.get("right"), settings.get("swap_eyes", False)
     source = open_stereo(input, layout, right, swap_eyes)  # inputs are checked before the output folder exists
-    packed = (
-        layout_by_name(out_layout)
-        if out_layout
-        else (LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout)
-    )
+    packed = layout_by_name(out_layout) if out_layout else default_packing(source)
     photos = isinstance(source, PhotoSource)  # photos are written in their own formats, not in a container
     output = OutputSettings(container or ("mp4" if photos else default_container(input)), subtitles=subtitles)
     if not dry_run and not photos:

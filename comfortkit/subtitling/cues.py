@@ -3,7 +3,10 @@ may already give it (comfortkit's sign: disparity d = x_L - x_R in %W of the eye
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,12 @@ class Cue:
     disparity_pct: float | None = None
     font_size: float = 0.0
     """Font size as a fraction of the picture height (what the box estimate and a burn-in use)."""
+
+    def frames(self, fps: float, frame_count: int) -> np.ndarray:
+        """The film frames the cue is shown on: those whose display starts within [start, end) (s)."""
+        first = max(0, math.ceil(self.start_s * fps - 1e-6))
+        last = min(frame_count - 1, math.ceil(self.end_s * fps - 1e-6) - 1)
+        return np.arange(first, last + 1)
 
 
 @dataclass(frozen=True)

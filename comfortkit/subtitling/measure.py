@@ -33,13 +33,6 @@ WHOLE_FRAME = 0.7
 """Boxes spanning more than this fraction of the height: the whole frame is matched."""
 
 
-def cue_frames(cue: Cue, fps: float, frame_count: int) -> np.ndarray:
-    """The film frames ``cue`` is shown on: those whose display starts within [start, end) (s)."""
-    first = max(0, math.ceil(cue.start_s * fps - 1e-6))
-    last = min(frame_count - 1, math.ceil(cue.end_s * fps - 1e-6) - 1)
-    return np.arange(first, last + 1)
-
-
 def box_front_pct(
     disparity_px: np.ndarray, valid: np.ndarray, rectangle: tuple[int, int, int, int], width_px: int
 ) -> float:
@@ -65,7 +58,7 @@ def measure_cues(
     """Every cue's per-frame front (%W) in its box (and with ``move_cues`` at the top, else NaN); the decode errors
     met. ``on_frame(done, total)`` counts the frames matched."""
     fps = source.info.fps
-    frames = [cue_frames(cue, fps, frame_count) for cue in cues]
+    frames = [cue.frames(fps, frame_count) for cue in cues]
     wanted = np.unique(np.concatenate(frames)) if frames else np.array([], dtype=int)
     last_wanted = int(wanted[-1]) if len(wanted) else -1
     wanted_set = set(wanted.tolist())

@@ -42,8 +42,7 @@ def with_offsets(subtitles: SubtitleFile, offsets_pct: np.ndarray, fps: float) -
     """The cues with the depth of a 3D-plane file's frames (the front-most of the frames each cue is on)."""
     cues = []
     for cue in subtitles.cues:
-        first, last = int(np.ceil(cue.start_s * fps - 1e-6)), int(np.ceil(cue.end_s * fps - 1e-6))
-        shown = offsets_pct[first:last]
+        shown = offsets_pct[cue.frames(fps, len(offsets_pct))]
         if not np.isfinite(shown).any():
             raise UserError(f"The 3D-plane file gives no depth for cue {cue.number} ({cue.start_s:.3f} s).")
         cues.append(replace(cue, disparity_pct=float(np.nanmax(shown))))

@@ -17,19 +17,18 @@ from comfortkit.analysis.result import Analysis
 from comfortkit.analysis.run import analyze
 from comfortkit.analysis.settings import AnalysisSettings, create_matcher
 from comfortkit.errors import UserError
-from comfortkit.io.layout import LAYOUTS
 from comfortkit.io.open import open_stereo
 from comfortkit.io.output_settings import EncodeSettings, OutputSettings, default_container
 from comfortkit.io.photos import PhotoSource
 from comfortkit.io.source import StereoSource
 from comfortkit.io.writer import check_output
-from comfortkit.render.rerender import FramePlan, rerender
+from comfortkit.render.rerender import FramePlan, default_packing, rerender
 from comfortkit.render.subtitle_burn import BurnCue, SubtitleBurn
 from comfortkit.runtime.writing import atomic_path, ensure_writable_folder
 from comfortkit.subtitling.cue_table import cue_rows, write_cue_table
 from comfortkit.subtitling.cues import SubtitleFile
 from comfortkit.subtitling.dcdm import write_dcdm
-from comfortkit.subtitling.measure import cue_frames, measure_cues
+from comfortkit.subtitling.measure import measure_cues
 from comfortkit.subtitling.ofs import frame_rate_code, ofs_bytes, read_ofs
 from comfortkit.subtitling.placement import MARGIN_PCT, MAX_CUE_JUMP_PCT, PlacedCue, check, place
 from comfortkit.subtitling.read import read_subtitles, with_offsets
@@ -122,7 +121,7 @@ class SubtitleJob:
     def render(self, placed: list[PlacedCue], frame_count: int, on_frame: Callable[[int], None] | None = None) -> Path:
         """The film re-rendered with the cues burned into both eyes at their depth (same packing, audio, tags)."""
         source = self.source
-        packed = LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout
+        packed = default_packing(source)
         path = self.out_dir / f"{self.input.stem}.subtitled.{self.output.container}"
         burn = SubtitleBurn(
             burn_cues(placed, source.eye_width_px, source.eye_height_px),
@@ -198,7 +197,7 @@ def subtitles_for(source: StereoSource, path: str | Path) -> SubtitleFile:
                 f"Cue {cue.number} of '{path}' starts at {cue.start_s:.3f} s, after the film's end "
                 f"({duration_s:.3f} s); check that the file belongs to this film and cut."
             )
-        if len(cue_frames(cue, fps, source.info.frame_count)) == 0:
+        if len(cue.frames(fps, source.info.frame_count)) == 0:
             raise UserError(
                 f"Cue {cue.number} of '{path}' ({cue.start_s:.3f}-{cue.end_s:.3f} s) is shown on no frame: it is "
                 "shorter than a frame."
@@ -239,8 +238,6 @@ def prepare_subtitles(
     if place_anew and depth is not None:
         raise UserError("--depth gives the cues a depth to check; --place places them anew: give one of them.")
     out_dir = Path(out) if out is not None else Path(f"{input.stem}.subtitles")
-    if not input.exists():
-        raise UserError(f"Input '{input}' does not exist.")
     source = open_stereo(input, settings.get("layout", "auto"), settings.get("right"), settings.get("swap_eyes", False))
     if isinstance(source, PhotoSource):
         raise UserError(f"'{input}' is a stereo photo; subtitles are placed in videos.")
@@ -254,7 +251,7 @@ def prepare_subtitles(
         read = with_offsets(read, offsets, fps)
     output = OutputSettings(container or default_container(input))
     if burn:
-        packed = LAYOUTS["sbs"] if source.layout.one_view_per_frame else source.layout
+        packed = default_packing(source)
         check_output(
             input,
             [packed.frame_size(source.eye_width_px, source.eye_height_px)],

@@ -9,7 +9,6 @@ import math
 import numpy as np
 
 from comfortkit.subtitling.cues import SubtitleFile
-from comfortkit.subtitling.measure import cue_frames
 from comfortkit.subtitling.placement import PlacedCue
 
 
@@ -21,7 +20,7 @@ def shifted_cues(
     placed = []
     frame_count = len(shift_px)
     for cue in subtitles.cues:
-        frames = cue_frames(cue, fps, frame_count)
+        frames = cue.frames(fps, frame_count)
         before = 0.0 if cue.disparity_pct is None else cue.disparity_pct
         scale = eye_width_px / (eye_width_px - crop_px[frames])
         after = scale * (before - shift_px[frames] * 100.0 / eye_width_px)
