@@ -3,6 +3,8 @@ near-identical views; a mono video has neither. Also the rotation that no packin
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Generator
 from pathlib import Path
 
 import av
@@ -27,6 +29,10 @@ _MKV_STEREO_MODES = {
 
 SAME_VIEW_MIN_CORRELATION = 0.7
 """Two halves whose best-aligned correlation is below this are not two views of one scene."""
+KEY_FRAME_SEARCH_S = 30.0
+"""How far into the film the layout detection looks for key frames (s); demuxing 1080p that far takes about 0.3 s."""
+MIN_KEY_FRAMES = 3
+"""Key frames showing a picture that the detection needs before it trusts them alone."""
 
 
 def metadata_contradiction(info: VideoInfo, side_by_side: bool, origin: str) -> str | None:
@@ -85,27 +91,66 @@ def layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
 
 
 def halves_scores(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) -> tuple[float, float] | None:
-    """(side by side, top-bottom): median likeness of the halves of early frames; None if all are flat."""
-    step = max(1, int(info.fps))  # one frame a second over the first few seconds
-    scores_sbs, scores_tab = [], []
-    log_ = DecodeLog()
-    for decoded in decode_frames(info, log_):
-        if decoded.index % step:
-            continue
-        gray = cv2.cvtColor(
-            frame_to_rgb(decoded.frame, probe_width, max(2, probe_width * info.frame_height // info.frame_width)),
-            cv2.COLOR_RGB2GRAY,
-        )
-        if gray.std() < 2.0:
-            continue  # a black or flat frame says nothing
-        h, w = gray.shape
-        scores_sbs.append(halves_alike(gray[:, : w // 2], gray[:, w // 2 : 2 * (w // 2)]))
-        scores_tab.append(halves_alike(gray[: h // 2], gray[h // 2 : 2 * (h // 2)]))
-        if len(scores_sbs) >= max_frames:
-            break
-    if not scores_sbs:
+    """(side by side, top-bottom): median likeness of the halves of early frames; None if all are flat.
+
+    The frames are key frames at least a second apart from the first KEY_FRAME_SEARCH_S, which are decoded alone
+    (encoders code cuts as key frames: several shots, none of the frames between them decoded); where fewer than
+    MIN_KEY_FRAMES of them show a picture, one frame a second of the first seconds, every frame decoded.
+    """
+    scores = _halves_of(key_frames(info), info, max_frames, probe_width)
+    if len(scores[0]) < min(MIN_KEY_FRAMES, max_frames):
+        scores = _halves_of(frame_a_second(info), info, max_frames, probe_width)
+    if not scores[0]:
         return None
-    return float(np.median(scores_sbs)), float(np.median(scores_tab))
+    return float(np.median(scores[0])), float(np.median(scores[1]))
+
+
+def key_frames(info: VideoInfo) -> Generator[av.VideoFrame, None, None]:
+    """The video's key frames at least a second apart over its first KEY_FRAME_SEARCH_S, only those decoded."""
+    with av.open(str(info.path)) as container:
+        stream = container.streams.video[0]
+        stream.codec_context.skip_frame = "NONKEY"
+        assert stream.time_base is not None  # libavformat gives every demuxed stream a time base
+        start, seconds = stream.start_time or 0, float(stream.time_base)
+        next_s = 0.0
+        try:
+            for frame in container.decode(stream):
+                time_s = (frame.pts - start) * seconds if frame.pts is not None else next_s
+                if time_s > KEY_FRAME_SEARCH_S:
+                    return
+                if frame.key_frame and time_s >= next_s:
+                    next_s = time_s + 1.0
+                    yield frame
+        except av.error.FFmpegError:
+            return
+
+
+def frame_a_second(info: VideoInfo) -> Generator[av.VideoFrame, None, None]:
+    """One frame a second of the video, every frame decoded."""
+    step = max(1, int(info.fps))
+    for decoded in decode_frames(info, DecodeLog()):
+        if decoded.index % step == 0:
+            yield decoded.frame
+
+
+def _halves_of(
+    frames: Generator[av.VideoFrame, None, None], info: VideoInfo, max_frames: int, probe_width: int
+) -> tuple[list[float], list[float]]:
+    """The side-by-side and top-bottom likenesses of up to ``max_frames`` of ``frames`` that are not flat."""
+    scores_sbs: list[float] = []
+    scores_tab: list[float] = []
+    with contextlib.closing(frames):
+        for frame in frames:
+            height = max(2, probe_width * info.frame_height // info.frame_width)
+            gray = cv2.cvtColor(frame_to_rgb(frame, probe_width, height), cv2.COLOR_RGB2GRAY)
+            if gray.std() < 2.0:
+                continue  # a black or flat frame says nothing
+            h, w = gray.shape
+            scores_sbs.append(halves_alike(gray[:, : w // 2], gray[:, w // 2 : 2 * (w // 2)]))
+            scores_tab.append(halves_alike(gray[: h // 2], gray[h // 2 : 2 * (h // 2)]))
+            if len(scores_sbs) >= max_frames:
+                break
+    return scores_sbs, scores_tab
 
 
 def halves_alike(first: np.ndarray, second: np.ndarray, max_shift_fraction: float = 0.1) -> float:

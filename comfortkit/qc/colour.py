@@ -4,8 +4,7 @@ The right view is warped onto the left with the disparity map (``x_R = x_L - d``
 matcher marked valid, inside the right view and not clipped (8-bit levels 5..250 in both eyes)
 count. A frame with fewer than MIN_PIXELS such pixels is not measured (NaN).
 
-Colour science (the sRGB EOTF, CIELAB, CIEDE2000) comes from colour-science; its import (about 1 s,
-once per process) happens on the matcher's thread at the first analysed frame, while decoding goes on.
+The sRGB EOTF, CIELAB and CIEDE2000 are colour_difference.py's (what colour-science computes, without its import).
 """
 
 from __future__ import annotations
@@ -16,6 +15,7 @@ import cv2
 import numpy as np
 
 from comfortkit.disparity import Disparity
+from comfortkit.qc.colour_difference import delta_e_2000, linear_srgb_to_lab, srgb_eotf
 
 MIN_PIXELS = 2000
 COLOUR_SAMPLES = 2000
@@ -53,8 +53,6 @@ def warped_right(
 
 def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Disparity) -> ColourMatch:
     """Luma ratio and median CIEDE2000 of the matched pixels (on an even sample of them)."""
-    import colour
-
     warped, valid = warped_right(right_rgb, disparity)
     # inRange's masks are uint8; its stubs type them as any numeric array, which & does not take
     unclipped = cv2.inRange(left_rgb, (5, 5, 5), (250, 250, 250)) & cv2.inRange(warped, (5, 5, 5), (250, 250, 250))  # type: ignore[operator]
@@ -64,13 +62,10 @@ def measure_colour(left_rgb: np.ndarray, right_rgb: np.ndarray, disparity: Dispa
         nan = float("nan")
         return ColourMatch(nan, nan, f"too few matched pixels for colour ({count} < {MIN_PIXELS})")
     sample = np.flatnonzero(matched)[:: max(1, count // COLOUR_SAMPLES)]
-    left_linear = colour.models.eotf_sRGB(left_rgb.reshape(-1, 3)[sample] / 255.0)
-    right_linear = colour.models.eotf_sRGB(warped.reshape(-1, 3)[sample] / 255.0)
+    left_linear = srgb_eotf(left_rgb.reshape(-1, 3)[sample] / 255.0)
+    right_linear = srgb_eotf(warped.reshape(-1, 3)[sample] / 255.0)
     luma_ratio = float((right_linear @ BT709_LUMA).mean() / max(1e-9, (left_linear @ BT709_LUMA).mean()))
-    lab = [
-        colour.XYZ_to_Lab(colour.RGB_to_XYZ(v, "sRGB", apply_cctf_decoding=False)) for v in (left_linear, right_linear)
-    ]
-    delta_e = float(np.median(colour.delta_E(lab[0], lab[1], method="CIE 2000")))
+    delta_e = float(np.median(delta_e_2000(linear_srgb_to_lab(left_linear), linear_srgb_to_lab(right_linear))))
     return ColourMatch(luma_ratio, delta_e, colour_fit=gain_offset_fit(left_linear, right_linear), matched=matched)
 
 

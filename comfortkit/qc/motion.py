@@ -67,6 +67,8 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         step = max(1, frame.width // width)
         size = (plane.width // step, plane.height // PROFILE_ROW_STEP)
         cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
+        if step % 2 == 0:  # OpenCV's 2 x 2 average is SIMD: halving first takes a third of the time (rounds twice)
+            cropped = cv2.resize(cropped, (size[0] * step // 2, size[1]), interpolation=cv2.INTER_AREA)
         return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)  # each step x 2 block averaged: no aliasing
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
 
@@ -120,8 +122,10 @@ class MotionTemplate:
     def __init__(self, view: np.ndarray):
         """``view``: an 8-bit eye view (eye_lumas)."""
         self.view = view.astype(np.float32)
-        gx, gy = cv2.spatialGradient(view)  # 3x3 Sobel, int16; / 8 gives levels per px
-        self.gx, self.gy = gx.astype(np.float32) * np.float32(1 / 8), gy.astype(np.float32) * np.float32(1 / 8)
+        self.gx, self.gy = (  # 3x3 Sobel / 8: levels per px
+            cv2.Sobel(self.view, cv2.CV_32F, dx, 1 - dx, ksize=3, scale=1 / 8, borderType=cv2.BORDER_REPLICATE)
+            for dx in (1, 0)
+        )
         self.half = cv2.pyrDown(self.view)
         self._hessians: dict[int, tuple[float, float, float]] = {}
 
