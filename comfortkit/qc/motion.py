@@ -123,7 +123,7 @@ class MotionTemplate:
         """``view``: an 8-bit eye view (eye_lumas)."""
         self.view = view.astype(np.float32)
         self.gx, self.gy = (  # 3x3 Sobel / 8: levels per px
-            cv2.Sobel(self.view, cv2.CV_32F, dx, 1 - dx, ksize=3, scale=1 / 8, borderType=cv2.BORDER_REPLICATE)
+            cv2.Sobel(self.view, cv2.CV_32F, dx, 1 - dx, ksize=3, scale=1 / 8, borderType=cv2.BORDER_REFLECT_101)
             for dx in (1, 0)
         )
         self.half = cv2.pyrDown(self.view)
