@@ -15,7 +15,7 @@ import numpy as np
 from comfortkit.errors import UserError
 from comfortkit.io.frames import frame_to_rgb
 from comfortkit.io.layout import packing_from_aspect
-from comfortkit.io.video import DecodeLog, VideoInfo, decode_frames
+from comfortkit.io.video import DecodeLog, VideoInfo, decode_frames, first_frame
 
 _STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM, _STEREO3D_FLAG_INVERT = 1, 2, 1
 """AVStereo3D type and flag values (libavutil/stereo3d.h)."""
@@ -30,7 +30,7 @@ _MKV_STEREO_MODES = {
 SAME_VIEW_MIN_CORRELATION = 0.7
 """Two halves whose best-aligned correlation is below this are not two views of one scene."""
 KEY_FRAME_SEARCH_S = 30.0
-"""How far into the film the layout detection looks for key frames (s); demuxing 1080p that far takes about 0.3 s."""
+"""How far into the film the layout detection looks for key frames (s); demuxing that far takes a few ms a second."""
 MIN_KEY_FRAMES = 3
 """Key frames showing a picture that the detection needs before it trusts them alone."""
 
@@ -53,13 +53,9 @@ def metadata_contradiction(info: VideoInfo, side_by_side: bool, origin: str) -> 
 
 def refuse_rotation(info: VideoInfo) -> None:
     """A UserError for video meant to be shown rotated (display matrix or ``rotate`` tag)."""
-    with av.open(str(info.path)) as container:
-        stream = container.streams.video[0]
-        tagged = stream.metadata.get("rotate", "0")
-        try:
-            rotation = next(container.decode(stream)).rotation
-        except (StopIteration, av.error.FFmpegError):
-            rotation = 0
+    first = first_frame(info.path)
+    tagged = first.metadata.get("rotate", "0")
+    rotation = first.frame.rotation if first.frame is not None else 0
     degrees = int(round(float(rotation or 0) or float(tagged if tagged.lstrip("-").isdigit() else 0))) % 360
     if degrees:
         raise UserError(
@@ -70,30 +66,27 @@ def refuse_rotation(info: VideoInfo) -> None:
 
 def layout_from_metadata(path: Path) -> tuple[bool, bool, str] | None:
     """(side_by_side, eyes_inverted, origin) from Matroska StereoMode or a frame's AVStereo3D side data."""
-    with av.open(str(path)) as container:
-        stream = container.streams.video[0]
-        mode = stream.metadata.get("stereo_mode") or stream.metadata.get("STEREO_MODE")
-        if mode in _MKV_STEREO_MODES:
-            packing, inverted = _MKV_STEREO_MODES[mode]
-            return packing == "sbs", inverted, f"stereo_mode={mode}"
-        try:
-            frame = next(container.decode(stream))
-        except (StopIteration, av.error.FFmpegError):
-            return None
-        side_data = frame.side_data.get(av.sidedata.sidedata.Type.STEREO3D)
-        if side_data is None or side_data.buffer_size < 8:
-            return None
-        raw = np.frombuffer(bytes(side_data)[:8], dtype="<i4")
-        kind, flags = int(raw[0]), int(raw[1])
-        if kind not in (_STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM):
-            return None
-        return kind == _STEREO3D_SIDE_BY_SIDE, bool(flags & _STEREO3D_FLAG_INVERT), "Stereo3D side data"
+    first = first_frame(path)
+    mode = first.metadata.get("stereo_mode") or first.metadata.get("STEREO_MODE")
+    if mode in _MKV_STEREO_MODES:
+        packing, inverted = _MKV_STEREO_MODES[mode]
+        return packing == "sbs", inverted, f"stereo_mode={mode}"
+    if first.frame is None:
+        return None
+    side_data = first.frame.side_data.get(av.sidedata.sidedata.Type.STEREO3D)
+    if side_data is None or side_data.buffer_size < 8:
+        return None
+    raw = np.frombuffer(bytes(side_data)[:8], dtype="<i4")
+    kind, flags = int(raw[0]), int(raw[1])
+    if kind not in (_STEREO3D_SIDE_BY_SIDE, _STEREO3D_TOP_BOTTOM):
+        return None
+    return kind == _STEREO3D_SIDE_BY_SIDE, bool(flags & _STEREO3D_FLAG_INVERT), "Stereo3D side data"
 
 
 def halves_scores(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) -> tuple[float, float] | None:
     """(side by side, top-bottom): median likeness of the halves of early frames; None if all are flat.
 
-    The frames are key frames at least a second apart from the first KEY_FRAME_SEARCH_S, which are decoded alone
+    The frames are key frames at least a second apart from the first KEY_FRAME_SEARCH_S, each decoded alone
     (encoders code cuts as key frames: several shots, none of the frames between them decoded); where fewer than
     MIN_KEY_FRAMES of them show a picture, one frame a second of the first seconds, every frame decoded.
     """
@@ -106,21 +99,26 @@ def halves_scores(info: VideoInfo, max_frames: int = 6, probe_width: int = 256) 
 
 
 def key_frames(info: VideoInfo) -> Generator[av.VideoFrame, None, None]:
-    """The video's key frames at least a second apart over its first KEY_FRAME_SEARCH_S, only those decoded."""
+    """The video's key frames at least a second apart over its first KEY_FRAME_SEARCH_S: the packets between them
+    are demuxed, not decoded, and each key frame is decoded on its own (the decoder drained and reset after it)."""
     with av.open(str(info.path)) as container:
         stream = container.streams.video[0]
-        stream.codec_context.skip_frame = "NONKEY"
+        decoder = stream.codec_context
         assert stream.time_base is not None  # libavformat gives every demuxed stream a time base
         start, seconds = stream.start_time or 0, float(stream.time_base)
         next_s = 0.0
         try:
-            for frame in container.decode(stream):
-                time_s = (frame.pts - start) * seconds if frame.pts is not None else next_s
+            for packet in container.demux(stream):
+                if packet.pts is None or not packet.is_keyframe:
+                    continue
+                time_s = (packet.pts - start) * seconds
                 if time_s > KEY_FRAME_SEARCH_S:
                     return
-                if frame.key_frame and time_s >= next_s:
+                if time_s >= next_s:
                     next_s = time_s + 1.0
-                    yield frame
+                    frames = decoder.decode(packet) + decoder.decode(None)
+                    decoder.flush_buffers()
+                    yield from frames
         except av.error.FFmpegError:
             return
 

@@ -27,6 +27,7 @@ import numpy as np
 from comfortkit.disparity import Disparity
 from comfortkit.display import ContentFieldOfView
 from comfortkit.errors import UserError
+from comfortkit.io.video import first_frame
 
 POLE_MASK_LATITUDE_DEG = 60.0
 """Rows further from the equator than this are masked out of the statistics."""
@@ -52,11 +53,9 @@ def spherical_field_of_view(path: Path) -> ContentFieldOfView | None:
     Cubemap, fisheye and parametric-immersive projections are refused with a UserError (mesh
     projections, ``mshp``, are not parsed by FFmpeg and come through as no projection at all).
     """
-    with av.open(str(path)) as container:
-        try:
-            frame = next(container.decode(container.streams.video[0]))
-        except (StopIteration, av.error.FFmpegError):
-            return None
+    frame = first_frame(path).frame
+    if frame is None:
+        return None
     side_data = frame.side_data.get(av.sidedata.sidedata.Type.SPHERICAL)
     if side_data is None or side_data.buffer_size < _MAPPING.size:
         return None

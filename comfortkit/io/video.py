@@ -6,6 +6,7 @@ rate stays variable); frames lost in a broken or truncated stream are numbered a
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -110,6 +111,33 @@ def probe(path: str | Path) -> VideoInfo:
     if info.frame_width < 16 or info.frame_height < 16:
         raise UserError(f"'{path}' is {info.frame_width}x{info.frame_height}: too small to hold a stereo pair.")
     return info
+
+
+@dataclass(frozen=True)
+class FirstFrame:
+    """The first video stream's metadata tags and its first decoded frame (None where none decodes): what the
+    rotation, layout-metadata and spherical checks of opening an input read."""
+
+    metadata: dict[str, str]
+    frame: av.VideoFrame | None
+
+
+def first_frame(path: str | Path) -> FirstFrame:
+    """The input's FirstFrame, decoded once per version of the file (its path, size and modification time): opening
+    an input asks for it three times, and each decode of a first 1080p frame costs about 0.1 s."""
+    status = Path(path).stat()
+    return _first_frame(str(path), status.st_size, status.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=2)
+def _first_frame(path: str, size: int, modified_ns: int) -> FirstFrame:
+    with av.open(path) as container:
+        stream = container.streams.video[0]
+        try:
+            frame = next(container.decode(stream))
+        except (StopIteration, av.error.FFmpegError):
+            frame = None
+        return FirstFrame(dict(stream.metadata), frame)
 
 
 def _shown_samples(stream: av.VideoStream) -> int:
