@@ -36,8 +36,11 @@ from comfortkit.runtime.writing import atomic_path, remove_stale_temporaries
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-MAX_LABELLED_SHOTS = 40
-"""The depth script names its shots only up to this many (beyond, the labels would overlap)."""
+DEPTH_SCRIPT_MARGINS = {"left": 0.047, "right": 0.99, "top": 0.905, "bottom": 0.2}
+"""The depth script's plot within its 12 x 4.5 in figure (fractions): room for the two-line title, the axis labels
+and the legend under the plot. Fixed, as matplotlib's constrained layout cost a third of the picture's time."""
+SHOT_LABEL_GAP_PX = 8
+"""Least room between two shot labels of the depth script; shots whose label would come closer go unnamed."""
 CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
 """Thumbnails per row and rows per contact-sheet page (96 shots a page)."""
 CONTACT_CAPTION_PX = 22
@@ -90,7 +93,8 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
     table = analysis.frames
     fps = analysis.source.info.fps
     end_s = analysis.frame_count / fps
-    figure, ax = plt.subplots(figsize=(12, 4.5), dpi=DPI, layout="constrained")
+    figure, ax = plt.subplots(figsize=(12, 4.5), dpi=DPI)
+    figure.subplots_adjust(**DEPTH_SCRIPT_MARGINS)
     cuts_s = [s.start_frame / fps for s in analysis.shots[1:]]
     draw_depth_band(ax, table.time_s, table.disp_p1_pct, table.disp_p50_pct, table.disp_p99_pct, cuts_s, end_s)
     for n, (first, last) in enumerate(analysis.missing_frames):
@@ -104,11 +108,8 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
         spans = [(s.start_s, s.end_s - s.start_s) for s in shots if s.verdict == verdict]
         if spans:
             ax.broken_barh(spans, (0.97, 0.03), transform=ax.get_xaxis_transform(), color=colour)
-    if len(shots) <= MAX_LABELLED_SHOTS:
-        top = ax.get_ylim()[1]
-        for shot in shots:
-            ax.text((shot.start_s + shot.end_s) / 2, top, f"shot {shot.shot}", ha="center", va="top", fontsize=7)
     ax.set_xlim(0, end_s)
+    name_shots(ax, shots, figure.dpi)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("disparity (%W)   + in front / − behind")
     ax.set_title(  # two lines: one ran past the figure's edges with a long file name and display
@@ -116,12 +117,30 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
         f"{analysis.limits.rule}\n(strips at the top: shot verdict, then QC verdict; ok/warn/fail)",
         fontsize=10,
     )
-    figure.legend(loc="outside lower center", fontsize=7, ncol=5, frameon=False)  # under the plot: never over a line
+    figure.legend(loc="lower center", fontsize=7, ncol=5, frameon=False)  # under the plot: never over a line
     ax.grid(alpha=0.3)
     draw_qc_strip(ax, analysis)
     save_png(figure, path)
     plt.close(figure)
     return path
+
+
+def name_shots(ax: Axes, shots: list[ShotScore], dpi: float) -> None:
+    """Each shot's number at the top of the plot, centred on it ("shot N" where every shot has room for that),
+    leaving out those that would come within SHOT_LABEL_GAP_PX of the label before (widths from the 7 pt font's
+    average character, 0.6 em)."""
+    top = ax.get_ylim()[1]
+    centres_px = ax.transData.transform([((s.start_s + s.end_s) / 2, top) for s in shots])[:, 0]
+    char_px = 0.6 * 7 * dpi / 72
+    widths_px = np.diff(ax.transData.transform([(t, top) for t in [shots[0].start_s, *(s.end_s for s in shots)]])[:, 0])
+    named = widths_px.min() >= char_px * (len(f"shot {shots[-1].shot}") + 1)
+    free_from_px = -math.inf
+    for shot, centre_px in zip(shots, centres_px):
+        label = f"shot {shot.shot}" if named else str(shot.shot)
+        half_px = char_px * len(label) / 2
+        if centre_px - half_px >= free_from_px:
+            ax.text((shot.start_s + shot.end_s) / 2, top, label, ha="center", va="top", fontsize=7)
+            free_from_px = centre_px + half_px + SHOT_LABEL_GAP_PX
 
 
 def _contact_tile(analysis: Analysis, shot: ShotScore, width: int, height: int) -> np.ndarray:

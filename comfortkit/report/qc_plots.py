@@ -44,8 +44,10 @@ def draw_qc_strip(ax: Axes, analysis: Analysis) -> None:
     """A second verdict strip under the shot verdicts of the depth script: each shot's QC verdict (none with QC off)."""
     if not analysis.qc_shots:
         return
-    for shot in analysis.shots:
-        ax.axvspan(shot.start_s, shot.end_s, ymin=0.93, ymax=0.96, color=VERDICT_COLOURS[qc_verdict(shot)])
+    for verdict, colour in VERDICT_COLOURS.items():  # one collection per verdict: fast for thousands of shots
+        spans = [(s.start_s, s.end_s - s.start_s) for s in analysis.shots if qc_verdict(s) == verdict]
+        if spans:
+            ax.broken_barh(spans, (0.93, 0.03), transform=ax.get_xaxis_transform(), color=colour)
     ax.text(0.001, 0.945, "QC", transform=ax.transAxes, fontsize=6, va="center")
 
 
