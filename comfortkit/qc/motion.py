@@ -67,8 +67,6 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         step = max(1, frame.width // width)
         size = (plane.width // step, plane.height // PROFILE_ROW_STEP)
         cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
-        if step % 2 == 0:  # OpenCV's 2 x 2 average is SIMD: halving first takes a third of the time (rounds twice)
-            cropped = cv2.resize(cropped, (size[0] * step // 2, size[1]), interpolation=cv2.INTER_AREA)
         return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)  # each step x 2 block averaged: no aliasing
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
 
