@@ -1,6 +1,5 @@
 """One decode pass over the video: every frame feeds the cut detector (shrunk) and the QC eye signals on a views
-thread, in frame order, while the main thread decodes (a long film's eye signals are measured in a process of their
-own: qc/signals_process.py); the frames ``analysis_fps`` picks are matched on a worker
+thread, in frame order, while the main thread decodes; the frames ``analysis_fps`` picks are matched on a worker
 thread, those of still stretches held (sampling.py). Each matched frame is cached (cache.py) as soon as it is
 measured."""
 
@@ -29,7 +28,6 @@ from comfortkit.io.spherical import latitude_range, latitude_scaled, poles_maske
 from comfortkit.matchers.base import Matcher
 from comfortkit.qc.frame import FrameQC, frame_qc
 from comfortkit.qc.motion import EyeSignals, eye_lumas
-from comfortkit.qc.signals_process import EyeSignalsProcess, eye_signals
 from comfortkit.runtime import interrupts
 from comfortkit.runtime.threads import mapped_ahead
 from comfortkit.version import package_version
@@ -76,7 +74,7 @@ def decode_and_match(
     pending: deque[Future] = deque()
     times_s: list[float | None] = []
     total = source.info.frame_count
-    measuring = eye_signals(source.eye_width_px, source.eye_height_px, source.info.duration_s) if settings.qc else None
+    signals = EyeSignals(source.eye_width_px, source.eye_height_px) if settings.qc else None
     still = still_frames(source, settings)
     held: list[tuple[int, float, int]] = []
 
@@ -89,7 +87,6 @@ def decode_and_match(
         return decoded, due, eye_views(source, decoded, signals, still, due)
 
     with (
-        measuring or contextlib.nullcontext() as signals,
         ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool,
         contextlib.closing(mapped_ahead(views, source.frames(log), VIEWS_AHEAD, "comfortkit-views")) as viewed,
     ):
@@ -125,7 +122,6 @@ def decode_and_match(
         for future in interrupts.as_completed(pending):
             result = future.result()
             measured[result[0].frame] = result
-        record = signals.record() if signals else None
     store_held(held, measured, cache)
     return DecodeRecord(
         frame_count=len(times_s),
@@ -134,7 +130,7 @@ def decode_and_match(
         errors=log.errors,
         missing_frames=[(first, last) for first, last in log.missing_frames],
         comfortkit=package_version(),
-        eye_signals=record,
+        eye_signals=signals.record() if signals else None,
     )
 
 
@@ -147,11 +143,7 @@ def still_frames(source: StereoSource, settings: AnalysisSettings) -> StillFrame
 
 
 def eye_views(
-    source: StereoSource,
-    decoded: DecodedFrame,
-    signals: EyeSignals | EyeSignalsProcess | None,
-    still: StillFrames | None,
-    due: bool,
+    source: StereoSource, decoded: DecodedFrame, signals: EyeSignals | None, still: StillFrames | None, due: bool
 ) -> int | None:
     """Feeds the frame's small eye views to the QC eye signals and the adaptive sampler; returns the frame whose
     measures this due frame holds (None: match it)."""
