@@ -44,6 +44,21 @@ def test_real_top_bottom_clip_is_also_detected_from_its_pixels(congo_tb):
     assert top_bottom > 0.9 > side_by_side
 
 
+def test_the_layout_is_detected_from_key_frames_decoded_alone_a_second_apart(tmp_path):
+    from comfortkit.io.layout_detection import MIN_KEY_FRAMES, halves_scores, key_frames
+
+    shots = [ShotSpec(name, 20, 10.0) for name in ("venus", "teddy", "tsukuba", "venus", "teddy")]
+    clip = generate_clip(tmp_path / "cuts.mp4", shots, eye_width_px=480, eye_height_px=270, layout="hsbs")
+    info = probe(clip.path)
+    frames = list(key_frames(info))
+    times_s = [float(frame.time) for frame in frames]
+    assert len(frames) >= MIN_KEY_FRAMES and all(frame.key_frame for frame in frames)
+    assert all(later - earlier >= 1.0 for earlier, later in zip(times_s, times_s[1:]))
+    assert len(frames) < info.frame_count / 2  # not every frame: only key frames came out of the decoder
+    side_by_side, top_bottom = halves_scores(info)
+    assert side_by_side > 0.9 > top_bottom
+
+
 def _write_mono(path: Path, frames: int = 8) -> Path:
     left = shipped_pair("teddy").left[:360, :448]
     with av.open(str(path), "w") as container:
