@@ -137,9 +137,9 @@ def _halves_of(
     """The side-by-side and top-bottom likenesses of up to ``max_frames`` of ``frames`` that are not flat."""
     scores_sbs: list[float] = []
     scores_tab: list[float] = []
+    height = max(2, probe_width * info.frame_height // info.frame_width)
     with contextlib.closing(frames):
         for frame in frames:
-            height = max(2, probe_width * info.frame_height // info.frame_width)
             gray = cv2.cvtColor(frame_to_rgb(frame, probe_width, height), cv2.COLOR_RGB2GRAY)
             if gray.std() < 2.0:
                 continue  # a black or flat frame says nothing

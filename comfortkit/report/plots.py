@@ -39,6 +39,8 @@ if TYPE_CHECKING:
 DEPTH_SCRIPT_MARGINS = {"left": 0.047, "right": 0.99, "top": 0.905, "bottom": 0.2}
 """The depth script's plot within its 12 x 4.5 in figure (fractions): room for the two-line title, the axis labels
 and the legend under the plot. Fixed, as matplotlib's constrained layout cost a third of the picture's time."""
+SHOT_LABEL_PT = 7
+"""Size of the depth script's shot labels."""
 SHOT_LABEL_GAP_PX = 8
 """Least room between two shot labels of the depth script; shots whose label would come closer go unnamed."""
 CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
@@ -127,19 +129,19 @@ def depth_script(analysis: Analysis, path: Path) -> Path:
 
 def name_shots(ax: Axes, shots: list[ShotScore], dpi: float) -> None:
     """Each shot's number at the top of the plot, centred on it ("shot N" where every shot has room for that),
-    leaving out those that would come within SHOT_LABEL_GAP_PX of the label before (widths from the 7 pt font's
-    average character, 0.6 em)."""
+    leaving out those that would come within SHOT_LABEL_GAP_PX of the label before (widths from the font's average
+    character, 0.6 em)."""
     top = ax.get_ylim()[1]
-    centres_px = ax.transData.transform([((s.start_s + s.end_s) / 2, top) for s in shots])[:, 0]
-    char_px = 0.6 * 7 * dpi / 72
-    widths_px = np.diff(ax.transData.transform([(t, top) for t in [shots[0].start_s, *(s.end_s for s in shots)]])[:, 0])
-    named = widths_px.min() >= char_px * (len(f"shot {shots[-1].shot}") + 1)
+    to_px = lambda times_s: ax.transData.transform([(t, top) for t in times_s])[:, 0]  # noqa: E731
+    starts_px, ends_px = to_px([s.start_s for s in shots]), to_px([s.end_s for s in shots])
+    char_px = 0.6 * SHOT_LABEL_PT * dpi / 72
+    named = (ends_px - starts_px).min() >= char_px * (len(f"shot {shots[-1].shot}") + 1)
     free_from_px = -math.inf
-    for shot, centre_px in zip(shots, centres_px):
+    for shot, centre_px in zip(shots, (starts_px + ends_px) / 2):
         label = f"shot {shot.shot}" if named else str(shot.shot)
         half_px = char_px * len(label) / 2
         if centre_px - half_px >= free_from_px:
-            ax.text((shot.start_s + shot.end_s) / 2, top, label, ha="center", va="top", fontsize=7)
+            ax.text((shot.start_s + shot.end_s) / 2, top, label, ha="center", va="top", fontsize=SHOT_LABEL_PT)
             free_from_px = centre_px + half_px + SHOT_LABEL_GAP_PX
 
 
