@@ -88,3 +88,28 @@ def test_a_shake_that_repeats_within_the_search_is_ambiguous():
     noise = np.random.default_rng(1).normal(0, 0.01, shake.shape)
     delay = eye_delay(shake + noise, np.roll(shake, 2, axis=0) + noise[::-1])
     assert math.isnan(delay.frames) and "ambiguous" in delay.reason
+
+
+def test_a_1080p_pictures_eye_views_are_270_rows_of_4_row_averages(tmp_path):
+    """A 1080p picture's views average 4 luma rows where a 540p one's average 2: the same view of the picture, so the
+    eye signals cost no more at 1080p than at the 540p the QC matrix measures."""
+    import cv2
+
+    from comfortkit.qc.motion import BLUR_PX, THUMBNAIL_WIDTH_PX
+
+    clip = generate_clip(
+        tmp_path / "still.mp4",
+        [ShotSpec("motorcycle", 1, SHIFT_PX)],
+        eye_width_px=1920,
+        eye_height_px=1080,
+        pairs={"motorcycle": motorcycle()},
+    )
+    source = open_stereo(clip.path, layout="hsbs")
+    decoded = next(iter(source.frames(DecodeLog())))
+    left, right = eye_lumas(source, decoded)
+    assert left.shape == right.shape == (270, THUMBNAIL_WIDTH_PX)
+    plane = decoded.frame.planes[0]
+    luma = np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
+    blocks = luma[:, : THUMBNAIL_WIDTH_PX * 6].reshape(270, 4, THUMBNAIL_WIDTH_PX, 6)  # 960 stored px a half: 6 each
+    expected = cv2.blur(np.rint(blocks.mean(axis=(1, 3))).astype(np.uint8), (BLUR_PX, BLUR_PX))
+    assert np.abs(left.astype(int) - expected).max() <= 1, "the left half's area averages, blurred"

@@ -259,8 +259,14 @@ def _analyze_title(
         plots = bar.add_task("writing report", total=len(sheet_shots(result, sheets)) + 1)
         written = write_tables(result, out_dir)
         bar.advance(plots)
-        written += write_plots(result, out_dir / "report", sheets, on_shot=lambda: bar.advance(plots))
-        written += write_html_report(result, out_dir / "report") + write_editorial(result, out_dir / "report")
+        report_dir = out_dir / "report"
+        written += write_plots(
+            result,
+            report_dir,
+            sheets,
+            on_shot=lambda: bar.advance(plots),
+            meanwhile=lambda: write_html_report(result, report_dir) + write_editorial(result, report_dir),
+        )
         written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
     warn_about_input(result)
     listing.print(_shot_table(result))

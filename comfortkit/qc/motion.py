@@ -25,9 +25,13 @@ THUMBNAIL_WIDTH_PX = 160
 BLUR_PX = 5
 """Box blur of the luma views (px of the view), against film grain."""
 PROFILE_ROW_STEP = 2
-"""The views average each 2 luma rows (and as many columns as bring them to THUMBNAIL_WIDTH_PX): area averaging, as
-nearest-pixel decimation aliases under a pan (3 stored px a frame against every 6th column flips the sampled phase
-every frame, which read in-sync eyes as a frame apart)."""
+"""The views average at least 2 luma rows each (and as many columns as bring them to THUMBNAIL_WIDTH_PX): area
+averaging, as nearest-pixel decimation aliases under a pan (3 stored px a frame against every 6th column flips the
+sampled phase every frame, which read in-sync eyes as a frame apart)."""
+VIEW_ROWS = 270
+"""Pictures taller than 2 x VIEW_ROWS average as many rows as bring the views to about VIEW_ROWS rows (1080 rows: 4
+each, 2160: 8), the views of a 540-row picture, which the QC accuracy matrix measures: the eye signals' cost then
+no longer grows with the picture's height."""
 MAX_MOTION_ROWS = 24
 """Largest shift between two profiles that ``profile_shift`` looks for, in profile rows."""
 REFINE_STEPS = 6
@@ -65,9 +69,10 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         samples = np.frombuffer(plane, np.uint8)  # type: ignore[call-overload]
         luma = samples.reshape(plane.height, plane.line_size)[:, : plane.width]
         step = max(1, frame.width // width)
-        size = (plane.width // step, plane.height // PROFILE_ROW_STEP)
-        cropped = luma[: size[1] * PROFILE_ROW_STEP, : size[0] * step]
-        return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)  # each step x 2 block averaged: no aliasing
+        rows = max(PROFILE_ROW_STEP, plane.height // VIEW_ROWS)
+        size = (plane.width // step, plane.height // rows)
+        cropped = luma[: size[1] * rows, : size[0] * step]
+        return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)  # each step x rows block averaged: no aliasing
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
 
 

@@ -7,9 +7,11 @@ the contact sheet is composed from the cached thumbnails with OpenCV, about a mi
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from collections.abc import Callable
+from concurrent.futures import Future
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -210,22 +212,32 @@ def sheet_shots(analysis: Analysis, sheets: str) -> list[ShotScore]:
 
 
 def write_plots(
-    analysis: Analysis, report_dir: Path, sheets: str = "flagged", on_shot: Callable[[], None] | None = None
+    analysis: Analysis,
+    report_dir: Path,
+    sheets: str = "flagged",
+    on_shot: Callable[[], None] | None = None,
+    meanwhile: Callable[[], list[Path]] | None = None,
 ) -> list[Path]:
-    """depth_script.png, the contact sheet(s) and the shot sheets ``sheets`` selects; ``on_shot()`` after each sheet."""
+    """depth_script.png, the contact sheet(s) and the shot sheets ``sheets`` selects; ``on_shot()`` after each sheet.
+    Many sheets are drawn by a pool of processes, started first, while this one draws the rest and writes what
+    ``meanwhile()`` writes (other report files, whose paths come back too)."""
     report_dir.mkdir(parents=True, exist_ok=True)
-    paths = [depth_script(analysis, report_dir / "depth_script.png"), *contact_sheets(analysis, report_dir)]
     jobs = [(shot, report_dir / f"shot_{shot.shot:03d}.png") for shot in sheet_shots(analysis, sheets)]
     workers = min(os.cpu_count() or 1, len(jobs) // SHEETS_PER_WORKER)
-    if workers < 2:
-        sheet = ShotSheet(analysis)
-        for shot, path in jobs:
-            paths.append(sheet.write(shot, path))
-            if on_shot:
-                on_shot()
-        sheet.close()
-    else:
-        paths += _sheets_in_pool(analysis, jobs, workers, on_shot)
+    with contextlib.ExitStack() as stack:
+        pooled = _sheets_in_pool(stack, analysis, jobs, workers) if workers >= 2 else None
+        paths = [depth_script(analysis, report_dir / "depth_script.png"), *contact_sheets(analysis, report_dir)]
+        if meanwhile:
+            paths += meanwhile()
+        if pooled is None:
+            sheet = ShotSheet(analysis)
+            for shot, path in jobs:
+                paths.append(sheet.write(shot, path))
+                if on_shot:
+                    on_shot()
+            sheet.close()
+        else:
+            paths += _finished(pooled, on_shot)
     for stale in set(report_dir.glob("shot_[0-9][0-9][0-9].png")) - set(paths):
         stale.unlink(missing_ok=True)
         remove_stale_temporaries(stale)
@@ -247,18 +259,24 @@ def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
 
 
 def _sheets_in_pool(
-    analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int, on_shot: Callable[[], None] | None
-) -> list[Path]:
-    """The shot sheets of ``jobs`` drawn by ``workers`` processes, in the order of ``jobs``; ``on_shot()`` as each
-    is written."""
-    from comfortkit.runtime.interrupts import as_completed, deferred
+    stack: contextlib.ExitStack, analysis: Analysis, jobs: list[tuple[ShotScore, Path]], workers: int
+) -> list[Future[Path]]:
+    """The shot sheets of ``jobs`` submitted to a pool of ``workers`` processes that ``stack`` closes (cancelling
+    those not begun if it is left by an exception)."""
+    from comfortkit.runtime.interrupts import deferred
     from comfortkit.runtime.pools import process_pool
 
-    with process_pool(workers, initializer=_receive_analysis, initargs=(analysis,)) as pool:
-        with deferred():
-            futures = [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
-        for future in as_completed(futures):
-            future.result()
-            if on_shot:
-                on_shot()
+    pool = stack.enter_context(process_pool(workers, initializer=_receive_analysis, initargs=(analysis,)))
+    with deferred():
+        return [pool.submit(_sheet_of_received, shot, path) for shot, path in jobs]
+
+
+def _finished(futures: list[Future[Path]], on_shot: Callable[[], None] | None) -> list[Path]:
+    """The paths of the pooled sheets, in the order of ``futures``, once all are written; ``on_shot()`` as each is."""
+    from comfortkit.runtime.interrupts import as_completed
+
+    for future in as_completed(futures):
+        future.result()
+        if on_shot:
+            on_shot()
     return [future.result() for future in futures]
