@@ -11,7 +11,9 @@ times, 90 s, 40 shots). Timed on each film:
   decode to RGB: the same, every frame converted to RGB (the baseline);
   analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
                  analysis and every report file), with its peak RSS and its CPU time (wait4);
-  rerun:         the same command again with the cache full: start-up + report alone;
+  rerun:         the same command again with the cache full: start-up + report alone, with its CPU time; the
+                 analyze command's CPU and seconds beyond the rerun's are the decode pass's (how busy the
+                 cores are while the film is decoded and measured);
   rerun, no sheets: the same with --sheets none: the report without the shot sheets;
   fixed sampling (short films): the analyze command with --sampling fixed (every due frame matched), empty
                  cache, with how many due frames the default (adaptive) held and how far its shots' p1/p99
@@ -139,7 +141,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
             *extra,
         ]
         analyze_s, rss_mib, _, cpu_s = run_command(command)
-        rerun_s, _, _, _ = run_command(command)
+        rerun_s, _, _, rerun_cpu_s = run_command(command)
         summary = json.loads((work / "out" / "summary.json").read_text())
         report_files = len(list((work / "out" / "report").glob("*.png")))
         sheets = len(list((work / "out" / "report").glob("shot_*.png")))
@@ -176,6 +178,8 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         "decode_rgb_s": round(decode_s, 2),
         "analyze_s": round(analyze_s, 2),
         "analyze_cpu_pct": round(100 * cpu_s / analyze_s),
+        "rerun_cpu_pct": round(100 * rerun_cpu_s / rerun_s),
+        "decode_pass_cpu_pct": round(100 * (cpu_s - rerun_cpu_s) / (analyze_s - rerun_s)),
         "analyze_fixed_sampling_s": None if fixed_s is None else round(fixed_s, 2),
         "held_frames": sum(r["measured_frame"] != r["frame"] for r in rows),
         "analysed_frames": len(rows),
@@ -295,7 +299,8 @@ def main() -> None:
         f"{' --quick' if args.quick else ''}`.",
         "",
         "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | decode to RGB s | analyze s | "
-        "analyze / decode to RGB | real time | CPU (of 200 %) | rerun (full cache) s | rerun, --sheets none s | "
+        "analyze / decode to RGB | real time | CPU (of 200 %): whole, decode pass, start-up + report | "
+        "rerun (full cache) s | rerun, --sheets none s | "
         "s per shot sheet | peak RSS MiB | --sampling fixed s (/ decode to RGB) | held / due frames | "
         "max shot p1/p99 change vs fixed %W (verdicts same) | load before → after |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -315,7 +320,8 @@ def main() -> None:
             f"| {r['kind']}: {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | "
             f"{r['bitrate_mbps']} | {r['decode_only_s']} ({r['decode_only_realtime_factor']}x) | "
             f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
-            f"**{r['realtime_factor']}x** | {r['analyze_cpu_pct']} % | {r['rerun_s']} | {r['rerun_no_sheets_s']} | "
+            f"**{r['realtime_factor']}x** | {r['analyze_cpu_pct']} %, {r['decode_pass_cpu_pct']} %, "
+            f"{r['rerun_cpu_pct']} % | {r['rerun_s']} | {r['rerun_no_sheets_s']} | "
             f"{r['sheet_s']} | {r['peak_rss_mib']} | {fixed} | {r['held_frames']} / {r['analysed_frames']} | "
             f"{change} | {r['load_before']} → {r['load_after']} |"
         )

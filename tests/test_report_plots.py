@@ -11,8 +11,10 @@ from comfortkit.analysis.run import analyze
 from comfortkit.analysis.settings import AnalysisSettings
 from comfortkit.groundtruth.synth import ShotSpec, generate_clip
 from comfortkit.report import plots
-from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR
-from comfortkit.report.plots import CONTACT_CAPTION_PX, VERDICT_COLOURS, contact_sheets, sheet_shots, write_plots
+from comfortkit.report.contact_sheets import CONTACT_CAPTION_PX, contact_sheets
+from comfortkit.report.depth_script import held_steps
+from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR, VERDICT_COLOURS
+from comfortkit.report.plots import sheet_shots, write_plots
 from comfortkit.report.shot_sheet import ShotSheet
 
 
@@ -64,7 +66,8 @@ def test_flagged_sheets_are_the_warn_and_fail_shots(analysis, tmp_path):
     ]
 
 
-def test_sheets_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_path, monkeypatch):
+def test_pictures_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_path, monkeypatch):
+    """The pool draws the depth script and the sheets; every picture's bytes are those of one drawn in-process."""
     here = write_plots(analysis, tmp_path / "here", "all")
     monkeypatch.setattr(plots, "SHEETS_PER_WORKER", 1)  # 3 sheets: a pool of 2 workers (forkserver)
     monkeypatch.setattr(plots.os, "cpu_count", lambda: 2)
@@ -73,6 +76,28 @@ def test_sheets_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_path
     assert [p.name for p in pooled] == [p.name for p in here] and len(ticks) == 3
     for a, b in zip(here, pooled):
         assert a.read_bytes() == b.read_bytes(), f"{a.name} differs when drawn by a worker"
+
+
+def test_a_process_whose_pictures_the_pool_draws_never_imports_matplotlib(analysis, tmp_path):
+    """matplotlib costs about a second to import: the pool's processes have it (preloaded in the forkserver while
+    the film is analysed), so the command's own process, which composes the contact sheets, need not."""
+    import pickle
+    import subprocess
+    import sys
+
+    (tmp_path / "analysis.pickle").write_bytes(pickle.dumps(analysis))
+    script = f"""
+import os, pickle, sys
+from pathlib import Path
+from comfortkit.report import plots
+plots.SHEETS_PER_WORKER, os.cpu_count = 1, lambda: 2
+analysis = pickle.loads(Path({str(tmp_path / "analysis.pickle")!r}).read_bytes())
+written = plots.write_plots(analysis, Path({str(tmp_path / "report")!r}), "all")
+print(len(written), "matplotlib" in sys.modules)
+"""
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["5", "False"], "depth script, contact sheet, 3 sheets; matplotlib not loaded"
 
 
 def _colour_share(image_rgb: np.ndarray, hex_colour: str) -> float:
@@ -97,7 +122,7 @@ def test_a_reused_sheet_figure_draws_a_shot_as_a_fresh_one_does(analysis, tmp_pa
 def test_depth_bands_hold_each_value_to_the_next_analysed_frame_but_never_across_a_cut():
     """Analysed at 0.2, 0.7, 1.2 s (shot 1, to the cut at 1.5 s) and 3.1, 3.6 s (shot 4 from 3.0 s); shots 2 and 3
     (1.5-2.0 s, 2.0-3.0 s) have no analysed frame: nothing is drawn there."""
-    x, (value,) = plots.held_steps([0.2, 0.7, 1.2, 3.1, 3.6], [[1.0, 2.0, 3.0, 4.0, 5.0]], [1.5, 2.0, 3.0], 4.0)
+    x, (value,) = held_steps([0.2, 0.7, 1.2, 3.1, 3.6], [[1.0, 2.0, 3.0, 4.0, 5.0]], [1.5, 2.0, 3.0], 4.0)
 
     def shown_at(time_s):
         inside = [i for i in range(0, len(x) - 1) if x[i] <= time_s < x[i + 1] and x[i] < x[i + 1]]

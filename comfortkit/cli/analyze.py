@@ -242,12 +242,12 @@ def _analyze_title(
     listing its shots."""
     from comfortkit.report.editor_files import write_editorial
     from comfortkit.report.html import write_html_report
-    from comfortkit.report.plots import sheet_shots, write_plots  # matplotlib: once every setting has been checked
+    from comfortkit.report.plots import POOL_PRELOAD, sheet_shots, write_plots
     from comfortkit.report.tables import write_summary, write_tables
     from comfortkit.runtime.pools import warm_forkserver
 
     if sheets != "none" and source is not None and source.info.duration_s >= SHEET_POOL_LIKELY_S:
-        warm_forkserver(["comfortkit.report.shot_sheet"])  # the sheet workers' imports, while the film is analysed
+        warm_forkserver(POOL_PRELOAD)  # the pool's imports (matplotlib), while the film is analysed
     with progress_bar() as bar:
         result = analyze_with_progress(input, settings, bar, source, decode_pass)
         source = result.source

@@ -1,4 +1,5 @@
-"""What the report's matplotlib pictures share: colours, the budget lines, PNG writing.
+"""What the report's pictures share: colours, the budget lines, PNG writing (matplotlib imported only by the
+modules that draw with it, each choosing the Agg backend).
 
 Colours: red = in front of the screen (d > 0), blue = behind (d < 0), as in depth scripts.
 """
@@ -9,13 +10,10 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
 import numpy as np
 
-matplotlib.use("Agg")
-
-from comfortkit.analysis.result import Analysis  # noqa: E402
-from comfortkit.runtime.writing import atomic_path  # noqa: E402
+from comfortkit.analysis.result import Analysis
+from comfortkit.runtime.writing import atomic_path
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -76,7 +74,7 @@ def save_png(figure: Figure, path: Path) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     canvas = figure.canvas
-    assert isinstance(canvas, FigureCanvasAgg)  # pyplot's figures, on the Agg backend chosen above
+    assert isinstance(canvas, FigureCanvasAgg)  # pyplot's figures, on the Agg backend their modules choose
     canvas.draw()
     data = png_bytes(cv2.cvtColor(np.asarray(canvas.buffer_rgba()), cv2.COLOR_RGBA2BGR))
     with atomic_path(path) as temporary:

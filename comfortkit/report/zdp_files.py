@@ -17,8 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from comfortkit.comfort import BudgetLimits  # noqa: E402
+from comfortkit.report.depth_script import draw_depth_band  # noqa: E402
 from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR  # noqa: E402
-from comfortkit.report.plots import draw_depth_band  # noqa: E402
 from comfortkit.report.tables import csv_text  # noqa: E402
 from comfortkit.repositioning.corrections import COLUMNS as CORRECTION_COLUMNS  # noqa: E402
 from comfortkit.repositioning.corrections import correction_row  # noqa: E402
