@@ -29,9 +29,9 @@ PROFILE_ROW_STEP = 2
 averaging, as nearest-pixel decimation aliases under a pan (3 stored px a frame against every 6th column flips the
 sampled phase every frame, which read in-sync eyes as a frame apart)."""
 VIEW_ROWS = 270
-"""Pictures taller than 2 x VIEW_ROWS average as many rows as bring the views to about VIEW_ROWS rows (1080 rows: 4
-each, 2160: 8), the views of a 540-row picture, which the QC accuracy matrix measures: the eye signals' cost then
-no longer grows with the picture's height."""
+"""Each view row averages max(PROFILE_ROW_STEP, height // VIEW_ROWS) luma rows: 2 up to 809 rows (a 540-row
+picture, as the QC accuracy matrix measures, gives 270 view rows), 4 at 1080, 8 at 2160. From 540 rows up the views
+are then 270-404 rows high, and the eye signals' cost stops growing with the picture's height."""
 MAX_MOTION_ROWS = 24
 """Largest shift between two profiles that ``profile_shift`` looks for, in profile rows."""
 REFINE_STEPS = 6
