@@ -2,8 +2,8 @@
 (report/contact_sheets.py) and the shot sheets (report/shot_sheet.py) of the shots ``--sheets`` picks.
 
 Many shot sheets are drawn by a pool of processes, which also draws the depth script, while this process composes
-the contact sheets and writes other report files; this module imports no matplotlib, so a process whose pictures
-the pool draws never loads it.
+the contact sheets and writes other report files. This module imports no matplotlib: with a pool, the pictures cost
+the calling process no pyplot import (about a second; the pool's processes have it preloaded in the forkserver).
 """
 
 from __future__ import annotations
