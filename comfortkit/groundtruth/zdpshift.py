@@ -326,10 +326,7 @@ def markdown(report: BenchReport) -> str:
 
 def plot_epe(report: BenchReport, path: str | Path) -> None:
     """EPE vs Δ, one panel per pair, one line per matcher, log scale (the paper's Figure 3)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from comfortkit.report.agg import plt
 
     pairs = report.pairs()
     fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs), 3.4), squeeze=False, sharey=True)

@@ -7,16 +7,13 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
+import numpy.typing as npt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import numpy.typing as npt  # noqa: E402
-
-from comfortkit.analysis.result import Analysis  # noqa: E402
-from comfortkit.comfort.scoring import ShotScore  # noqa: E402
-from comfortkit.report.figures import (  # noqa: E402
+from comfortkit.analysis.result import Analysis
+from comfortkit.comfort.scoring import ShotScore
+from comfortkit.report.agg import plt
+from comfortkit.report.figures import (
     BEHIND_COLOUR,
     DPI,
     FRONT_COLOUR,
@@ -24,7 +21,7 @@ from comfortkit.report.figures import (  # noqa: E402
     budget_lines,
     save_png,
 )
-from comfortkit.report.qc_plots import draw_qc_strip  # noqa: E402
+from comfortkit.report.qc_plots import draw_qc_strip
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -1,5 +1,5 @@
 """What the report's pictures share: colours, the budget lines, PNG writing (matplotlib imported only by the
-modules that draw with it, each choosing the Agg backend).
+modules that draw with it, through report/agg.py).
 
 Colours: red = in front of the screen (d > 0), blue = behind (d < 0), as in depth scripts.
 """
@@ -74,7 +74,7 @@ def save_png(figure: Figure, path: Path) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     canvas = figure.canvas
-    assert isinstance(canvas, FigureCanvasAgg)  # pyplot's figures, on the Agg backend their modules choose
+    assert isinstance(canvas, FigureCanvasAgg)  # pyplot's figures, on the Agg backend (report/agg.py)
     canvas.draw()
     data = png_bytes(cv2.cvtColor(np.asarray(canvas.buffer_rgba()), cv2.COLOR_RGBA2BGR))
     with atomic_path(path) as temporary:

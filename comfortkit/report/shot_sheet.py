@@ -16,17 +16,15 @@ from typing import TYPE_CHECKING, Any
 
 import cv2
 import matplotlib
+import numpy as np
+from matplotlib.colors import Normalize
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import Normalize  # noqa: E402
-
-from comfortkit.analysis.frame_table import FrameTable  # noqa: E402
-from comfortkit.analysis.result import Analysis  # noqa: E402
-from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, bar_shares_pct  # noqa: E402
-from comfortkit.comfort.scoring import ShotScore  # noqa: E402
-from comfortkit.report.figures import (  # noqa: E402
+from comfortkit.analysis.frame_table import FrameTable
+from comfortkit.analysis.result import Analysis
+from comfortkit.comfort.histograms import BAR_EDGES_PCT, BAR_MARGIN_PCT, bar_shares_pct
+from comfortkit.comfort.scoring import ShotScore
+from comfortkit.report.agg import plt
+from comfortkit.report.figures import (
     BEHIND_COLOUR,
     DPI,
     FRONT_COLOUR,
@@ -34,8 +32,8 @@ from comfortkit.report.figures import (  # noqa: E402
     budget_lines,
     png_bytes,
 )
-from comfortkit.report.qc_plots import QCPanel  # noqa: E402
-from comfortkit.report.sheet_ink import (  # noqa: E402
+from comfortkit.report.qc_plots import QCPanel
+from comfortkit.report.sheet_ink import (
     PixelBox,
     Text,
     draw_artists,
@@ -48,7 +46,7 @@ from comfortkit.report.sheet_ink import (  # noqa: E402
     x_ticks,
     y_ticks,
 )
-from comfortkit.runtime.writing import atomic_path  # noqa: E402
+from comfortkit.runtime.writing import atomic_path
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist

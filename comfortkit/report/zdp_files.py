@@ -10,20 +10,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from comfortkit.comfort import BudgetLimits  # noqa: E402
-from comfortkit.report.depth_script import draw_depth_band  # noqa: E402
-from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR  # noqa: E402
-from comfortkit.report.tables import csv_text  # noqa: E402
-from comfortkit.repositioning.corrections import COLUMNS as CORRECTION_COLUMNS  # noqa: E402
-from comfortkit.repositioning.corrections import correction_row  # noqa: E402
-from comfortkit.repositioning.zdp import Trajectory  # noqa: E402
-from comfortkit.runtime.writing import atomic_path, write_text_atomic  # noqa: E402
+from comfortkit.comfort import BudgetLimits
+from comfortkit.report.agg import plt
+from comfortkit.report.depth_script import draw_depth_band
+from comfortkit.report.figures import BEHIND_COLOUR, FRONT_COLOUR
+from comfortkit.report.tables import csv_text
+from comfortkit.repositioning.corrections import COLUMNS as CORRECTION_COLUMNS
+from comfortkit.repositioning.corrections import correction_row
+from comfortkit.repositioning.zdp import Trajectory
+from comfortkit.runtime.writing import atomic_path, write_text_atomic
 
 ZDP_COLUMNS = [
     "frame",
