@@ -58,14 +58,12 @@ def write_plots(
     workers = min(os.cpu_count() or 1, len(jobs) // SHEETS_PER_WORKER)
     with contextlib.ExitStack() as stack:
         pooled = _in_pool(stack, analysis, depth_path, jobs, workers) if workers >= 2 else None
-        if pooled is None:
-            from comfortkit.report.depth_script import depth_script
-
-            depth_script(analysis, depth_path)
         paths = [depth_path, *contact_sheets(analysis, report_dir), *(meanwhile() if meanwhile else [])]
         if pooled is None:
+            from comfortkit.report.depth_script import depth_script
             from comfortkit.report.shot_sheet import ShotSheet
 
+            depth_script(analysis, depth_path)
             sheet = ShotSheet(analysis)
             for shot, path in jobs:
                 paths.append(sheet.write(shot, path))
