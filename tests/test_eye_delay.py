@@ -113,3 +113,20 @@ def test_a_1080p_pictures_eye_views_are_270_rows_of_4_row_averages(tmp_path):
     blocks = luma[:, : THUMBNAIL_WIDTH_PX * 6].reshape(270, 4, THUMBNAIL_WIDTH_PX, 6)  # 960 stored px a half: 6 each
     expected = cv2.blur(np.rint(blocks.mean(axis=(1, 3))).astype(np.uint8), (BLUR_PX, BLUR_PX))
     assert np.abs(left.astype(int) - expected).max() <= 1, "the left half's area averages, blurred"
+
+
+@pytest.mark.parametrize("rows, columns", [(2, 3), (4, 6), (8, 12), (3, 5), (2, 2), (1, 7)])
+def test_block_means_are_the_values_of_an_area_resize(rows, columns):
+    """The views' block means, summed with whole-array adds, are OpenCV's area resize by the same factors to the
+    last level, on noise and on smooth ramps (where ties in the rounding are common), partial blocks at the edges
+    left out."""
+    import cv2
+
+    from comfortkit.qc.motion import block_means
+
+    rng = np.random.default_rng(rows * 100 + columns)
+    height, width = 90 * rows + rows - 1, 60 * columns + columns - 1
+    ramp = (np.add.outer(np.arange(height), 3 * np.arange(width)) % 256).astype(np.uint8)
+    for plane in (rng.integers(0, 256, (height, width), dtype=np.uint8), ramp):
+        expected = cv2.resize(plane[: 90 * rows, : 60 * columns], (60, 90), interpolation=cv2.INTER_AREA)
+        np.testing.assert_array_equal(block_means(plane, rows, columns), expected)

@@ -70,10 +70,26 @@ def _luma(frame: av.VideoFrame, width: int) -> np.ndarray:
         luma = samples.reshape(plane.height, plane.line_size)[:, : plane.width]
         step = max(1, frame.width // width)
         rows = max(PROFILE_ROW_STEP, plane.height // VIEW_ROWS)
-        size = (plane.width // step, plane.height // rows)
-        cropped = luma[: size[1] * rows, : size[0] * step]
-        return cv2.resize(cropped, size, interpolation=cv2.INTER_AREA)  # each step x rows block averaged: no aliasing
+        return block_means(luma, rows, step)  # each rows x step block averaged: no aliasing
     return cv2.cvtColor(frame_thumbnail_bgr(frame, width), cv2.COLOR_BGR2GRAY)
+
+
+def block_means(plane: np.ndarray, rows: int, columns: int) -> np.ndarray:
+    """The mean of each ``rows`` x ``columns`` block of an 8-bit plane (the partial blocks at its bottom and right
+    edges left out), rounded to 8 bits: the values of ``cv2.resize`` with INTER_AREA by these whole factors, which
+    rounds sum x float32(1 / area) to the nearest, ties to even (2 x 2 blocks excepted: it rounds ties up there and
+    is fast there). Summed with whole-array adds, about a third less time than that resize for the 4 x 6 blocks of
+    a 1080p half-SBS picture."""
+    height, width = plane.shape[0] // rows, plane.shape[1] // columns
+    if (rows, columns) == (2, 2) or rows * columns * 255 > np.iinfo(np.uint16).max:
+        return cv2.resize(plane[: height * rows, : width * columns], (width, height), interpolation=cv2.INTER_AREA)
+    row_sums = plane[0 : height * rows : rows].astype(np.uint16)
+    for row in range(1, rows):
+        row_sums += plane[row : height * rows : rows]
+    sums = row_sums[:, 0 : width * columns : columns].copy()
+    for column in range(1, columns):
+        sums += row_sums[:, column : width * columns : columns]
+    return np.rint(sums.astype(np.float32) * (np.float32(1) / np.float32(rows * columns))).astype(np.uint8)
 
 
 class EyeSignals:
