@@ -58,3 +58,19 @@ def test_an_error_is_raised_at_its_item_and_the_items_behind_it_are_not_run():
             got.append(value)
     assert got == [0, 1]
     assert max(run) <= 4, "items submitted behind the failure were cancelled, not run"
+
+
+def test_opencv_threads_limits_opencv_inside_the_block_and_restores_it_after_even_on_an_error():
+    import cv2
+
+    from comfortkit.runtime.threads import opencv_threads
+
+    before = cv2.getNumThreads()
+    with pytest.raises(RuntimeError, match="inside"):
+        with opencv_threads(1):
+            assert cv2.getNumThreads() == 1
+            raise RuntimeError("inside")
+    assert cv2.getNumThreads() == before
+    with opencv_threads(before + 8):  # never more than OpenCV was allowed
+        assert cv2.getNumThreads() == before
+    assert cv2.getNumThreads() == before

@@ -18,6 +18,7 @@ from comfortkit.analysis.cache import AnalysisCache
 from comfortkit.analysis.decode_record import DecodeRecord
 from comfortkit.analysis.result import PREVIEW_WIDTH_PX
 from comfortkit.analysis.sampling import StillFrames, store_held
+from comfortkit.analysis.segment_plan import CORES_PER_PASS
 from comfortkit.analysis.settings import AnalysisSettings, analysed_frame
 from comfortkit.analysis.shots import CUT_DETECTOR_WIDTH_PX, CutDetector
 from comfortkit.comfort.frame_stats import FrameStats, frame_stats
@@ -29,7 +30,7 @@ from comfortkit.matchers.base import Matcher
 from comfortkit.qc.frame import FrameQC, frame_qc
 from comfortkit.qc.motion import EyeSignals, eye_lumas
 from comfortkit.runtime import interrupts
-from comfortkit.runtime.threads import mapped_ahead
+from comfortkit.runtime.threads import mapped_ahead, opencv_threads, usable_cores
 from comfortkit.version import package_version
 
 MAX_FRAMES_IN_FLIGHT = 3
@@ -38,6 +39,10 @@ VIEWS_AHEAD = 4
 """Decoded frames the views thread (cut detector, eye signals, sampler) may lag behind the decoder, so decoding,
 the views and matching overlap; the views' Python work still shares the interpreter lock with the matcher's
 (docs/benchmarks.md, Film speed)."""
+OPENCV_THREADS = max(1, usable_cores() - CORES_PER_PASS)
+"""OpenCV's threads during the pass: only the cores beyond those its own threads keep busy. On 2 cores every OpenCV
+call runs on its calling thread: the views' calls on their small pictures take about half the CPU time that way
+(no pool of threads to wake and to spin waiting), and the matcher's one frame at a time keeps up on its thread."""
 
 Measured = dict[int, tuple[FrameStats, FrameQC | None]]
 """Frame index -> its statistics and (with QC on) its QC measures."""
@@ -87,6 +92,7 @@ def decode_and_match(
         return decoded, due, eye_views(source, decoded, signals, still, due)
 
     with (
+        opencv_threads(OPENCV_THREADS),
         ThreadPoolExecutor(max_workers=1, thread_name_prefix="comfortkit-match") as pool,
         contextlib.closing(mapped_ahead(views, source.frames(log), VIEWS_AHEAD, "comfortkit-views")) as viewed,
     ):

@@ -9,7 +9,6 @@ raise SinglePass, saying why.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -21,6 +20,7 @@ from comfortkit.io.mvhevc import MvhevcSource
 from comfortkit.io.photos import PhotoSource
 from comfortkit.io.source import StereoSource
 from comfortkit.io.video import ON_GRID_TOLERANCE, coded_after, holds_promised
+from comfortkit.runtime.threads import usable_cores
 
 SEGMENT_DURATION_S = 60.0
 """Planned length of a segment: long enough that the seek and the extra frame cost little, short
@@ -117,8 +117,7 @@ on 2 cores a second worker process only adds its own costs)."""
 
 def default_workers() -> int:
     """``--workers`` when not given: one process per CORES_PER_PASS cores this process may use (1 on 2 cores)."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    return max(1, cores // CORES_PER_PASS)
+    return max(1, usable_cores() // CORES_PER_PASS)
 
 
 def segment_count(source: StereoSource, workers: int) -> int:

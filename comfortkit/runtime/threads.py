@@ -1,10 +1,12 @@
 """Work overlapped on one worker thread, results in order: the main thread decodes and encodes while the worker
-converts and shifts (render/rerender.py)."""
+converts and shifts (render/rerender.py); OpenCV's own worker threads limited for a stretch of work."""
 
 from __future__ import annotations
 
+import contextlib
+import os
 from collections import deque
-from collections.abc import Callable, Generator, Iterable
+from collections.abc import Callable, Generator, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import TypeVar
 
@@ -40,3 +42,23 @@ def mapped_ahead(
 def _result(future: Future[Result]) -> Result:
     with deferred():
         return future.result()
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system has one)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def opencv_threads(count: int) -> Iterator[None]:
+    """OpenCV's functions split over at most ``count`` threads (1: each runs on its calling thread) inside the
+    block, as before after it; never more than OpenCV was allowed already (OPENCV_FOR_THREADS_NUM, an earlier
+    setNumThreads)."""
+    import cv2
+
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(max(1, min(count, before)))
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
