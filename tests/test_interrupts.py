@@ -180,9 +180,11 @@ def test_sigterm_outranks_ctrl_c(handler):
 
 @pytest.fixture
 def comfort(monkeypatch):
-    """``cli.main()`` running one command of the test's as its app; its exit status. The signal handlers and the
+    """``cli.main()`` running one command of the test's as its app, as in a fresh process (SIGINT at Python's
+    default handler, whatever an earlier test in this process left); its exit status. The signal handlers and the
     unraisable hook it installs are put back after the test."""
     previous = {signum: signal.getsignal(signum) for signum in STOPS}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)
     monkeypatch.setattr(cli, "quiet_libraries", lambda: None)
     monkeypatch.setattr(sys, "argv", ["comfort"])
