@@ -14,6 +14,8 @@ import sys
 from importlib.util import find_spec
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[1] / "comfortkit"
 
 LAYERS = (
@@ -159,6 +161,7 @@ with multiprocessing.get_context("fork").Pool(4, maxtasksperchild=1) as pool:  #
 """
 
 
+@pytest.mark.slow  # a fresh process for each of the package's modules: about 15 s of the default run's 4 minutes
 def test_every_module_imports_alone_in_a_fresh_interpreter():
     modules = [m for m in MODULES if not _needs_missing_library(m) and m != "comfortkit.__main__"]
     result = subprocess.run(
