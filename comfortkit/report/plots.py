@@ -78,27 +78,27 @@ def write_plots(
     return paths
 
 
-_POOL_ANALYSIS: tuple[Analysis, ShotSheet] | None = None
-"""A pool process's analysis and its sheet figure, made at its start for the analysis it received."""
+_POOL_SHEET: ShotSheet | None = None
+"""A pool process's sheet figure (with the analysis it is of), made at its start for the analysis it received."""
 
 
 def _receive_analysis(analysis: Analysis) -> None:
     from comfortkit.report.shot_sheet import ShotSheet
 
-    global _POOL_ANALYSIS
-    _POOL_ANALYSIS = analysis, ShotSheet(analysis)
+    global _POOL_SHEET
+    _POOL_SHEET = ShotSheet(analysis)
 
 
 def _depth_script_of_received(path: Path) -> Path:
     from comfortkit.report.depth_script import depth_script
 
-    assert _POOL_ANALYSIS is not None  # made by _receive_analysis, the pool's initializer
-    return depth_script(_POOL_ANALYSIS[0], path)
+    assert _POOL_SHEET is not None  # made by _receive_analysis, the pool's initializer
+    return depth_script(_POOL_SHEET.analysis, path)
 
 
 def _sheet_of_received(shot: ShotScore, path: Path) -> Path:
-    assert _POOL_ANALYSIS is not None
-    return _POOL_ANALYSIS[1].write(shot, path)
+    assert _POOL_SHEET is not None
+    return _POOL_SHEET.write(shot, path)
 
 
 def _in_pool(
