@@ -9,7 +9,6 @@ the calling process no pyplot import (about a second; the pool's processes have 
 from __future__ import annotations
 
 import contextlib
-import os
 from collections.abc import Callable
 from concurrent.futures import Future
 from pathlib import Path
@@ -19,6 +18,7 @@ from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import ShotScore
 from comfortkit.report import SHEETS
 from comfortkit.report.contact_sheets import contact_sheets
+from comfortkit.runtime.threads import usable_cores
 from comfortkit.runtime.writing import remove_stale_temporaries
 
 if TYPE_CHECKING:
@@ -55,7 +55,7 @@ def write_plots(
     report_dir.mkdir(parents=True, exist_ok=True)
     depth_path = report_dir / "depth_script.png"
     jobs = [(shot, report_dir / f"shot_{shot.shot:03d}.png") for shot in sheet_shots(analysis, sheets)]
-    workers = min(os.cpu_count() or 1, len(jobs) // SHEETS_PER_WORKER)
+    workers = min(usable_cores(), len(jobs) // SHEETS_PER_WORKER)
     with contextlib.ExitStack() as stack:
         pooled = _in_pool(stack, analysis, depth_path, jobs, workers) if workers >= 2 else None
         paths = [depth_path, *contact_sheets(analysis, report_dir), *(meanwhile() if meanwhile else [])]
