@@ -70,7 +70,7 @@ def test_pictures_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_pa
     """The pool draws the depth script and the sheets; every picture's bytes are those of one drawn in-process."""
     here = write_plots(analysis, tmp_path / "here", "all")
     monkeypatch.setattr(plots, "SHEETS_PER_WORKER", 1)  # 3 sheets: a pool of 2 workers (forkserver)
-    monkeypatch.setattr(plots.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(plots, "usable_cores", lambda: 2)
     ticks = []
     pooled = write_plots(analysis, tmp_path / "pool", "all", on_shot=lambda: ticks.append(1))
     assert [p.name for p in pooled] == [p.name for p in here] and len(ticks) == 3
@@ -87,10 +87,10 @@ def test_a_process_whose_pictures_the_pool_draws_never_imports_matplotlib(analys
 
     (tmp_path / "analysis.pickle").write_bytes(pickle.dumps(analysis))
     script = f"""
-import os, pickle, sys
+import pickle, sys
 from pathlib import Path
 from comfortkit.report import plots
-plots.SHEETS_PER_WORKER, os.cpu_count = 1, lambda: 2
+plots.SHEETS_PER_WORKER, plots.usable_cores = 1, lambda: 2
 analysis = pickle.loads(Path({str(tmp_path / "analysis.pickle")!r}).read_bytes())
 written = plots.write_plots(analysis, Path({str(tmp_path / "report")!r}), "all")
 print(len(written), "matplotlib" in sys.modules)
