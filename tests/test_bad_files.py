@@ -75,6 +75,7 @@ def truncated(tmp_path_factory, congo_tb):
     return path
 
 
+@pytest.mark.slow  # analyses and repositions the truncated clip
 def test_a_truncated_file_reports_its_missing_tail(truncated, tmp_path, cache_dir):
     out = tmp_path / "o"
     result = comfort("analyze", truncated, "-o", out, "--width", "480", "--analysis-fps", "1", cache=cache_dir)
@@ -96,7 +97,8 @@ def test_a_truncated_file_reports_its_missing_tail(truncated, tmp_path, cache_di
     assert len(rows(plan / "zdp.csv")) == 135
 
 
-@pytest.mark.parametrize("fmt,suffix", [("mp4", "mp4"), pytest.param("matroska", "mkv", marks=pytest.mark.slow)])
+@pytest.mark.slow  # a whole analysis and re-render per container
+@pytest.mark.parametrize("fmt,suffix", [("mp4", "mp4"), ("matroska", "mkv")])
 def test_variable_frame_rate_keeps_its_frames_and_timestamps(clip, tmp_path, cache_dir, fmt, suffix):
     film = tmp_path / f"vfr.{suffix}"
     times = vfr_copy(clip.path, film, fmt)
@@ -177,6 +179,7 @@ def cues(path: Path) -> list[tuple[int, bytes]]:
         return [(p.pts, bytes(p)) for p in container.demux(container.streams.subtitles[0]) if p.dts is not None]
 
 
+@pytest.mark.slow  # a whole re-render
 def test_matroska_with_srt_and_pcm_is_repositioned_into_matroska(subtitled_mkv, tmp_path, cache_dir):
     out = tmp_path / "o"
     result = comfort("reposition", subtitled_mkv, "-o", out, *FAST, "--preset", "ultrafast", cache=cache_dir)

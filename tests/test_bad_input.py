@@ -228,6 +228,7 @@ def test_a_full_disk_while_analysing_is_one_sentence(small_disk, tiny_clip, tmp_
     assert not [p for p in files_under(small_disk) if ".part" in p.name]  # nothing half-written
 
 
+@pytest.mark.slow  # a reposition on a small disk
 def test_a_full_disk_while_repositioning_is_one_sentence(small_disk, tiny_clip, tmp_path):
     fill(small_disk, leave_kib=64)  # the trajectory and its report fit, the videos do not
     result = comfort(

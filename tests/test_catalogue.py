@@ -83,6 +83,7 @@ def test_a_title_finished_with_other_settings_or_an_older_cut_list_is_analysed_a
     assert [s["start_frame"] for s in json.loads((out / "beta" / "summary.json").read_text())["shots"]] == [0, 5]
 
 
+@pytest.mark.slow  # several whole analyses
 def test_several_inputs_with_one_name_get_folders_apart(films, tmp_path, cache_dir):
     twin = tmp_path / "again"
     twin.mkdir()

@@ -213,6 +213,7 @@ def test_markers_edl_has_one_marker_per_flagged_shot(edited):
         )
 
 
+@pytest.mark.slow  # a whole reposition
 def test_reposition_writes_the_zdp_for_a_compositor(edited, tmp_path):
     clip, edl, _ = edited
     out = tmp_path / "repo"

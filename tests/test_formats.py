@@ -351,6 +351,7 @@ def test_main10_input_is_matched_on_full_range_8_bit_views(tmp_path, venus_photo
     assert shot["disp_p50_pct"] == pytest.approx(truth_p50_pct * left.shape[1] / source.eye_width_px, abs=0.3)
 
 
+@pytest.mark.slow  # a whole reposition of the photos
 def test_reposition_writes_shifted_photos_in_their_format_and_an_anaglyph(tmp_path, cache_dir):
     pair = shipped_pair("venus")  # d = 3..19.75 px: all in front, far past Sky's 1 %W
     left, right = pair.left, pair.right

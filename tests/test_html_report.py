@@ -140,6 +140,7 @@ def test_table_sorts_filters_and_the_chart_answers(analysed, browser):
     assert image.std() > 20 and len(colours) > 100, "the screenshot is blank"
 
 
+@pytest.mark.slow  # a whole reposition, then Chromium
 @needs_chromium
 def test_reposition_page_shows_the_shift_and_before_after(analysed, browser, tmp_path):
     clip, cuts, _ = analysed

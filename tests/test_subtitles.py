@@ -172,6 +172,7 @@ def test_depth_that_exists_is_checked_for_conflicts_budget_and_jumps(clip, tmp_p
     assert [r["verdict"] for r in rows] == ["fail", "warn"] and float(rows[1]["disparity_pct"]) == 2.5
 
 
+@pytest.mark.slow  # a burn-in render, then a whole analysis
 def test_burned_in_text_shows_the_cues_disparity_when_analysed_again(clip, tmp_path: Path) -> None:
     from comfortkit.analysis.settings import AnalysisSettings, create_matcher
     from comfortkit.disparity import SearchRange

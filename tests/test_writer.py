@@ -72,6 +72,7 @@ def main10_clip(sbs_clip, tmp_path_factory) -> Path:
     return main10_copy(sbs_clip.path, tmp_path_factory.mktemp("main10") / "hdr_sbs.mkv")
 
 
+@pytest.mark.slow  # a whole 10-bit re-render
 def test_main10_input_repositions_to_10_bits_with_its_colour_tags(main10_clip, tmp_path, cache_dir):
     clip = main10_clip
     luma_in, tags_in, _ = luma_and_tags(clip)
@@ -110,11 +111,12 @@ def test_an_encoder_without_10_bits_is_refused_for_main10_input_before_decoding(
     assert not out.exists()
 
 
+@pytest.mark.slow  # a whole re-render per container
 @pytest.mark.parametrize(
     "container, out_layout, origin",
     [
-        pytest.param("mkv", "sbs", "stereo_mode=left_right", marks=pytest.mark.slow),
-        pytest.param("mp4", "sbs", "Stereo3D side data", marks=pytest.mark.slow),
+        ("mkv", "sbs", "stereo_mode=left_right"),
+        ("mp4", "sbs", "Stereo3D side data"),
         ("mp4", "tab", "Stereo3D side data"),
     ],
 )
@@ -211,6 +213,7 @@ def test_vr_input_keeps_its_spherical_metadata_in_its_own_packing(congo_tb, tmp_
     assert "SPHERICAL" not in spherical_side_data(flat / "congo.sbs.mp4")
 
 
+@pytest.mark.slow  # a whole re-render of the spatial video
 def test_spatial_video_is_written_full_side_by_side_and_tagged(tmp_path, cache_dir):
     clip = shared_data("video", "mvhevc_spatial_160x120.mp4")  # two 160x120 HEVC layers
     out = tmp_path / "moved"
