@@ -300,6 +300,7 @@ def test_rotated_video_is_refused(clip, tmp_path, cache_dir):
     )
 
 
+@pytest.mark.slow  # a whole analysis of the mislabelled copy
 def test_a_stereo_mode_that_contradicts_the_pictures_is_said(clip, tmp_path, cache_dir):
     mislabelled = tmp_path / "mislabelled.mkv"
     subprocess.run(

@@ -243,6 +243,7 @@ def test_unknown_budget_and_matcher(two_shot_clip, tmp_path, cache_dir):
     )
 
 
+@pytest.mark.slow  # a whole analysis
 def test_odd_eye_width_is_analysed(tmp_path, cache_dir):
     clip = generate_clip(
         tmp_path / "odd.mp4", [ShotSpec("venus", 6, 10.0)], eye_width_px=321, eye_height_px=182, layout="sbs"

@@ -87,6 +87,7 @@ def test_a_worker_killed_mid_segment_is_replaced_and_the_outputs_are_the_same(cl
     assert outcome == {"result": single_pass}
 
 
+@pytest.mark.slow  # a cluster whose workers fail every try
 def test_a_segment_out_of_tries_is_one_sentence(clip, tmp_path):
     with (
         dask.config.set({"distributed.scheduler.allowed-failures": 0}),

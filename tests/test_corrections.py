@@ -103,6 +103,7 @@ def corrected(tmp_path_factory):
     return clip, shots, frames, analyze(out / "rig.sbs.mp4", settings)
 
 
+@pytest.mark.slow  # the corrected clip: a whole analysis, reposition and re-analysis
 def test_the_plan_lists_each_correction_per_shot(corrected):
     _, shots, _, _ = corrected
     geometry, colour, swapped, delay = (shots[SHOT_OF[name] - 1] for name in SHOTS)
@@ -116,6 +117,7 @@ def test_the_plan_lists_each_correction_per_shot(corrected):
     assert float(delay["correct_vertical_px"]) == 0 and "vertical not corrected" in delay["correction_notes"]
 
 
+@pytest.mark.slow  # the corrected clip
 def test_reanalysis_shows_the_errors_corrected(corrected):
     _, _, _, after = corrected
     qc = {name: after.qc_shots[SHOT_OF[name] - 1] for name in SHOTS}
@@ -126,6 +128,7 @@ def test_reanalysis_shows_the_errors_corrected(corrected):
     assert qc["delay"].eye_delay_frames == pytest.approx(0.0, abs=0.25), qc["delay"]
 
 
+@pytest.mark.slow  # the corrected clip
 def test_the_depth_lands_where_the_plan_put_it(corrected):
     clip, shots, frames, after = corrected
     limits = load_recipe("qc-fix").limits

@@ -78,6 +78,7 @@ def test_pictures_drawn_by_the_worker_pool_are_those_drawn_here(analysis, tmp_pa
         assert a.read_bytes() == b.read_bytes(), f"{a.name} differs when drawn by a worker"
 
 
+@pytest.mark.slow  # a report drawn in a fresh interpreter
 def test_a_process_whose_pictures_the_pool_draws_never_imports_matplotlib(analysis, tmp_path):
     """matplotlib costs about a second to import: the pool's processes have it (preloaded in the forkserver while
     the film is analysed), so the command's own process, which composes the contact sheets, need not."""

@@ -203,6 +203,7 @@ def generated_frames(generated) -> int:
     return len(generated.truth)
 
 
+@pytest.mark.slow  # a command run for each bad input
 def test_bad_subtitle_input_is_one_sentence_and_writes_nothing(clip, tmp_path: Path) -> None:
     folder, generated, _, _ = clip
     cases = {
