@@ -15,13 +15,15 @@ times, 90 s, 40 shots). Timed on each film:
                  analyze command's CPU and seconds beyond the rerun's are the decode pass's (how busy the
                  cores are while the film is decoded and measured);
   rerun, no sheets: the same with --sheets none: the report without the shot sheets;
+  report alone:  in a fresh interpreter, the analysis read from the full cache, then every output file written as
+                 the command writes them (report/outputs.py), timed: the report's share of the command;
   fixed sampling (short films): the analyze command with --sampling fixed (every due frame matched), empty
                  cache, with how many due frames the default (adaptive) held and how far its shots' p1/p99
                  moved against this run's.
 Report seconds per shot = (rerun long - rerun short) / (shots long - shots short); the same without
 sheets; and each shot sheet's cost = (rerun - rerun without sheets) / sheets drawn.
 Targets: analyze <= 1.6x decode-to-RGB on the clean film and <= 1.25x on the grainy one; shot sheets <= 40 ms each;
-peak RSS of the long film within 10 % of the short one's.
+the report alone <= 10 % of the clean long film's command; peak RSS of the long film within 10 % of the short one's.
 
     python benchmarks/film_speed.py --widths 960,640,480
 
@@ -104,6 +106,33 @@ def repeated(source: Path, times: int) -> Path:
     return path
 
 
+REPORT_ALONE = """
+import sys, time
+from pathlib import Path
+from comfortkit.analysis.run import analyze
+from comfortkit.analysis.settings import AnalysisSettings
+from comfortkit.report.outputs import write_outputs
+from comfortkit.report.plots import POOL_PRELOAD
+from comfortkit.runtime.pools import process_pool, warm_forkserver
+warm_forkserver(POOL_PRELOAD)
+analysis = analyze(sys.argv[1], AnalysisSettings(cache_root=Path(sys.argv[2])))
+with process_pool(1) as pool:
+    pool.submit(int).result()  # the forkserver has its imports done, as the command's has by the end of a long film
+start = time.perf_counter()
+write_outputs(analysis, Path(sys.argv[3]))
+print(time.perf_counter() - start)
+"""
+"""In a fresh interpreter: the film's analysis from a full cache (default settings, as the command's), the shot
+sheets' forkserver warmed as the command warms it while a film is analysed, then the seconds that writing every
+output file takes, as `comfort analyze` writes them."""
+
+
+def report_seconds(film: Path, cache: Path, out: Path) -> float:
+    """Seconds the whole report of ``film`` takes to write (tables, report folder, summary), its analysis cached."""
+    _, _, output, _ = run_command([sys.executable, "-c", REPORT_ALONE, str(film), str(cache), str(out)])
+    return float(output.split()[-1])
+
+
 def run_command(arguments: list[str]) -> tuple[float, float, str, float]:
     """Wall seconds, peak RSS (MiB), stdout and CPU seconds (user + system, its child processes included) of one
     command."""
@@ -146,6 +175,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         report_files = len(list((work / "out" / "report").glob("*.png")))
         sheets = len(list((work / "out" / "report").glob("shot_*.png")))
         no_sheets_s, _, _, _ = run_command([*command, "--sheets", "none"])  # removes the sheets: counted before
+        report_s = report_seconds(film, work / "cache", work / "report_alone")
         fixed_s, fixed_summary = None, None
         if fixed_sampling:
             fixed = [*command[:5], "--cache-dir", str(work / "cache_fixed"), "-o", str(work / "fixed"), *extra]
@@ -190,6 +220,8 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         "rerun_s": round(rerun_s, 2),
         "rerun_no_sheets_s": round(no_sheets_s, 2),
         "sheet_s": round((rerun_s - no_sheets_s) / sheets, 3) if sheets else None,
+        "report_s": round(report_s, 2),
+        "report_share": round(report_s / analyze_s, 3),
         "decode_only_realtime_factor": round(frames / FPS / decode_only_s, 2),
         "analyze_over_decode_rgb": round(analyze_s / decode_s, 2),
         "realtime_factor": round(frames / FPS / analyze_s, 2),
@@ -301,9 +333,10 @@ def main() -> None:
         "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | decode to RGB s | analyze s | "
         "analyze / decode to RGB | real time | CPU (of 200 %): whole, decode pass, start-up + report | "
         "rerun (full cache) s | rerun, --sheets none s | "
-        "s per shot sheet | peak RSS MiB | --sampling fixed s (/ decode to RGB) | held / due frames | "
+        "s per shot sheet | report alone s (of analyze) | peak RSS MiB | --sampling fixed s (/ decode to RGB) | "
+        "held / due frames | "
         "max shot p1/p99 change vs fixed %W (verdicts same) | load before → after |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         fixed = (
@@ -322,7 +355,8 @@ def main() -> None:
             f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
             f"**{r['realtime_factor']}x** | {r['analyze_cpu_pct']} %, {r['decode_pass_cpu_pct']} %, "
             f"{r['rerun_cpu_pct']} % | {r['rerun_s']} | {r['rerun_no_sheets_s']} | "
-            f"{r['sheet_s']} | {r['peak_rss_mib']} | {fixed} | {r['held_frames']} / {r['analysed_frames']} | "
+            f"{r['sheet_s']} | {r['report_s']} ({100 * r['report_share']:.1f} %) | {r['peak_rss_mib']} | {fixed} | "
+            f"{r['held_frames']} / {r['analysed_frames']} | "
             f"{change} | {r['load_before']} → {r['load_after']} |"
         )
     lines.append("")
@@ -333,7 +367,11 @@ def main() -> None:
             f"shot sheets are **{100 * g['report_share_long']:.0f} %** of the long film's command; peak RSS long / "
             f"short **{g['rss_long_over_short']}** (target <= 1.10)"
         )
-    lines += ["- targets: analyze / decode to RGB <= 1.6 (clean) and <= 1.25 (grainy); shot sheets <= 40 ms each", ""]
+    lines += [
+        "- targets: analyze / decode to RGB <= 1.6 (clean) and <= 1.25 (grainy); shot sheets <= 40 ms each; the report "
+        "alone <= 10 % of the clean long film's command",
+        "",
+    ]
     (args.out / f"{name}.md").write_text("\n".join(lines))
     print("\n".join(lines))
 

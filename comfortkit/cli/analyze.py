@@ -240,10 +240,8 @@ def _analyze_title(
 ) -> Analysis:
     """Analyse one title and write its outputs to ``out_dir`` (summary.json last; shot sheets per ``sheets``),
     listing its shots."""
-    from comfortkit.report.editor_files import write_editorial
-    from comfortkit.report.html import write_html_report
-    from comfortkit.report.plots import POOL_PRELOAD, sheet_shots, write_plots
-    from comfortkit.report.tables import write_summary, write_tables
+    from comfortkit.report.outputs import output_steps, write_outputs
+    from comfortkit.report.plots import POOL_PRELOAD
     from comfortkit.runtime.pools import warm_forkserver
 
     if sheets != "none" and source is not None and source.info.duration_s >= SHEET_POOL_LIKELY_S:
@@ -256,18 +254,8 @@ def _analyze_title(
             f"layout {source.layout.name} ({source.layout_reason}), "
             f"eye {source.eye_width_px}x{source.eye_height_px} px"
         )
-        plots = bar.add_task("writing report", total=len(sheet_shots(result, sheets)) + 1)
-        written = write_tables(result, out_dir)
-        bar.advance(plots)
-        report_dir = out_dir / "report"
-        written += write_plots(
-            result,
-            report_dir,
-            sheets,
-            on_shot=lambda: bar.advance(plots),
-            meanwhile=lambda: write_html_report(result, report_dir) + write_editorial(result, report_dir),
-        )
-        written.append(write_summary(result, out_dir))  # last: its presence marks a finished run
+        task = bar.add_task("writing report", total=output_steps(result, sheets))
+        written = write_outputs(result, out_dir, sheets, on_step=lambda: bar.advance(task))
     warn_about_input(result)
     listing.print(_shot_table(result))
     for shot in result.shots:
