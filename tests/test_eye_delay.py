@@ -90,9 +90,9 @@ def test_a_shake_that_repeats_within_the_search_is_ambiguous():
     assert math.isnan(delay.frames) and "ambiguous" in delay.reason
 
 
-def test_a_1080p_pictures_eye_views_are_270_rows_of_4_row_averages(tmp_path):
-    """A 1080p picture's views average 4 luma rows where a 540p one's average 2: the same view of the picture, so the
-    eye signals cost no more at 1080p than at the 540p the QC matrix measures."""
+def test_a_1080p_pictures_eye_views_are_180_rows_of_6_row_averages(tmp_path):
+    """A 1080p picture's views average 6 luma rows where a 360p one's average 2: the same view of the picture as at the
+    360p the QC matrix measures, and the eye signals cost no more at 1080p."""
     import cv2
 
     from comfortkit.qc.motion import BLUR_PX, THUMBNAIL_WIDTH_PX
@@ -107,10 +107,10 @@ def test_a_1080p_pictures_eye_views_are_270_rows_of_4_row_averages(tmp_path):
     source = open_stereo(clip.path, layout="hsbs")
     decoded = next(iter(source.frames(DecodeLog())))
     left, right = eye_lumas(source, decoded)
-    assert left.shape == right.shape == (270, THUMBNAIL_WIDTH_PX)
+    assert left.shape == right.shape == (180, THUMBNAIL_WIDTH_PX)
     plane = decoded.frame.planes[0]
     luma = np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, : plane.width]
-    blocks = luma[:, : THUMBNAIL_WIDTH_PX * 6].reshape(270, 4, THUMBNAIL_WIDTH_PX, 6)  # 960 stored px a half: 6 each
+    blocks = luma[:, : THUMBNAIL_WIDTH_PX * 6].reshape(180, 6, THUMBNAIL_WIDTH_PX, 6)  # 960 stored px a half: 6 each
     expected = cv2.blur(np.rint(blocks.mean(axis=(1, 3))).astype(np.uint8), (BLUR_PX, BLUR_PX))
     assert np.abs(left.astype(int) - expected).max() <= 1, "the left half's area averages, blurred"
 
@@ -130,3 +130,32 @@ def test_block_means_are_the_values_of_an_area_resize(rows, columns):
     for plane in (rng.integers(0, 256, (height, width), dtype=np.uint8), ramp):
         expected = cv2.resize(plane[: 90 * rows, : 60 * columns], (60, 90), interpolation=cv2.INTER_AREA)
         np.testing.assert_array_equal(block_means(plane, rows, columns), expected)
+
+
+def test_motion_started_from_the_previous_pair_is_the_fresh_estimate_and_a_keyframe_starts_afresh():
+    """Each frame pair's Lucas-Kanade starts from the previous pair's motion (a steady camera: one or two steps) and
+    settles where a start from phase correlation does, also across a jolt of speed; from a keyframe, where a segment
+    starts decoding, it starts afresh, so segments measure what one pass does."""
+    import cv2
+
+    grey = cv2.cvtColor(motorcycle().left, cv2.COLOR_RGB2GRAY)
+    picture = cv2.resize(grey, (480, 330), interpolation=cv2.INTER_AREA).astype(np.float32)
+    speeds = [(0.4, 0.2)] * 8 + [(4.0, -1.5)] * 8  # px per frame of the views
+    positions = np.cumsum([(0.0, 0.0), *speeds], axis=0)
+    views = []
+    for x, y in positions:  # the picture moved right by x and down by y, seen through a 160 x 180 window
+        moved = cv2.warpAffine(picture, np.float32([[1, 0, x], [0, 1, y]]), picture.shape[::-1], cv2.INTER_LINEAR)
+        view = np.clip(np.rint(moved[60:240, 100:260]), 0, 255).astype(np.uint8)
+        views.append(cv2.blur(view, (5, 5)))
+
+    def motion(keyframes: set[int]) -> np.ndarray:
+        signals = EyeSignals(160, 180)  # eye px are view px here
+        for index, view in enumerate(views):
+            signals.feed(index, view, view, keyframe=index in keyframes)
+        return np.array([signals.values["dx_left_px"], signals.values["dy_left_px"]]).T[1:]
+
+    fresh, warm, from_keyframe = motion(set(range(len(views)))), motion(set()), motion({10})
+    np.testing.assert_allclose(warm, fresh, atol=0.005)
+    np.testing.assert_allclose(fresh, speeds, atol=0.05)
+    assert (from_keyframe[10] == fresh[10]).all(), "the pair from keyframe 10 to 11 starts afresh"
+    assert (from_keyframe[9] == warm[9]).all() and (from_keyframe[11:] != fresh[11:]).any()

@@ -25,13 +25,15 @@ from comfortkit.errors import UserError
 from comfortkit.qc.frame import FrameQC
 from comfortkit.runtime.writing import atomic_path, write_text_atomic
 
-CACHE_FORMAT = 8
+CACHE_FORMAT = 9
 """3: frames carry the between-the-eyes QC measures (qc/frame.py), the decode record the eye signals;
 4: the QC measures carry the per-channel colour fit (qc/colour.py) that ``correct.colour`` applies;
 5: histograms are kept trimmed to their occupied bins (comfort/histograms.py);
 6: frames carry ``measured_frame``, the frame matched for them (sampling.py: held frames);
 7: the eye signals carry each eye's 2-D motion from anti-aliased views (qc/motion.py);
-8: pictures taller than 540 rows give the eye signals and the sampler views of about 270 rows (qc/motion.py)."""
+8: pictures taller than 540 rows give the eye signals and the sampler views of about 270 rows (qc/motion.py);
+9: pictures of 540 rows and more give views of about 180 rows, and each frame pair's motion starts from the
+previous pair's (qc/motion.py)."""
 
 
 def default_cache_root() -> Path:

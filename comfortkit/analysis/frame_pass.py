@@ -157,14 +157,14 @@ def eye_views(
         return None
     lumas = eye_lumas(source, decoded)
     if signals is not None:
-        signals.feed(decoded.index, *lumas)
+        signals.feed(decoded.index, *lumas, keyframe=decoded.frame.key_frame)
     return None if still is None else still.feed(decoded.index, *lumas, keyframe=decoded.frame.key_frame, due=due)
 
 
 def cut_view(source: StereoSource, decoded: DecodedFrame) -> np.ndarray:
     """The left eye's stored view, small and BGR, for the cut detector."""
-    small = frame_thumbnail_bgr(decoded.frame, CUT_DETECTOR_WIDTH_PX * source.layout.columns)
-    return small if decoded.right_frame is not None else source.layout.split(small)[0]
+    first = None if decoded.right_frame is not None else (lambda small: source.layout.split(small)[0])
+    return frame_thumbnail_bgr(decoded.frame, CUT_DETECTOR_WIDTH_PX * source.layout.columns, first)
 
 
 def match_frame(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import av
 import cv2
 import numpy as np
@@ -35,20 +37,25 @@ def rgb48_to_rgb24(rgb: np.ndarray) -> np.ndarray:
     return ((rgb.astype(np.uint32) * 255 + 32767) // 65535).astype(np.uint8)
 
 
-def frame_thumbnail_bgr(frame: av.VideoFrame, max_width: int) -> np.ndarray:
-    """A small BGR picture of a whole coded frame, about ``max_width`` px wide, for cut detection.
+def frame_thumbnail_bgr(
+    frame: av.VideoFrame, max_width: int, part: Callable[[np.ndarray], np.ndarray] | None = None
+) -> np.ndarray:
+    """A small BGR picture of a whole coded frame, about ``max_width`` px wide, for cut detection; with ``part``
+    (e.g. the first view of a packed frame), that part of it, cut from the small planes before they are converted.
 
     8-bit 4:2:0 frames are subsampled plane by plane (no scaler: a fraction of a millisecond at
     1080p); other formats go through swscale.
     """
+    part = part or (lambda picture: picture)
     if frame.format.name in ("yuv420p", "yuvj420p"):
         step = max(1, round(frame.width / max_width / 2))  # chroma step; luma takes twice it
         luma = _plane(frame, 0)[:: 2 * step, :: 2 * step]
         u, v = _plane(frame, 1)[::step, ::step], _plane(frame, 2)[::step, ::step]
         h, w = min(luma.shape[0], u.shape[0]), min(luma.shape[1], u.shape[1])
-        return cv2.cvtColor(np.dstack([luma[:h, :w], u[:h, :w], v[:h, :w]]), cv2.COLOR_YUV2BGR)
+        return cv2.cvtColor(np.dstack([part(p[:h, :w]) for p in (luma, u, v)]), cv2.COLOR_YUV2BGR)
     height = max(2, round(frame.height * max_width / frame.width))
-    return cv2.cvtColor(frame_to_rgb(frame, max_width, height, interpolation="FAST_BILINEAR"), cv2.COLOR_RGB2BGR)
+    rgb = frame_to_rgb(frame, max_width, height, interpolation="FAST_BILINEAR")
+    return cv2.cvtColor(np.ascontiguousarray(part(rgb)), cv2.COLOR_RGB2BGR)
 
 
 def _plane(frame: av.VideoFrame, index: int) -> np.ndarray:

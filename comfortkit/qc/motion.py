@@ -1,8 +1,8 @@
 """Per-frame signals of each eye from small luma views of every decoded frame (not just the analysed ones).
 
 For each frame: the motion of each eye's picture since the previous frame (a global translation, px
-at the eye size N x H: phase correlation for the coarse shift, then Lucas-Kanade refinement to a
-few hundredths of a pixel; the two eyes of one camera move alike whatever the depth), how much each
+at the eye size N x H: Lucas-Kanade to a few hundredths of a pixel, from the previous frame pair's motion
+or from phase correlation; the two eyes of one camera move alike whatever the depth), how much each
 eye changed (mean |difference| in 8-bit levels), how much the eyes differ, and each eye's brightest
 level. ``not_3d.py`` and ``eye_delay.py`` read them per shot.
 """
@@ -28,16 +28,20 @@ PROFILE_ROW_STEP = 2
 """The views average at least 2 luma rows each (and as many columns as bring them to THUMBNAIL_WIDTH_PX): area
 averaging, as nearest-pixel decimation aliases under a pan (3 stored px a frame against every 6th column flips the
 sampled phase every frame, which read in-sync eyes as a frame apart)."""
-VIEW_ROWS = 270
-"""Each view row averages max(PROFILE_ROW_STEP, height // VIEW_ROWS) luma rows: 2 up to 809 rows (a 540-row
-picture, as the QC accuracy matrix measures, gives 270 view rows), 4 at 1080, 8 at 2160. From 540 rows up the views
-are then 270-404 rows high, and the eye signals' cost stops growing with the picture's height."""
+VIEW_ROWS = 180
+"""Each view row averages max(PROFILE_ROW_STEP, height // VIEW_ROWS) luma rows: 2 up to 539 rows (a 360-row
+picture, as the QC accuracy matrix measures, gives 180 view rows), 3 at 540, 6 at 1080, 12 at 2160. From 360 rows up
+the views are then 180-269 rows high: the size the QC matrix validates, and the eye signals' cost stops growing with
+the picture's height."""
 MAX_MOTION_ROWS = 24
 """Largest shift between two profiles that ``profile_shift`` looks for, in profile rows."""
 REFINE_STEPS = 6
 """Most Lucas-Kanade steps of a frame's translation; it stops sooner once a step is below REFINE_DONE_PX."""
 REFINE_DONE_PX = 0.01
 """px of the views."""
+WARM_FIRST_STEP_PX = 0.5
+"""px of the views: a refinement started from the previous frame pair's motion whose first step is larger than this
+(the camera changed speed) starts again from phase correlation."""
 SIGNALS = (
     "dx_left_px",
     "dx_right_px",
@@ -99,24 +103,35 @@ class EyeSignals:
         self.eye_width_px, self.eye_height_px = eye_width_px, eye_height_px
         self.frames: list[int] = []
         self.values: dict[str, list[float]] = {name: [] for name in SIGNALS}
-        self._previous: tuple[int, np.ndarray, np.ndarray, MotionTemplate, MotionTemplate] | None = None
+        self._previous: tuple[int, bool, np.ndarray, np.ndarray, MotionTemplate, MotionTemplate] | None = None
+        self._motion: tuple[int, tuple[tuple[float, float], ...]] | None = None
 
-    def feed(self, index: int, left_s: np.ndarray, right_s: np.ndarray) -> None:
-        """Frame ``index``'s blurred 8-bit eye views (eye_lumas): 8-bit, as are the levels compared."""
+    def feed(self, index: int, left_s: np.ndarray, right_s: np.ndarray, keyframe: bool = False) -> None:
+        """Frame ``index``'s blurred 8-bit eye views (eye_lumas): 8-bit, as are the levels compared. ``keyframe``: a
+        coded keyframe, where segments (analysis/segments.py) start decoding: the motion from it to the next frame is
+        estimated without the motion before it, as a segment starting there must."""
         templates = MotionTemplate(left_s), MotionTemplate(right_s)
         to_w, to_h = self.eye_width_px / left_s.shape[1], self.eye_height_px / left_s.shape[0]
         nan = float("nan")
         row = dict.fromkeys(SIGNALS, nan)
+        motions: list[tuple[float, float]] = []
         if self._previous is not None and self._previous[0] == index - 1:
-            _, prev_left, prev_right, *previous = self._previous
-            for side, before, after in zip(("left", "right"), previous, templates):
-                dx, dy = before.motion_to(after)
+            _, after_keyframe, prev_left, prev_right, *previous = self._previous
+            starts = (
+                self._motion[1]
+                if self._motion is not None and self._motion[0] == index - 1 and not after_keyframe
+                else (None, None)
+            )
+            for side, before, after, start in zip(("left", "right"), previous, templates, starts, strict=True):
+                dx, dy = before.motion_to(after, start)
+                motions.append((dx, dy))
                 row[f"dx_{side}_px"], row[f"dy_{side}_px"] = dx * to_w, dy * to_h
             row["change_left"] = mean_difference(left_s, prev_left)
             row["change_right"] = mean_difference(right_s, prev_right)
         row["eye_difference"] = mean_difference(left_s, right_s)
         row["peak_left"], row["peak_right"] = float(left_s.max()), float(right_s.max())
-        self._previous = (index, left_s, right_s, *templates)
+        self._previous = (index, keyframe, left_s, right_s, *templates)
+        self._motion = (index, tuple(motions)) if motions and all(map(math.isfinite, sum(motions, ()))) else None
         self.frames.append(index)
         for name in SIGNALS:
             self.values[name].append(row[name])
@@ -145,31 +160,49 @@ class MotionTemplate:
             cv2.Sobel(self.view, cv2.CV_32F, dx, 1 - dx, ksize=3, scale=1 / 8, borderType=cv2.BORDER_REFLECT_101)
             for dx in (1, 0)
         )
-        self.half = cv2.pyrDown(self.view)
         self._hessians: dict[int, tuple[float, float, float]] = {}
 
-    def motion_to(self, later: MotionTemplate) -> tuple[float, float]:
+    @functools.cached_property
+    def half(self) -> np.ndarray:
+        """The half-size view phase correlation compares (only where a refinement has no warm start)."""
+        return cv2.pyrDown(self.view)
+
+    def motion_to(self, later: MotionTemplate, start: tuple[float, float] | None = None) -> tuple[float, float]:
         """(dx, dy): how far the picture moved right and down from this view to ``later``'s (px of the views).
 
-        Phase correlation of the half-size views (Hann-windowed, so content entering at the edges weighs
-        little) gives the shift to about a pixel; inverse-compositional Lucas-Kanade for a translation
-        (Baker & Matthews 2004) on the full views refines it, over the interior both views still cover.
-        Each pair of frames on its own (no start from the previous frame's motion), so that segments
-        decoded apart measure what one pass does. NaN where the picture has no texture in some direction.
+        Inverse-compositional Lucas-Kanade for a translation (Baker & Matthews 2004) on the full views, over the
+        interior both views still cover, refines a first guess: ``start``, the previous frame pair's motion (a
+        camera keeps its speed from one frame to the next), or phase correlation of the half-size views
+        (Hann-windowed, so content entering at the edges weighs little), good to about a pixel, where there is no
+        ``start``, where its first step is over WARM_FIRST_STEP_PX or where it does not settle. NaN where the
+        picture has no texture in some direction.
         """
+        if start is not None:
+            warm = self._refined(later, *start, max_first_step_px=WARM_FIRST_STEP_PX)
+            if warm is not None:
+                return warm
         (hx, hy), _ = cv2.phaseCorrelate(self.half, later.half, _hann(self.half.shape))
-        px, py = 2.0 * hx, 2.0 * hy
-        nan = float("nan")
+        cold = self._refined(later, 2.0 * hx, 2.0 * hy)
+        return cold if cold is not None else (float("nan"), float("nan"))
+
+    def _refined(
+        self, later: MotionTemplate, px: float, py: float, max_first_step_px: float = math.inf
+    ) -> tuple[float, float] | None:
+        """Lucas-Kanade from (px, py) (motion_to), NaN where the views lack texture; with ``max_first_step_px``
+        (a warm start), None instead of NaN, and where the first step exceeds it or the steps do not settle below
+        REFINE_DONE_PX within REFINE_STEPS."""
+        warm = math.isfinite(max_first_step_px)
+        failed = None if warm else (float("nan"), float("nan"))
         height, width = self.view.shape
-        for _ in range(REFINE_STEPS):
+        for step in range(REFINE_STEPS):
             margin = 2 + int(math.ceil(max(abs(px), abs(py))))
             if 2 * margin + 8 > min(height, width):
-                return nan, nan
+                return failed
             inner = (slice(margin, height - margin), slice(margin, width - margin))
             a, b, c = self._hessian(margin, inner)
             determinant = a * c - b * b
             if not determinant > 1e-6 * a * c:
-                return nan, nan
+                return failed
             warped = cv2.warpAffine(
                 later.view,
                 np.array([[1, 0, px], [0, 1, py]], dtype=np.float32),
@@ -181,10 +214,12 @@ class MotionTemplate:
             ex = cv2.sumElems(cv2.multiply(self.gx[inner], error))[0]
             ey = cv2.sumElems(cv2.multiply(self.gy[inner], error))[0]
             step_x, step_y = (c * ex - b * ey) / determinant, (a * ey - b * ex) / determinant
+            if step == 0 and max(abs(step_x), abs(step_y)) > max_first_step_px:
+                return None
             px, py = px - step_x, py - step_y
             if abs(step_x) < REFINE_DONE_PX and abs(step_y) < REFINE_DONE_PX:
-                break
-        return float(px), float(py)
+                return float(px), float(py)
+        return None if warm else (float(px), float(py))
 
     def _hessian(self, margin: int, inner: tuple[slice, slice]) -> tuple[float, float, float]:
         """(sum gx², sum gx gy, sum gy²) over the interior ``margin`` px in from each edge."""
