@@ -7,7 +7,6 @@ runs (killed with SIGKILL, say) are removed by the next write of the same target
 from __future__ import annotations
 
 import contextlib
-import glob
 import os
 import tempfile
 from collections.abc import Iterable, Iterator
@@ -51,11 +50,19 @@ def remove_stale_temporaries(target: str | Path) -> list[Path]:
     Only names of our own pattern, ``.<stem>.<pid>-*.part<suffix>`` with a dead pid, are touched.
     """
     target = Path(target)
-    pattern = f".{glob.escape(target.stem)}.*.part{glob.escape(target.suffix)}"
-    removed = []
-    for candidate in target.parent.glob(pattern):
-        pid = candidate.name[len(target.stem) + 2 :].split("-", 1)[0]
+    prefix, suffix = f".{target.stem}.", f".part{target.suffix}"
+    names: list[str] = []
+    with contextlib.suppress(FileNotFoundError), os.scandir(target.parent) as entries:  # one listing, no pattern
+        names = [
+            e.name
+            for e in entries
+            if len(e.name) >= len(prefix) + len(suffix) and e.name.startswith(prefix) and e.name.endswith(suffix)
+        ]
+    removed: list[Path] = []
+    for name in names:
+        pid = name[len(prefix) :].split("-", 1)[0]
         if pid.isdigit() and not _running(int(pid)):
+            candidate = target.parent / name
             candidate.unlink(missing_ok=True)
             removed.append(candidate)
     return removed
