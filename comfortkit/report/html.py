@@ -7,6 +7,7 @@ file://, one SVG path per series so it stays fast for thousands of shots.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from importlib import resources
@@ -23,7 +24,9 @@ from comfortkit.comfort.scoring import VERDICTS
 from comfortkit.report.tables import frame_columns, shot_records
 from comfortkit.runtime.writing import atomic_path, write_text_atomic
 
-if TYPE_CHECKING:  # scipy's solver is imported only where a plan is made
+if TYPE_CHECKING:  # scipy's solver is imported only where a plan is made; matplotlib only where colours are drawn
+    from matplotlib.colors import Colormap
+
     from comfortkit.repositioning.zdp import Trajectory
 
 JPEG_QUALITY = 82
@@ -69,15 +72,21 @@ def _disparity_overlay(thumbnail_rgb: np.ndarray, disparity_pct: np.ndarray) -> 
     """The left view with its signed disparity over it (RdBu_r: red in front, blue behind), and the colour scale
     (±%W).
     """
-    from matplotlib import colormaps
-
     finite = np.abs(disparity_pct[np.isfinite(disparity_pct)])
     limit = max(0.5, float(np.percentile(finite, 99))) if finite.size else 1.0  # robust colour range
-    colours = colormaps["RdBu_r"](np.clip(np.nan_to_num(disparity_pct) / limit * 0.5 + 0.5, 0, 1))[..., :3] * 255
+    colours = _disparity_colours()(np.clip(np.nan_to_num(disparity_pct) / limit * 0.5 + 0.5, 0, 1))[..., :3] * 255
     valid = np.isfinite(disparity_pct)[..., None]
     grey = np.repeat(cv2.cvtColor(thumbnail_rgb, cv2.COLOR_RGB2GRAY)[..., None], 3, axis=2).astype(np.float64)
     blended = np.where(valid, OVERLAY_ALPHA * colours + (1 - OVERLAY_ALPHA) * grey, grey)
     return np.clip(blended, 0, 255).astype(np.uint8), limit
+
+
+@functools.cache
+def _disparity_colours() -> Colormap:
+    """RdBu_r, made once: matplotlib's registry hands out a fresh copy, whose colour table is built anew, each time."""
+    from matplotlib import colormaps
+
+    return colormaps["RdBu_r"]
 
 
 def _write_jpeg(path: Path, rgb: np.ndarray) -> None:
