@@ -131,7 +131,8 @@ class EyeSignals:
         row["eye_difference"] = mean_difference(left_s, right_s)
         row["peak_left"], row["peak_right"] = float(left_s.max()), float(right_s.max())
         self._previous = (index, keyframe, left_s, right_s, *templates)
-        self._motion = (index, tuple(motions)) if motions and all(map(math.isfinite, sum(motions, ()))) else None
+        finite = motions and all(math.isfinite(v) for motion in motions for v in motion)
+        self._motion = (index, tuple(motions)) if finite else None
         self.frames.append(index)
         for name in SIGNALS:
             self.values[name].append(row[name])
@@ -188,21 +189,20 @@ class MotionTemplate:
     def _refined(
         self, later: MotionTemplate, px: float, py: float, max_first_step_px: float = math.inf
     ) -> tuple[float, float] | None:
-        """Lucas-Kanade from (px, py) (motion_to), NaN where the views lack texture; with ``max_first_step_px``
-        (a warm start), None instead of NaN, and where the first step exceeds it or the steps do not settle below
+        """Lucas-Kanade from (px, py) (motion_to); None where the views lack texture in some direction and, with
+        ``max_first_step_px`` (a warm start), where the first step exceeds it or the steps do not settle below
         REFINE_DONE_PX within REFINE_STEPS."""
         warm = math.isfinite(max_first_step_px)
-        failed = None if warm else (float("nan"), float("nan"))
         height, width = self.view.shape
         for step in range(REFINE_STEPS):
             margin = 2 + int(math.ceil(max(abs(px), abs(py))))
             if 2 * margin + 8 > min(height, width):
-                return failed
+                return None
             inner = (slice(margin, height - margin), slice(margin, width - margin))
             a, b, c = self._hessian(margin, inner)
             determinant = a * c - b * b
             if not determinant > 1e-6 * a * c:
-                return failed
+                return None
             warped = cv2.warpAffine(
                 later.view,
                 np.array([[1, 0, px], [0, 1, py]], dtype=np.float32),
