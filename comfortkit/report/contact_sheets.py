@@ -10,7 +10,8 @@ import numpy as np
 
 from comfortkit.analysis.result import Analysis
 from comfortkit.comfort.scoring import ShotScore
-from comfortkit.report.figures import VERDICT_COLOURS, png_bytes
+from comfortkit.report.figures import VERDICT_COLOURS
+from comfortkit.report.png import png_bytes
 from comfortkit.runtime.writing import atomic_path
 
 CONTACT_COLUMNS, CONTACT_ROWS = 8, 12
@@ -49,7 +50,6 @@ def contact_sheets(
 ) -> list[Path]:
     """Every shot's worst frame as a thumbnail with shot number, verdict colour and p1..p99 (%W), in
     pages of ``columns`` x ``rows``: contact_sheet.png, then contact_sheet_2.png, ..."""
-    import cv2
 
     from comfortkit.analysis.result import PREVIEW_WIDTH_PX
 
@@ -69,6 +69,6 @@ def contact_sheets(
             sheet[y : y + tile_h, x : x + tile_w] = _contact_tile(analysis, shot, width, height)
         path = report_dir / ("contact_sheet.png" if page == 1 else f"contact_sheet_{page}.png")
         with atomic_path(path) as temporary:
-            Path(temporary).write_bytes(png_bytes(cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR, dst=sheet)))  # in place
+            Path(temporary).write_bytes(png_bytes(sheet))
         paths.append(path)
     return paths

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from comfortkit.analysis.result import Analysis
+from comfortkit.report.png import png_bytes
 from comfortkit.runtime.writing import atomic_path
 
 if TYPE_CHECKING:
@@ -55,28 +56,15 @@ def budget_lines(ax: Axes, analysis: Analysis, horizontal: bool = True) -> None:
     )
 
 
-def png_bytes(bgr: np.ndarray) -> bytes:
-    """A BGR uint8 picture as PNG: zlib level 1, each row filtered against the one above ("up"). On a 1650x880
-    shot sheet 30 ms and 410 KiB, against 43 ms and 374 KiB with the Paeth filter and run-length strategy and
-    68 ms through Pillow (2-core x86_64)."""
-    import cv2
-
-    options = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
-    ok, data = cv2.imencode(".png", bgr, options)
-    if not ok:
-        raise RuntimeError(f"OpenCV could not encode a {bgr.shape} picture as PNG")
-    return data.tobytes()
-
-
 def save_png(figure: Figure, path: Path) -> Path:
-    """``figure`` drawn at its own dpi and written to ``path`` atomically (png_bytes)."""
+    """``figure`` drawn at its own dpi and written to ``path`` atomically (report/png.py)."""
     import cv2
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     canvas = figure.canvas
     assert isinstance(canvas, FigureCanvasAgg)  # pyplot's figures, on the Agg backend (report/agg.py)
     canvas.draw()
-    data = png_bytes(cv2.cvtColor(np.asarray(canvas.buffer_rgba()), cv2.COLOR_RGBA2BGR))
+    data = png_bytes(cv2.cvtColor(np.asarray(canvas.buffer_rgba()), cv2.COLOR_RGBA2RGB))
     with atomic_path(path) as temporary:
         Path(temporary).write_bytes(data)
     return path

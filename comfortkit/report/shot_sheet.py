@@ -30,8 +30,8 @@ from comfortkit.report.figures import (
     FRONT_COLOUR,
     VERDICT_COLOURS,
     budget_lines,
-    png_bytes,
 )
+from comfortkit.report.png import png_bytes
 from comfortkit.report.qc_plots import QCPanel
 from comfortkit.report.sheet_ink import (
     PixelBox,
@@ -178,7 +178,7 @@ class ShotSheet:
         if self.qc is not None:
             texts += self.qc.show(buffer, shot)
         picture = draw_texts(cv2.cvtColor(buffer, cv2.COLOR_RGBA2RGB), texts)
-        data = png_bytes(cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
+        data = png_bytes(picture)
         with atomic_path(path) as temporary:
             Path(temporary).write_bytes(data)
         return path
