@@ -12,6 +12,9 @@ console = Console(stderr=True)
 """Progress, warnings and errors."""
 listing = Console(width=None if sys.stdout.isatty() else 160)
 """What a user asked to see (catalogues, recipes) goes to stdout; a pipe gets wide lines, not wrapped cells."""
+PROGRESS_REFRESH_HZ = 4
+"""Redraws of a progress bar a second: rich's 10 cost its drawing thread about 1 % of a core beside a film's
+analysis, for a bar whose count and ETA change by the second."""
 
 
 def progress_bar() -> Progress:
@@ -25,6 +28,7 @@ def progress_bar() -> Progress:
         TextColumn("ETA"),
         TimeRemainingColumn(),
         console=console,
+        refresh_per_second=PROGRESS_REFRESH_HZ,
     )
 
 
