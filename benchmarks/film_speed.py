@@ -8,7 +8,9 @@ cheap to decode) and grainy (fresh film grain on every frame, ~10 Mbit/s, costly
 copy: 4 times for the short film (36 s, 16 shots) and 50 times for the long one (7.5 min, 200 shots; --quick: 10
 times, 90 s, 40 shots). Timed on each film:
   decode only:   PyAV decode of every frame (threaded, as the pipeline decodes), no conversion;
-  decode to RGB: the same, every frame converted to RGB (the baseline);
+  decode to RGB: the same, every frame converted to RGB (the baseline), timed just before and just after
+                 the analyze command; the ratio is against their mean, so a drift of the machine's speed
+                 while the film is analysed weighs on both sides alike;
   analyze:       `comfort analyze FILM` as a subprocess at default settings, empty cache (start-up,
                  analysis and every report file), with its peak RSS and its CPU time (wait4);
   rerun:         the same command again with the cache full: start-up + report alone, with its CPU time; the
@@ -170,6 +172,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
             *extra,
         ]
         analyze_s, rss_mib, _, cpu_s = run_command(command)
+        decode_after_s, _ = decode_seconds(film, to_rgb=True)
         rerun_s, _, _, rerun_cpu_s = run_command(command)
         summary = json.loads((work / "out" / "summary.json").read_text())
         report_files = len(list((work / "out" / "report").glob("*.png")))
@@ -205,7 +208,8 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         "report_pngs": report_files,
         "shot_sheets": sheets,
         "decode_only_s": round(decode_only_s, 2),
-        "decode_rgb_s": round(decode_s, 2),
+        "decode_rgb_s": round((decode_s + decode_after_s) / 2, 2),
+        "decode_rgb_before_after_s": [round(decode_s, 2), round(decode_after_s, 2)],
         "analyze_s": round(analyze_s, 2),
         "analyze_cpu_pct": round(100 * cpu_s / analyze_s),
         "rerun_cpu_pct": round(100 * rerun_cpu_s / rerun_s),
@@ -223,7 +227,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         "report_s": round(report_s, 2),
         "report_share": round(report_s / analyze_s, 3),
         "decode_only_realtime_factor": round(frames / FPS / decode_only_s, 2),
-        "analyze_over_decode_rgb": round(analyze_s / decode_s, 2),
+        "analyze_over_decode_rgb": round(analyze_s / ((decode_s + decode_after_s) / 2), 2),
         "realtime_factor": round(frames / FPS / analyze_s, 2),
         "peak_rss_mib": round(rss_mib, 1),
         "load_before": load_before,
@@ -330,7 +334,8 @@ def main() -> None:
         f"average (1/5/15 min) before and after each film is listed. Command: `python benchmarks/film_speed.py"
         f"{' --quick' if args.quick else ''}`.",
         "",
-        "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | decode to RGB s | analyze s | "
+        "| film | frames | shots (flagged) | Mbit/s | decode only s (real time) | "
+        "decode to RGB s: mean (before, after) | analyze s | "
         "analyze / decode to RGB | real time | CPU (of 200 %): whole, decode pass, start-up + report | "
         "rerun (full cache) s | rerun, --sheets none s | "
         "s per shot sheet | report alone s (of analyze) | peak RSS MiB | --sampling fixed s (/ decode to RGB) | "
@@ -352,7 +357,8 @@ def main() -> None:
         lines.append(
             f"| {r['kind']}: {r['film']} | {r['frames']} ({r['duration_s']} s) | {r['shots']} ({r['flagged_shots']}) | "
             f"{r['bitrate_mbps']} | {r['decode_only_s']} ({r['decode_only_realtime_factor']}x) | "
-            f"{r['decode_rgb_s']} | {r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
+            f"{r['decode_rgb_s']} ({', '.join(map(str, r['decode_rgb_before_after_s']))}) | "
+            f"{r['analyze_s']} | **{r['analyze_over_decode_rgb']}** | "
             f"**{r['realtime_factor']}x** | {r['analyze_cpu_pct']} %, {r['decode_pass_cpu_pct']} %, "
             f"{r['rerun_cpu_pct']} % | {r['rerun_s']} | {r['rerun_no_sheets_s']} | "
             f"{r['sheet_s']} | {r['report_s']} ({100 * r['report_share']:.1f} %) | {r['peak_rss_mib']} | {fixed} | "
