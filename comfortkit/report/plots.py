@@ -29,8 +29,9 @@ POOL_PRELOAD = ["comfortkit.report.depth_script", "comfortkit.report.shot_sheet"
 SHEETS_PER_WORKER = 8
 """Shot sheets are drawn in a process pool, one worker per this many sheets up to one per core: a worker's start-up
 (forking, receiving the analysis, drawing its sheet figure's fixed part) costs about 1.2 s once the forkserver has
-imported matplotlib (`comfort analyze` warms it while the film is analysed; 3.4 s cold), a sheet 75-95 ms in one
-process (2-core x86_64): a pool of two pays from about 16 sheets."""
+imported matplotlib (`comfort analyze` warms it while the film is analysed; 3.4 s cold), a sheet 50-60 ms in one
+process (2-core x86_64). A pool of two pays from about 16 sheets: the 36 s clean film's report alone (16 sheets) took
+1.65-1.79 s with it against 2.56-3.62 s without, 2026-12-24."""
 
 
 def sheet_shots(analysis: Analysis, sheets: str) -> list[ShotScore]:
