@@ -15,9 +15,9 @@ from comfortkit.report.png import png_bytes
 @pytest.mark.parametrize("shape", [(1, 1, 3), (1, 7, 3), (5, 1, 3), (37, 53, 3), (880, 1650, 3)])
 def test_png_reads_back_exactly(shape):
     rng = np.random.default_rng(sum(shape))
-    noise = rng.integers(0, 256, shape, dtype=np.uint8)
+    noise = rng.integers(0, 256, shape, dtype=np.uint8)  # every byte difference modulo 256 between rows
     flat = np.full(shape, 255, dtype=np.uint8)
-    flat[shape[0] // 2 :, :, 0] = 0  # a field and an edge, as on a sheet; every byte difference modulo 256 occurs
+    flat[shape[0] // 2 :, :, 0] = 0  # a white field and an edge, as on a sheet
     for rgb in (noise, flat):
         data = png_bytes(rgb)
         assert np.array_equal(np.asarray(Image.open(io.BytesIO(data)).convert("RGB")), rgb)
