@@ -104,7 +104,8 @@ class EyeSignals:
         self.frames: list[int] = []
         self.values: dict[str, list[float]] = {name: [] for name in SIGNALS}
         self._previous: tuple[int, bool, np.ndarray, np.ndarray, MotionTemplate, MotionTemplate] | None = None
-        self._motion: tuple[int, tuple[tuple[float, float], ...]] | None = None
+        self._motion: tuple[tuple[float, float], ...] | None = None
+        """The last fed frame pair's (left, right) motion in view px; None where it had none or a NaN."""
 
     def feed(self, index: int, left_s: np.ndarray, right_s: np.ndarray, keyframe: bool = False) -> None:
         """Frame ``index``'s blurred 8-bit eye views (eye_lumas): 8-bit, as are the levels compared. ``keyframe``: a
@@ -117,11 +118,7 @@ class EyeSignals:
         motions: list[tuple[float, float]] = []
         if self._previous is not None and self._previous[0] == index - 1:
             _, after_keyframe, prev_left, prev_right, *previous = self._previous
-            starts = (
-                self._motion[1]
-                if self._motion is not None and self._motion[0] == index - 1 and not after_keyframe
-                else (None, None)
-            )
+            starts = self._motion if self._motion is not None and not after_keyframe else (None, None)
             for side, before, after, start in zip(("left", "right"), previous, templates, starts, strict=True):
                 dx, dy = before.motion_to(after, start)
                 motions.append((dx, dy))
@@ -132,7 +129,7 @@ class EyeSignals:
         row["peak_left"], row["peak_right"] = float(left_s.max()), float(right_s.max())
         self._previous = (index, keyframe, left_s, right_s, *templates)
         finite = motions and all(math.isfinite(v) for motion in motions for v in motion)
-        self._motion = (index, tuple(motions)) if finite else None
+        self._motion = tuple(motions) if finite else None
         self.frames.append(index)
         for name in SIGNALS:
             self.values[name].append(row[name])
