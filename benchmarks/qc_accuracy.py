@@ -1,14 +1,15 @@
 """The QC validation matrix: detection, false alarms and errors of every between-the-eyes measure.
 
-    python benchmarks/qc_accuracy.py [--quick] [--size 640x360] [--out benchmarks/results]
+    python benchmarks/qc_accuracy.py [--quick] [--size 640x360] [--width 640] [--out benchmarks/results]
 
-Renders shots with one known defect each (comfortkit/validation.py: every stereo pair reachable,
+Renders shots with one known defect each (comfortkit/groundtruth/qc_matrix.py: every stereo pair reachable,
 with ../shared/data/pairs beside the clone the Middlebury 2005 ones too, and three smooth pictures;
 six camera motions; each defect at half its limit, at it and at twice it; swapped, identical and
 frozen eyes; right-eye delays of 0.25-2 frames; clean shots of every scene x motion x bit rate;
 film grain; two H.264 qualities), analyses them at default settings (cuts given) and writes
 qc_accuracy.md (the tables) and qc_accuracy.csv (every shot: case, values, flags, notes) to --out.
---quick: the small matrix of tests/test_qc_validation.py.
+--quick: the small matrix of tests/test_qc_validation.py. --width: the matching width (default: the analysis'
+default); another width writes qc_accuracy_width<W>.md and .csv, so the default's tables stay.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import time
 from datetime import date
 from pathlib import Path
 
+from comfortkit.constants import MATCHING_WIDTH_PX
 from comfortkit.groundtruth import qc_matrix as validation
 
 SHARED_PAIRS = Path(__file__).resolve().parents[2] / "shared" / "data" / "pairs"
@@ -33,6 +35,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="the small matrix only")
     parser.add_argument("--timing", action="store_true", help="the eye-delay matrix only (pan + tilt, every scene)")
     parser.add_argument("--size", default="640x360", help="eye width x height, px (default 640x360)")
+    parser.add_argument(
+        "--width", type=int, default=MATCHING_WIDTH_PX, help=f"matching width, px (default {MATCHING_WIDTH_PX})"
+    )
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
@@ -49,14 +54,16 @@ def main() -> None:
             Path(folder),
             width,
             height,
+            matching_width_px=args.width,
             on_clip=lambda n, done, total: print(f"clip {n}: {done}/{total} shots", file=sys.stderr, flush=True),
         )
     seconds = time.perf_counter() - started
     args.out.mkdir(parents=True, exist_ok=True)
     name = "qc_accuracy" + ("_quick" if args.quick else f"_timing_{width}x{height}" if args.timing else "")
-    write_shots(results, args.out / f"{name}.csv")
     flag = " --quick" if args.quick else " --timing" if args.timing else ""
-    (args.out / f"{name}.md").write_text(report(results, pairs, width, height, seconds, flag))
+    name += "" if args.width == MATCHING_WIDTH_PX else f"_width{args.width}"
+    write_shots(results, args.out / f"{name}.csv")
+    (args.out / f"{name}.md").write_text(report(results, pairs, width, height, seconds, flag, args.width))
     print(f"wrote {args.out / name}.md and .csv ({len(results)} shots, {seconds:.0f} s)")
 
 
@@ -96,17 +103,20 @@ def _cell(value: float) -> str:
     return "" if not math.isfinite(value) else f"{value:.4f}"
 
 
-def report(results, pairs, width: int, height: int, seconds: float, flag: str) -> str:
+def report(results, pairs, width: int, height: int, seconds: float, flag: str, matching_width_px: int) -> str:
     table = validation.summarise(results)
+    default_width = matching_width_px == MATCHING_WIDTH_PX
+    width_flag = "" if default_width else f" --width {matching_width_px}"
+    width_note = "" if default_width else f", matched at {matching_width_px} px"
     clean = sum(r.case.defect == "clean" for r in results)
     lines = [
         "# QC validation matrix" + {" --quick": " (small)", " --timing": " (eye delay under pan + tilt)"}.get(flag, ""),
         "",
         f"{date.today().isoformat()}, {platform.machine()} ({platform.processor() or 'cpu'}), "
-        f"`python benchmarks/qc_accuracy.py{flag} --size {width}x{height}`: "
+        f"`python benchmarks/qc_accuracy.py{flag}{width_flag} --size {width}x{height}`: "
         f"{len(results)} shots ({clean} clean) of {validation.SHOT_FRAMES} frames, {width}x{height} per eye, "
         f"half-SBS H.264 at CRF {' and '.join(map(str, validation.CRFS))}, grain sigma {validation.GRAIN_SIGMA:g}, "
-        f"analysed at default settings (cuts given), in {seconds / 60:.1f} min.",
+        f"analysed at default settings (cuts given{width_note}), in {seconds / 60:.1f} min.",
         "",
         f"Scenes ({len(pairs)}): {', '.join(pairs)}. Motions: {', '.join(validation.MOTIONS)}.",
         "",

@@ -4,6 +4,7 @@ made."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -64,3 +65,12 @@ def test_measured_values_are_within_their_tolerances(results):
         ]
         within = sum(e <= measure.tolerance for e in errors)
         assert within >= 0.9 * len(errors), (measure.name, sorted(errors)[-3:])
+
+
+def test_the_matrix_matches_at_the_width_it_is_given(tmp_path):
+    pairs = validation.scenes(None)
+    clean = next(c for c in validation.small_matrix(pairs) if c.defect == "clean")
+    (result,) = validation.run_cases([clean], pairs, tmp_path, 320, 192, frames=6, matching_width_px=96)
+    assert result.case == clean
+    (key_file,) = (tmp_path / "cache").glob("*/key.json")
+    assert json.loads(key_file.read_text())["width_px"] == 96  # the analysis cached under its matching width

@@ -22,6 +22,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from comfortkit import constants
 from comfortkit.analysis.run import analyze
 from comfortkit.analysis.settings import AnalysisSettings
 from comfortkit.comfort.scoring import ShotScore
@@ -245,9 +246,10 @@ def run_cases(
     shots_per_clip: int = 24,
     on_clip: Callable[[int, int, int], None] | None = None,
     grain_seed: int | None = None,
+    matching_width_px: int = constants.MATCHING_WIDTH_PX,
 ) -> list[ShotResult]:
     """Render the cases as clips (by bit rate, ``shots_per_clip`` shots each, cuts given), analyse each at default
-    settings and read every shot's QC.
+    settings (matched at ``matching_width_px``) and read every shot's QC.
 
     ``grain_seed``: the first clip's grain seed, the next clip's one more (``generate_clip``), so each clip's grain is
     the same whatever ran before; None draws the grain on from OpenCV's generator as it stands."""
@@ -279,7 +281,12 @@ def run_cases(
                 grain_seed=None if grain_seed is None else grain_seed + clip_number - 1,
                 disocclusion="mirror",
             )
-            settings = AnalysisSettings(layout="hsbs", cut_frames=tuple(clip.cut_frames), cache_root=folder / "cache")
+            settings = AnalysisSettings(
+                layout="hsbs",
+                cut_frames=tuple(clip.cut_frames),
+                cache_root=folder / "cache",
+                matching_width_px=matching_width_px,
+            )
             analysis = analyze(clip.path, settings)
             for case, score, qc in zip(chunk, analysis.shots, analysis.qc_shots, strict=True):
                 results.append(shot_result(case, score, qc, eye_height_px))
