@@ -173,6 +173,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         ]
         analyze_s, rss_mib, _, cpu_s = run_command(command)
         decode_after_s, _ = decode_seconds(film, to_rgb=True)
+        decode_mean_s = (decode_s + decode_after_s) / 2
         rerun_s, _, _, rerun_cpu_s = run_command(command)
         summary = json.loads((work / "out" / "summary.json").read_text())
         report_files = len(list((work / "out" / "report").glob("*.png")))
@@ -208,7 +209,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         "report_pngs": report_files,
         "shot_sheets": sheets,
         "decode_only_s": round(decode_only_s, 2),
-        "decode_rgb_s": round((decode_s + decode_after_s) / 2, 2),
+        "decode_rgb_s": round(decode_mean_s, 2),
         "decode_rgb_before_after_s": [round(decode_s, 2), round(decode_after_s, 2)],
         "analyze_s": round(analyze_s, 2),
         "analyze_cpu_pct": round(100 * cpu_s / analyze_s),
@@ -227,7 +228,7 @@ def measure(film: Path, extra: list[str], fixed_sampling: bool) -> dict:
         "report_s": round(report_s, 2),
         "report_share": round(report_s / analyze_s, 3),
         "decode_only_realtime_factor": round(frames / FPS / decode_only_s, 2),
-        "analyze_over_decode_rgb": round(analyze_s / ((decode_s + decode_after_s) / 2), 2),
+        "analyze_over_decode_rgb": round(analyze_s / decode_mean_s, 2),
         "realtime_factor": round(frames / FPS / analyze_s, 2),
         "peak_rss_mib": round(rss_mib, 1),
         "load_before": load_before,
